@@ -1,0 +1,1 @@
+"""Blender-side helpers shared by the operators: animation writing, transactions, scene builders."""

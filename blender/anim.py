@@ -1,0 +1,78 @@
+"""One way to write F-curves on Blender 4.2 (legacy actions), 4.4+ (slotted) and 5.0+.
+
+Keys are written in bulk: ``keyframe_points.add`` + ``foreach_set``; never per-frame inserts.
+"""
+
+import bpy
+import numpy as np
+
+INTERPOLATION = {"CONSTANT": 0, "LINEAR": 1, "BEZIER": 2}
+
+
+def fcurves_for(id_data, action_name):
+    """The F-curve collection of a new action assigned to ``id_data`` (object, scene ...)."""
+    anim = id_data.animation_data or id_data.animation_data_create()
+    action = bpy.data.actions.new(action_name)
+    anim.action = action
+    if not hasattr(action, "slots"):
+        return action.fcurves
+    slot = anim.action_slot
+    if slot is None:
+        slot = action.slots.new(id_type=id_data.id_type, name=id_data.name)
+        anim.action_slot = slot
+    try:
+        from bpy_extras import anim_utils
+        ensure = anim_utils.action_ensure_channelbag_for_slot
+    except (ImportError, AttributeError):
+        ensure = None
+    if ensure is not None:
+        return ensure(action, slot).fcurves
+    layer = action.layers[0] if action.layers else action.layers.new("Layer")
+    strip = layer.strips[0] if layer.strips else layer.strips.new(type='KEYFRAME')
+    return strip.channelbag(slot, ensure=True).fcurves
+
+
+def action_of(id_data):
+    anim = id_data.animation_data
+    return anim.action if anim else None
+
+
+def write_keys(fcurves, data_path, index, frames, values, interpolation="LINEAR"):
+    """Add one F-curve with keys at ``frames`` (K,) holding ``values`` (K,)."""
+    fc = fcurves.new(data_path, index=index)
+    count = len(frames)
+    if count:
+        co = np.empty((count, 2), np.float32)
+        co[:, 0] = frames
+        co[:, 1] = values
+        fc.keyframe_points.add(count)
+        fc.keyframe_points.foreach_set("co", co.ravel())
+        fc.keyframe_points.foreach_set(
+            "interpolation", np.full(count, INTERPOLATION[interpolation], np.int32))
+        fc.update()
+    return fc
+
+
+def fcurve_list(id_data):
+    """All F-curves animating ``id_data`` in its assigned action/slot (for reading back)."""
+    action = action_of(id_data)
+    if action is None:
+        return []
+    if not hasattr(action, "slots"):
+        return list(action.fcurves)
+    slot = id_data.animation_data.action_slot
+    curves = []
+    for layer in action.layers:
+        for strip in layer.strips:
+            bag = strip.channelbag(slot)
+            if bag is not None:
+                curves.extend(bag.fcurves)
+    return curves
+
+
+def step_keys(mask):
+    """Indices where a boolean (F,) series changes, starting with 0: keys for CONSTANT curves."""
+    mask = np.asarray(mask, bool)
+    if mask.size == 0:
+        return np.zeros(0, np.int64)
+    return np.concatenate([[0], np.flatnonzero(mask[1:] != mask[:-1]) + 1])

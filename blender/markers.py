@@ -1,0 +1,165 @@
+"""C3D captures into the scene: one animated empty per marker, in a collection per take.
+
+``load`` is the plain loader behind ``rotation_points.import_c3d`` (the operator passes its
+``as_keywords()``); it reads every file before touching the scene.
+"""
+
+import math
+import os
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from ..core import axes, c3d
+from ..core.errors import CoreError
+from . import anim
+
+UNIT_ITEMS = {"AUTO": None, "MM": "mm", "CM": "cm", "M": "m", "IN": "in", "FT": "ft"}
+MARKER_SIZE = 0.01  # metres: display radius of a marker empty
+TAKE_TAG = "rotation_points_take"
+
+
+def selected_paths(filepath, files=(), directory=""):
+    """The files an import names: ``files`` inside ``directory`` when given, else ``filepath``."""
+    names = [f.name if hasattr(f, "name") else f["name"] for f in files or ()]
+    names = [n for n in names if n]
+    if names:
+        return [os.path.join(directory or os.path.dirname(filepath), n) for n in names]
+    if not filepath:
+        raise CoreError("no C3D file given")
+    return [filepath]
+
+
+def split_label(label):
+    """'Subject:LFWT' -> ('Subject', 'LFWT'); 'LFWT' -> ('', 'LFWT')."""
+    subject, sep, name = label.rpartition(":")
+    return (subject, name) if sep and name else ("", label)
+
+
+def _scene_fps(scene):
+    return scene.render.fps / scene.render.fps_base
+
+
+def _set_scene_rate(scene, rate):
+    fps = max(1, int(round(rate)))
+    scene.render.fps = fps
+    scene.render.fps_base = fps / rate
+
+
+def _animate_marker(ob, take, track, frames, hide_invalid):
+    """track: (F, 3) metres in Blender axes with NaN gaps; frames: (F,) scene frames."""
+    fcurves = anim.fcurves_for(ob, f"{take}|{ob.name}")
+    valid = np.isfinite(track).all(axis=1)
+    for axis in range(3):
+        anim.write_keys(fcurves, "location", axis, frames[valid], track[valid, axis])
+    steps = anim.step_keys(valid)
+    ob["valid"] = bool(valid[0]) if valid.size else False
+    anim.write_keys(fcurves, '["valid"]', 0, frames[steps], valid[steps].astype(np.float32),
+                    interpolation="CONSTANT")
+    if hide_invalid:
+        for path in ("hide_viewport", "hide_render"):
+            anim.write_keys(fcurves, path, 0, frames[steps], (~valid[steps]).astype(np.float32),
+                            interpolation="CONSTANT")
+    first = np.flatnonzero(valid)
+    if first.size:
+        ob.location = track[first[0]]
+
+
+def _animate_analog(take_coll, take, capture, start, ratio):
+    ob = bpy.data.objects.new("Analog", None)
+    ob.empty_display_type = 'SINGLE_ARROW'
+    take_coll.objects.link(ob)
+    samples, channels = capture.analog.shape
+    per_frame = samples // capture.n_frames
+    frames = start + np.arange(samples) / per_frame * ratio
+    fcurves = anim.fcurves_for(ob, f"{take}|Analog")
+    for c in range(channels):
+        label = capture.analog_labels[c]
+        ob[label] = float(capture.analog[0, c])
+        path = f'["{bpy.utils.escape_identifier(label)}"]'
+        anim.write_keys(fcurves, path, 0, frames, capture.analog[:, c])
+    ob["units"] = list(capture.analog_units)
+    ob["rate"] = capture.analog_rate
+    return ob
+
+
+def _add_events(scene, capture, start, ratio):
+    for event in capture.events:
+        index = event.time * capture.rate - (capture.first_frame - 1)
+        name = f"{event.context} {event.label}".strip() or "event"
+        scene.timeline_markers.new(name, frame=int(round(start + index * ratio)))
+
+
+def _tag_collection(coll, capture, path, units_label):
+    coll[TAKE_TAG] = True
+    coll["c3d_source"] = str(path)
+    coll["c3d_rate"] = capture.rate
+    coll["c3d_units"] = units_label
+    coll["c3d_first_frame"] = capture.first_frame
+    coll["c3d_frames"] = capture.n_frames
+    coll["c3d_processor"] = capture.processor
+    coll["c3d_markers"] = capture.n_markers
+
+
+def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0, rate_scale=1.0,
+         global_scale=1.0, axis_matrix=None, residual_limit=0.0, use_scene_rate=True,
+         start_frame=1, hide_invalid=False, import_analog=False, import_events=True):
+    """Import C3D files; returns ``(collections, warnings)``.
+
+    axis_matrix: (3, 3) lab -> Blender rotation, or None to use each file's X/Y_SCREEN.
+    residual_limit: metres; samples with a larger residual become gaps (0 = keep all).
+    use_scene_rate: set the scene's frame rate and range from the first capture; otherwise
+    keys land at the capture's times in the scene's frames.
+    """
+    paths = selected_paths(filepath, files, directory)
+    warnings, captures = [], []
+    for path in paths:
+        capture = c3d.read(path, units=UNIT_ITEMS[units], rate=rate or None, rate_scale=rate_scale)
+        if residual_limit > 0:
+            capture = capture.with_residual_limit(residual_limit)
+        warnings.extend(f"{Path(path).name}: {w}" for w in capture.warnings)
+        captures.append((path, capture))
+
+    scene = context.scene
+    if use_scene_rate:
+        _set_scene_rate(scene, captures[0][1].rate)
+    fps = _scene_fps(scene)
+    collections, last_frame = [], start_frame
+    for path, capture in captures:
+        take = Path(path).stem
+        ratio = fps / capture.rate
+        if use_scene_rate and abs(ratio - 1.0) > 1e-9:
+            warnings.append(f"{take}: {capture.rate:g} Hz differs from the scene's {fps:g} fps; "
+                            "keys are placed at the capture's times")
+        if axis_matrix is None:
+            matrix, note = axes.capture_matrix(capture.parameters)
+            if note:
+                warnings.append(f"{take}: {note}")
+        else:
+            matrix = np.asarray(axis_matrix, dtype=np.float64)
+        positions = capture.positions @ (matrix.T * global_scale)
+        frames = start_frame + np.arange(capture.n_frames) * ratio
+
+        coll = bpy.data.collections.new(take)
+        scene.collection.children.link(coll)
+        _tag_collection(coll, capture, path, capture.source_units)
+        for k, label in enumerate(capture.labels):
+            subject, name = split_label(label)
+            ob = bpy.data.objects.new(name, None)
+            ob.empty_display_type = 'SPHERE'
+            ob.empty_display_size = MARKER_SIZE * global_scale
+            ob["c3d_label"] = label
+            ob["subject"] = subject
+            coll.objects.link(ob)
+            _animate_marker(ob, take, positions[:, k], frames, hide_invalid)
+        if import_analog and capture.analog.size:
+            _animate_analog(coll, take, capture, start_frame, ratio)
+        if import_events:
+            _add_events(scene, capture, start_frame, ratio)
+        collections.append(coll)
+        last_frame = max(last_frame, math.ceil(frames[-1]) if len(frames) else start_frame)
+    if use_scene_rate:
+        scene.frame_start = start_frame
+        scene.frame_end = last_frame
+    return collections, warnings
