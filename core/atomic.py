@@ -6,6 +6,16 @@ import tempfile
 from pathlib import Path
 
 
+def _mode_for(path):
+    """The existing file's permissions, else what a plain ``open`` would give under the umask."""
+    try:
+        return os.stat(path).st_mode & 0o7777
+    except FileNotFoundError:
+        umask = os.umask(0)
+        os.umask(umask)
+        return 0o666 & ~umask
+
+
 @contextlib.contextmanager
 def atomic_open(path, mode="wb", encoding=None):
     """Open a temporary file next to ``path``; on success it replaces ``path``.
@@ -15,6 +25,7 @@ def atomic_open(path, mode="wb", encoding=None):
     path = Path(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent or ".")
     try:
+        os.chmod(tmp, _mode_for(path))
         with os.fdopen(fd, mode, encoding=encoding, newline="" if "b" not in mode else None) as fh:
             yield fh
             fh.flush()

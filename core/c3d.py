@@ -180,7 +180,8 @@ def _frame_claims(params, hdr_first, hdr_last):
         claims.append(hdr_last - hdr_first + 1)
     frames = _get(params, "POINT", "FRAMES")
     if frames is not None and np.size(frames):
-        claims.append(_as_uint16(frames) if np.asarray(frames).dtype.kind in "iu" else int(np.ravel(frames)[0]))
+        integer = np.asarray(frames).dtype.kind in "iu"
+        claims.append(_as_uint16(frames) if integer else int(np.ravel(frames)[0]))
     long_frames = _get(params, "POINT", "LONG_FRAMES")
     if long_frames is not None and np.size(long_frames):
         claims.append(int(np.ravel(long_frames)[0]))
@@ -308,14 +309,16 @@ def read(path, *, units=None, rate=None, rate_scale=1.0):
                           f"the file has {len(buf)} bytes")
     available = (len(buf) - dstart) // frame_bytes if frame_bytes and dstart < len(buf) else 0
     claimed = max(claims) if claims else available
+    if frame_bytes and claimed and not available:
+        raise FormatError(path, f"byte {dstart}",
+                          f"frames of {frame_bytes} bytes from the data block on; the file claims "
+                          f"{claimed} frames but ends at byte {len(buf)} before the first is complete")
     n_frames = min(claimed, available) if frame_bytes else claimed
     if frame_bytes and available < claimed:
         warnings.append(f"the file claims {claimed} frames but holds {available}; read {available}")
 
-    point_rate = float(np.ravel(_get(params, "POINT", "RATE", hdr_rate))[0])
-    if rate is not None:
-        point_rate = float(rate)
-    point_rate *= float(rate_scale)
+    file_rate = float(np.ravel(_get(params, "POINT", "RATE", hdr_rate))[0])
+    point_rate = (file_rate if rate is None else float(rate)) * float(rate_scale)
     if not (math.isfinite(point_rate) and point_rate > 0):
         raise FormatError(path, "POINT:RATE", f"a positive frame rate, got {point_rate} "
                                               "(give a rate override)")
@@ -349,8 +352,9 @@ def read(path, *, units=None, rate=None, rate_scale=1.0):
     if renamed:
         warnings.append("labels renamed to be unique and non-empty: " + ", ".join(renamed))
 
-    analog, alabels, aunits, arate = _read_analog(path, params, block[:, pw:], proc, integer,
-                                                  analog_words, hdr_u, point_rate, rate, warnings)
+    rate_factor = point_rate / file_rate if file_rate > 0 else 1.0
+    analog, alabels, aunits, arate = _read_analog(params, block[:, pw:], proc, integer, analog_words,
+                                                  hdr_u, point_rate, rate_factor, warnings)
     events = _param_events(params) or _header_events(buf, proc)
     return Capture(labels=tuple(labels), positions=positions, residuals=residuals,
                    camera_masks=cameras, rate=point_rate, first_frame=int(first_frame),
@@ -370,7 +374,8 @@ def _per_channel(params, name, channels, default, warnings):
     return values[:channels]
 
 
-def _read_analog(path, params, block, proc, integer, words, hdr_u, point_rate, rate_override, warnings):
+def _read_analog(params, block, proc, integer, words, hdr_u, point_rate, rate_factor, warnings):
+    """Analog samples (F * per_frame, C) scaled to channel units, with labels, units, rate."""
     if words == 0:
         return np.zeros((0, 0)), (), (), 0.0
     used = _get(params, "ANALOG", "USED")
@@ -393,10 +398,7 @@ def _read_analog(path, params, block, proc, integer, words, hdr_u, point_rate, r
     aunits = [str(s) for s in _chained(params, "ANALOG", "UNITS")][:channels]
     aunits += [""] * (channels - len(aunits))
     arate = _get(params, "ANALOG", "RATE")
-    if arate is None or rate_override is not None:
-        arate = point_rate * per_frame
-    else:
-        arate = float(np.ravel(arate)[0]) * (point_rate / float(np.ravel(_get(params, "POINT", "RATE", point_rate))[0]))
+    arate = point_rate * per_frame if arate is None else float(np.ravel(arate)[0]) * rate_factor
     return analog, tuple(labels), tuple(aunits), float(arate)
 
 
@@ -427,12 +429,14 @@ def _int_scale(values, limit=INT16_RANGE):
 
 
 def write(path, capture, *, processor="intel", storage="float", units="mm",
-          header_events=True, parameter_events=True):
+          header_events=True, parameter_events=True, analog_format="signed",
+          extra_parameters=None):
     """Write ``capture`` to ``path`` as C3D, atomically (a temporary file renamed into place).
 
     processor: 'intel' (default), 'dec' or 'mips'. storage: 'float' (default) or 'integer'
     (scaled 16-bit). units: the file's length unit. Events go to the EVENT group and, up to 18,
-    to the header table.
+    to the header table. analog_format: 'signed' or 'unsigned' 16-bit analog words (integer
+    storage). extra_parameters: ``{GROUP: {NAME: value}}`` added to (or replacing) what is written.
     """
     if processor not in PROCESSOR_BYTES:
         raise CoreError(f"processor must be one of {sorted(PROCESSOR_BYTES)}, got {processor!r}")
@@ -465,6 +469,10 @@ def write(path, capture, *, processor="intel", storage="float", units="mm",
     analog = capture.analog
     channels = analog.shape[1] if analog.size else 0
     per_frame = analog.shape[0] // frames if channels else 0
+    if analog_format not in ("signed", "unsigned"):
+        raise CoreError(f"analog_format must be 'signed' or 'unsigned', got {analog_format!r}")
+    unsigned = integer and analog_format == "unsigned"
+    a_offset = 32768 if unsigned else 0
     if integer:
         a_scales = np.array([_int_scale(analog[:, c]) for c in range(channels)])
     else:
@@ -476,7 +484,7 @@ def write(path, capture, *, processor="intel", storage="float", units="mm",
     pts[..., :3] = np.where(valid[..., None], coords / (point_scale if integer else 1.0), 0.0)
     pts[..., 3] = fourth
     if channels:
-        table[:, 4 * markers:] = (analog / a_scales).reshape(frames, per_frame * channels)
+        table[:, 4 * markers:] = (analog / a_scales + a_offset).reshape(frames, per_frame * channels)
     data = proc.encode_ints(np.rint(table).astype(np.int64)) if integer else proc.encode_floats(table)
 
     events = capture.events
@@ -493,9 +501,9 @@ def write(path, capture, *, processor="intel", storage="float", units="mm",
         },
         "ANALOG": {
             "USED": channels, "RATE": float(capture.analog_rate or capture.rate * max(per_frame, 1)),
-            "GEN_SCALE": 1.0, "FORMAT": "SIGNED",
+            "GEN_SCALE": 1.0, "FORMAT": "UNSIGNED" if unsigned else "SIGNED",
             **_chunks("SCALE", [float(s) for s in a_scales]),
-            **_chunks("OFFSET", [0] * channels),
+            **_chunks("OFFSET", [a_offset - 65536 if unsigned else 0] * channels),
             **_chunks("LABELS", list(capture.analog_labels)),
             **_chunks("UNITS", list(capture.analog_units)),
         },
@@ -514,6 +522,8 @@ def write(path, capture, *, processor="intel", storage="float", units="mm",
             "TIMES": np.array([[e.time // 60.0, e.time - 60.0 * (e.time // 60.0)] for e in events]),
         }
 
+    for group, members in (extra_parameters or {}).items():
+        params.setdefault(group.upper(), {}).update({k.upper(): v for k, v in members.items()})
     body = c3d_params.encode(params, proc)
     n_pblocks = -(-(4 + len(body)) // BLOCK)
     data_block = 2 + n_pblocks

@@ -1,8 +1,14 @@
 """File > Import > C3D, and dropping .c3d files on the 3D viewport."""
 
 import bpy
-from bpy.props import (BoolProperty, CollectionProperty, EnumProperty, FloatProperty,
-                       IntProperty, StringProperty)
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    EnumProperty,
+    FloatProperty,
+    IntProperty,
+    StringProperty,
+)
 from bpy_extras.io_utils import ImportHelper, axis_conversion, orientation_helper
 
 from ..blender import markers
