@@ -82,11 +82,14 @@ def parse(path, buf, start, proc: Processor):
         name = buf[pos + 2:pos + 2 + name_len].decode("latin-1").strip().upper()
         off_pos = pos + 2 + name_len
         offset = cur.i16(off_pos, f"offset field of {name!r}")
-        nxt = off_pos + offset if offset else None
-        if nxt is not None and nxt <= pos:
+        if offset < 0:
             raise FormatError(path, f"byte {off_pos}",
                               f"a forward offset to the record after {name!r}, got {offset} "
                               "(the parameter chain would loop)")
+        if 0 < offset < 3:
+            raise FormatError(path, f"byte {off_pos}",
+                              f"an offset of at least 3 past the record {name!r}, got {offset}")
+        nxt = off_pos + offset if offset else None
         if gid < 0:
             groups[-gid] = name
         elif gid > 0:

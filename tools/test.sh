@@ -12,7 +12,7 @@ banner() { printf '\n==== %s ====\n' "$*"; }
 run_suite() {  # run_suite NAME PYTHON ARGS...: one pytest process, junit report kept for the total
   local name="$1" py="$2"; shift 2
   banner "$name"
-  "$py" -m pytest -q -p no:cacheprovider --junitxml="$reports/$name.xml" "$@"
+  "$py" -m pytest -q -p no:cacheprovider -c tests/pytest.ini --rootdir tests --junitxml="$reports/$name.xml" "$@"
   local rc=$?
   [ $rc -eq 0 ] || failed+=("$name (pytest exit $rc)")
 }
