@@ -1,0 +1,101 @@
+"""Sidebar panel, menu entries, file handler, command line, and the built zip."""
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import bpy
+import pytest
+from helpers import RecordingLayout
+from rig import ROOT
+
+
+def _draw(panel_cls, layout):
+    fake = type("P", (), {"layout": layout})()
+    panel_cls.draw(fake, bpy.context)
+    return layout.calls
+
+
+def test_panel_draws_import_button_and_takes(ext, tmp_path):
+    calls = _draw(bpy.types.VIEW3D_PT_rotation_points, RecordingLayout())
+    ops = [c[1][0] for c in calls if c[0] == "operator"]
+    assert "rotation_points.import_c3d" in ops
+    assert any("No capture imported" in str(c) for c in calls)
+    from fixtures_blender import sample_capture
+    ext.core.c3d.write(tmp_path / "walk.c3d", sample_capture(ext))
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    calls = _draw(bpy.types.VIEW3D_PT_rotation_points, RecordingLayout())
+    texts = [c[2].get("text", "") for c in calls if c[0] == "label"]
+    assert "walk" in texts
+    assert any("5 markers, 40 frames at 120 Hz (mm)" in t for t in texts)
+
+
+def test_panel_location():
+    panel = bpy.types.VIEW3D_PT_rotation_points
+    assert (panel.bl_space_type, panel.bl_region_type, panel.bl_category) == ('VIEW_3D', 'UI', "Rotation Points")
+
+
+def test_import_menu_entry(ext):
+    funcs = bpy.types.TOPBAR_MT_file_import._dyn_ui_initialize()
+    assert ext.operators.import_c3d.menu_import in funcs
+    layout = RecordingLayout()
+    ext.operators.import_c3d.menu_import(type("M", (), {"layout": layout})(), bpy.context)
+    assert layout.calls[0][1][0] == "rotation_points.import_c3d"
+
+
+def test_file_handler_registered():
+    fh = bpy.types.ROTATION_POINTS_FH_c3d
+    assert fh.bl_import_operator == "rotation_points.import_c3d"
+    assert fh.bl_file_extensions == ".c3d"
+
+
+def test_cli_import_and_errors(ext, tmp_path, capsys):
+    from fixtures_blender import sample_capture
+    cap_path = tmp_path / "take.c3d"
+    ext.core.c3d.write(cap_path, sample_capture(ext))
+    out = tmp_path / "scene.blend"
+    assert ext.blender.cli.main(["import", str(cap_path), "--out", str(out), "--hide-invalid"]) == 0
+    assert out.is_file() and "take" in bpy.data.collections
+    assert ext.blender.cli.main(["import", str(tmp_path / "missing.c3d")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+    assert ext.blender.cli.main(["frobnicate"]) == 2
+    assert ext.blender.cli.main(["--help"]) == 0
+    assert ext.blender.cli._handle is not None
+
+
+def test_cli_demo(ext, tmp_path):
+    assert ext.blender.cli.main(["demo", "--out", str(tmp_path)]) == 0
+    assert (tmp_path / "demo.blend").is_file() and (tmp_path / "demo_capture.c3d").is_file()
+    assert len(bpy.data.collections["demo_capture"].objects) == 4
+
+
+ZIP_CHECK = r"""
+import json, sys
+sys.path.insert(0, {rig_dir!r})
+import rig
+rig.scratch_home()
+import bpy
+bpy.ops.extensions.package_install_files(filepath={zip!r}, repo="user_default", enable_on_install=True)
+import addon_utils
+mod = "bl_ext.user_default.rotation_points"
+result = {{"enabled": mod in {{m.module for m in bpy.context.preferences.addons}},
+          "operator": hasattr(bpy.types, "ROTATION_POINTS_OT_import_c3d"),
+          "panel": hasattr(bpy.types, "VIEW3D_PT_rotation_points")}}
+import trimesh
+result["trimesh"] = trimesh.__version__
+addon_utils.disable(mod, default_set=True)
+print("RESULT " + json.dumps(result))
+"""
+
+
+def test_built_zip_installs_like_a_user_would():
+    zips = sorted((ROOT / "dist").glob("rotation_points-*.zip"))
+    if not zips:
+        pytest.fail("dist/rotation_points-*.zip is missing: `make test` builds it first (tools/build.sh)")
+    script = ZIP_CHECK.format(rig_dir=str(Path(__file__).parent), zip=str(zips[-1]))
+    proc = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=300)
+    line = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")]
+    assert line, proc.stdout + proc.stderr
+    result = json.loads(line[0][7:])
+    assert result == {"enabled": True, "operator": True, "panel": True, "trimesh": "5.2.4"}
