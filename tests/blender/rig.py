@@ -30,8 +30,8 @@ def enable_extension(home):
 
     Returns the imported extension module.
     """
-    import bpy  # noqa: F401  (makes addon_utils importable)
     import addon_utils
+    import bpy  # noqa: F401  (makes addon_utils importable)
 
     repo_dir = home / "extensions_repo"
     repo_dir.mkdir(exist_ok=True)
@@ -48,6 +48,6 @@ def enable_extension(home):
 
 
 def disable_extension():
-    import bpy  # noqa: F401
     import addon_utils
+    import bpy  # noqa: F401
     addon_utils.disable(MODULE, default_set=True)

@@ -33,7 +33,8 @@ def test_panel_draws_import_button_and_takes(ext, tmp_path):
 
 def test_panel_location():
     panel = bpy.types.VIEW3D_PT_rotation_points
-    assert (panel.bl_space_type, panel.bl_region_type, panel.bl_category) == ('VIEW_3D', 'UI', "Rotation Points")
+    where = (panel.bl_space_type, panel.bl_region_type, panel.bl_category)
+    assert where == ('VIEW_3D', 'UI', "Rotation Points")
 
 
 def test_import_menu_entry(ext):

@@ -1,0 +1,10 @@
+#!/usr/bin/env bash
+# Benchmarks (figures printed, nothing asserted): C3D reading against ezc3d and the c3d package,
+# then Blender import time on bpy 4.5.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+source tools/matrix.sh
+ensure_env "$BENCH_ENV"
+ensure_env "$DEMO_ENV"
+.venv/bench/bin/python benchmarks/c3d_read.py "$@"
+.venv/bpy-4.5/bin/python benchmarks/blender_import.py "$@"
