@@ -40,7 +40,7 @@ class Processor:
         """Stored float words (any shape, ``float_raw`` dtype) -> float32 array of that shape."""
         raw = np.asarray(raw)
         if self.name != "dec":
-            return raw.astype(np.float32)
+            return np.asarray(raw, dtype=np.float32)
         swapped = ((raw >> 16) | (raw << 16)).astype("<u4")
         return swapped.view("<f4") / np.float32(4.0)
 

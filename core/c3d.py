@@ -33,6 +33,11 @@ class Event:
     time: float
 
 
+def _all_finite(xyz):
+    """(..., 3) -> (...) bool; three elementwise tests beat a reduction over a length-3 axis."""
+    return np.isfinite(xyz[..., 0]) & np.isfinite(xyz[..., 1]) & np.isfinite(xyz[..., 2])
+
+
 def _empty_analog():
     return np.zeros((0, 0))
 
@@ -74,9 +79,8 @@ class Capture:
             raise CoreError(f"{len(self.labels)} labels for {markers} markers")
         object.__setattr__(self, "positions", pos)
         object.__setattr__(self, "labels", tuple(str(s) for s in self.labels))
-        valid = np.isfinite(pos).all(axis=2)
         if self.residuals is None:
-            object.__setattr__(self, "residuals", np.where(valid, 0.0, np.nan))
+            object.__setattr__(self, "residuals", np.where(_all_finite(pos), 0.0, np.nan))
         if self.camera_masks is None:
             object.__setattr__(self, "camera_masks", np.zeros((frames, markers), np.uint8))
         for name in ("residuals", "camera_masks"):
@@ -104,7 +108,7 @@ class Capture:
     @property
     def valid(self):
         """(F, M) bool: the sample is present."""
-        return np.isfinite(self.positions).all(axis=2)
+        return _all_finite(self.positions)
 
     @property
     def times(self):
@@ -338,14 +342,15 @@ def read(path, *, units=None, rate=None, rate_scale=1.0):
         invalid, iw = last < 0, last
     else:
         invalid = ~(last >= 0)
-        iw = np.clip(np.nan_to_num(last, nan=0.0), 0, 65535).astype(np.int32)
+        iw = np.minimum(np.where(invalid, 0, last), 65535).astype(np.int32)
     del pts
-    invalid |= ~np.isfinite(positions).all(axis=2)
-    positions[invalid] = np.nan
+    invalid |= ~_all_finite(positions)
     residuals = (iw & 0xFF) * (abs(scale) * factor)
-    residuals[invalid] = np.nan
     cameras = ((iw >> 8) & 0xFF).astype(np.uint8)
-    cameras[invalid] = 0
+    if invalid.any():
+        positions[invalid] = np.nan
+        residuals[invalid] = np.nan
+        cameras[invalid] = 0
 
     raw_labels = [str(s) for s in _chained(params, "POINT", "LABELS")]
     labels, renamed = _unique_labels(raw_labels, n_markers)
@@ -453,7 +458,7 @@ def write(path, capture, *, processor="intel", storage="float", units="mm",
     _check_text([e.label for e in capture.events] + [e.context for e in capture.events], "event text")
 
     coords = capture.positions / factor
-    valid = np.isfinite(coords).all(axis=2)
+    valid = _all_finite(coords)
     res = np.where(valid, np.nan_to_num(capture.residuals / factor, nan=0.0), 0.0)
     if integer:
         point_scale = _int_scale(coords)
@@ -500,7 +505,8 @@ def write(path, capture, *, processor="intel", storage="float", units="mm",
             "Y_SCREEN": str(_get(capture.parameters, "POINT", "Y_SCREEN", "+Z")),
         },
         "ANALOG": {
-            "USED": channels, "RATE": float(capture.analog_rate or capture.rate * max(per_frame, 1)),
+            "USED": channels,
+            "RATE": float(capture.analog_rate or capture.rate * per_frame) if channels else 0.0,
             "GEN_SCALE": 1.0, "FORMAT": "UNSIGNED" if unsigned else "SIGNED",
             **_chunks("SCALE", [float(s) for s in a_scales]),
             **_chunks("OFFSET", [a_offset - 65536 if unsigned else 0] * channels),
