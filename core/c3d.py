@@ -342,10 +342,11 @@ def read(path, *, units=None, rate=None, rate_scale=1.0):
         invalid, iw = last < 0, last
     else:
         invalid = ~(last >= 0)
-        iw = np.minimum(np.where(invalid, 0, last), 65535).astype(np.int32)
+        with np.errstate(invalid="ignore"):  # NaN words are invalid samples, masked below
+            iw = last.astype(np.int32)
     del pts
     invalid |= ~_all_finite(positions)
-    residuals = (iw & 0xFF) * (abs(scale) * factor)
+    residuals = np.multiply(iw & 0xFF, abs(scale) * factor, dtype=np.float64)
     cameras = ((iw >> 8) & 0xFF).astype(np.uint8)
     if invalid.any():
         positions[invalid] = np.nan
