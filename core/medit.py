@@ -323,7 +323,8 @@ def _format_block(arr, floats, precision):
     if not len(arr):
         return ""
     if floats:
-        return "\n".join(" ".join(f"{v:.{precision}g}" for v in row) for row in arr.tolist()) + "\n"
+        fmt = repr if precision > 9 else (lambda v: f"{v:.9g}")
+        return "\n".join(" ".join(fmt(v) for v in row) for row in arr.tolist()) + "\n"
     return "\n".join(" ".join(map(str, row)) for row in arr.tolist()) + "\n"
 
 

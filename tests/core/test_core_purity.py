@@ -10,6 +10,8 @@ import importlib, pkgutil, sys
 sys.path.insert(0, {root!r})
 import core
 for mod in pkgutil.walk_packages(core.__path__, "core."):
+    if mod.name == "core.__main__":
+        continue
     importlib.import_module(mod.name)
 bad = sorted(m for m in sys.modules if m.split(".")[0] in ("bpy", "mathutils", "bpy_extras"))
 print(len([m for m in sys.modules if m.startswith("core.")]), bad)

@@ -1,0 +1,182 @@
+"""The bundled default: a 16-segment human figure (metres, +Z up, facing -Y, left = +X) built
+from tapered tetrahedral boxes, and the CMU 41-marker set placed on it.
+
+``python -m core build-assets`` regenerates ``assets/`` from this module.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from . import atm, markerset, medit
+
+# name, parent, joint name, joint centre, DOFs, mass kg, box (start, end, half-widths start, end)
+# DOFs: (kind, axis, lower, upper); rotations in degrees, translations in metres.
+X, Y, Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
+NX = (-1.0, 0.0, 0.0)
+ROOT_DOFS = [("rotation", X, -180, 180), ("rotation", Y, -180, 180), ("rotation", Z, -180, 180),
+             ("translation", X, -10, 10), ("translation", Y, -10, 10), ("translation", Z, -10, 10)]
+BALL = lambda lx, ly, lz: [("rotation", X, *lx), ("rotation", Y, *ly), ("rotation", Z, *lz)]  # noqa: E731
+
+
+def _side(sign, prefix):
+    s = sign
+    arm = [
+        (f"{prefix}UpperArm", "Chest", f"{prefix}Shoulder", (0.19 * s, 0.0, 1.42),
+         BALL((-60, 170), (-90, 90), (-90, 90)), 2.1,
+         ((0.19 * s, 0, 1.42), (0.19 * s, 0, 1.12), (0.045, 0.045), (0.035, 0.035))),
+        (f"{prefix}Forearm", f"{prefix}UpperArm", f"{prefix}Elbow", (0.19 * s, 0.0, 1.12),
+         [("rotation", NX, 0, 145)], 1.2,
+         ((0.19 * s, 0, 1.12), (0.19 * s, 0, 0.86), (0.035, 0.035), (0.025, 0.03))),
+        (f"{prefix}Hand", f"{prefix}Forearm", f"{prefix}Wrist", (0.19 * s, 0.0, 0.86),
+         [("rotation", X, -70, 80), ("rotation", Y, -20, 30)], 0.45,
+         ((0.19 * s, 0, 0.86), (0.19 * s, 0, 0.68), (0.015, 0.04), (0.012, 0.035))),
+    ]
+    leg = [
+        (f"{prefix}Thigh", "Hips", f"{prefix}Hip", (0.09 * s, 0.0, 0.92),
+         BALL((-120, 30), (-30, 45), (-40, 40)), 7.5,
+         ((0.09 * s, 0, 0.92), (0.09 * s, 0, 0.50), (0.075, 0.075), (0.05, 0.05))),
+        (f"{prefix}Shin", f"{prefix}Thigh", f"{prefix}Knee", (0.09 * s, 0.0, 0.50),
+         [("rotation", X, 0, 140)], 3.5,
+         ((0.09 * s, 0, 0.50), (0.09 * s, 0, 0.08), (0.05, 0.05), (0.035, 0.035))),
+        (f"{prefix}Foot", f"{prefix}Shin", f"{prefix}Ankle", (0.09 * s, 0.0, 0.08),
+         [("rotation", X, -30, 50), ("rotation", Y, -25, 25)], 1.1,
+         ((0.09 * s, 0.05, 0.03), (0.09 * s, -0.17, 0.03), (0.045, 0.03), (0.04, 0.02))),
+    ]
+    return arm, leg
+
+
+def _segments():
+    left_arm, left_leg = _side(1.0, "Left")
+    right_arm, right_leg = _side(-1.0, "Right")
+    trunk = [
+        ("Hips", None, "Root", (0.0, 0.0, 0.95), ROOT_DOFS, 15.6,
+         ((0, 0, 0.86), (0, 0, 1.05), (0.16, 0.1), (0.15, 0.09))),
+        ("Chest", "Hips", "Waist", (0.0, 0.0, 1.05), BALL((-30, 60), (-30, 30), (-40, 40)), 21.6,
+         ((0, 0, 1.05), (0, 0, 1.46), (0.14, 0.09), (0.18, 0.1))),
+        ("Neck", "Chest", "LowerNeck", (0.0, 0.0, 1.46), [], 1.0,
+         ((0, 0, 1.46), (0, 0, 1.55), (0.05, 0.05), (0.045, 0.045))),
+        ("Head", "Neck", "UpperNeck", (0.0, 0.0, 1.55), BALL((-50, 60), (-40, 40), (-70, 70)), 5.1,
+         ((0, 0, 1.55), (0, 0, 1.76), (0.07, 0.09), (0.075, 0.095))),
+    ]
+    return trunk + left_arm + right_arm + left_leg + right_leg
+
+
+def box_mesh(start, end, half0, half1, cells=(2, 2, 4)):
+    """Tetrahedral tapered box from ``start`` to ``end`` (3,) with half-widths (2,) at each end.
+
+    Kuhn split: six positively oriented tetrahedra per cell, conforming across cells.
+    """
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    axis = end - start
+    length = np.linalg.norm(axis)
+    w = axis / length
+    ref = np.array([1.0, 0, 0]) if abs(w[0]) < 0.9 else np.array([0, 0, 1.0])
+    ex = ref - (ref @ w) * w
+    ex /= np.linalg.norm(ex)
+    ey = np.cross(w, ex)
+    nx, ny, nz = cells
+    u, v, t = np.meshgrid(np.linspace(-1, 1, nx + 1), np.linspace(-1, 1, ny + 1),
+                          np.linspace(0, 1, nz + 1), indexing="ij")
+    hx = half0[0] + (half1[0] - half0[0]) * t
+    hy = half0[1] + (half1[1] - half0[1]) * t
+    pts = start + t[..., None] * axis + (u * hx)[..., None] * ex + (v * hy)[..., None] * ey
+    vid = np.arange(pts[..., 0].size).reshape(nx + 1, ny + 1, nz + 1)
+    tets = []
+    perms = [(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)]
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                for p in perms:
+                    corner = np.array([i, j, k])
+                    path = [corner.copy()]
+                    for a in p:
+                        corner = corner.copy()
+                        corner[a] += 1
+                        path.append(corner)
+                    tets.append([vid[tuple(c)] for c in path])
+    vertices = pts.reshape(-1, 3)
+    tets = np.array(tets, dtype=np.int64)
+    from .geometry import tet_volumes
+    neg = tet_volumes(vertices, tets) < 0
+    tets[neg] = tets[neg][:, [0, 2, 1, 3]]
+    return medit.Mesh(vertices=vertices, vertex_refs=np.zeros(len(vertices), np.int64),
+                      tetrahedra=tets, tetrahedra_refs=np.ones(len(tets), np.int64), version=2)
+
+
+# label, segment, world position at rest (metres).
+CMU41 = [
+    ("LFWT", "Hips", (0.12, -0.08, 1.00), "Left front waist"),
+    ("RFWT", "Hips", (-0.12, -0.08, 1.00), "Right front waist"),
+    ("LBWT", "Hips", (0.08, 0.10, 1.00), "Left back waist"),
+    ("RBWT", "Hips", (-0.08, 0.10, 1.00), "Right back waist"),
+    ("C7", "Chest", (0.0, 0.08, 1.48), "7th cervical vertebra"),
+    ("T10", "Chest", (0.0, 0.11, 1.22), "10th thoracic vertebra"),
+    ("CLAV", "Chest", (0.0, -0.07, 1.43), "Clavicle notch"),
+    ("STRN", "Chest", (0.0, -0.10, 1.28), "Sternum"),
+    ("RBAC", "Chest", (-0.07, 0.11, 1.32), "Right back (scapula)"),
+    ("LSHO", "Chest", (0.17, 0.01, 1.47), "Left shoulder"),
+    ("RSHO", "Chest", (-0.17, 0.01, 1.47), "Right shoulder"),
+    ("LFHD", "Head", (0.06, -0.09, 1.68), "Left front head"),
+    ("RFHD", "Head", (-0.06, -0.09, 1.68), "Right front head"),
+    ("LBHD", "Head", (0.06, 0.08, 1.70), "Left back head"),
+    ("RBHD", "Head", (-0.06, 0.08, 1.70), "Right back head"),
+]
+_LIMB = [
+    ("UPA", "UpperArm", (0.05, 0.03, 1.28), "upper arm"),
+    ("ELB", "UpperArm", (0.04, 0.0, 1.12), "elbow, lateral"),
+    ("FRM", "Forearm", (0.045, 0.02, 0.98), "forearm"),
+    ("WRA", "Forearm", (0.005, -0.035, 0.87), "wrist, thumb side"),
+    ("WRB", "Forearm", (0.01, 0.035, 0.87), "wrist, little-finger side"),
+    ("FIN", "Hand", (0.01, 0.0, 0.72), "hand, middle finger"),
+    ("THI", "Thigh", (0.06, -0.02, 0.70), "thigh"),
+    ("KNE", "Thigh", (0.05, 0.0, 0.50), "knee, lateral"),
+    ("SHN", "Shin", (0.04, -0.03, 0.30), "shin"),
+    ("ANK", "Shin", (0.04, 0.0, 0.08), "ankle, lateral"),
+    ("HEE", "Foot", (0.0, 0.06, 0.03), "heel"),
+    ("TOE", "Foot", (0.0, -0.15, 0.02), "toe"),
+    ("MT5", "Foot", (0.045, -0.10, 0.02), "fifth metatarsal head"),
+]
+for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
+    for _lbl, _seg, (_x, _y, _z), _d in _LIMB:
+        _base = 0.19 if _seg in ("UpperArm", "Forearm", "Hand") else 0.09
+        CMU41.append((_p + _lbl, _side_name + _seg, (_s * (_base + _x), _y, _z), f"{_side_name} {_d}"))
+
+
+def figure_and_meshes(folder="."):
+    """The human16 :class:`core.atm.Figure` (path ``folder/human16.atm``) and its meshes by file."""
+    specs = _segments()
+    index = {spec[0]: i for i, spec in enumerate(specs)}
+    segments, meshes = [], {}
+    for i, (name, parent, joint, centre, dofs, mass, box) in enumerate(specs):
+        children = tuple(j for j, s in enumerate(specs) if s[1] == name)
+        file = f"{name.lower()}.mesh"
+        meshes[file] = box_mesh(*box)
+        joint_dofs = tuple(atm.Dof(kind, 0.0, np.array(axis), float(lo), float(hi))
+                           for kind, axis, lo, hi in dofs)
+        segments.append(atm.Segment(index=i, name=name, mesh_file=file, mass=mass, transforms=(),
+                                    parent=None if parent is None else index[parent],
+                                    children=children,
+                                    joint=atm.Joint(joint, np.array(centre, float), joint_dofs)))
+    fig = atm.Figure(name="human16", segments=tuple(segments), path=str(Path(folder) / "human16.atm"))
+    return fig, meshes
+
+
+def marker_set(figure):
+    """The cmu41 marker set with positions relative to each segment's joint centre."""
+    centres = {s.name: s.joint.center for s in figure.segments}
+    markers = tuple(markerset.Marker(lbl, seg, np.round(np.array(pos) - centres[seg], 6), desc)
+                    for lbl, seg, pos, desc in CMU41)
+    return markerset.MarkerSet(name="cmu41", markers=markers, figure=figure.name)
+
+
+def write_assets(folder):
+    """Write human16.atm, its meshes and cmu41.txt into ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    fig, meshes = figure_and_meshes(folder)
+    for file, mesh in meshes.items():
+        medit.write(folder / file, mesh)
+    atm.write(folder / "human16.atm", fig)
+    markerset.write(folder / "cmu41.txt", marker_set(fig))
+    return fig
