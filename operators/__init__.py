@@ -2,9 +2,9 @@
 
 import bpy
 
-from . import import_c3d
+from . import figure_io, import_c3d
 
-_modules = (import_c3d,)
+_modules = (import_c3d, figure_io)
 classes = tuple(cls for module in _modules for cls in module.classes)
 menus = tuple(entry for module in _modules for entry in getattr(module, "menus", ()))
 

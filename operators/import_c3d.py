@@ -12,8 +12,7 @@ from bpy.props import (
 from bpy_extras.io_utils import ImportHelper, axis_conversion, orientation_helper
 
 from ..blender import markers
-from ..blender.transaction import rollback
-from ..core.errors import CoreError
+from .figure_io import run
 
 
 @orientation_helper(axis_forward='Y', axis_up='Z')
@@ -70,18 +69,8 @@ class ROTATION_POINTS_OT_import_c3d(bpy.types.Operator, ImportHelper):
 
 
 def run_import(op, context, keywords):
-    """Call the loader inside a transaction and turn its outcome into reports."""
-    try:
-        with rollback(context):
-            collections, warnings = markers.load(context, **keywords)
-    except CoreError as exc:
-        op.report({'ERROR'}, str(exc))
-        return {'CANCELLED'}
-    for warning in warnings:
-        op.report({'WARNING'}, warning)
-    op.report({'INFO'}, f"Imported {len(collections)} take(s): "
-                        + ", ".join(c.name for c in collections))
-    return {'FINISHED'}
+    return run(op, context, markers.load, keywords,
+               lambda r: f"Imported {len(r[0])} take(s): " + ", ".join(c.name for c in r[0]))
 
 
 class ROTATION_POINTS_FH_c3d(bpy.types.FileHandler):

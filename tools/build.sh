@@ -6,10 +6,7 @@ cd "$(dirname "$0")/.."
 source tools/matrix.sh
 ensure_env "$CORE_ENV"
 ensure_env "${BLENDER_ENVS[0]}"
-if [ ! -f "wheels/$TRIMESH_WHEEL" ]; then
-  .venv/core/bin/python -m pip download --quiet --disable-pip-version-check --no-deps \
-    --only-binary=:all: -d wheels "trimesh==5.2.4"
-fi
+bash tools/wheels.sh
 site=$(echo .venv/bpy-4.2/lib/python3.*/site-packages/bpy/4.*)
 ext="$site/scripts/addons_core/bl_pkg/cli/blender_ext.py"
 tags="$site/scripts/modules/_bpy_internal/extensions/tags.py"

@@ -4,5 +4,6 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 source tools/matrix.sh
 ensure_env "$DEMO_ENV"
+bash tools/wheels.sh
 IFS='|' read -r name _ _ <<<"$DEMO_ENV"
 exec ".venv/$name/bin/python" tools/demo.py "$@"

@@ -2,12 +2,18 @@
 
 import bpy
 
+from ..blender.figure import FIGURE_TAG
 from ..blender.markers import TAKE_TAG
 
 
 def takes(scene):
     """Collections of imported captures linked (at any depth) in ``scene``."""
     return [c for c in scene.collection.children_recursive if c.get(TAKE_TAG)]
+
+
+def figures(scene):
+    """Armatures of imported figures in ``scene``."""
+    return [o for o in scene.objects if o.type == 'ARMATURE' and o.get(FIGURE_TAG)]
 
 
 class VIEW3D_PT_rotation_points(bpy.types.Panel):
@@ -20,6 +26,13 @@ class VIEW3D_PT_rotation_points(bpy.types.Panel):
     def draw(self, context):
         layout = self.layout
         settings = context.scene.rotation_points
+        col = layout.column(align=True)
+        col.label(text="Figure")
+        row = col.row(align=True)
+        row.operator("rotation_points.import_figure", text="Add Figure...", icon='ARMATURE_DATA')
+        row.operator("rotation_points.export_figure", text="Export...", icon='EXPORT')
+        for ob in figures(context.scene):
+            col.label(text=f"{ob.name}: {len(ob.data.bones)} segments", icon='OUTLINER_OB_ARMATURE')
         col = layout.column(align=True)
         col.label(text="Motion Data")
         col.operator("rotation_points.import_c3d", text="Import C3D...", icon='IMPORT')

@@ -29,6 +29,10 @@ def test_panel_draws_import_button_and_takes(ext, tmp_path):
     texts = [c[2].get("text", "") for c in calls if c[0] == "label"]
     assert "walk" in texts
     assert any("5 markers, 40 frames at 120 Hz (mm)" in t for t in texts)
+    assert "rotation_points.import_figure" in [c[1][0] for c in calls if c[0] == "operator"]
+    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    calls = _draw(bpy.types.VIEW3D_PT_rotation_points, RecordingLayout())
+    assert "human16: 16 segments" in [c[2].get("text", "") for c in calls if c[0] == "label"]
 
 
 def test_panel_location():

@@ -1,0 +1,284 @@
+"""Figures ready to build: segment surfaces, mass properties, bone layout and DOF channels.
+
+Everything here is numpy; ``blender/figure.py`` turns it into an armature and meshes.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from . import atm, geometry, medit
+from .errors import CoreError, FormatError
+
+MESH_SUFFIXES = (".mesh", ".meshb")
+SURFACE_SUFFIXES = (".ply",)
+DEFAULT_DENSITY = 1000.0  # kg/m^3, water: for one-segment figures that state no mass
+ALIGNED = 1e-6            # |cos| tolerance for a DOF axis to count as a bone-local axis
+
+
+@dataclass(eq=False)
+class SegmentGeometry:
+    """A segment's shape in figure coordinates (its transform list applied).
+
+    vertices (V, 3) metres: every mesh vertex, interior ones included, in file order.
+    triangles (T, 3): the outward surface drawn in Blender. mesh: the MEDIT mesh as read
+    (None for PLY). props: :class:`core.geometry.MassProperties` or None.
+    """
+
+    vertices: np.ndarray
+    triangles: np.ndarray
+    mesh: object
+    props: object
+    warnings: list
+
+
+def one_segment_figure(path):
+    """A figure with one segment whose mesh is ``path`` (.mesh, .meshb or .ply)."""
+    path = Path(path)
+    seg = atm.Segment(index=0, name=path.stem, mesh_file=path.name, mass=0.0, children=())
+    return atm.Figure(name=path.stem, segments=(seg,), path=str(path.parent / f"{path.stem}.atm"))
+
+
+def load(path):
+    """A :class:`core.atm.Figure` from an ATM file or a single mesh / PLY file."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".atm":
+        return atm.read(path)
+    if suffix in MESH_SUFFIXES + SURFACE_SUFFIXES:
+        if not Path(path).is_file():
+            raise CoreError(f"{path}: cannot read: no such file")
+        return one_segment_figure(path)
+    raise CoreError(f"{path}: a figure is an .atm, .mesh, .meshb or .ply file")
+
+
+def read_ply(path):
+    """(vertices (V, 3), triangles (T, 3), watertight) of a PLY surface, through trimesh.
+
+    Textures are not loaded (they would need Pillow and add nothing to a segment's shape).
+    """
+    import trimesh
+    from trimesh.exchange.ply import load_ply
+    try:
+        with open(path, "rb") as fh:
+            kwargs = load_ply(fh, resolver=None, fix_texture=False, skip_materials=True)
+        faces = np.asarray(kwargs.get("faces", np.zeros((0, 3))), dtype=np.int64)
+        vertices = np.asarray(kwargs["vertices"], dtype=np.float64)
+    except OSError as exc:
+        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except (ValueError, KeyError, IndexError, TypeError, AttributeError, UnicodeDecodeError) as exc:
+        raise FormatError(path, "PLY", f"a PLY surface ({type(exc).__name__}: {exc})") from None
+    if faces.ndim != 2 or faces.shape[1] != 3 or len(faces) == 0:
+        raise FormatError(path, "PLY", "a PLY file with triangle faces")
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise FormatError(path, "PLY", f"face indices from 0 to {len(vertices) - 1}")
+    closed = trimesh.Trimesh(vertices, faces, process=False).is_watertight
+    return vertices, faces, bool(closed)
+
+
+def segment_geometry(figure, segment):
+    """:class:`SegmentGeometry` of segment ``segment`` (index) of ``figure``."""
+    seg = figure.segments[segment]
+    path = figure.mesh_path(segment)
+    warnings, mesh = [], None
+    if path.suffix.lower() in SURFACE_SUFFIXES:
+        vertices, triangles, closed = read_ply(path)
+    else:
+        mesh = medit.read(path)
+        warnings += [f"{path.name}: {w}" for w in mesh.warnings]
+        if mesh.dimension != 3:
+            raise FormatError(path, "Dimension", "a 3-D mesh for a figure segment")
+        vertices = mesh.vertices
+        if len(mesh.tetrahedra):
+            triangles, notes = geometry.surface(vertices, mesh.tetrahedra, mesh.neighbor_at_tetrahedron_faces)
+            warnings += [f"{path.name}: {w}" for w in notes]
+            closed = True
+        else:
+            triangles = mesh.triangles
+            if len(mesh.quadrilaterals):
+                q = mesh.quadrilaterals
+                triangles = np.concatenate([triangles, q[:, [0, 1, 2]], q[:, [0, 2, 3]]])
+            closed = _closed(triangles)
+    m = seg.mesh_matrix()
+    vertices = vertices @ m[:3, :3].T + m[:3, 3]
+    if np.linalg.det(m[:3, :3]) < 0:
+        triangles = triangles[:, ::-1]
+    mass = seg.mass if seg.mass > 0 else None
+    density = None if mass else DEFAULT_DENSITY
+    props = None
+    if mesh is not None and len(mesh.tetrahedra):
+        props = geometry.tet_mass_properties(vertices, mesh.tetrahedra, mass=mass, density=density)
+    elif closed and len(triangles):
+        try:
+            props = geometry.surface_mass_properties(vertices, triangles, mass=mass, density=density)
+        except CoreError as exc:
+            warnings.append(f"{path.name}: no mass properties: {exc}")
+    else:
+        warnings.append(f"{path.name}: the surface is not closed (not watertight); "
+                        "no mass properties")
+    return SegmentGeometry(vertices, np.asarray(triangles, np.int64), mesh, props, warnings)
+
+
+def _closed(triangles):
+    if not len(triangles):
+        return False
+    edges = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), 1)
+    _, counts = np.unique(edges, axis=0, return_counts=True)
+    return bool((counts == 2).all())
+
+
+@dataclass(frozen=True, eq=False)
+class BoneSpec:
+    """head, tail (3,) metres; x_axis (3,) unit, perpendicular to tail - head: the bone's local X."""
+
+    name: str
+    parent: str
+    head: np.ndarray
+    tail: np.ndarray
+    x_axis: np.ndarray
+
+
+def _perpendicular(v, y):
+    p = v - (v @ y) * y
+    n = np.linalg.norm(p)
+    return p / n if n > 1e-9 else None
+
+
+def bone_layout(figure, geometries):
+    """One :class:`BoneSpec` per segment (figure order).
+
+    Head at the joint centre (the mesh's centre of mass where a segment has no joint), tail at
+    the first child's joint, or for leaves along the mesh's principal axis by its extent. The
+    local X axis is the first rotational DOF's axis where it is not along the bone, so a hinge
+    turns about bone X.
+    """
+    specs = []
+    for seg, geo in zip(figure.segments, geometries):
+        head = _head(seg, geo)
+        if seg.children:
+            tail = _head(figure.segments[seg.children[0]], geometries[seg.children[0]])
+        else:
+            axis = _leaf_axis(geo.vertices, head)
+            extent = np.ptp((geo.vertices - head) @ axis) if len(geo.vertices) else 0.1
+            tail = head + axis * max(extent, 1e-3)
+        if np.linalg.norm(tail - head) < 1e-4:
+            tail = head + np.array([0, 0, 0.1])
+        y = (tail - head) / np.linalg.norm(tail - head)
+        x = None
+        if seg.joint is not None:
+            for dof in seg.joint.rotations:
+                x = _perpendicular(dof.axis, y)
+                if x is not None:
+                    break
+        if x is None:
+            x = _perpendicular(np.array([1.0, 0, 0]), y)
+            if x is None:
+                x = _perpendicular(np.array([0, 1.0, 0]), y)
+        parent = None if seg.parent is None else figure.segments[seg.parent].name
+        specs.append(BoneSpec(seg.name, parent, head, tail, x))
+    return specs
+
+
+def _leaf_axis(vertices, head):
+    """Principal axis of a leaf's mesh, pointing away from its joint.
+
+    Among the axes whose variance is at least half the largest (a box-like head has two), the
+    one best aligned with joint -> centroid wins, so the bone follows the limb.
+    """
+    if len(vertices) < 2:
+        return np.array([0, 0, -1.0])
+    d = vertices - vertices.mean(axis=0)
+    values, vectors = np.linalg.eigh(d.T @ d)
+    outward = vertices.mean(axis=0) - head
+    candidates = [vectors[:, k] for k in range(3) if values[k] >= 0.5 * values[-1]]
+    axis = max(candidates, key=lambda v: abs(v @ outward))
+    far = (vertices - head) @ axis
+    return axis if far.max() >= -far.min() else -axis
+
+
+def _head(seg, geo):
+    if seg.joint is not None:
+        return np.asarray(seg.joint.center, float)
+    if geo.props is not None:
+        return geo.props.centre
+    return geo.vertices.mean(axis=0) if len(geo.vertices) else np.zeros(3)
+
+
+def bone_matrix(spec):
+    """(3, 3) columns = the bone's local X, Y, Z in armature space."""
+    y = (spec.tail - spec.head) / np.linalg.norm(spec.tail - spec.head)
+    x = spec.x_axis
+    return np.column_stack([x, y, np.cross(x, y)])
+
+
+@dataclass(frozen=True, eq=False)
+class Channels:
+    """How a joint's freedoms map onto a pose bone.
+
+    rotation_mode: an Euler order such as 'XZY' when every rotation axis is a bone-local axis,
+    else 'QUATERNION'. Per local axis (0, 1, 2): rotation / translation freedom or None, with
+    its sign (+1 / -1 when the DOF axis is minus that local axis). locks: (3,) bools.
+    limits: per local axis (min, max) or None, radians / metres in local space. values:
+    (3,) initial pose in the same units.
+    """
+
+    rotation_mode: str
+    rotation_locks: tuple
+    rotation_limits: tuple
+    rotation_values: tuple
+    location_locks: tuple
+    location_limits: tuple
+    location_values: tuple
+    exact: bool
+
+
+def _map(dofs, basis):
+    """DOFs -> per local axis (index, sign, dof) or None; exact False if an axis is oblique."""
+    slots, exact = [None, None, None], True
+    for dof in dofs:
+        local = basis.T @ dof.axis
+        k = int(np.argmax(np.abs(local)))
+        if abs(abs(local[k]) - 1.0) > ALIGNED or slots[k] is not None:
+            exact = False
+            continue
+        slots[k] = (np.sign(local[k]), dof)
+    return slots, exact
+
+
+def channels(segment, spec):
+    """:class:`Channels` of ``segment`` (an :class:`core.atm.Segment`) on its bone ``spec``."""
+    basis = bone_matrix(spec)
+    joint = segment.joint
+    rot = joint.rotations if joint else ()
+    tr = joint.translations if joint else ()
+    rslots, rexact = _map(rot, basis)
+    tslots, texact = _map(tr, basis)
+
+    def limits(slots, scale):
+        out = []
+        for slot in slots:
+            if slot is None:
+                out.append(None)
+                continue
+            sign, dof = slot
+            lo, hi = sorted((sign * dof.lower * scale, sign * dof.upper * scale))
+            out.append((lo, hi))
+        return tuple(out)
+
+    def values(slots, scale):
+        return tuple(0.0 if s is None else s[0] * s[1].value * scale for s in slots)
+
+    order = [int(np.argmax(np.abs(basis.T @ d.axis))) for d in rot]
+    if rexact and len(rot) >= 1:
+        rest = [k for k in range(3) if k not in order]
+        mode = "".join("XYZ"[k] for k in order + rest)
+    else:
+        mode = "QUATERNION" if rot else "XYZ"
+    rlocks = tuple(s is None for s in rslots) if rexact else (False, False, False)
+    return Channels(
+        rotation_mode=mode, rotation_locks=rlocks,
+        rotation_limits=limits(rslots, np.pi / 180) if rexact else (None, None, None),
+        rotation_values=values(rslots, np.pi / 180),
+        location_locks=tuple(s is None for s in tslots),
+        location_limits=limits(tslots, 1.0), location_values=values(tslots, 1.0),
+        exact=rexact and texact)
