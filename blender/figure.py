@@ -133,7 +133,7 @@ def _store_mesh(me, mesh):
     me["rp_vertices_f64"] = mesh.vertices.ravel().tolist()
 
 
-def _segment_mesh(name, geo, coll, arm_ob, bone):
+def _segment_mesh(name, geo, coll, arm_ob, bone, joint_centre):
     me = bpy.data.meshes.new(name)
     v = geo.vertices
     me.from_pydata(v.tolist(), [], geo.triangles.tolist())
@@ -158,6 +158,7 @@ def _segment_mesh(name, geo, coll, arm_ob, bone):
         ob["rp_volume"], ob["rp_mass"], ob["rp_density"] = p.volume, p.mass, p.density
         ob["rp_center_of_mass"] = p.centre.tolist()
         ob["rp_inertia"] = p.inertia.ravel().tolist()
+        ob["rp_inertia_about_joint"] = p.inertia_about(joint_centre).ravel().tolist()
     return ob
 
 
@@ -198,7 +199,7 @@ def load(context, filepath, *, replace=False, height=0.0, collection=""):
                             "set (quaternion rotation)")
         _set_channels(pb, ch)
         _store_segment(pb, seg)
-        _segment_mesh(seg.name, geo, coll, arm_ob, spec.name)
+        _segment_mesh(seg.name, geo, coll, arm_ob, spec.name, spec.head)
     return arm_ob, warnings
 
 

@@ -94,6 +94,8 @@ def test_segment_meshes_are_skinned_and_keep_tetrahedra(ext):
         props = ext.core.geometry.tet_mass_properties(mesh.vertices, mesh.tetrahedra, mass=seg.mass)
         assert ob["rp_mass"] == pytest.approx(seg.mass) and ob["rp_volume"] == pytest.approx(props.volume)
         assert np.allclose(ob["rp_inertia"], props.inertia.ravel())
+        about = props.inertia_about(seg.joint.center)
+        assert np.allclose(ob["rp_inertia_about_joint"], about.ravel())
         tri, _ = ext.core.geometry.surface(mesh.vertices, mesh.tetrahedra)
         assert len(ob.data.polygons) == len(tri)
 
