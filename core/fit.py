@@ -1,0 +1,324 @@
+"""Closed-form rotation points (METHOD.md sections 1-6): GDK, UGDK, IGDK moments, the
+multiple-radii joint fit and hinges, with Cramer-Rao standard errors.
+
+Points are (N, 3) metres; sigma is the per-coordinate noise, metres (scalar) or a (3, 3)
+covariance in m^2.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import tolerances as tol
+from .errors import FitError
+
+
+def _sigma_matrix(sigma):
+    if sigma is None:
+        return None
+    s = np.asarray(sigma, dtype=np.float64)
+    if s.ndim == 0:
+        if not np.isfinite(s) or s < 0:
+            raise FitError(f"sigma must be a finite noise level of 0 m or more, got {sigma}")
+        return np.eye(3) * float(s) ** 2
+    if s.shape != (3, 3) or not np.isfinite(s).all():
+        raise FitError(f"sigma must be a scalar (m) or a finite (3, 3) covariance (m^2), got shape {s.shape}")
+    return (s + s.T) / 2
+
+
+@dataclass
+class Moments:
+    """IGDK state of one point set: n, mean (3,), M2 = sum d d^T (3, 3), M3 = sum d |d|^2 (3,),
+    about the mean. ``add`` a chunk, ``merge`` another set, then fit (METHOD.md section 4)."""
+
+    n: int = 0
+    mean: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    M2: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    M3: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @classmethod
+    def of(cls, points):
+        """Moments of (N, 3) points; rows with a non-finite value are skipped."""
+        p = np.asarray(points, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 3:
+            raise FitError(f"points must have shape (N, 3), got {p.shape}")
+        p = p[np.isfinite(p).all(axis=1)]
+        if len(p) == 0:
+            return cls()
+        mean = p.mean(axis=0)
+        d = p - mean
+        q = np.einsum("ij,ij->i", d, d)
+        return cls(len(p), mean, d.T @ d, d.T @ q)
+
+    def merge(self, other):
+        """Moments of the union of two sets (exact, METHOD.md section 4)."""
+        if other.n == 0:
+            return Moments(self.n, self.mean.copy(), self.M2.copy(), self.M3.copy())
+        if self.n == 0:
+            return Moments(other.n, other.mean.copy(), other.M2.copy(), other.M3.copy())
+        na, nb = self.n, other.n
+        n = na + nb
+        delta = other.mean - self.mean
+        dd = delta @ delta
+        m2 = self.M2 + other.M2 + (na * nb / n) * np.outer(delta, delta)
+        m3 = (self.M3 + other.M3 + (na * nb * (na - nb) / n ** 2) * dd * delta
+              + (na / n) * (2 * other.M2 + np.trace(other.M2) * np.eye(3)) @ delta
+              - (nb / n) * (2 * self.M2 + np.trace(self.M2) * np.eye(3)) @ delta)
+        return Moments(n, self.mean + delta * nb / n, m2, m3)
+
+    def add(self, points):
+        """These moments with the (N, 3) chunk ``points`` added."""
+        return self.merge(Moments.of(points))
+
+
+@dataclass(frozen=True, eq=False)
+class SphereFit:
+    center: np.ndarray
+    radius: float
+    rms: float
+    std_error: float
+    covariance: np.ndarray
+    n: int
+    condition: float
+    sigma: float
+    warnings: tuple = ()
+
+
+@dataclass(frozen=True, eq=False)
+class JointFit:
+    center: np.ndarray
+    radii: np.ndarray
+    kind: str
+    axis: np.ndarray
+    rms: float
+    std_error: float
+    covariance: np.ndarray
+    n: int
+    sigma: float = 0.0
+    condition: float = 0.0
+    warnings: tuple = ()
+
+
+def _clean(tracks):
+    out = []
+    for k, t in enumerate(tracks):
+        p = np.asarray(t, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 3:
+            raise FitError(f"track {k} must have shape (N, 3), got {p.shape}")
+        out.append(p[np.isfinite(p).all(axis=1)])
+    return out
+
+
+def _normal_equations(moments, Sigma):
+    A = np.zeros((3, 3))
+    b = np.zeros(3)
+    for m in moments:
+        if m.n < 2:
+            continue
+        M2 = m.M2 - (m.n - 1) * Sigma if Sigma is not None else m.M2
+        A += M2
+        b += M2 @ m.mean + 0.5 * m.M3
+    return A, b
+
+
+def _radii(moments, center, Sigma):
+    radii = []
+    for m in moments:
+        trace = np.trace(m.M2) - (m.n - 1) * (np.trace(Sigma) if Sigma is not None else 0.0)
+        r2 = trace / m.n + (center - m.mean) @ (center - m.mean)
+        radii.append(np.sqrt(max(r2, 0.0)))
+    return np.array(radii)
+
+
+def _geometric(tracks, center, radii):
+    """Residuals |x - c| - r_k (all tracks, concatenated) and unit normals (N, 3)."""
+    res, normals, owner = [], [], []
+    for k, (p, r) in enumerate(zip(tracks, radii)):
+        d = p - center
+        dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+        res.append(dist - r)
+        normals.append(d / np.where(dist > 0, dist, 1.0)[:, None])
+        owner.append(np.full(len(p), k))
+    return np.concatenate(res), np.concatenate(normals), np.concatenate(owner)
+
+
+def _information(normals, owner, count):
+    """sum_k sum_i (n_i - nbar_k)(n_i - nbar_k)^T: the centre's Fisher information / sigma^2."""
+    info = normals.T @ normals
+    for k in range(count):
+        nk = normals[owner == k]
+        if len(nk):
+            s = nk.sum(axis=0)
+            info -= np.outer(s, s) / len(nk)
+    return info
+
+
+def _gauss_newton(tracks, center, radii, steps):
+    """Gauss-Newton on sum (|x - c| - r_k)^2 over (c, r_1..r_K), from the closed form."""
+    K = len(tracks)
+    for _ in range(steps):
+        res, normals, owner = _geometric(tracks, center, radii)
+        J = np.zeros((len(res), 3 + K))
+        J[:, :3] = -normals
+        J[np.arange(len(res)), 3 + owner] = -1.0
+        step, *_ = np.linalg.lstsq(J, -res, rcond=None)
+        center = center + step[:3]
+        radii = radii + step[3:]
+    return center, radii
+
+
+def _axis_sign(tracks, axis):
+    """Right-hand rule with the net sense of motion; largest component positive if none."""
+    turn, travel = 0.0, 0.0
+    for p in tracks:
+        if len(p) > 2:
+            d = p - p.mean(axis=0)
+            cross = np.cross(d[:-1], d[1:]) @ axis
+            turn += float(cross.sum())
+            travel += float(np.abs(cross).sum())
+    if travel > 0 and abs(turn) > tol.AXIS_SIGN_MIN_TURN * travel:
+        return axis if turn > 0 else -axis
+    return axis if axis[np.argmax(np.abs(axis))] > 0 else -axis
+
+
+def _check_spread(moments, what):
+    n = sum(m.n for m in moments)
+    if n < 4:
+        raise FitError(f"{what}: {n} valid samples; a rotation point needs at least 4")
+    scale = sum(np.trace(m.M2) for m in moments) / max(n - 1, 1)
+    if not np.isfinite(scale):
+        raise FitError(f"{what}: non-finite sample values")
+    if scale < tol.STATIONARY_VARIANCE:
+        raise FitError(f"{what}: the markers do not move (position variance {scale:.3g} m^2)")
+    return n, scale
+
+
+def fit_joint(tracks, sigma=None, *, refine="auto"):
+    """Rotation point of a segment (see :func:`_fit`); the axis sign follows the motion."""
+    fit, tracks = _fit(tracks, sigma, refine)
+    return _finish_axis(fit, tracks)
+
+
+def _fit(tracks, sigma=None, refine="auto"):
+    """Rotation point of a segment from the tracks of its markers in the parent's frame.
+
+    tracks: list of (N_k, 3) arrays, one per marker (NaN rows ignored); each marker keeps its
+    own radius about one common centre (METHOD.md section 5). A hinge (METHOD.md section 6) is
+    detected from the corrected scatter and solved in-plane. sigma: noise in metres (scalar or
+    (3, 3) covariance), estimated from the residuals when None. refine: 'auto' (Gauss-Newton
+    only on small caps), 'never' or 'always'.
+    """
+    if refine not in ("auto", "never", "always"):
+        raise FitError(f"refine must be 'auto', 'never' or 'always', got {refine!r}")
+    tracks = _clean(tracks)
+    if not tracks:
+        raise FitError("no marker tracks given")
+    moments = [Moments.of(p) for p in tracks]
+    n, scale = _check_spread(moments, "joint fit")
+    used = [k for k, m in enumerate(moments) if m.n >= 2]
+    tracks = [tracks[k] for k in used]
+    moments = [moments[k] for k in used]
+    warnings = []
+    Sigma = _sigma_matrix(sigma)
+    estimate = Sigma is None
+    if estimate:
+        Sigma = np.zeros((3, 3))
+    dof = n - 3 - len(tracks)
+    for _ in range(3 if estimate else 1):
+        center, kind, axis, cond = _solve(moments, Sigma, scale)
+        radii = _radii(moments, center, Sigma)
+        if not estimate:
+            break
+        res, _, _ = _geometric(tracks, center, radii)
+        s2 = float(res @ res) / max(dof, 1)
+        Sigma = np.eye(3) * s2
+    res, normals, owner = _geometric(tracks, center, radii)
+    info = _information(normals, owner, len(tracks))
+    sig2 = float(np.trace(Sigma)) / 3.0
+    if refine != "never" and kind == "ball":
+        nbar = np.linalg.norm(normals.mean(axis=0))
+        cap = np.degrees(np.arccos(np.clip(2 * nbar - 1, -1, 1)))
+        if refine == "always" or cap < tol.SMALL_CAP_DEGREES:
+            center, radii = _gauss_newton(tracks, center, radii, tol.GAUSS_NEWTON_STEPS)
+            res, normals, owner = _geometric(tracks, center, radii)
+            info = _information(normals, owner, len(tracks))
+    if kind == "hinge":
+        basis = _plane_basis(axis)
+        sub = basis.T @ info @ basis
+        cov = basis @ np.linalg.pinv(sub) @ basis.T * sig2
+    else:
+        cov = np.linalg.pinv(info) * sig2
+        if np.linalg.cond(info) > tol.HINGE_RATIO:
+            warnings.append("the centre is poorly determined (little range of motion)")
+    rms = float(np.sqrt(np.mean(res ** 2)))
+    return JointFit(center=center, radii=radii, kind=kind, axis=axis, rms=rms,
+                    std_error=float(np.sqrt(max(np.trace(cov), 0.0))), covariance=cov, n=n,
+                    sigma=float(np.sqrt(sig2)), condition=cond, warnings=tuple(warnings)), tracks
+
+
+def _plane_basis(axis):
+    u = np.cross(axis, [1.0, 0, 0])
+    if np.linalg.norm(u) < 0.5:
+        u = np.cross(axis, [0, 1.0, 0])
+    u /= np.linalg.norm(u)
+    return np.column_stack([u, np.cross(axis, u)])
+
+
+def _solve(moments, Sigma, scale):
+    """Centre, kind, axis and condition number of the corrected pooled scatter."""
+    A, b = _normal_equations(moments, Sigma)
+    if not np.isfinite(A).all():
+        raise FitError("non-finite sample values")
+    values, vectors = np.linalg.eigh(A)
+    lmin, lmax = values[0], values[-1]
+    if lmax <= 0 or values[1] < tol.COLLINEAR_RATIO * lmax:
+        raise FitError("the samples are collinear (or stationary): no rotation point is defined")
+    cond = float(lmax / abs(lmin)) if lmin != 0 else np.inf
+    ref = sum(m.n * m.mean for m in moments) / sum(m.n for m in moments)
+    if lmin <= 0 or cond > tol.HINGE_RATIO:
+        axis = vectors[:, 0]
+        U = vectors[:, 1:]
+        center = ref + U @ np.linalg.solve(U.T @ A @ U, U.T @ (b - A @ ref))
+        return center, "hinge", axis, cond
+    center = np.linalg.solve(A, b)
+    return center, "ball", vectors[:, 0], cond
+
+
+def _finish_axis(fit, tracks):
+    axis = _axis_sign(tracks, fit.axis)
+    return JointFit(center=fit.center, radii=fit.radii, kind=fit.kind, axis=axis, rms=fit.rms,
+                    std_error=fit.std_error, covariance=fit.covariance, n=fit.n, sigma=fit.sigma,
+                    condition=fit.condition, warnings=fit.warnings)
+
+
+def fit_sphere(points, sigma=None, *, refine="auto"):
+    """Sphere through (N, 3) points: GDK, or UGDK with sigma (estimated when None).
+
+    Returns :class:`SphereFit` with the centre, radius, geometric RMS residual and the
+    Cramer-Rao standard error (RMS of the 3-D centre error, metres) and covariance.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise FitError(f"points must have shape (N, 3), got {p.shape}")
+    if not np.isfinite(p).all():
+        bad = int((~np.isfinite(p).all(axis=1)).sum())
+        p = p[np.isfinite(p).all(axis=1)]
+        warnings = (f"{bad} non-finite samples ignored",)
+    else:
+        warnings = ()
+    fit, _ = _fit([p], sigma, refine)
+    if fit.kind == "hinge":
+        raise FitError("the points lie on a circle (coplanar): a sphere centre is not defined; "
+                       "use fit_joint for hinges")
+    return SphereFit(center=fit.center, radius=float(fit.radii[0]), rms=fit.rms,
+                     std_error=fit.std_error, covariance=fit.covariance, n=fit.n,
+                     condition=fit.condition, sigma=fit.sigma, warnings=warnings + fit.warnings)
+
+
+def fit_moments(moments, sigma):
+    """Centre (3,) from accumulated :class:`Moments` (one per marker) with known sigma."""
+    moments = [moments] if isinstance(moments, Moments) else list(moments)
+    _, scale = _check_spread(moments, "moment fit")
+    center, _, _, _ = _solve(moments, _sigma_matrix(sigma) if sigma is not None else np.zeros((3, 3)),
+                             scale)
+    return center
