@@ -199,7 +199,7 @@ def fit_joint(tracks, sigma=None, *, refine="auto"):
     return _finish_axis(fit, tracks)
 
 
-def _fit(tracks, sigma=None, refine="auto"):
+def _fit(tracks, sigma=None, refine="auto", detect_hinges=True):
     """Rotation point of a segment from the tracks of its markers in the parent's frame.
 
     tracks: list of (N_k, 3) arrays, one per marker (NaN rows ignored); each marker keeps its
@@ -232,13 +232,14 @@ def _fit(tracks, sigma=None, refine="auto"):
         res, _, _ = _geometric(tracks, center, radii)
         s2 = float(res @ res) / max(dof, 1)
         Sigma = np.eye(3) * s2
+    sig2 = float(np.trace(Sigma)) / 3.0
+    if detect_hinges and kind == "ball" and _circles_fit(tracks, moments, Sigma, center, radii):
+        center, kind, axis, cond = _solve(moments, Sigma, scale, force_hinge=True)
+        radii = _radii(moments, center, Sigma)
     res, normals, owner = _geometric(tracks, center, radii)
     info = _information(normals, owner, len(tracks))
-    sig2 = float(np.trace(Sigma)) / 3.0
     if refine != "never" and kind == "ball":
-        nbar = np.linalg.norm(normals.mean(axis=0))
-        cap = np.degrees(np.arccos(np.clip(2 * nbar - 1, -1, 1)))
-        if refine == "always" or cap < tol.SMALL_CAP_DEGREES:
+        if refine == "always" or _inefficient(normals, owner, radii, np.sqrt(sig2)):
             center, radii = _gauss_newton(tracks, center, radii, tol.GAUSS_NEWTON_STEPS)
             res, normals, owner = _geometric(tracks, center, radii)
             info = _information(normals, owner, len(tracks))
@@ -256,6 +257,21 @@ def _fit(tracks, sigma=None, refine="auto"):
                     sigma=float(np.sqrt(sig2)), condition=cond, warnings=tuple(warnings)), tracks
 
 
+def _inefficient(normals, owner, radii, sigma):
+    """True when the closed form is predicted to lose to the MLE: a small cap, or noise that is
+    large against a marker's cap depth (tolerances SMALL_CAP_DEGREES, CAP_DEPTH_NOISE)."""
+    for k, r in enumerate(radii):
+        nk = normals[owner == k]
+        if not len(nk):
+            continue
+        nbar = np.linalg.norm(nk.mean(axis=0))
+        cap = np.arccos(np.clip(2 * nbar - 1, -1, 1))   # uniform cap: |mean normal| = (1 + cos)/2
+        depth = r * (1 - np.cos(cap))
+        if np.degrees(cap) < tol.SMALL_CAP_DEGREES or sigma > tol.CAP_DEPTH_NOISE * depth:
+            return True
+    return False
+
+
 def _plane_basis(axis):
     u = np.cross(axis, [1.0, 0, 0])
     if np.linalg.norm(u) < 0.5:
@@ -264,7 +280,21 @@ def _plane_basis(axis):
     return np.column_stack([u, np.cross(axis, u)])
 
 
-def _solve(moments, Sigma, scale):
+def _circles_fit(tracks, moments, Sigma, ball_center, ball_radii):
+    """True when in-plane circles explain the samples about as well as spheres (a hinge)."""
+    hinge_center, _, axis, _ = _solve(moments, Sigma, 0.0, force_hinge=True)
+    ball_res, _, _ = _geometric(tracks, ball_center, ball_radii)
+    inplane = []
+    for p in tracks:
+        d = p - hinge_center
+        d = d - np.outer(d @ axis, axis)
+        rho = np.linalg.norm(d, axis=1)
+        inplane.append(rho - rho.mean())
+    inplane = np.concatenate(inplane)
+    return float(inplane @ inplane) < tol.HINGE_RESIDUAL_RATIO * float(ball_res @ ball_res)
+
+
+def _solve(moments, Sigma, scale, force_hinge=False):
     """Centre, kind, axis and condition number of the corrected pooled scatter."""
     A, b = _normal_equations(moments, Sigma)
     if not np.isfinite(A).all():
@@ -275,7 +305,7 @@ def _solve(moments, Sigma, scale):
         raise FitError("the samples are collinear (or stationary): no rotation point is defined")
     cond = float(lmax / abs(lmin)) if lmin != 0 else np.inf
     ref = sum(m.n * m.mean for m in moments) / sum(m.n for m in moments)
-    if lmin <= 0 or cond > tol.HINGE_RATIO:
+    if force_hinge or lmin <= 0 or cond > tol.HINGE_RATIO:
         axis = vectors[:, 0]
         U = vectors[:, 1:]
         center = ref + U @ np.linalg.solve(U.T @ A @ U, U.T @ (b - A @ ref))
@@ -306,7 +336,7 @@ def fit_sphere(points, sigma=None, *, refine="auto"):
         warnings = (f"{bad} non-finite samples ignored",)
     else:
         warnings = ()
-    fit, _ = _fit([p], sigma, refine)
+    fit, _ = _fit([p], sigma, refine, detect_hinges=False)
     if fit.kind == "hinge":
         raise FitError("the points lie on a circle (coplanar): a sphere centre is not defined; "
                        "use fit_joint for hinges")

@@ -123,15 +123,15 @@ CMU41 = [
     ("RBHD", "Head", (-0.06, 0.08, 1.70), "Right back head"),
 ]
 _LIMB = [
-    ("UPA", "UpperArm", (0.05, 0.03, 1.28), "upper arm"),
+    ("UPA", "UpperArm", (0.05, 0.08, 1.28), "upper arm, posterior"),
     ("ELB", "UpperArm", (0.04, 0.0, 1.12), "elbow, lateral"),
     ("FRM", "Forearm", (0.045, 0.02, 0.98), "forearm"),
     ("WRA", "Forearm", (0.005, -0.035, 0.87), "wrist, thumb side"),
     ("WRB", "Forearm", (0.01, 0.035, 0.87), "wrist, little-finger side"),
     ("FIN", "Hand", (0.01, 0.0, 0.72), "hand, middle finger"),
-    ("THI", "Thigh", (0.06, -0.02, 0.70), "thigh"),
+    ("THI", "Thigh", (0.06, -0.10, 0.72), "thigh, anterior"),
     ("KNE", "Thigh", (0.05, 0.0, 0.50), "knee, lateral"),
-    ("SHN", "Shin", (0.04, -0.03, 0.30), "shin"),
+    ("SHN", "Shin", (0.03, -0.09, 0.30), "shin, anterior"),
     ("ANK", "Shin", (0.04, 0.0, 0.08), "ankle, lateral"),
     ("HEE", "Foot", (0.0, 0.06, 0.03), "heel"),
     ("TOE", "Foot", (0.0, -0.15, 0.02), "toe"),

@@ -40,3 +40,64 @@ def rotating_segment(frames=600, rate=120.0, n_markers=4, centre=(0.0, 0.0, 1.0)
     labels = tuple(f"{label}{i + 1}" for i in range(n_markers))
     capture = Capture(labels=labels, positions=positions, rate=rate)
     return capture, {"centre": centre, "radii": marker_radii, "rotations": rotations}
+
+
+def _marker_rest(figure, markerset):
+    """[(label, segment index, offset (3,) from the segment's joint centre)] with positions."""
+    out = []
+    for m in markerset.markers:
+        if m.position is None:
+            continue
+        out.append((m.label, figure.segment(m.segment).index, np.asarray(m.position, float)))
+    return out
+
+
+def figure_capture(figure, markerset, frames=1200, rate=120.0, noise=0.001, seed=0,
+                   range_fraction=0.8, gaps=0.0, wobble=0.0, walk=0.5, subject=""):
+    """A synthetic capture of ``figure`` carrying the markers of ``markerset``.
+
+    Every rotational DOF follows a smooth random path over ``range_fraction`` of its limits
+    (centred in them); the root also walks up to ``walk`` metres and turns. noise: metres per
+    coordinate; gaps: fraction of each marker's frames missing, in runs; wobble: metres of
+    slow soft-tissue drift per marker. Returns ``(capture, truth)``; truth holds
+    'centres' (F, S, 3) world joint centres, 'rotations' (F, S, 3, 3) segment rotations from
+    rest, 'angles' {segment index: (F, k) degrees}, 'root_translation' (F, 3).
+    """
+    from .kinematics import forward
+    rng = np.random.default_rng(seed)
+    rotations, angles_deg = {}, {}
+    for seg in figure.segments:
+        if seg.joint is None or not seg.joint.rotations:
+            continue
+        dofs = seg.joint.rotations
+        lo = np.array([d.lower for d in dofs])
+        hi = np.array([d.upper for d in dofs])
+        if seg.parent is None:
+            lo, hi = np.maximum(lo, [-15, -15, -60][:len(dofs)]), np.minimum(hi, [15, 15, 60][:len(dofs)])
+        mid, half = (lo + hi) / 2, (hi - lo) / 2 * range_fraction
+        path = smooth_path(rng, frames, rate, len(dofs), 1.0)
+        deg = mid + half * path
+        angles_deg[seg.index] = deg
+        rotations[seg.index] = np.radians(deg)
+    root_t = smooth_path(rng, frames, rate, 3, walk, max_hz=0.3) * np.array([1.0, 1.0, 0.1])
+    origins, world = forward(figure, rotations, root_t)
+    rest = _marker_rest(figure, markerset)
+    pos = np.empty((frames, len(rest), 3))
+    for k, (_, s, offset) in enumerate(rest):
+        pos[:, k] = origins[:, s] + np.einsum("fij,j->fi", world[:, s], offset)
+    if wobble > 0:
+        pos += smooth_path(rng, frames, rate, 3 * len(rest), wobble, max_hz=1.5).reshape(frames, -1, 3)
+    pos += rng.normal(scale=noise, size=pos.shape)
+    if gaps > 0:
+        for k in range(len(rest)):
+            missing = int(gaps * frames)
+            while missing > 0:
+                run = int(min(missing, rng.integers(5, 40)))
+                start = int(rng.integers(0, max(frames - run, 1)))
+                pos[start:start + run, k] = np.nan
+                missing -= run
+    prefix = f"{subject}:" if subject else ""
+    labels = tuple(prefix + label for label, _, _ in rest)
+    capture = Capture(labels=labels, positions=pos, rate=rate)
+    truth = {"centres": origins, "rotations": world, "angles": angles_deg, "root_translation": root_t}
+    return capture, truth

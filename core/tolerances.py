@@ -12,11 +12,38 @@ COLLINEAR_RATIO = 1e-9
 # dissertation listing's threshold, METHOD.md section 6).
 HINGE_RATIO = 1e4
 
+# fit_joint also calls a joint a hinge when circles in the least-variance plane explain the
+# samples nearly as well as spheres do: in-plane radial residual variance under this multiple
+# of the sphere fit's. A hinge's markers move on circles (ratio about 1, even when noisy parent
+# frames blur them out of plane by millimetres, far above what HINGE_RATIO allows); a ball
+# joint's sweep 2-D patches whose projections fill discs (ratio 5 or more at +-10 degrees of
+# secondary motion).
+HINGE_RESIDUAL_RATIO = 2.0
+
 # Cap half-angle (degrees) under which the closed form loses to the MLE (METHOD.md section 3):
 # refine='auto' then takes Gauss-Newton steps on the geometric error.
 SMALL_CAP_DEGREES = 30.0
 GAUSS_NEWTON_STEPS = 2
+# ...and also when the noise exceeds this fraction of a marker's cap depth r (1 - cos theta):
+# the algebraic fit's bias grows with (noise / depth)^2 while the MLE's does not; at 0.05 the
+# bias is still under a tenth of the standard error, past it the steps pay for themselves.
+CAP_DEPTH_NOISE = 0.05
 
 # The net turning of a hinge's markers must exceed this fraction of their scatter for the
 # right-hand rule to set the axis sign; otherwise the largest component is made positive.
 AXIS_SIGN_MIN_TURN = 0.05
+
+# Frame construction: two markers closer than 0.1 mm cannot define a direction.
+MIN_FRAME_EDGE = 1e-4
+
+# Stable-frame filter: samples this many frames from a gap are dropped (interpolated or
+# ramping marker reconstructions), and samples whose distance to a segment mate departs from
+# its median by more than max(SWAP_DISTANCE, SWAP_MADS median absolute deviations) are taken
+# for marker swaps or ghosts (rigid mates keep their distance within a few millimetres).
+GAP_EDGE_FRAMES = 2
+SWAP_DISTANCE = 0.015
+SWAP_MADS = 8.0
+
+# A joint whose markers sweep less than this (degrees) about the centre gets a warning:
+# functional methods need about 20 degrees or more (Ehrig et al. 2006).
+LOW_MOTION_DEGREES = 20.0
