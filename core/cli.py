@@ -19,7 +19,138 @@ def parser():
     sub = p.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build-assets", help="regenerate the bundled human16 figure and cmu41 set")
     build.add_argument("--out", default=str(ASSETS), help="folder (default: the bundled assets/)")
+    solve = sub.add_parser("solve", help="joint centres and axes of captures of one actor")
+    solve.add_argument("captures", nargs="+", help="C3D files (takes of one actor pool)")
+    _figure_args(solve)
+    solve.add_argument("--correlation", help="marker association file (default: match labels)")
+    solve.add_argument("--json", help="write the joints here")
+    solve.add_argument("--npz", help="write per-frame centres and segment frames here")
+    solve.add_argument("--frames", help="A:B frame indices of each take (Python slice)")
+    demo = sub.add_parser("demo", help="synthetic capture of the bundled figure, solved, errors")
+    demo.add_argument("--out", help="folder for the capture, JSON and NPZ")
+    demo.add_argument("--frames", type=int, default=2400)
+    demo.add_argument("--seed", type=int, default=0)
+    corr = sub.add_parser("correlate", help="write a correlation template for a capture")
+    corr.add_argument("capture")
+    corr.add_argument("--markerset", default=str(ASSETS / "cmu41.txt"))
+    corr.add_argument("-o", "--out", required=True)
     return p
+
+
+def _figure_args(p):
+    p.add_argument("--figure", default=str(ASSETS / "human16.atm"))
+    p.add_argument("--markerset", default=str(ASSETS / "cmu41.txt"))
+
+
+def _progress(message):
+    print(f"rotation_points: {message}", file=sys.stderr, flush=True)
+
+
+def _frames(text):
+    if not text:
+        return None
+    a, sep, b = text.partition(":")
+    try:
+        if not sep:
+            raise ValueError
+        return (int(a) if a else None, int(b) if b else None)
+    except ValueError:
+        raise CoreError(f"--frames takes A:B frame indices, got {text!r}") from None
+
+
+def _load(args):
+    from . import atm, c3d, markerset
+    fig = atm.read(args.figure)
+    ms = markerset.read(args.markerset)
+    markerset.check_against(ms, fig)
+    caps = [c3d.read(p) for p in args.captures]
+    for cap in caps:
+        for w in cap.warnings:
+            _progress(f"warning: {Path(cap.source).name}: {w}")
+    return fig, ms, caps
+
+
+def _write_outputs(solution, figure, args):
+    import json
+
+    import numpy as np
+
+    from .atomic import atomic_open, write_text
+    if args.json:
+        write_text(args.json, json.dumps(solution.as_dict(), indent=1, allow_nan=True) + "\n")
+        _progress(f"wrote {args.json}")
+    if args.npz:
+        take = solution.takes[0]
+        with atomic_open(args.npz, "wb") as fh:
+            np.savez(fh, joint_names=np.array(solution.joint_names), centres=take.centres,
+                     segment_names=np.array(solution.segment_names), origins=take.origins,
+                     axes=take.axes)
+        _progress(f"wrote {args.npz}")
+
+
+def _print_joints(solution):
+    print(f"{'joint':16s} {'kind':7s} {'rms mm':>8s} {'se mm':>7s} {'samples':>8s}  warnings")
+    for j in solution.joints:
+        print(f"{j.name:16s} {j.kind:7s} {j.rms * 1000:8.2f} {j.std_error * 1000:7.2f} {j.n:8d}  "
+              + "; ".join(j.warnings))
+
+
+def _solve(args):
+    from . import correlation, skeleton
+    fig, ms, caps = _load(args)
+    corr = correlation.read(args.correlation) if args.correlation else None
+    solution = skeleton.solve(caps, fig, ms, corr, frames=_frames(args.frames), progress=_progress)
+    _print_joints(solution)
+    _write_outputs(solution, fig, args)
+    return _status(solution)
+
+
+def _status(solution):
+    solvable = [j for j in solution.joints if j.kind != "fixed"]
+    for w in solution.warnings:
+        _progress(f"warning: {w}")
+    if solvable and not any(j.solved for j in solvable):
+        _progress("error: no joint could be solved")
+        return 2
+    return 0
+
+
+def _demo(args):
+    import numpy as np
+
+    from . import atm, c3d, markerset, skeleton, synth
+    fig = atm.read(ASSETS / "human16.atm")
+    ms = markerset.read(ASSETS / "cmu41.txt")
+    _progress(f"synthetic capture: {args.frames} frames of {fig.name} with {ms.name}, 1 mm noise")
+    cap, truth = synth.figure_capture(fig, ms, frames=args.frames, seed=args.seed)
+    if args.out:
+        Path(args.out).mkdir(parents=True, exist_ok=True)
+        c3d.write(Path(args.out) / "demo_capture.c3d", cap)
+    solution = skeleton.solve(cap, fig, ms, progress=_progress)
+    take = solution.takes[0]
+    print(f"{'joint':16s} {'kind':7s} {'error rms mm':>13s} {'std_error mm':>13s}")
+    errors = []
+    for k, j in enumerate(solution.joints):
+        s = fig.segment(j.segment).index
+        e = np.linalg.norm(take.centres[:, k] - truth["centres"][:, s], axis=1)
+        rms = float(np.sqrt(np.nanmean(e ** 2)))
+        errors.append(rms)
+        print(f"{j.name:16s} {j.kind:7s} {rms * 1000:13.2f} {j.std_error * 1000:13.2f}")
+    print(f"mean {np.mean(errors) * 1000:.2f} mm, worst {np.max(errors) * 1000:.2f} mm")
+    if args.out:
+        args.json, args.npz = str(Path(args.out) / "solution.json"), str(Path(args.out) / "solution.npz")
+        _write_outputs(solution, fig, args)
+    return _status(solution)
+
+
+def _correlate(args):
+    from . import c3d, correlation, markerset
+    ms = markerset.read(args.markerset)
+    cap = c3d.read(args.capture)
+    corr = correlation.template(cap.labels, ms)
+    correlation.write(args.out, corr)
+    matched = sum(1 for _, right, _ in corr.pairs if right)
+    _progress(f"wrote {args.out}: {matched} of {len(cap.labels)} labels matched to {ms.name}")
 
 
 def _build_assets(args):
@@ -28,16 +159,15 @@ def _build_assets(args):
     print(f"wrote {fig.path} and {len(fig.segments)} meshes", file=sys.stderr)
 
 
-COMMANDS = {"build-assets": _build_assets}
+COMMANDS = {"build-assets": _build_assets, "solve": _solve, "demo": _demo, "correlate": _correlate}
 
 
 def main(argv):
     try:
         args = parser().parse_args(list(argv))
-        COMMANDS[args.command](args)
+        return COMMANDS[args.command](args) or 0
     except CoreError as exc:
         print(f"error: {exc}", file=sys.stderr)
         return 2
     except SystemExit as exc:
         return int(exc.code or 0)
-    return 0

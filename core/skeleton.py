@@ -294,6 +294,12 @@ class _Solver:
         if result.n < self.min_samples:
             warnings.append(f"few samples ({result.n})")
         motion = _range_of_motion(tracks, result)
+        if motion < tol.MIN_MOTION_DEGREES:
+            self._child_frame(seg, entries, None, None)
+            return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
+                                 frames_used=frames_used,
+                                 warnings=(f"not solved: the markers do not move about the joint "
+                                           f"({motion:.1f} degrees)",))
         if motion < tol.LOW_MOTION_DEGREES:
             warnings.append(f"low range of motion ({motion:.0f} degrees)")
         center = result.center
@@ -371,18 +377,16 @@ class _Solver:
 
 
 def _range_of_motion(tracks, result):
-    """Degrees of motion about the centre: the widest angle between a marker's samples."""
-    best = 0.0
-    for p in tracks:
-        d = p - result.center
-        if result.kind == "hinge":
-            d = d - np.outer(d @ result.axis, result.axis)
-        d = d / np.linalg.norm(d, axis=1, keepdims=True)
-        mean = d.mean(axis=0)
-        mean /= np.linalg.norm(mean)
-        angle = np.degrees(np.arccos(np.clip(d @ mean, -1, 1)))
-        best = max(best, float(np.percentile(angle, 98) * 2))
-    return best
+    """Degrees swept about the centre by the farthest marker (the best-measured direction)."""
+    k = int(np.argmax(result.radii))
+    d = tracks[k] - result.center
+    if result.kind == "hinge":
+        d = d - np.outer(d @ result.axis, result.axis)
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    mean = d.mean(axis=0)
+    mean /= np.linalg.norm(mean)
+    angle = np.degrees(np.arccos(np.clip(d @ mean, -1, 1)))
+    return float(np.percentile(angle, 98) * 2)
 
 
 def solve(captures, figure, markerset, correlation=None, *, frames=None, sigma=None,

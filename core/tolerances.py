@@ -47,3 +47,7 @@ SWAP_MADS = 8.0
 # A joint whose markers sweep less than this (degrees) about the centre gets a warning:
 # functional methods need about 20 degrees or more (Ehrig et al. 2006).
 LOW_MOTION_DEGREES = 20.0
+# Under this sweep of the farthest marker (degrees) the markers only jitter about their parent
+# (a marker glued to the wrong segment, a joint held still): the fit would model noise, so the
+# joint is left unsolved.
+MIN_MOTION_DEGREES = 5.0

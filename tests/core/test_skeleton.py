@@ -1,0 +1,188 @@
+"""The hierarchy solver on synthetic captures with known joint centres, and on real CMU takes."""
+
+import json
+
+import numpy as np
+import pytest
+from conftest import ROOT, shared_or_skip
+
+from core import angles, atm, c3d, cli, correlation, kinematics, markerset, skeleton, synth
+from core.errors import CoreError
+
+ASSETS = ROOT / "assets"
+
+
+@pytest.fixture(scope="module")
+def figure():
+    return atm.read(ASSETS / "human16.atm")
+
+
+@pytest.fixture(scope="module")
+def marker_set():
+    return markerset.read(ASSETS / "cmu41.txt")
+
+
+@pytest.fixture(scope="module")
+def solved(figure, marker_set):
+    cap, truth = synth.figure_capture(figure, marker_set, frames=2400, noise=0.001, seed=1)
+    return cap, truth, skeleton.solve(cap, figure, marker_set)
+
+
+def _errors(solution, truth, figure):
+    take = solution.takes[0]
+    out = {}
+    for k, j in enumerate(solution.joints):
+        s = figure.segment(j.segment).index
+        e = np.linalg.norm(take.centres[:, k] - truth["centres"][:, s], axis=1)
+        out[j.name] = float(np.sqrt(np.nanmean(e ** 2)))
+    return out
+
+
+def test_every_joint_within_5mm_and_3mm_on_average(solved, figure):
+    cap, truth, solution = solved
+    errors = _errors(solution, truth, figure)
+    assert len(errors) == 15
+    assert max(errors.values()) < 0.005, errors
+    assert np.mean(list(errors.values())) < 0.003, errors
+    assert all(j.solved for j in solution.joints)
+
+
+def test_hinges_found_with_accurate_axes(solved, figure):
+    _, _, solution = solved
+    for name in ("LeftElbow", "RightElbow", "LeftKnee", "RightKnee"):
+        j = solution.joint(name)
+        assert j.kind == "hinge", name
+        seg = figure.segment(j.segment)
+        parent = solution.rest_axes[seg.parent]
+        true_axis = parent.T @ seg.joint.dofs[0].axis   # the figure's axis in the parent's marker frame
+        assert np.degrees(np.arccos(min(1.0, abs(j.axis_in_parent @ true_axis)))) < 1.0, name
+    for name in ("LeftHip", "LeftShoulder", "Waist"):
+        assert solution.joint(name).kind == "ball"
+
+
+def test_joint_angles_match_the_truth(solved, figure):
+    cap, truth, solution = solved
+    got = angles.joint_angles(solution, figure)
+    for name in ("LeftKnee", "RightElbow"):
+        seg = figure.segment(figure.segment(solution.joint(name).segment).index)
+        diff = got[seg.name][:, 0] - truth["angles"][seg.index][:, 0]
+        assert np.sqrt(np.nanmean(diff ** 2)) < 2.0, name          # degrees
+    thigh = figure.segment("LeftThigh")
+    diff = got["LeftThigh"] - truth["angles"][thigh.index]
+    assert np.sqrt(np.nanmean(diff ** 2)) < 3.0
+
+
+def test_decompose_inverts_the_forward_convention():
+    rng = np.random.default_rng(0)
+    axes = np.eye(3)[[0, 2, 1]] * np.array([[1], [-1], [1]])
+    values = rng.uniform(-1.2, 1.2, (50, 3))
+    R = np.eye(3)
+    R = np.stack([kinematics.axis_rotation(axes[0], values[:, 0])[i] @ kinematics.axis_rotation(
+        axes[1], values[:, 1])[i] @ kinematics.axis_rotation(axes[2], values[:, 2])[i] for i in range(50)])
+    assert np.allclose(kinematics.decompose(R, axes), values)
+    hinge = kinematics.axis_rotation(axes[1], values[:, 0])
+    assert np.allclose(kinematics.decompose(hinge, axes[1:2])[:, 0], values[:, 0])
+    del R
+
+
+def test_takes_pool_and_gaps(figure, marker_set):
+    a, ta = synth.figure_capture(figure, marker_set, frames=900, seed=2, gaps=0.1, subject="Ann")
+    b, tb = synth.figure_capture(figure, marker_set, frames=900, seed=3, gaps=0.1, subject="Ann")
+    solution = skeleton.solve([a, b], figure, marker_set)
+    assert len(solution.takes) == 2
+    knee = solution.joint("LeftKnee")
+    assert len(knee.frames_used) == 2 and all(300 < f < 900 for f in knee.frames_used)
+    errors = [_errors(skeleton.Solution(solution.joints, solution.segment_names, (t,), 0, solution.rest_axes),
+                      truth, figure) for t, truth in zip(solution.takes, (ta, tb))]
+    for e in errors:
+        assert max(e.values()) < 0.008, e
+
+
+def test_degenerate_data_warns_per_joint(figure, marker_set):
+    cap, truth = synth.figure_capture(figure, marker_set, frames=300, seed=4)
+    pos = cap.positions.copy()
+    shin = truth["rotations"][:, figure.segment("RightShin").index]
+    hand = cap.labels.index("LFIN")
+    pos[:, hand] = np.nan                       # a NaN-only track
+    ank = cap.labels.index("RANK")
+    for n, label in enumerate(("RHEE", "RTOE", "RMT5")):   # glued to the shin: no ankle motion
+        offset = np.array([0.01 * n, -0.02 * n, 0.005])
+        pos[:, cap.labels.index(label)] = pos[:, ank] + np.einsum("fij,j->fi", shin, offset)
+    solution = skeleton.solve(c3d.Capture(cap.labels, pos, rate=cap.rate), figure, marker_set)
+    assert not solution.joint("LeftWrist").solved
+    assert any("LeftWrist" in w and "0 valid samples" in w for w in solution.warnings)
+    ankle = solution.joint("RightAnkle")
+    assert not ankle.solved and any(w.startswith("not solved:") for w in ankle.warnings)
+    assert solution.joint("LeftKnee").solved and solution.joint("RightKnee").solved
+
+
+def test_root_needs_three_markers(figure, marker_set):
+    cap, _ = synth.figure_capture(figure, marker_set, frames=100, seed=5)
+    keep = [i for i, lb in enumerate(cap.labels) if lb not in ("LFWT", "RFWT")]
+    small = c3d.Capture([cap.labels[i] for i in keep], cap.positions[:, keep], rate=cap.rate)
+    with pytest.raises(CoreError, match="root segment 'Hips' needs at least 3 markers"):
+        skeleton.solve(small, figure, marker_set)
+
+
+def test_correlation_round_trip_and_resolution(tmp_path, marker_set):
+    labels = ["Jim:LFWT", "Jim:RFWT", "Jim:Root", "Jim:LKNE"]
+    corr = correlation.template(labels, marker_set)
+    correlation.write(tmp_path / "c.txt", corr)
+    back = correlation.read(tmp_path / "c.txt")
+    assert back.count == 4 and back.markerset == "cmu41.txt"
+    assert back.mapping() == {"Jim:LFWT": "LFWT", "Jim:RFWT": "RFWT", "Jim:LKNE": "LKNE"}
+    mapping, warnings = correlation.resolve(back, labels, marker_set)
+    assert sorted(m.label for m in mapping.values()) == ["LFWT", "LKNE", "RFWT"]
+    bad = correlation.Correlation(2, "cmu41.txt", (("a", "LFWT", ""), ("b", "LFWT", "")))
+    with pytest.raises(CoreError, match="both map to 'LFWT'"):
+        correlation.resolve(bad, ["a", "b"], marker_set)
+    unknown = correlation.Correlation(1, "cmu41.txt", (("a", "NOPE", ""),))
+    assert "does not know" in correlation.resolve(unknown, ["a"], marker_set)[1][0]
+    with pytest.raises(CoreError, match="outside"):
+        correlation.markerset_path(correlation.Correlation(0, "../../etc/passwd", ()), tmp_path)
+    (tmp_path / "x.txt").write_text("46 WANDS\nMARKERSET m.txt\nJim:A = A\nJim:A = B\n")
+    with pytest.raises(CoreError, match="line 4: each capture label once"):
+        correlation.read(tmp_path / "x.txt")
+    (tmp_path / "x.txt").write_text("WANDS\n")
+    with pytest.raises(CoreError, match="N WANDS"):
+        correlation.read(tmp_path / "x.txt")
+
+
+def test_cli_solve_json_npz(tmp_path, figure, marker_set, capsys):
+    cap, truth = synth.figure_capture(figure, marker_set, frames=600, seed=6)
+    c3d.write(tmp_path / "take.c3d", cap)
+    code = cli.main(["solve", str(tmp_path / "take.c3d"), "--json", str(tmp_path / "s.json"),
+                     "--npz", str(tmp_path / "s.npz"), "--frames", "0:500"])
+    assert code == 0
+    data = json.loads((tmp_path / "s.json").read_text())
+    assert {j["name"] for j in data["joints"]} >= {"LeftKnee", "RightHip"}
+    npz = np.load(tmp_path / "s.npz")
+    assert npz["centres"].shape == (500, 15, 3) and npz["axes"].shape == (500, 16, 3, 3)
+    k = list(npz["joint_names"]).index("LeftKnee")
+    s = figure.segment("LeftShin").index
+    assert np.nanmean(np.linalg.norm(npz["centres"][:, k] - truth["centres"][:500, s], axis=1)) < 0.006
+    assert cli.main(["solve", str(tmp_path / "missing.c3d")]) == 2
+    assert "cannot read" in capsys.readouterr().err
+    assert cli.main(["solve", str(tmp_path / "take.c3d"), "--frames", "x"]) == 2
+
+
+def test_cli_correlate_and_demo(tmp_path, figure, marker_set):
+    cap, _ = synth.figure_capture(figure, marker_set, frames=50, seed=7, subject="Sam")
+    c3d.write(tmp_path / "take.c3d", cap)
+    assert cli.main(["correlate", str(tmp_path / "take.c3d"), "-o", str(tmp_path / "c.txt")]) == 0
+    corr = correlation.read(tmp_path / "c.txt")
+    assert corr.count == 41 and all(right for _, right, _ in corr.pairs)
+    assert cli.main(["demo", "--frames", "600", "--out", str(tmp_path / "demo")]) == 0
+    assert (tmp_path / "demo" / "solution.json").is_file()
+
+
+def test_cmu_takes(figure, marker_set):
+    caps = [c3d.read(shared_or_skip("c3d", f"cmu_85_{t}.c3d")) for t in ("02", "12")]
+    solution = skeleton.solve(caps, figure, marker_set)
+    assert all(j.solved for j in solution.joints if j.kind != "fixed")
+    for j in solution.joints:
+        if j.solved and j.kind != "fixed":
+            assert j.rms < 0.05 and j.std_error < 0.01, j.name   # soft tissue: centimetres at worst
+    knee = solution.joint("LeftKnee").center_in_parent
+    hip_to_knee = np.linalg.norm(knee)
+    assert 0.3 < hip_to_knee < 0.6   # the thigh frame's origin is the hip centre
