@@ -270,8 +270,10 @@ def channels(segment, spec):
 
     order = [int(np.argmax(np.abs(basis.T @ d.axis))) for d in rot]
     if rexact and len(rot) >= 1:
+        # R_local = R(a1) R(a2) R(a3) applies a3 first; Blender's order string names the axis
+        # applied first, so it is the DOF order reversed (a missing axis, angle 0, anywhere).
         rest = [k for k in range(3) if k not in order]
-        mode = "".join("XYZ"[k] for k in order + rest)
+        mode = "".join("XYZ"[k] for k in reversed(order + rest))
     else:
         mode = "QUATERNION" if rot else "XYZ"
     rlocks = tuple(s is None for s in rslots) if rexact else (False, False, False)

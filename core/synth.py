@@ -18,6 +18,22 @@ def smooth_path(rng, frames, rate, dims, amplitude, max_hz=0.8, terms=4):
     return signal / np.where(peak > 0, peak, 1.0) * amplitude
 
 
+def sphere_cap(rng, n, radius, degrees, sigma, center=(0.1, -0.2, 0.9), axis=(0, 0, 1)):
+    """``n`` points uniform on a spherical cap of half-angle ``degrees`` about ``axis`` (3,),
+    radius metres, plus Gaussian noise ``sigma`` metres. Returns ``(points (n, 3), centre (3,))``."""
+    u = rng.uniform(np.cos(np.radians(degrees)), 1, n)
+    phi = rng.uniform(0, 2 * np.pi, n)
+    s = np.sqrt(1 - u * u)
+    d = np.stack([s * np.cos(phi), s * np.sin(phi), u], 1)
+    a = np.asarray(axis, float) / np.linalg.norm(axis)
+    v = np.cross([0.0, 0.0, 1.0], a)
+    if np.linalg.norm(v) > 1e-12:
+        d = d @ rotvec_to_matrix(v / np.linalg.norm(v) * np.arccos(np.clip(a[2], -1, 1))).T
+    elif a[2] < 0:
+        d = -d
+    return np.asarray(center) + radius * d + rng.normal(scale=sigma, size=(n, 3)), np.asarray(center, float)
+
+
 def rotating_segment(frames=600, rate=120.0, n_markers=4, centre=(0.0, 0.0, 1.0),
                      radii=(0.1, 0.3), amplitude_deg=60.0, noise=0.001, seed=0, label="M"):
     """Markers fixed on one segment that turns about a fixed ball joint at ``centre``.

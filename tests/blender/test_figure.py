@@ -48,7 +48,7 @@ def test_hinge_axis_is_a_bone_axis_and_turns_the_right_way(ext):
         x = np.array(bone.matrix_local.col[0][:3])
         assert abs(abs(x @ dof.axis) - 1) < 1e-6
         pb = arm.pose.bones[name]
-        assert pb.rotation_mode == 'XYZ' and tuple(pb.lock_rotation) == (False, True, True)
+        assert pb.rotation_mode == 'ZYX' and tuple(pb.lock_rotation) == (False, True, True)
         con = pb.constraints["Limit Rotation"]
         sign = float(np.sign(x @ dof.axis))
         lo, hi = sorted((sign * math.radians(dof.lower), sign * math.radians(dof.upper)))
@@ -69,7 +69,7 @@ def test_hinge_axis_is_a_bone_axis_and_turns_the_right_way(ext):
 def test_ball_joints_and_root(ext):
     arm = _import()
     thigh = arm.pose.bones["LeftThigh"]
-    assert thigh.rotation_mode == 'XZY' and not any(thigh.lock_rotation)
+    assert thigh.rotation_mode == 'YZX' and not any(thigh.lock_rotation)
     con = thigh.constraints["Limit Rotation"]
     assert con.use_limit_x and con.use_limit_y and con.use_limit_z
     root = arm.pose.bones["Hips"]
@@ -238,3 +238,30 @@ def test_menus_and_handler(ext):
     assert bpy.types.ROTATION_POINTS_FH_figure.bl_file_extensions == ".atm"
     for op in (bpy.types.ROTATION_POINTS_OT_import_figure, bpy.types.ROTATION_POINTS_OT_export_figure):
         assert 'UNDO' in op.bl_options
+
+
+def test_euler_channels_follow_the_dof_convention(ext):
+    """Posing a ball joint's Euler channels with DOF angles reproduces R(a1) R(a2) R(a3)."""
+    arm = _import()
+    fig = ext.core.atm.read(ASSETS / "human16.atm")
+    seg = fig.segment("LeftThigh")
+    values = np.radians([[25.0, -15.0, 30.0]])
+    import importlib
+    kinematics = importlib.import_module(ext.__name__ + ".core.kinematics")
+    want = kinematics.local_rotations(seg.joint, values)[0]
+    spec = ext.core.figures.bone_layout(fig, [ext.core.figures.segment_geometry(fig, i)
+                                              for i in range(len(fig.segments))])[seg.index]
+    ch = ext.core.figures.channels(seg, spec)
+    basis = ext.core.figures.bone_matrix(spec)
+    pb = arm.pose.bones["LeftThigh"]
+    euler = [0.0, 0.0, 0.0]
+    for k, dof in enumerate(seg.joint.rotations):
+        local = basis.T @ dof.axis
+        axis = int(np.argmax(np.abs(local)))
+        euler[axis] = float(np.sign(local[axis]) * values[0, k])
+    pb.rotation_euler = euler
+    bpy.context.view_layer.update()
+    rest = np.array(arm.data.bones["LeftThigh"].matrix_local.to_3x3())
+    posed = np.array(pb.matrix.to_3x3())
+    assert np.allclose(posed @ rest.T, want, atol=1e-6)
+    assert ch.rotation_mode == pb.rotation_mode

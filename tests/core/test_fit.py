@@ -5,25 +5,11 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from core import fit
+from core import fit, synth
 from core.errors import FitError
 
 
-def cap_points(rng, n, radius, degrees, sigma, center=(0.1, -0.2, 0.9), axis=(0, 0, 1)):
-    """n points uniform on a spherical cap of half-angle ``degrees`` about ``axis``, plus noise."""
-    u = rng.uniform(np.cos(np.radians(degrees)), 1, n)
-    phi = rng.uniform(0, 2 * np.pi, n)
-    s = np.sqrt(1 - u * u)
-    d = np.stack([s * np.cos(phi), s * np.sin(phi), u], 1)
-    a = np.asarray(axis, float) / np.linalg.norm(axis)
-    if not np.allclose(a, [0, 0, 1]):
-        v = np.cross([0, 0, 1], a)
-        ang = np.arccos(a[2])
-        k = v / np.linalg.norm(v)
-        K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
-        R = np.eye(3) + np.sin(ang) * K + (1 - np.cos(ang)) * K @ K
-        d = d @ R.T
-    return np.asarray(center) + radius * d + rng.normal(scale=sigma, size=(n, 3)), np.asarray(center)
+cap_points = synth.sphere_cap
 
 
 def mle_center(points, start):
