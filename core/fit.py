@@ -26,6 +26,18 @@ def _sigma_matrix(sigma):
     return (s + s.T) / 2
 
 
+def _central(d):
+    """Mean (3,), M2 (3, 3) and M3 (3,) about the mean, from raw sums of (N, 3) samples."""
+    n = len(d)
+    M = d.T @ d
+    q = np.einsum("ij,ij->i", d, d)
+    m = (np.ones(n) @ d) / n
+    S3 = d.T @ q
+    M2 = M - n * np.outer(m, m)
+    M3 = S3 - 2 * M @ m - m * np.trace(M) + 2 * n * (m @ m) * m
+    return m, M2, M3
+
+
 @dataclass
 class Moments:
     """IGDK state of one point set: n, mean (3,), M2 = sum d d^T (3, 3), M3 = sum d |d|^2 (3,),
@@ -38,17 +50,25 @@ class Moments:
 
     @classmethod
     def of(cls, points):
-        """Moments of (N, 3) points; rows with a non-finite value are skipped."""
+        """Moments of (N, 3) points; rows with a non-finite value are skipped.
+
+        One pass of raw sums (three BLAS products), then the central moments follow
+        algebraically; when the data sit far from the origin against their spread (the sums
+        would cancel), the pass is redone about the first sample.
+        """
         p = np.asarray(points, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != 3:
             raise FitError(f"points must have shape (N, 3), got {p.shape}")
-        p = p[np.isfinite(p).all(axis=1)]
-        if len(p) == 0:
+        if not np.isfinite(p.sum()):
+            p = p[np.isfinite(p).all(axis=1)]
+        n = len(p)
+        if n == 0:
             return cls()
-        mean = p.mean(axis=0)
-        d = p - mean
-        q = np.einsum("ij,ij->i", d, d)
-        return cls(len(p), mean, d.T @ d, d.T @ q)
+        shift, (m, M2, M3) = np.zeros(3), _central(p)
+        if n > 1 and m @ m > tol.RAW_MOMENT_CANCELLATION * max(np.trace(M2) / n, 1e-300):
+            shift = p[0].copy()
+            m, M2, M3 = _central(p - shift)
+        return cls(n, shift + m, M2, M3)
 
     def merge(self, other):
         """Moments of the union of two sets (exact, METHOD.md section 4)."""
@@ -105,7 +125,7 @@ def _clean(tracks):
         p = np.asarray(t, dtype=np.float64)
         if p.ndim != 2 or p.shape[1] != 3:
             raise FitError(f"track {k} must have shape (N, 3), got {p.shape}")
-        out.append(p[np.isfinite(p).all(axis=1)])
+        out.append(p if np.isfinite(p.sum()) else p[np.isfinite(p).all(axis=1)])
     return out
 
 
@@ -131,25 +151,36 @@ def _radii(moments, center, Sigma):
 
 
 def _geometric(tracks, center, radii):
-    """Residuals |x - c| - r_k (all tracks, concatenated) and unit normals (N, 3)."""
+    """Residuals |x - c| - r_k (all tracks, concatenated), unit normals (N, 3) and owners (N,)."""
     res, normals, owner = [], [], []
     for k, (p, r) in enumerate(zip(tracks, radii)):
         d = p - center
         dist = np.sqrt(np.einsum("ij,ij->i", d, d))
         res.append(dist - r)
-        normals.append(d / np.where(dist > 0, dist, 1.0)[:, None])
+        d /= np.where(dist > 0, dist, 1.0)[:, None]
+        normals.append(d)
         owner.append(np.full(len(p), k))
     return np.concatenate(res), np.concatenate(normals), np.concatenate(owner)
 
 
-def _information(normals, owner, count):
+def _stats(tracks, center, radii):
+    """Per track: (sum of squared residuals, normal sum (3,), normal scatter (3, 3), count),
+    in one pass without keeping per-sample arrays across tracks."""
+    out = []
+    for p, r in zip(tracks, radii):
+        d = p - center
+        dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+        sq = float(dist @ dist) - 2 * r * float(dist.sum()) + len(p) * r * r
+        d /= np.where(dist > 0, dist, 1.0)[:, None]
+        out.append((max(sq, 0.0), np.ones(len(d)) @ d, d.T @ d, len(p)))
+    return out
+
+
+def _information(stats):
     """sum_k sum_i (n_i - nbar_k)(n_i - nbar_k)^T: the centre's Fisher information / sigma^2."""
-    info = normals.T @ normals
-    for k in range(count):
-        nk = normals[owner == k]
-        if len(nk):
-            s = nk.sum(axis=0)
-            info -= np.outer(s, s) / len(nk)
+    info = np.zeros((3, 3))
+    for _, s, outer, count in stats:
+        info += outer - np.outer(s, s) / max(count, 1)
     return info
 
 
@@ -229,20 +260,18 @@ def _fit(tracks, sigma=None, refine="auto", detect_hinges=True):
         radii = _radii(moments, center, Sigma)
         if not estimate:
             break
-        res, _, _ = _geometric(tracks, center, radii)
-        s2 = float(res @ res) / max(dof, 1)
+        s2 = sum(st[0] for st in _stats(tracks, center, radii)) / max(dof, 1)
         Sigma = np.eye(3) * s2
     sig2 = float(np.trace(Sigma)) / 3.0
     if detect_hinges and kind == "ball" and _circles_fit(tracks, moments, Sigma, center, radii):
         center, kind, axis, cond = _solve(moments, Sigma, scale, force_hinge=True)
         radii = _radii(moments, center, Sigma)
-    res, normals, owner = _geometric(tracks, center, radii)
-    info = _information(normals, owner, len(tracks))
+    stats = _stats(tracks, center, radii)
     if refine != "never" and kind == "ball":
-        if refine == "always" or _inefficient(normals, owner, radii, np.sqrt(sig2)):
+        if refine == "always" or _inefficient(stats, radii, np.sqrt(sig2)):
             center, radii = _gauss_newton(tracks, center, radii, tol.GAUSS_NEWTON_STEPS)
-            res, normals, owner = _geometric(tracks, center, radii)
-            info = _information(normals, owner, len(tracks))
+            stats = _stats(tracks, center, radii)
+    info = _information(stats)
     if kind == "hinge":
         basis = _plane_basis(axis)
         sub = basis.T @ info @ basis
@@ -251,20 +280,19 @@ def _fit(tracks, sigma=None, refine="auto", detect_hinges=True):
         cov = np.linalg.pinv(info) * sig2
         if np.linalg.cond(info) > tol.HINGE_RATIO:
             warnings.append("the centre is poorly determined (little range of motion)")
-    rms = float(np.sqrt(np.mean(res ** 2)))
+    rms = float(np.sqrt(sum(st[0] for st in stats) / n))
     return JointFit(center=center, radii=radii, kind=kind, axis=axis, rms=rms,
                     std_error=float(np.sqrt(max(np.trace(cov), 0.0))), covariance=cov, n=n,
                     sigma=float(np.sqrt(sig2)), condition=cond, warnings=tuple(warnings)), tracks
 
 
-def _inefficient(normals, owner, radii, sigma):
+def _inefficient(stats, radii, sigma):
     """True when the closed form is predicted to lose to the MLE: a small cap, or noise that is
     large against a marker's cap depth (tolerances SMALL_CAP_DEGREES, CAP_DEPTH_NOISE)."""
-    for k, r in enumerate(radii):
-        nk = normals[owner == k]
-        if not len(nk):
+    for (_, normal_sum, _, count), r in zip(stats, radii):
+        if not count:
             continue
-        nbar = np.linalg.norm(nk.mean(axis=0))
+        nbar = np.linalg.norm(normal_sum) / count
         cap = np.arccos(np.clip(2 * nbar - 1, -1, 1))   # uniform cap: |mean normal| = (1 + cos)/2
         depth = r * (1 - np.cos(cap))
         if np.degrees(cap) < tol.SMALL_CAP_DEGREES or sigma > tol.CAP_DEPTH_NOISE * depth:
@@ -330,12 +358,11 @@ def fit_sphere(points, sigma=None, *, refine="auto"):
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3:
         raise FitError(f"points must have shape (N, 3), got {p.shape}")
-    if not np.isfinite(p).all():
-        bad = int((~np.isfinite(p).all(axis=1)).sum())
-        p = p[np.isfinite(p).all(axis=1)]
-        warnings = (f"{bad} non-finite samples ignored",)
-    else:
-        warnings = ()
+    warnings = ()
+    if not np.isfinite(p.sum()):
+        keep = np.isfinite(p).all(axis=1)
+        warnings = (f"{int((~keep).sum())} non-finite samples ignored",)
+        p = p[keep]
     fit, _ = _fit([p], sigma, refine, detect_hinges=False)
     if fit.kind == "hinge":
         raise FitError("the points lie on a circle (coplanar): a sphere centre is not defined; "

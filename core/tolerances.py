@@ -1,5 +1,10 @@
 """Every numerical threshold of the solver, with its reason. Lengths in metres."""
 
+# Moments are summed raw (fast); when |mean|^2 exceeds this multiple of the per-sample variance
+# the raw sums would lose more than 6 of float64's 16 digits, so they are summed about the first
+# sample instead.
+RAW_MOMENT_CANCELLATION = 1e6
+
 # Total positional variance (m^2) below which a marker "does not move": 1e-10 m^2 is a spread
 # of 0.01 mm, far below any optical system's noise.
 STATIONARY_VARIANCE = 1e-10

@@ -8,7 +8,6 @@ from hypothesis import strategies as st
 from core import fit, synth
 from core.errors import FitError
 
-
 cap_points = synth.sphere_cap
 
 
