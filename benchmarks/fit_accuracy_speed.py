@@ -101,13 +101,11 @@ def multiple_radii(trials=100):
             tracks.append(p)
         j = fit.fit_joint(tracks, 0.002)
         ours.append(np.linalg.norm(j.center - c))
-        K = len(tracks)
 
-        def resid(x):
+        def resid(x, tracks=tracks):
             return np.concatenate([np.linalg.norm(t - x[:3], axis=1) - x[3 + k] for k, t in enumerate(tracks)])
         x0 = np.r_[j.center + 0.01, j.radii]
         ref.append(np.linalg.norm(least_squares(resid, x0, method="lm").x[:3] - c))
-        del K
     print(f"multiple radii (0.1/0.2/0.3 m, 50 deg, 2 mm): RMS {rms(ours) * 1e3:.3f} mm, joint MLE "
           f"{rms(ref) * 1e3:.3f} mm, ratio {rms(ours) / rms(ref):.3f}")
 
@@ -138,7 +136,7 @@ def skeleton_scaling():
     print("whole-skeleton solve (human16, 41 markers) by frames:")
     for frames in (1000, 4000, 16000):
         cap, _ = synth.figure_capture(fig, ms, frames=frames, seed=0)
-        t = best_of(lambda: skeleton.solve(cap, fig, ms), 3)[0]
+        t = best_of(lambda cap=cap: skeleton.solve(cap, fig, ms), 3)[0]
         print(f"  {frames:6d} frames: {t * 1e3:8.1f} ms  ({t / frames * 1e6:.1f} us per frame)")
     cmu = ROOT.parent / "shared" / "data" / "c3d" / "cmu_85_12.c3d"
     if cmu.exists():
