@@ -10,17 +10,26 @@ import numpy as np
 from .kinematics import decompose
 
 
-def segment_rotations(solution, take=0):
-    """(F, S, 3, 3) rotations from rest of every segment, NaN where its frame is missing."""
+def segment_rotations(solution, take=0, reference="figure"):
+    """(F, S, 3, 3) rotations of every segment, NaN where its frame is missing.
+
+    reference 'figure': from the figure's rest pose (where the marker set gives positions);
+    'frame': from the pose at the solution's reference frame t0 (the bake's calibration).
+    """
     A = solution.takes[take].axes
-    t0 = solution.reference_frame
-    B = np.where(np.isfinite(solution.rest_axes), solution.rest_axes, A[min(t0, len(A) - 1)])
+    t0 = min(solution.reference_frame, len(A) - 1)
+    if reference == "figure":
+        B = np.where(np.isfinite(solution.rest_axes), solution.rest_axes, A[t0])
+    elif reference == "frame":
+        B = A[t0]
+    else:
+        raise ValueError(f"reference must be 'figure' or 'frame', got {reference!r}")
     return np.einsum("fsij,skj->fsik", A, B)
 
 
-def local_rotations(solution, figure, take=0):
+def local_rotations(solution, figure, take=0, reference="figure"):
     """{segment index: (F, 3, 3) rotation relative to the parent (the root: to the world)}."""
-    Q = segment_rotations(solution, take)
+    Q = segment_rotations(solution, take, reference)
     out = {}
     for seg in figure.segments:
         q = Q[:, seg.index]
@@ -28,9 +37,9 @@ def local_rotations(solution, figure, take=0):
     return out
 
 
-def joint_angles(solution, figure, take=0):
+def joint_angles(solution, figure, take=0, reference="figure"):
     """{segment name: (F, k) degrees about its k rotational DOF axes, in file order}."""
-    local = local_rotations(solution, figure, take)
+    local = local_rotations(solution, figure, take, reference)
     angles = {}
     for seg in figure.segments:
         if seg.joint is None or not seg.joint.rotations:
@@ -46,6 +55,13 @@ def joint_angles(solution, figure, take=0):
 
 
 def columns(figure):
-    """Column names of a joint-angle table: 'Segment:dof k' per rotational freedom."""
+    """Column names of a joint-angle table: 'Segment:k' per rotational freedom."""
     return [f"{seg.name}:{k}" for seg in figure.segments if seg.joint is not None
             for k in range(len(seg.joint.rotations))]
+
+
+def table(angles, figure):
+    """(F, C) degrees in :func:`columns` order from :func:`joint_angles`' dict."""
+    cols = [angles[seg.name][:, k] for seg in figure.segments if seg.joint is not None
+            for k in range(len(seg.joint.rotations))]
+    return np.stack(cols, axis=1) if cols else np.zeros((0, 0))

@@ -1,0 +1,99 @@
+"""Taylor expansions, motion files and joint-angle tables."""
+
+import numpy as np
+import pytest
+
+from core import motion, taylor
+from core.errors import CoreError, FormatError
+
+
+def test_polynomials_are_recovered_exactly():
+    t = np.arange(0, 1.5, 1 / 100)
+    v = 3.0 - 20.0 * (t - 0.4) + 7.0 * (t - 0.4) ** 2 + 2.5 * (t - 0.4) ** 3
+    exp, res = taylor.fit_window(t, v, 0.2, 0.6, order=3)
+    assert res < 1e-9 and exp.origin == pytest.approx(0.4)
+    assert np.allclose(exp.coefficients, [3.0, -20.0, 14.0, 15.0])   # theta, theta', theta'', theta'''
+    assert np.allclose(exp(t), v)
+
+
+def test_windows_cover_the_take_and_predict():
+    t = np.arange(0, 3, 1 / 120)
+    v = 40 * np.sin(1.3 * t)
+    reports = taylor.windows(t, v, 0.5, order=3)
+    assert reports[0].expansion.start == 0 and reports[-1].expansion.end == pytest.approx(t[-1])
+    assert all(r.residual < 0.05 for r in reports)
+    assert all(np.isfinite(r.prediction) for r in reports[:-1]) and np.isnan(reports[-1].prediction)
+    low = taylor.windows(t, v, 0.5, order=1)
+    assert np.mean([r.residual for r in low]) > np.mean([r.residual for r in reports])
+
+
+def test_frame_polynomial_matches_the_expansion():
+    t = np.arange(0, 2, 1 / 120)
+    exp, _ = taylor.fit_window(t, 10 * np.cos(3 * t), 1.0, 1.5)
+    c = taylor.frame_polynomial(exp, fps=24.0, frame_at_zero=11.0)
+    f = 11.0 + t * 24.0
+    inside = (t >= 1.0) & (t <= 1.5)
+    assert np.allclose(np.polyval(c[::-1], f[inside]), exp(t[inside]))
+
+
+def test_taylor_errors():
+    t = np.arange(10) / 10
+    with pytest.raises(CoreError, match="holds 2 valid samples"):
+        taylor.fit_window(t, t, 0.0, 0.15, order=3)
+    with pytest.raises(CoreError, match="end after start"):
+        taylor.fit_window(t, t, 0.5, 0.5)
+    with pytest.raises(CoreError, match="order"):
+        taylor.fit_window(t, t, 0, 1, order=11)
+
+
+def test_motion_round_trip(tmp_path):
+    exps = [taylor.Expansion(5, 0, 1.25, 1.0, 1.5, 3, np.array([12.0, 35.1, -80.2, 140.0])),
+            taylor.Expansion(2, 1, 0.25, 0.0, 0.5, 1, np.array([1.0, 2.0]))]
+    motion.write(tmp_path / "m.txt", "walk01", "human16", exps)
+    name, fig, back = motion.read(tmp_path / "m.txt")
+    assert (name, fig) == ("walk01", "human16") and len(back) == 2
+    for a, b in zip(exps, back):
+        assert (a.segment, a.dof, a.origin, a.start, a.end, a.order) == (b.segment, b.dof, b.origin, b.start,
+                                                                           b.end, b.order)
+        assert np.array_equal(a.coefficients, b.coefficients)
+
+
+FORMATS_EXAMPLE = """MOTION walk01
+FIGURE human16
+EXPANSIONS 1
+EXPANSION 5 0                  # segment index, freedom index
+  ORIGIN 1.25 FROM 1.00 TO 1.50   # seconds
+  ORDER 3
+  COEFFICIENTS 12.0 35.1 -80.2 140.0   # theta(t0), theta'(t0), ...
+ENDEXPANSION
+ENDMOTION
+"""
+
+
+@pytest.mark.parametrize("change,match", [
+    (("EXPANSIONS 1", "EXPANSIONS 2"), "EXPANSION, got 'ENDMOTION'"),
+    (("ORDER 3", "ORDER 4"), "a coefficient"),
+    (("FROM 1.00", "FROM 1.30"), "line 5: FROM < TO with ORIGIN inside"),
+    (("12.0", "twelve"), "line 7: a coefficient as a number, got 'twelve'"),
+    (("ENDMOTION", "ENDMOTION extra"), "ENDMOTION last"),
+    (("EXPANSIONS 1", "EXPANSIONS 99999999"), "an expansion count the file can hold"),
+])
+def test_motion_errors(tmp_path, change, match):
+    (tmp_path / "m.txt").write_text(FORMATS_EXAMPLE.replace(*change))
+    with pytest.raises(FormatError, match=match):
+        motion.read(tmp_path / "m.txt")
+
+
+def test_formats_example_reads(tmp_path):
+    (tmp_path / "m.txt").write_text(FORMATS_EXAMPLE)
+    _, _, (e,) = motion.read(tmp_path / "m.txt")
+    assert e.segment == 5 and np.allclose(e.coefficients, [12.0, 35.1, -80.2, 140.0])
+
+
+def test_angle_csv_round_trip(tmp_path):
+    t = np.arange(5) / 120
+    table = np.array([[1.0, np.nan], [2, 3], [4, 5], [6, 7], [8, 9.5]])
+    motion.write_angles_csv(tmp_path / "a.csv", t, ["Hips:0", "Hips:1"], table)
+    tt, cols, back = motion.read_angles_csv(tmp_path / "a.csv")
+    assert cols == ["Hips:0", "Hips:1"] and np.allclose(tt, t, atol=1e-6)
+    assert np.allclose(back, table, equal_nan=True)
