@@ -41,18 +41,40 @@ def parser():
     imp.add_argument("--hide-invalid", action="store_true")
     imp.add_argument("--analog", action="store_true", help="import analog channels")
     imp.add_argument("--no-events", action="store_true")
-    demo = sub.add_parser("demo", help="import a synthetic capture (the embedded default)")
+    run = sub.add_parser("run", help="import, solve, bake, expansions and exports in one go")
+    _run_args(run)
+    demo = sub.add_parser("demo", help="the whole pipeline on the embedded default")
     demo.add_argument("--out", default="out/demo", help="output folder")
+    demo.add_argument("--frames", type=int, default=960, help="frames of the synthetic capture")
+    demo.add_argument("--no-render", action="store_true", help="skip the picture")
     return p
+
+
+def _run_args(run):
+    run.add_argument("capture", help="C3D file")
+    run.add_argument("--figure", help="ATM figure (default: the bundled human16)")
+    run.add_argument("--markerset", help="marker set (default: the bundled cmu41)")
+    run.add_argument("--correlation", help="marker association file (default: match labels)")
+    run.add_argument("--out", help="save the scene to this .blend")
+    run.add_argument("--bvh", help="BVH of the baked figure")
+    run.add_argument("--fbx", help="FBX of the baked figure")
+    run.add_argument("--c3d", help="C3D of the capture plus the solved joint centres")
+    run.add_argument("--motion", help="motion file of the Taylor expansions")
+    run.add_argument("--data", help="joint-angle CSV")
+    run.add_argument("--taylor-window", type=float, default=0.0,
+                     help="seconds per expansion window (default 0.5 when --motion is given)")
+    run.add_argument("--calibration", choices=("REFERENCE", "FIGURE"), default="REFERENCE",
+                     help="bake calibration: the reference frame, or the marker set's rest positions")
 
 
 def _progress(message):
     print(f"rotation_points: {message}", file=sys.stderr, flush=True)
 
 
-def _save(path):
+def _save(path, backup=True):
     path = Path(path).resolve()
     path.parent.mkdir(parents=True, exist_ok=True)
+    bpy.context.preferences.filepaths.save_version = 1 if backup else 0
     bpy.ops.wm.save_as_mainfile(filepath=str(path), check_existing=False)
     _progress(f"saved {path}")
 
@@ -75,23 +97,107 @@ def _import(args):
         _save(args.out)
 
 
+def _op(name, **kwargs):
+    """Call ``bpy.ops.rotation_points.<name>``; its ERROR report becomes a CoreError."""
+    try:
+        getattr(bpy.ops.rotation_points, name)(**kwargs)
+    except RuntimeError as exc:
+        raise CoreError(str(exc).replace("Error: ", "", 1).strip()) from None
+
+
+def pipeline(args):
+    """import figure + capture, solve, bake, expansions, exports; returns the cached solve."""
+    from . import workflow
+    scene = bpy.context.scene
+    settings = scene.rotation_points
+    if args.markerset:
+        path = Path(args.markerset).resolve()
+        settings.markerset_dir, settings.markerset_file = str(path.parent), path.name
+    if args.correlation:
+        settings.correlation_path = str(Path(args.correlation).resolve())
+    figure = Path(args.figure).resolve() if args.figure else workflow.ASSETS / "human16.atm"
+    _op("import_figure", filepath=str(figure), replace=True)
+    _progress(f"figure {figure.name}")
+    _op("import_c3d", filepath=str(Path(args.capture).resolve()))
+    _progress(f"capture {Path(args.capture).name}")
+    _op("solve")
+    solved = workflow.last(bpy.context)
+    for j in solved.solution.joints:
+        _progress(f"  {j.name:14s} {j.kind:7s} std error {j.std_error * 1000:6.2f} mm"
+                  + (f"  ({'; '.join(j.warnings)})" if j.warnings else ""))
+    _op("bake", target='FIGURE', calibration=args.calibration)
+    window = args.taylor_window or (0.5 if args.motion else 0.0)
+    if window > 0:
+        for j in solved.solution.joints:
+            seg = solved.figure.segment(j.segment)
+            if not j.solved or seg.joint is None or not seg.joint.rotations:
+                continue
+            for dof in range(len(seg.joint.rotations)):
+                _op("fit_taylor", joint=j.name, dof=dof, whole_take=True, window=window)
+        _progress(f"Taylor expansions over {window:g} s windows")
+    for flag, name in (("bvh", "export_bvh"), ("fbx", "export_fbx"), ("c3d", "export_c3d"),
+                       ("motion", "save_motion"), ("data", "save_data")):
+        path = getattr(args, flag)
+        if path:
+            if flag in ("bvh", "fbx"):
+                bpy.context.view_layer.objects.active = workflow.figure_armature(scene)
+            _op(name, filepath=str(Path(path).resolve()))
+            _progress(f"wrote {path}")
+    if args.out:
+        _save(args.out)
+    return solved
+
+
+def _run(args):
+    pipeline(args)
+
+
 def _demo(args):
+    import json
+
+    import numpy as np
+
+    from ..core import atm, markerset
+    from . import render, workflow
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
-    capture, truth = synth.rotating_segment(frames=480, n_markers=4)
+    bpy.ops.wm.read_homefile(use_empty=True)
+    fig = atm.read(workflow.ASSETS / "human16.atm")
+    ms = markerset.read(workflow.ASSETS / "cmu41.txt")
+    capture, truth = synth.figure_capture(fig, ms, frames=args.frames, noise=0.001, seed=0)
     path = out / "demo_capture.c3d"
     c3d.write(path, capture)
-    _progress(f"wrote {path} ({capture.n_markers} markers x {capture.n_frames} frames, "
-              f"true joint centre {truth['centre'].tolist()} m)")
-    ns = parser().parse_args(["import", str(path), "--out", str(out / "demo.blend")])
-    _import(ns)
+    _progress(f"wrote {path} ({capture.n_markers} markers x {capture.n_frames} frames, 1 mm noise)")
+    ns = parser().parse_args(["run", str(path), "--out", str(out / "demo.blend"), "--bvh", str(out / "demo.bvh"),
+                              "--motion", str(out / "demo_motion.txt"), "--data", str(out / "demo_angles.csv"),
+                              "--calibration", "FIGURE"])
+    solved = pipeline(ns)
+    take = solved.solution.takes[0]
+    report = {"capture": str(path), "frames": capture.n_frames, "noise_m": 0.001, "joints": []}
+    for k, j in enumerate(solved.solution.joints):
+        s = fig.segment(j.segment).index
+        e = np.linalg.norm(take.centres[:, k] - truth["centres"][:, s], axis=1)
+        report["joints"].append({"name": j.name, "kind": j.kind, "solved": j.solved,
+                                 "error_rms_m": float(np.sqrt(np.nanmean(e ** 2))) if j.solved else None,
+                                 "std_error_m": j.std_error})
+    errors = [j["error_rms_m"] for j in report["joints"] if j["error_rms_m"] is not None]
+    report["mean_error_m"], report["worst_error_m"] = float(np.mean(errors)), float(np.max(errors))
+    from ..core.atomic import write_text
+    write_text(out / "demo_report.json", json.dumps(report, indent=1) + "\n")
+    _progress(f"solved vs true: mean {report['mean_error_m'] * 1000:.2f} mm, worst "
+              f"{report['worst_error_m'] * 1000:.2f} mm -> {out / 'demo_report.json'}")
+    if not args.no_render:
+        picture = render.still(bpy.context, out / "demo.png", frame=bpy.context.scene.frame_start
+                               + capture.n_frames // 2)
+        _progress(f"rendered {picture}")
+        _save(out / "demo.blend", backup=False)
 
 
 def main(argv):
     """Run the command line ``argv`` (list of str, without the program name); returns the exit code."""
     try:
         args = parser().parse_args(list(argv))
-        {"import": _import, "demo": _demo}[args.command](args)
+        {"import": _import, "run": _run, "demo": _demo}[args.command](args)
     except CoreError as exc:
         print(f"rotation_points: error: {exc}", file=sys.stderr)
         return 2

@@ -246,14 +246,13 @@ def _mesh_from_object(ob, transform):
     return mesh
 
 
-def export(context, filepath):
-    """Write the scene's figure as ATM (``filepath``) plus its MESH files beside it."""
-    arm_ob = _figure_armature(context)
-    path = Path(filepath)
-    segments, meshes = [], {}
+def figure_from_armature(arm_ob, path=""):
+    """The :class:`core.atm.Figure` an imported armature carries (as it is now), and the
+    segment objects by segment index."""
     stored = {pb.name: _stored_segment(pb) for pb in arm_ob.pose.bones}
     bones = sorted(arm_ob.pose.bones, key=lambda pb: stored[pb.name]["index"])
     index = {pb.name: i for i, pb in enumerate(bones)}
+    segments, objects = [], {}
     for i, pb in enumerate(bones):
         data = stored[pb.name]
         transforms = tuple((key, tuple(values)) for key, values in data["transforms"])
@@ -268,14 +267,30 @@ def export(context, filepath):
         mesh_file = data["mesh_file"]
         if Path(mesh_file).suffix.lower() not in figures.MESH_SUFFIXES:
             mesh_file = Path(mesh_file).stem + ".mesh"
-        seg = atm.Segment(i, pb.name, mesh_file, float(data["mass"]), transforms, parent, children, joint)
-        segments.append(seg)
+        segments.append(atm.Segment(i, pb.name, mesh_file, float(data["mass"]), transforms, parent,
+                                    children, joint))
         objs = [o for o in arm_ob.children if o.type == 'MESH' and pb.name in o.vertex_groups]
-        if not objs:
-            raise CoreError(f"segment {pb.name!r} has no mesh object skinned to it")
-        meshes[mesh_file] = _mesh_from_object(objs[0], seg.mesh_matrix())
+        if objs:
+            objects[i] = objs[0]
     name = str(arm_ob.get("rp_figure_name", arm_ob.name)).replace(" ", "_")
-    figure = atm.Figure(name=name, segments=tuple(segments), path=str(path))
+    return atm.Figure(name=name, segments=tuple(segments), path=str(path)), objects
+
+
+def scene_figure(context):
+    """The scene's imported figure armature (the active one first), or CoreError."""
+    return _figure_armature(context)
+
+
+def export(context, filepath):
+    """Write the scene's figure as ATM (``filepath``) plus its MESH files beside it."""
+    arm_ob = _figure_armature(context)
+    path = Path(filepath)
+    figure, objects = figure_from_armature(arm_ob, path)
+    meshes = {}
+    for seg in figure.segments:
+        if seg.index not in objects:
+            raise CoreError(f"segment {seg.name!r} has no mesh object skinned to it")
+        meshes[seg.mesh_file] = _mesh_from_object(objects[seg.index], seg.mesh_matrix())
     path.parent.mkdir(parents=True, exist_ok=True)
     for file, mesh in meshes.items():
         medit.write(path.parent / file, mesh)

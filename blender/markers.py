@@ -4,6 +4,7 @@
 ``as_keywords()``); it reads every file before touching the scene.
 """
 
+import json
 import math
 import os
 from pathlib import Path
@@ -91,8 +92,9 @@ def _add_events(scene, capture, start, ratio):
         scene.timeline_markers.new(name, frame=int(round(start + index * ratio)))
 
 
-def _tag_collection(coll, capture, path, units_label):
+def _tag_collection(coll, capture, path, units_label, options):
     coll[TAKE_TAG] = True
+    coll["rp_import"] = json.dumps(options)
     coll["c3d_source"] = str(path)
     coll["c3d_rate"] = capture.rate
     coll["c3d_units"] = units_label
@@ -102,15 +104,31 @@ def _tag_collection(coll, capture, path, units_label):
     coll["c3d_markers"] = capture.n_markers
 
 
+def scene_capture(coll):
+    """The capture of an imported take as the scene holds it: re-read with the import's options,
+    positions in Blender world coordinates. Returns ``(capture, frames (F,) scene frames)``."""
+    from dataclasses import replace
+    opts = json.loads(coll["rp_import"])
+    capture = c3d.read(coll["c3d_source"], units=opts["units"], rate=opts["rate"],
+                       rate_scale=opts["rate_scale"])
+    if opts["residual_limit"] > 0:
+        capture = capture.with_residual_limit(opts["residual_limit"])
+    matrix = np.array(opts["matrix"])
+    capture = replace(capture, positions=capture.positions @ matrix.T)
+    frames = opts["start_frame"] + np.arange(capture.n_frames) * opts["frame_ratio"]
+    return capture, frames
+
+
 def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0, rate_scale=1.0,
          global_scale=1.0, axis_matrix=None, residual_limit=0.0, use_scene_rate=True,
-         start_frame=1, hide_invalid=False, import_analog=False, import_events=True):
+         start_frame=1, hide_invalid=False, import_analog=False, import_events=True, height=0.0):
     """Import C3D files; returns ``(collections, warnings)``.
 
     axis_matrix: (3, 3) lab -> Blender rotation, or None to use each file's X/Y_SCREEN.
     residual_limit: metres; samples with a larger residual become gaps (0 = keep all).
     use_scene_rate: set the scene's frame rate and range from the first capture; otherwise
-    keys land at the capture's times in the scene's frames.
+    keys land at the capture's times in the scene's frames. height: metres; > 0 scales each
+    capture so its markers span that height (on top of global_scale).
     """
     paths = selected_paths(filepath, files, directory)
     warnings, captures = [], []
@@ -138,17 +156,27 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
                 warnings.append(f"{take}: {note}")
         else:
             matrix = np.asarray(axis_matrix, dtype=np.float64)
-        positions = capture.positions @ (matrix.T * global_scale)
+        scale = global_scale
+        if height > 0:
+            z = (capture.positions @ matrix.T)[..., 2]
+            span = float(np.nanmax(z) - np.nanmin(z)) if np.isfinite(z).any() else 0.0
+            if span <= 0:
+                raise CoreError(f"{path}: the capture has no height to scale to {height} m")
+            scale = global_scale * height / span
+        positions = capture.positions @ (matrix.T * scale)
         frames = start_frame + np.arange(capture.n_frames) * ratio
 
         coll = bpy.data.collections.new(take)
         scene.collection.children.link(coll)
-        _tag_collection(coll, capture, path, capture.source_units)
+        options = {"units": UNIT_ITEMS[units], "rate": rate or None, "rate_scale": rate_scale,
+                   "residual_limit": residual_limit, "matrix": (matrix * scale).tolist(),
+                   "start_frame": start_frame, "frame_ratio": ratio}
+        _tag_collection(coll, capture, path, capture.source_units, options)
         for k, label in enumerate(capture.labels):
             subject, name = split_label(label)
             ob = bpy.data.objects.new(name, None)
             ob.empty_display_type = 'SPHERE'
-            ob.empty_display_size = MARKER_SIZE * global_scale
+            ob.empty_display_size = MARKER_SIZE * scale
             ob["c3d_label"] = label
             ob["subject"] = subject
             coll.objects.link(ob)

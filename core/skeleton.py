@@ -76,6 +76,7 @@ class Solution:
     reference_frame: int
     rest_axes: np.ndarray           # (S, 3, 3) the figure's rest frames, NaN where unknown
     segment_markers: dict = field(default_factory=dict)
+    rest_origins: np.ndarray = None  # (S, 3) origins of those rest frames
     warnings: tuple = ()
 
     @property
@@ -239,7 +240,7 @@ class _Solver:
             self.warnings.append("no joint could be solved")
         return Solution(joints=tuple(joints), segment_names=tuple(s.name for s in fig.segments),
                         takes=tuple(takes), reference_frame=t0, rest_axes=self.rest_axes,
-                        segment_markers=seg_markers,
+                        segment_markers=seg_markers, rest_origins=self.rest_origins,
                         warnings=tuple(self.warnings + [w for j in joints for w in
                                                         (f"{j.name}: {x}" for x in j.warnings)]))
 

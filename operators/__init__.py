@@ -2,9 +2,9 @@
 
 import bpy
 
-from . import figure_io, import_c3d
+from . import bake, exports, figure_io, import_c3d, solve, taylor
 
-_modules = (import_c3d, figure_io)
+_modules = (import_c3d, figure_io, solve, bake, taylor, exports)
 classes = tuple(cls for module in _modules for cls in module.classes)
 menus = tuple(entry for module in _modules for entry in getattr(module, "menus", ()))
 

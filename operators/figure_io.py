@@ -5,22 +5,7 @@ from bpy.props import BoolProperty, FloatProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..blender import figure
-from ..blender.transaction import rollback
-from ..core.errors import CoreError
-
-
-def run(op, context, loader, keywords, done):
-    """Call ``loader(context, **keywords)`` in a transaction; report errors and warnings."""
-    try:
-        with rollback(context):
-            result = loader(context, **keywords)
-    except CoreError as exc:
-        op.report({'ERROR'}, str(exc))
-        return {'CANCELLED'}
-    for warning in (result[1] if isinstance(result, tuple) else ()):
-        op.report({'WARNING'}, warning)
-    op.report({'INFO'}, done(result))
-    return {'FINISHED'}
+from ..blender.oprun import run
 
 
 class ROTATION_POINTS_OT_import_figure(bpy.types.Operator, ImportHelper):
@@ -42,7 +27,7 @@ class ROTATION_POINTS_OT_import_figure(bpy.types.Operator, ImportHelper):
     def execute(self, context):
         keywords = self.as_keywords(ignore=("filter_glob",))
         return run(self, context, figure.load, keywords,
-                   lambda r: f"Imported figure {r[0].name} ({len(r[0].pose.bones)} segments)")
+                   lambda r: f"Imported figure {r.name} ({len(r.pose.bones)} segments)")
 
 
 class ROTATION_POINTS_OT_export_figure(bpy.types.Operator, ExportHelper):

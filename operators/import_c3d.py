@@ -12,7 +12,7 @@ from bpy.props import (
 from bpy_extras.io_utils import ImportHelper, axis_conversion, orientation_helper
 
 from ..blender import markers
-from .figure_io import run
+from ..blender.oprun import run
 
 
 @orientation_helper(axis_forward='Y', axis_up='Z')
@@ -58,6 +58,8 @@ class ROTATION_POINTS_OT_import_c3d(bpy.types.Operator, ImportHelper):
                                 description="Analog channels as F-curves on an 'Analog' empty")
     import_events: BoolProperty(name="Events as Markers", default=True,
                                 description="C3D events as timeline markers")
+    height: FloatProperty(name="Data Height", default=0.0, min=0.0, subtype='DISTANCE', unit='LENGTH',
+                          description="Scale the capture so its markers span this height (0 = as stored)")
 
     def execute(self, context):
         keywords = self.as_keywords(ignore=("filter_glob", "axis_forward", "axis_up",
@@ -70,7 +72,7 @@ class ROTATION_POINTS_OT_import_c3d(bpy.types.Operator, ImportHelper):
 
 def run_import(op, context, keywords):
     return run(op, context, markers.load, keywords,
-               lambda r: f"Imported {len(r[0])} take(s): " + ", ".join(c.name for c in r[0]))
+               lambda r: f"Imported {len(r)} take(s): " + ", ".join(c.name for c in r))
 
 
 class ROTATION_POINTS_FH_c3d(bpy.types.FileHandler):

@@ -1,12 +1,70 @@
 """Scene settings of the Rotation Points sidebar (``scene.rotation_points``)."""
 
 import bpy
-from bpy.props import BoolProperty, PointerProperty
+from bpy.props import (
+    BoolProperty,
+    CollectionProperty,
+    FloatProperty,
+    FloatVectorProperty,
+    IntProperty,
+    PointerProperty,
+    StringProperty,
+)
+
+
+def _redraw_display(self, context):
+    from ..blender import display
+    display.apply(context.scene, context)
+
+
+class RotationPointsJoint(bpy.types.PropertyGroup):
+    """One solved joint, as listed in the panel."""
+
+    segment: StringProperty(name="Segment")
+    kind: StringProperty(name="Kind")
+    solved: BoolProperty(name="Solved")
+    center: FloatVectorProperty(name="Centre", size=3, subtype='TRANSLATION', unit='LENGTH',
+                                description="Centre in the parent segment's frame")
+    axis: FloatVectorProperty(name="Axis", size=3, description="Hinge (least-variance) axis, parent frame")
+    rms: FloatProperty(name="RMS", subtype='DISTANCE', unit='LENGTH')
+    std_error: FloatProperty(name="Std Error", subtype='DISTANCE', unit='LENGTH')
+    samples: IntProperty(name="Samples")
+    warnings: StringProperty(name="Warnings")
 
 
 class RotationPointsSettings(bpy.types.PropertyGroup):
     show_takes: BoolProperty(name="Show Takes", default=True,
                              description="List the imported captures in the sidebar")
+    markerset_dir: StringProperty(name="Marker Set Dir", subtype='DIR_PATH',
+                                  description="Folder of marker-set files (default: the bundled ones)")
+    markerset_file: StringProperty(name="Marker Set", default="",
+                                   description="Marker-set file in that folder (default: cmu41.txt)")
+    figure_path: StringProperty(name="Figure", subtype='FILE_PATH',
+                                description="ATM figure when none is in the scene (default: human16)")
+    motion_path: StringProperty(name="Motion Data", subtype='FILE_PATH', description="C3D capture to import")
+    correlation_path: StringProperty(name="Correlation", subtype='FILE_PATH',
+                                     description="Marker association file (default: match labels)")
+    replace_figure: BoolProperty(name="Replace", default=True, description="Adding a figure replaces the "
+                                                                           "scene's figure")
+    feet_to_metres: BoolProperty(name="ft->m", default=False, description="The capture is in feet")
+    double_rate: BoolProperty(name="x2", default=False, description="Double the capture's frame rate")
+    data_height: FloatProperty(name="Data Height", default=0.0, min=0.0, subtype='DISTANCE', unit='LENGTH',
+                               description="Scale the capture to this height (0 = as stored)")
+    figure_height: FloatProperty(name="Figure Height", default=0.0, min=0.0, subtype='DISTANCE',
+                                 unit='LENGTH', description="Scale the figure to this height (0 = as stored)")
+    show_data_paths: BoolProperty(name="Show Data Paths", default=False, update=_redraw_display,
+                                  description="Motion paths of the markers, lighter for correlated ones")
+    show_figures: BoolProperty(name="Show Figures", default=True, update=_redraw_display)
+    draw_floor: BoolProperty(name="Draw Floor", default=False, update=_redraw_display)
+    show_joint_spheres: BoolProperty(name="Joint Spheres", default=True, update=_redraw_display)
+    show_joint_axes: BoolProperty(name="Joint Axes", default=True, update=_redraw_display)
+    joints: CollectionProperty(type=RotationPointsJoint)
+    joint_index: IntProperty(name="Joint", default=0)
+    taylor_start: IntProperty(name="Start", default=1, description="First scene frame of the window")
+    taylor_end: IntProperty(name="End", default=60, description="Last scene frame of the window")
+    taylor_order: IntProperty(name="Order", default=3, min=0, max=10)
+    taylor_window: FloatProperty(name="Window", default=0.5, min=0.01, unit='TIME_ABSOLUTE',
+                                 description="Seconds per window for the whole take")
 
 
 def register():
@@ -17,4 +75,4 @@ def unregister():
     del bpy.types.Scene.rotation_points
 
 
-classes = (RotationPointsSettings,)
+classes = (RotationPointsJoint, RotationPointsSettings)

@@ -1,5 +1,7 @@
 """Shared checks for the Blender suite."""
 
+import types
+
 import bpy
 import numpy as np
 
@@ -51,5 +53,15 @@ class RecordingLayout:
             self.calls.append((name, args, kwargs))
             if name in ("column", "row", "box", "split", "column_flow", "grid_flow"):
                 return RecordingLayout(self.calls)
+            if name == "operator":
+                props = types.SimpleNamespace()
+                self.calls.append(("operator_properties", (args[0],), props.__dict__))
+                return props
             return None
         return record
+
+    def __setattr__(self, name, value):
+        if name == "calls":
+            object.__setattr__(self, name, value)
+        else:
+            self.calls.append(("set", (name,), {"value": value}))

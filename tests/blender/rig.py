@@ -3,6 +3,7 @@
 Imported by conftest.py before anything else touches bpy; also used by tools/demo.py.
 """
 
+import importlib
 import os
 import sys
 import tempfile
@@ -30,8 +31,8 @@ def enable_extension(home):
 
     Returns the imported extension module.
     """
+    bpy = importlib.import_module("bpy")   # first: it puts addon_utils on the path
     import addon_utils
-    import bpy  # noqa: F401  (makes addon_utils importable)
 
     repo_dir = home / "extensions_repo"
     repo_dir.mkdir(exist_ok=True)
@@ -48,6 +49,6 @@ def enable_extension(home):
 
 
 def disable_extension():
+    importlib.import_module("bpy")
     import addon_utils
-    import bpy  # noqa: F401
     addon_utils.disable(MODULE, default_set=True)

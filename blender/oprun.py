@@ -1,0 +1,48 @@
+"""How every operator runs its loader: in a transaction, errors as reports, with progress."""
+
+import contextlib
+import sys
+
+import bpy
+
+from ..core.errors import CoreError
+from .transaction import rollback
+
+
+@contextlib.contextmanager
+def progress(context, steps=100):
+    """A callable ``step(message)``: the window manager's progress in the UI, a line on stderr
+    in background runs (where the window manager's progress draws nothing)."""
+    wm = context.window_manager
+    count = [0]
+    wm.progress_begin(0, steps)
+
+    def step(message):
+        count[0] += 1
+        wm.progress_update(min(count[0], steps))
+        if bpy.app.background:
+            print(f"rotation_points: {message}", file=sys.stderr, flush=True)
+    try:
+        yield step
+    finally:
+        wm.progress_end()
+
+
+def run(op, context, loader, keywords, done):
+    """Call ``loader(context, **keywords)`` in a transaction; report errors and warnings.
+
+    A loader returns a result, or ``(result, warnings)``; ``done(result)`` is the INFO line.
+    """
+    try:
+        with rollback(context):
+            result = loader(context, **keywords)
+    except CoreError as exc:
+        op.report({'ERROR'}, str(exc))
+        return {'CANCELLED'}
+    warnings = ()
+    if isinstance(result, tuple) and len(result) == 2 and isinstance(result[1], list):
+        result, warnings = result
+    for warning in warnings:
+        op.report({'WARNING'}, warning)
+    op.report({'INFO'}, done(result))
+    return {'FINISHED'}

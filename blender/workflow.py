@@ -1,0 +1,191 @@
+"""Solve in the scene: gather the takes, figure, marker set and correlation; run ``core``; show
+the data skeleton; keep the result for bake, expansions and exports.
+"""
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import bpy
+import numpy as np
+
+from ..core import atm, correlation, markerset, skeleton
+from ..core.errors import CoreError
+from . import anim
+from .figure import FIGURE_TAG, figure_from_armature
+from .markers import TAKE_TAG, scene_capture
+
+ASSETS = Path(__file__).resolve().parents[1] / "assets"
+SKELETON_TAG = "rotation_points_data_skeleton"
+SPHERE_SIGMAS = 3.0      # a joint sphere's radius in standard errors
+MIN_SPHERE = 0.005       # metres: a sphere stays visible however small the error
+AXIS_LENGTH = 0.12       # metres: hinge axis arrows
+
+
+@dataclass(eq=False)
+class Solved:
+    """What a solve leaves for later operators."""
+
+    solution: object
+    figure: object
+    markerset: object
+    takes: list            # take collection names, in solution order
+    frames: list           # (F,) scene frames per take
+    captures: list
+    armature: str = ""     # the scene figure the solve used, if any
+
+
+_CACHE = {}
+
+
+def takes(scene):
+    return [c for c in scene.collection.children_recursive if c.get(TAKE_TAG)]
+
+
+def figure_armature(scene):
+    found = [o for o in scene.objects if o.type == 'ARMATURE' and o.get(FIGURE_TAG)]
+    return found[0] if found else None
+
+
+def inputs(context):
+    """(figure, marker set, correlation or None, armature or None) from the scene and settings."""
+    settings = context.scene.rotation_points
+    arm = figure_armature(context.scene)
+    if arm is not None:
+        figure, _ = figure_from_armature(arm)
+    elif settings.figure_path:
+        figure = atm.read(bpy.path.abspath(settings.figure_path))
+    else:
+        figure = atm.read(ASSETS / "human16.atm")
+    corr = None
+    if settings.correlation_path:
+        corr = correlation.read(bpy.path.abspath(settings.correlation_path))
+    ms = markerset.read(markerset_path(settings, corr))
+    markerset.check_against(ms, figure)
+    return figure, ms, corr, arm
+
+
+def markerset_path(settings, corr=None):
+    """The marker set: the correlation's MARKERSET (inside the marker-set directory), the chosen
+    file, or the bundled cmu41."""
+    folder = bpy.path.abspath(settings.markerset_dir) if settings.markerset_dir else str(ASSETS)
+    if corr is not None:
+        return correlation.markerset_path(corr, folder)
+    if settings.markerset_file:
+        return Path(folder) / settings.markerset_file
+    return ASSETS / "cmu41.txt"
+
+
+def solve(context, progress=None):
+    """Solve every imported take of the scene (they pool as one actor); returns :class:`Solved`."""
+    scene = context.scene
+    colls = takes(scene)
+    if not colls:
+        raise CoreError("no capture in the scene: import a C3D file first")
+    figure, ms, corr, arm = inputs(context)
+    captures, frames = zip(*(scene_capture(c) for c in colls))
+    solution = skeleton.solve(list(captures), figure, ms, corr, progress=progress)
+    if not any(j.solved for j in solution.joints if j.kind != "fixed"):
+        raise CoreError("no joint could be solved: " + "; ".join(solution.warnings[:5]))
+    solved = Solved(solution, figure, ms, [c.name for c in colls], list(frames), list(captures),
+                    arm.name if arm else "")
+    _CACHE[scene.name] = solved
+    _store_results(scene, solution)
+    build_data_skeleton(context, solved)
+    return solved, list(solution.warnings)
+
+
+def last(context):
+    """The scene's last solve (solving again when Blender was restarted since)."""
+    solved = _CACHE.get(context.scene.name)
+    if solved is None or any(name not in bpy.data.collections for name in solved.takes):
+        solved, _ = solve(context)
+    return solved
+
+
+def _store_results(scene, solution):
+    items = scene.rotation_points.joints
+    items.clear()
+    for j in solution.joints:
+        item = items.add()
+        item.name, item.segment, item.kind, item.solved = j.name, j.segment, j.kind, j.solved
+        item.center = np.nan_to_num(j.center_in_parent).tolist()
+        item.axis = np.nan_to_num(j.axis_in_parent).tolist()
+        item.rms, item.std_error, item.samples = float(np.nan_to_num(j.rms)), float(
+            np.nan_to_num(j.std_error)), int(j.n)
+        item.warnings = "; ".join(j.warnings)
+    scene["rotation_points_solution"] = json.dumps(solution.as_dict(), allow_nan=True)
+
+
+def _remove_data_skeleton(scene):
+    for coll in [c for c in bpy.data.collections if c.get(SKELETON_TAG)]:
+        for ob in list(coll.objects):
+            bpy.data.objects.remove(ob, do_unlink=True)
+        bpy.data.collections.remove(coll)
+
+
+def _quaternions_z_to(v):
+    """(F, 4) w, x, y, z quaternions turning +Z onto unit vectors v (F, 3)."""
+    z = np.array([0.0, 0.0, 1.0])
+    axis = np.cross(z, v)
+    w = 1.0 + v @ z
+    q = np.column_stack([w, axis])
+    back = w < 1e-9
+    q[back] = [0.0, 1.0, 0.0, 0.0]
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
+def animate_object(ob, action_name, frames, location=None, quaternion=None, fcurves=None):
+    """Bulk location (F, 3) / quaternion (F, 4) keys at scene frames (F,); NaN frames are gaps."""
+    fcurves = fcurves or anim.fcurves_for(ob, action_name)
+    if location is not None:
+        ok = np.isfinite(location).all(axis=1)
+        for i in range(3):
+            anim.write_keys(fcurves, "location", i, frames[ok], location[ok, i])
+        if ok.any():
+            ob.location = location[np.flatnonzero(ok)[0]]
+    if quaternion is not None:
+        ob.rotation_mode = 'QUATERNION'
+        ok = np.isfinite(quaternion).all(axis=1)
+        for i in range(4):
+            anim.write_keys(fcurves, "rotation_quaternion", i, frames[ok], quaternion[ok, i])
+    return fcurves
+
+
+def build_data_skeleton(context, solved):
+    """One empty per joint centre (a sphere of radius 3 standard errors) and an arrow per hinge axis,
+    animated with the first take."""
+    scene = context.scene
+    _remove_data_skeleton(scene)
+    coll = bpy.data.collections.new("Data Skeleton")
+    coll[SKELETON_TAG] = True
+    scene.collection.children.link(coll)
+    sol, frames = solved.solution, solved.frames[0]
+    take = sol.takes[0]
+    show_spheres = scene.rotation_points.show_joint_spheres
+    show_axes = scene.rotation_points.show_joint_axes
+    for k, j in enumerate(sol.joints):
+        if not j.solved:
+            continue
+        ob = bpy.data.objects.new(f"Joint {j.name}", None)
+        ob.empty_display_type = 'SPHERE'
+        ob.empty_display_size = max(SPHERE_SIGMAS * np.nan_to_num(j.std_error), MIN_SPHERE)
+        ob["rp_joint"], ob["rp_kind"] = j.name, j.kind
+        ob.hide_viewport = not show_spheres
+        coll.objects.link(ob)
+        animate_object(ob, f"{solved.takes[0]}|{ob.name}", frames, location=take.centres[:, k])
+        if j.kind == "hinge":
+            seg = solved.figure.segment(j.segment)
+            axis = np.einsum("fij,j->fi", take.axes[:, seg.parent], j.axis_in_parent)
+            arrow = bpy.data.objects.new(f"Axis {j.name}", None)
+            arrow.empty_display_type = 'SINGLE_ARROW'
+            arrow.empty_display_size = AXIS_LENGTH
+            arrow["rp_joint"] = j.name
+            arrow.hide_viewport = not show_axes
+            coll.objects.link(arrow)
+            q = np.full((len(axis), 4), np.nan)
+            ok = np.isfinite(axis).all(axis=1)
+            q[ok] = _quaternions_z_to(axis[ok])
+            animate_object(arrow, f"{solved.takes[0]}|{arrow.name}", frames, location=take.centres[:, k],
+                           quaternion=q)
+    return coll

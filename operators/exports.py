@@ -1,0 +1,70 @@
+"""Export the baked figure to BVH and FBX, and the capture with joint centres to C3D."""
+
+import bpy
+from bpy.props import StringProperty
+from bpy_extras.io_utils import ExportHelper
+
+from ..blender import bake, exports, workflow
+from ..blender.oprun import run
+from ..core.errors import CoreError
+
+
+def _armature(context):
+    ob = context.active_object
+    if ob is not None and ob.type == 'ARMATURE':
+        return ob
+    arm = bake.figure_target(context)
+    if arm is None:
+        raise CoreError("no armature to export: bake first")
+    return arm
+
+
+class _Export(ExportHelper):
+    bl_options = {'REGISTER', 'UNDO'}
+
+
+class ROTATION_POINTS_OT_export_bvh(bpy.types.Operator, _Export):
+    """Export the figure's (or active) armature as BVH, every frame"""
+
+    bl_idname = "rotation_points.export_bvh"
+    bl_label = "Export BVH"
+    filename_ext = ".bvh"
+    filter_glob: StringProperty(default="*.bvh", options={'HIDDEN'})
+
+    def execute(self, context):
+        return run(self, context, lambda c, filepath: exports.export_bvh(c, _armature(c), filepath),
+                   {"filepath": self.filepath}, lambda r: f"Wrote {self.filepath} (frames {r[0]}-{r[1]})")
+
+
+class ROTATION_POINTS_OT_export_fbx(bpy.types.Operator, _Export):
+    """Export the figure with its meshes as FBX, every frame baked"""
+
+    bl_idname = "rotation_points.export_fbx"
+    bl_label = "Export FBX"
+    filename_ext = ".fbx"
+    filter_glob: StringProperty(default="*.fbx", options={'HIDDEN'})
+
+    def execute(self, context):
+        return run(self, context, lambda c, filepath: exports.export_fbx(c, _armature(c), filepath),
+                   {"filepath": self.filepath}, lambda r: f"Wrote {self.filepath}")
+
+
+class ROTATION_POINTS_OT_export_c3d(bpy.types.Operator, _Export):
+    """Export the first take with the solved joint centres as virtual markers"""
+
+    bl_idname = "rotation_points.export_c3d"
+    bl_label = "Export C3D"
+    filename_ext = ".c3d"
+    filter_glob: StringProperty(default="*.c3d", options={'HIDDEN'})
+
+    def execute(self, context):
+        return run(self, context, lambda c, filepath: exports.export_c3d(filepath, workflow.last(c)),
+                   {"filepath": self.filepath}, lambda names: f"Wrote {self.filepath} with {len(names)} centres")
+
+
+def menu_export(self, context):
+    self.layout.operator(ROTATION_POINTS_OT_export_c3d.bl_idname, text="C3D with Joint Centres (.c3d)")
+
+
+menus = (("TOPBAR_MT_file_export", menu_export),)
+classes = (ROTATION_POINTS_OT_export_bvh, ROTATION_POINTS_OT_export_fbx, ROTATION_POINTS_OT_export_c3d)

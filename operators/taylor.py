@@ -1,0 +1,109 @@
+"""Taylor expansions on the figure's channels; Save/Get Motion; Save Data."""
+
+import bpy
+from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
+from bpy_extras.io_utils import ExportHelper, ImportHelper
+
+from ..blender import bake, expansions, workflow
+from ..blender.figure import figure_from_armature
+from ..blender.oprun import run
+from ..core.errors import CoreError
+
+
+def _figure(context):
+    arm = bake.figure_target(context)
+    if arm is None:
+        raise CoreError("no imported figure in the scene (Add Figure first)")
+    return arm
+
+
+def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window):
+    solved = workflow.last(context)
+    arm = _figure(context)
+    segment = solved.solution.joint(joint).segment if joint else None
+    if segment is None:
+        raise CoreError("name the joint to expand")
+    reports = expansions.fit(context, solved, arm, segment, dof, frame_start, frame_end, order, whole_take,
+                             window)
+    lines = [f"window {r.expansion.start:.3f}-{r.expansion.end:.3f} s: residual {r.residual:.3f} deg, "
+             f"next-window prediction {r.prediction:.3f} deg" for r in reports]
+    return reports, lines
+
+
+class ROTATION_POINTS_OT_fit_taylor(bpy.types.Operator):
+    """Fit a Taylor expansion to a joint angle over a time window and draw it as a Generator F-curve"""
+
+    bl_idname = "rotation_points.fit_taylor"
+    bl_label = "Fit Taylor"
+    bl_options = {'REGISTER', 'UNDO'}
+
+    joint: StringProperty(name="Joint", description="Solved joint (its segment's freedom is expanded)")
+    dof: IntProperty(name="Freedom", default=0, min=0)
+    frame_start: IntProperty(name="Start", default=1)
+    frame_end: IntProperty(name="End", default=60)
+    order: IntProperty(name="Order", default=3, min=0, max=10)
+    whole_take: BoolProperty(name="Whole Take", default=False,
+                             description="Cover the take with consecutive windows")
+    window: FloatProperty(name="Window", default=0.5, min=0.01, description="Seconds per window")
+
+    def execute(self, context):
+        return run(self, context, _fit, self.as_keywords(),
+                   lambda reports: f"{len(reports)} expansion(s) of {self.joint} freedom {self.dof}")
+
+
+class ROTATION_POINTS_OT_save_motion(bpy.types.Operator, ExportHelper):
+    """Save Motion: the Taylor expansions as a motion file"""
+
+    bl_idname = "rotation_points.save_motion"
+    bl_label = "Save Motion"
+    bl_options = {'REGISTER', 'UNDO'}
+    filename_ext = ".txt"
+    filter_glob: StringProperty(default="*.txt", options={'HIDDEN'})
+
+    def execute(self, context):
+        def save(context, filepath):
+            figure, _ = figure_from_armature(_figure(context))
+            return expansions.save_motion(context, filepath, figure, name=bpy.path.display_name_from_filepath(
+                filepath).replace(" ", "_") or "motion")
+        return run(self, context, save, {"filepath": self.filepath},
+                   lambda e: f"Wrote {len(e)} expansions to {self.filepath}")
+
+
+class ROTATION_POINTS_OT_load_motion(bpy.types.Operator, ImportHelper):
+    """Get Motion: animate the figure from a motion file's expansions alone"""
+
+    bl_idname = "rotation_points.load_motion"
+    bl_label = "Get Motion"
+    bl_options = {'REGISTER', 'UNDO'}
+    filename_ext = ".txt"
+    filter_glob: StringProperty(default="*.txt", options={'HIDDEN'})
+
+    def execute(self, context):
+        def load(context, filepath):
+            arm = _figure(context)
+            figure, _ = figure_from_armature(arm)
+            return expansions.load_motion(context, filepath, figure, arm)
+        return run(self, context, load, {"filepath": self.filepath},
+                   lambda e: f"Animated the figure from {len(e)} expansions")
+
+
+class ROTATION_POINTS_OT_save_data(bpy.types.Operator, ExportHelper):
+    """Save Data: the joint angles as CSV (time, then one column per freedom, degrees)"""
+
+    bl_idname = "rotation_points.save_data"
+    bl_label = "Save Data"
+    bl_options = {'REGISTER', 'UNDO'}
+    filename_ext = ".csv"
+    filter_glob: StringProperty(default="*.csv", options={'HIDDEN'})
+
+    def execute(self, context):
+        def save(context, filepath):
+            arm = bake.figure_target(context)
+            calibration = arm.get("rp_calibration", "REFERENCE") if arm is not None else "REFERENCE"
+            return expansions.save_data(filepath, workflow.last(context), calibration=calibration)
+        return run(self, context, save, {"filepath": self.filepath},
+                   lambda cols: f"Wrote {len(cols)} angle columns to {self.filepath}")
+
+
+classes = (ROTATION_POINTS_OT_fit_taylor, ROTATION_POINTS_OT_save_motion, ROTATION_POINTS_OT_load_motion,
+           ROTATION_POINTS_OT_save_data)
