@@ -70,9 +70,15 @@ def test_cli_import_and_errors(ext, tmp_path, capsys):
 
 
 def test_cli_demo(ext, tmp_path):
-    assert ext.blender.cli.main(["demo", "--out", str(tmp_path)]) == 0
-    assert (tmp_path / "demo.blend").is_file() and (tmp_path / "demo_capture.c3d").is_file()
-    assert len(bpy.data.collections["demo_capture"].objects) == 4
+    import json
+    assert ext.blender.cli.main(["demo", "--out", str(tmp_path), "--frames", "480"]) == 0
+    for name in ("demo.blend", "demo.bvh", "demo_motion.txt", "demo_angles.csv", "demo_report.json",
+                 "demo.png", "demo_capture.c3d"):
+        assert (tmp_path / name).is_file(), name
+    report = json.loads((tmp_path / "demo_report.json").read_text())
+    assert report["worst_error_m"] < 0.005 and report["mean_error_m"] < 0.003
+    assert (tmp_path / "demo.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert len(bpy.data.collections["demo_capture"].objects) == 41
 
 
 ZIP_CHECK = r"""

@@ -1,0 +1,243 @@
+"""Solve, bake, Taylor expansions, motion files, exports and the run command, in Blender."""
+
+import importlib
+import math
+
+import bpy
+import numpy as np
+import pytest
+from helpers import fcurve, keys, snapshot, world_locations
+from rig import ROOT
+
+ASSETS = ROOT / "assets"
+
+
+@pytest.fixture
+def core_mods(ext):
+    return {name: importlib.import_module(f"{ext.__name__}.core.{name}")
+            for name in ("synth", "atm", "markerset", "c3d", "motion", "angles")}
+
+
+@pytest.fixture
+def scene_with_capture(ext, core_mods, tmp_path):
+    m = core_mods
+    fig = m["atm"].read(ASSETS / "human16.atm")
+    ms = m["markerset"].read(ASSETS / "cmu41.txt")
+    cap, truth = m["synth"].figure_capture(fig, ms, frames=600, seed=3, subject="Ann")
+    path = tmp_path / "walk.c3d"
+    m["c3d"].write(path, cap)
+    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
+    bpy.ops.rotation_points.import_c3d(filepath=str(path))
+    return fig, cap, truth, path
+
+
+def _solved(ext):
+    return ext.blender.workflow.last(bpy.context)
+
+
+def test_solve_lists_joints_and_builds_the_data_skeleton(ext, scene_with_capture):
+    fig, cap, truth, _ = scene_with_capture
+    bpy.ops.rotation_points.solve()
+    joints = bpy.context.scene.rotation_points.joints
+    assert len(joints) == 15 and all(j.solved for j in joints)
+    knee = next(j for j in joints if j.name == "LeftKnee")
+    assert knee.kind == "hinge" and 0 < knee.std_error < 0.003
+    empty = bpy.data.objects["Joint LeftKnee"]
+    assert empty.empty_display_size == pytest.approx(max(3 * knee.std_error, 0.005), rel=1e-6)
+    assert bpy.data.objects["Axis LeftKnee"].empty_display_type == 'SINGLE_ARROW'
+    got = world_locations([empty], [1, 300, 600])[:, 0]
+    want = truth["centres"][[0, 299, 599], fig.segment("LeftShin").index]
+    assert np.linalg.norm(got - want, axis=1).max() < 0.01
+    arrow = bpy.data.objects["Axis LeftKnee"]
+    bpy.context.scene.frame_set(200)
+    z = np.array(arrow.matrix_world.to_3x3().col[2][:])
+    true_axis = truth["rotations"][199, fig.segment("LeftThigh").index] @ fig.segment("LeftShin").joint.dofs[0].axis
+    assert abs(z @ true_axis) > math.cos(math.radians(2))
+
+
+def test_solve_without_capture_fails_cleanly(ext):
+    before = snapshot()
+    with pytest.raises(RuntimeError, match="no capture in the scene"):
+        bpy.ops.rotation_points.solve()
+    assert snapshot() == before
+
+
+def test_bake_new_heads_are_the_solved_centres(ext, scene_with_capture):
+    fig, cap, truth, _ = scene_with_capture
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='NEW')
+    arm = bpy.data.objects["walk Skeleton"]
+    solved = _solved(ext)
+    H = ext.blender.bake.heads(solved)
+    worst = 0.0
+    for f in range(1, cap.n_frames + 1, 37):
+        bpy.context.scene.frame_set(f)
+        for pb in arm.pose.bones:
+            target = H[f - 1, fig.segment(pb.name).index]
+            if np.isfinite(target).all():
+                worst = max(worst, np.linalg.norm(np.array((arm.matrix_world @ pb.head)[:]) - target))
+    assert worst < 1e-6
+    action = arm.animation_data.action
+    assert action.name.startswith("walk|")
+    q = keys(fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_quaternion', 0))
+    assert len(q) == cap.n_frames
+
+
+def test_bake_figure_follows_the_data(ext, scene_with_capture):
+    fig, cap, truth, _ = scene_with_capture
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE')
+    arm = bpy.data.objects["human16"]
+    for f in (50, 400):
+        bpy.context.scene.frame_set(f)
+        for name in ("LeftThigh", "RightUpperArm", "Chest"):
+            pb = arm.pose.bones[name]
+            R = np.array(pb.matrix.to_3x3()) @ np.array(pb.bone.matrix_local.to_3x3()).T
+            Rt = truth["rotations"][f - 1, fig.segment(name).index]
+            assert np.degrees(np.arccos(np.clip((np.trace(R.T @ Rt) - 1) / 2, -1, 1))) < 3.0, name
+            head = np.array((arm.matrix_world @ pb.head)[:])
+            assert np.linalg.norm(head - truth["centres"][f - 1, fig.segment(name).index]) < 0.01
+    shin = arm.pose.bones["LeftShin"]
+    assert tuple(shin.lock_rotation) == (False, True, True)
+    assert fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_euler', 1) is None   # locked channel
+
+
+def test_bake_reference_calibration_starts_at_rest(ext, scene_with_capture):
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    arm = bpy.data.objects["human16"]
+    t0 = _solved(ext).solution.reference_frame
+    bpy.context.scene.frame_set(int(_solved(ext).frames[0][t0]))
+    for pb in arm.pose.bones:
+        if pb.parent is not None:
+            assert np.allclose(np.array(pb.matrix_basis.to_3x3()), np.eye(3), atol=1e-5), pb.name
+
+
+def test_taylor_generator_lies_on_the_baked_keys(ext, scene_with_capture):
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, frame_start=101, frame_end=161, order=3)
+    arm = bpy.data.objects["human16"]
+    fc = fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_euler', 0)
+    (mod,) = [m for m in fc.modifiers if m.type == 'GENERATOR']
+    assert mod.use_restricted_range and (mod.frame_start, mod.frame_end) == (101, 161) and mod.poly_order == 3
+    exp = ext.blender.expansions.stored_expansions(bpy.context.scene)[0]
+    diffs = []
+    for f in range(102, 161, 5):
+        with_gen = fc.evaluate(f)
+        mod.mute = True
+        baked = fc.evaluate(f)
+        mod.mute = False
+        t = (f - 1) / 120.0
+        assert with_gen == pytest.approx(math.radians(exp(np.array([t]))[0]), abs=1e-4)
+        diffs.append(abs(with_gen - baked))
+    assert max(diffs) < math.radians(3.0)
+
+
+def test_whole_take_motion_round_trip_and_data(ext, scene_with_capture, core_mods, tmp_path):
+    fig, cap, truth, _ = scene_with_capture
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    bpy.ops.rotation_points.fit_taylor(joint="RightElbow", dof=0, whole_take=True, window=0.5)
+    exps = ext.blender.expansions.stored_expansions(bpy.context.scene)
+    assert len(exps) == 10 and exps[0].start == 0.0
+    bpy.ops.rotation_points.save_motion(filepath=str(tmp_path / "m.txt"))
+    name, figure_name, back = core_mods["motion"].read(tmp_path / "m.txt")
+    assert figure_name == "human16" and len(back) == 10
+    bpy.ops.rotation_points.save_data(filepath=str(tmp_path / "a.csv"))
+    times, cols, table = core_mods["motion"].read_angles_csv(tmp_path / "a.csv")
+    assert table.shape == (cap.n_frames, len(core_mods["angles"].columns(fig)))
+    k = cols.index("RightForearm:0")
+    assert np.nanstd(table[:, k]) > 5
+    # Get Motion on a fresh figure: the expansions alone animate it
+    bpy.ops.wm.read_homefile(use_empty=True)
+    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
+    bpy.ops.rotation_points.load_motion(filepath=str(tmp_path / "m.txt"))
+    arm = bpy.data.objects["human16"]
+    fc = fcurve(arm, ext, 'pose.bones["RightForearm"].rotation_euler', 0)
+    assert len(fc.keyframe_points) == 0 and len(fc.modifiers) == 10
+    e = back[3]
+    f = 1 + e.origin * 24.0 / (bpy.context.scene.render.fps_base or 1)
+    sign = ext.blender.expansions.channel(arm, fig, e.segment, e.dof)[2]
+    assert fc.evaluate(f) == pytest.approx(sign * math.radians(e(np.array([e.origin]))[0]), abs=1e-3)
+
+
+def test_exports(ext, scene_with_capture, core_mods, tmp_path):
+    fig, cap, truth, _ = scene_with_capture
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE')
+    arm = bpy.data.objects["human16"]
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.rotation_points.export_bvh(filepath=str(tmp_path / "f.bvh"))
+    bpy.ops.rotation_points.export_fbx(filepath=str(tmp_path / "f.fbx"))
+    bpy.ops.rotation_points.export_c3d(filepath=str(tmp_path / "f.c3d"))
+    assert (tmp_path / "f.fbx").stat().st_size > 10000
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["f.bvh", "f.c3d", "f.fbx", "walk.c3d"]
+    out = core_mods["c3d"].read(tmp_path / "f.c3d")
+    k = out.labels.index("RP:LeftKnee")
+    take = _solved(ext).solution.takes[0]
+    j = _solved(ext).solution.joint_names.index("LeftKnee")
+    assert np.allclose(out.positions[:, k], take.centres[:, j], atol=1e-5, equal_nan=True)
+    frames = [10, 250, 500]
+    want = {}
+    for f in frames:
+        bpy.context.scene.frame_set(f)
+        want[f] = {pb.name: np.array((arm.matrix_world @ pb.head)[:]) for pb in arm.pose.bones}
+    bpy.ops.import_anim.bvh(filepath=str(tmp_path / "f.bvh"), frame_start=1, use_fps_scale=False,
+                            rotate_mode='NATIVE', axis_forward='Y', axis_up='Z')  # the exporter writes Z-up
+    bvh = [o for o in bpy.data.objects if o.type == 'ARMATURE' and o is not arm][0]
+    for f in frames:
+        bpy.context.scene.frame_set(f)
+        for pb in bvh.pose.bones:
+            got = np.array((bvh.matrix_world @ pb.head)[:])
+            assert np.linalg.norm(got - want[f][pb.name]) < 1e-4, (f, pb.name)
+
+
+def test_run_command(ext, core_mods, tmp_path):
+    m = core_mods
+    fig = m["atm"].read(ASSETS / "human16.atm")
+    ms = m["markerset"].read(ASSETS / "cmu41.txt")
+    cap, _ = m["synth"].figure_capture(fig, ms, frames=300, seed=4)
+    m["c3d"].write(tmp_path / "t.c3d", cap)
+    args = ["run", str(tmp_path / "t.c3d"), "--out", str(tmp_path / "t.blend"), "--bvh", str(tmp_path / "t.bvh"),
+            "--fbx", str(tmp_path / "t.fbx"), "--c3d", str(tmp_path / "o.c3d"), "--motion", str(tmp_path / "t.txt"),
+            "--data", str(tmp_path / "t.csv"), "--taylor-window", "0.5"]
+    assert ext.blender.cli.main(args) == 0
+    for name in ("t.blend", "t.bvh", "t.fbx", "o.c3d", "t.txt", "t.csv"):
+        assert (tmp_path / name).is_file(), name
+    assert ext.blender.cli.main(["run", str(tmp_path / "missing.c3d")]) == 2
+    assert ext.blender.cli.main(["run", str(tmp_path / "t.c3d"), "--figure", str(tmp_path / "nope.atm")]) == 2
+
+
+def test_correlation_operators(ext, scene_with_capture, tmp_path):
+    bpy.ops.rotation_points.save_correlation(filepath=str(tmp_path / "c.txt"))
+    text = (tmp_path / "c.txt").read_text()
+    assert text.startswith("41 WANDS\nMARKERSET cmu41.txt\n") and "Ann:LKNE = LKNE" in text
+    bpy.ops.rotation_points.load_correlation(filepath=str(tmp_path / "c.txt"))
+    assert bpy.context.scene.rotation_points.correlation_path == str(tmp_path / "c.txt")
+    bpy.ops.rotation_points.solve()
+    assert all(j.solved for j in bpy.context.scene.rotation_points.joints)
+    (tmp_path / "bad.txt").write_text("41 WANDS\nMARKERSET ../../../etc/passwd\n")
+    with pytest.raises(RuntimeError, match="outside the marker-set directory"):
+        bpy.ops.rotation_points.load_correlation(filepath=str(tmp_path / "bad.txt"))
+
+
+def test_drawing_options(ext, scene_with_capture):
+    s = bpy.context.scene.rotation_points
+    s.draw_floor = True
+    assert any(o.get("rotation_points_floor") for o in bpy.context.scene.objects)
+    s.draw_floor = False
+    assert not any(o.get("rotation_points_floor") for o in bpy.context.scene.objects)
+    s.show_figures = False
+    assert bpy.data.objects["human16"].hide_viewport and bpy.data.objects["LeftShin"].hide_render
+    s.show_figures = True
+    bpy.ops.rotation_points.solve()
+    s.show_joint_spheres = False
+    assert bpy.data.objects["Joint LeftKnee"].hide_viewport
+    assert not bpy.data.objects["Axis LeftKnee"].hide_viewport
+
+
+def test_every_operator_declares_undo():
+    for name in dir(bpy.ops.rotation_points):
+        op = getattr(bpy.types, f"ROTATION_POINTS_OT_{name}", None)
+        assert op is not None and 'UNDO' in op.bl_options, name
