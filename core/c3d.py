@@ -156,13 +156,29 @@ def _chained(params, group, name):
     return parts
 
 
+def _first(value, default=None):
+    """The first number of a parameter value (scalar or array), or ``default`` when it holds none."""
+    if value is None or isinstance(value, (str, tuple)):
+        return default
+    flat = np.ravel(value)
+    if flat.size == 0 or not np.isfinite(flat[0]):
+        return default
+    return flat[0].item()
+
+
+def _number(params, group, name, default):
+    return _first(_get(params, group, name), default)
+
+
 def _as_uint16(value):
-    value = int(np.ravel(value)[0]) if np.ndim(value) else int(value)
+    value = int(_first(value, 0))
     return value + 65536 if value < 0 else value
 
 
 def _as_long(pair):
-    words = [w + 65536 if w < 0 else w for w in np.ravel(pair).astype(int)[:2]]
+    if isinstance(pair, (str, tuple)) or not np.isfinite(np.ravel(pair).astype(float)).all():
+        return None
+    words = [w + 65536 if w < 0 else w for w in np.ravel(pair).astype(np.int64)[:2]]
     return words[0] + 65536 * words[1] if len(words) == 2 else None
 
 
@@ -183,12 +199,12 @@ def _frame_claims(params, hdr_first, hdr_last):
     if hdr_last >= hdr_first:
         claims.append(hdr_last - hdr_first + 1)
     frames = _get(params, "POINT", "FRAMES")
-    if frames is not None and np.size(frames):
+    if _first(frames) is not None:
         integer = np.asarray(frames).dtype.kind in "iu"
-        claims.append(_as_uint16(frames) if integer else int(np.ravel(frames)[0]))
-    long_frames = _get(params, "POINT", "LONG_FRAMES")
-    if long_frames is not None and np.size(long_frames):
-        claims.append(int(np.ravel(long_frames)[0]))
+        claims.append(_as_uint16(frames) if integer else int(min(_first(frames), 2 ** 62)))
+    long_frames = _first(_get(params, "POINT", "LONG_FRAMES"))
+    if long_frames is not None:
+        claims.append(int(min(max(long_frames, 0), 2 ** 62)))
     start = _get(params, "TRIAL", "ACTUAL_START_FIELD")
     end = _get(params, "TRIAL", "ACTUAL_END_FIELD")
     if start is not None and end is not None:
@@ -213,7 +229,7 @@ def _header_events(buf, proc):
 def _param_events(params):
     used = _get(params, "EVENT", "USED")
     times = _get(params, "EVENT", "TIMES")
-    if used is None or times is None:
+    if _first(used) is None or times is None or isinstance(times, (str, tuple)) or np.size(times) % 2:
         return []
     times = np.asarray(times, dtype=np.float64).reshape(-1, 2)
     count = min(_as_uint16(used), len(times))
@@ -249,6 +265,12 @@ def _decode_block(block, proc, integer, words, unsigned=False):
 
 
 def read(path, *, units=None, rate=None, rate_scale=1.0):
+    """Read a C3D file (see :func:`_read`); garbage numbers in a file become NaN quietly."""
+    with np.errstate(invalid="ignore", over="ignore"):
+        return _read(path, units=units, rate=rate, rate_scale=rate_scale)
+
+
+def _read(path, *, units=None, rate=None, rate_scale=1.0):
     """Read a C3D file.
 
     units: override POINT:UNITS ('mm', 'cm', 'm', 'in', 'ft'), for files that state it wrongly.
@@ -283,21 +305,22 @@ def read(path, *, units=None, rate=None, rate_scale=1.0):
 
     n_markers = int(hdr_u[1])
     used = _get(params, "POINT", "USED")
-    if used is not None:
+    if _first(used) is not None:
         if _as_uint16(used) != n_markers:
             warnings.append(f"POINT:USED is {_as_uint16(used)} but the header says {n_markers} points; "
                             "using POINT:USED")
         n_markers = _as_uint16(used)
     analog_words = int(hdr_u[2])
-    scale = _get(params, "POINT", "SCALE", hdr_scale)
-    scale = float(np.ravel(scale)[0]) if np.size(scale) else hdr_scale
+    scale = float(_number(params, "POINT", "SCALE", hdr_scale))
+    if not math.isfinite(scale):
+        raise FormatError(path, "POINT:SCALE", f"a finite scale factor, got {scale}")
     integer = scale > 0
     word = 2 if integer else 4
     frame_bytes = word * (4 * n_markers + analog_words)
 
     data_block = int(hdr_u[8])
     ds = _get(params, "POINT", "DATA_START")
-    if ds is not None and np.size(ds) and _as_uint16(ds) != data_block and _as_uint16(ds) > param_block:
+    if _first(ds) is not None and _as_uint16(ds) != data_block and _as_uint16(ds) > param_block:
         warnings.append(f"POINT:DATA_START is block {_as_uint16(ds)}, the header says {data_block}; "
                         "using POINT:DATA_START")
         data_block = _as_uint16(ds)
@@ -321,13 +344,16 @@ def read(path, *, units=None, rate=None, rate_scale=1.0):
     if frame_bytes and available < claimed:
         warnings.append(f"the file claims {claimed} frames but holds {available}; read {available}")
 
-    file_rate = float(np.ravel(_get(params, "POINT", "RATE", hdr_rate))[0])
+    file_rate = float(_number(params, "POINT", "RATE", hdr_rate))
     point_rate = (file_rate if rate is None else float(rate)) * float(rate_scale)
     if not (math.isfinite(point_rate) and point_rate > 0):
         raise FormatError(path, "POINT:RATE", f"a positive frame rate, got {point_rate} "
                                               "(give a rate override)")
 
-    block = np.frombuffer(buf, np.uint8, n_frames * frame_bytes, dstart).reshape(n_frames, frame_bytes)
+    if n_frames * frame_bytes:
+        block = np.frombuffer(buf, np.uint8, n_frames * frame_bytes, dstart).reshape(n_frames, frame_bytes)
+    else:
+        block = np.zeros((n_frames, frame_bytes), np.uint8)
     pw = 4 * n_markers * word
     pts = _decode_block(block[:, :pw], proc, integer, 4 * n_markers).reshape(n_frames, n_markers, 4)
 
@@ -371,7 +397,11 @@ def read(path, *, units=None, rate=None, rate_scale=1.0):
 
 
 def _per_channel(params, name, channels, default, warnings):
-    values = np.asarray(_chained(params, "ANALOG", name), dtype=np.float64)
+    try:
+        values = np.asarray(_chained(params, "ANALOG", name), dtype=np.float64)
+    except (TypeError, ValueError):
+        warnings.append(f"ANALOG:{name} is not numeric; taken as {default}")
+        values = np.zeros(0)
     if len(values) < channels:
         if len(values):
             warnings.append(f"ANALOG:{name} has {len(values)} entries for {channels} channels; "
@@ -385,7 +415,7 @@ def _read_analog(params, block, proc, integer, words, hdr_u, point_rate, rate_fa
     if words == 0:
         return np.zeros((0, 0)), (), (), 0.0
     used = _get(params, "ANALOG", "USED")
-    channels = _as_uint16(used) if used is not None else words // max(int(hdr_u[9]), 1)
+    channels = _as_uint16(used) if _first(used) is not None else words // max(int(hdr_u[9]), 1)
     if channels <= 0 or words % channels:
         warnings.append(f"{words} analog words per frame do not divide into {channels} channels; "
                         "analog data skipped")
@@ -398,13 +428,13 @@ def _read_analog(params, block, proc, integer, words, hdr_u, point_rate, rate_fa
     if unsigned:
         offsets = np.where(offsets < 0, offsets + 65536, offsets)
     scales = _per_channel(params, "SCALE", channels, 1.0, warnings)
-    gen = float(np.ravel(_get(params, "ANALOG", "GEN_SCALE", 1.0))[0])
+    gen = float(_number(params, "ANALOG", "GEN_SCALE", 1.0))
     analog = (raw - offsets) * (scales * gen)
     labels, _ = _unique_labels([str(s) for s in _chained(params, "ANALOG", "LABELS")], channels)
     aunits = [str(s) for s in _chained(params, "ANALOG", "UNITS")][:channels]
     aunits += [""] * (channels - len(aunits))
-    arate = _get(params, "ANALOG", "RATE")
-    arate = point_rate * per_frame if arate is None else float(np.ravel(arate)[0]) * rate_factor
+    arate = _number(params, "ANALOG", "RATE", None)
+    arate = point_rate * per_frame if arate is None or arate <= 0 else float(arate) * rate_factor
     return analog, tuple(labels), tuple(aunits), float(arate)
 
 

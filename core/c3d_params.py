@@ -12,6 +12,7 @@ from .binary import Processor
 from .errors import FormatError
 
 TYPE_CHAR, TYPE_BYTE, TYPE_INT, TYPE_FLOAT = -1, 1, 2, 4
+MAX_DIMENSIONS = 7
 
 
 class _Cursor:
@@ -99,6 +100,9 @@ def parse(path, buf, start, proc: Processor):
             dims = list(buf[off_pos + 4:off_pos + 4 + ndim])
             if ptype not in (TYPE_CHAR, TYPE_BYTE, TYPE_INT, TYPE_FLOAT):
                 warnings.append(f"parameter {name!r} at byte {pos} has unknown type {ptype}; skipped")
+            elif ndim > MAX_DIMENSIONS:
+                warnings.append(f"parameter {name!r} at byte {pos} has {ndim} dimensions (C3D allows "
+                                f"{MAX_DIMENSIONS}); skipped")
             else:
                 value = _decode_value(cur, off_pos + 4 + ndim, ptype, dims, f"value of {name!r}")
                 raw_params.append((gid, name, value, pos))

@@ -172,11 +172,12 @@ def read(path):
         data = path.read_bytes()
     except OSError as exc:
         raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
-    if path.suffix.lower() == ".meshb" or data[:4] in (b"\x00\x00\x00\x01", b"\x01\x00\x00\x00"):
-        from . import medit_binary
-        mesh = medit_binary.parse(path, data)
-    else:
-        mesh = _parse_text(path, data.decode("latin-1"))
+    with np.errstate(invalid="ignore", over="ignore"):
+        if path.suffix.lower() == ".meshb" or data[:4] in (b"\x00\x00\x00\x01", b"\x01\x00\x00\x00"):
+            from . import medit_binary
+            mesh = medit_binary.parse(path, data)
+        else:
+            mesh = _parse_text(path, data.decode("latin-1"))
     _check_indices(path, mesh)
     return mesh
 
