@@ -285,6 +285,12 @@ class _Solver:
             tracks.append(np.concatenate(pieces))
             used.append(count)
         frames_used = tuple(int(max(u[c] for u in used)) for c in range(len(self.captures)))
+        if sum(frames_used) < tol.MIN_JOINT_FRAMES:
+            self._child_frame(seg, entries, None, None)
+            return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
+                                 frames_used=frames_used,
+                                 warnings=(f"not solved: {sum(frames_used)} frames see the joint's markers "
+                                           f"and its parent's frame; at least {tol.MIN_JOINT_FRAMES} needed",))
         try:
             result = fitmod.fit_joint(tracks, self.sigma, refine=self.refine)
         except FitError as exc:

@@ -49,6 +49,11 @@ GAP_EDGE_FRAMES = 2
 SWAP_DISTANCE = 0.015
 SWAP_MADS = 8.0
 
+# A joint seen in fewer frames than this is left unsolved: four samples define a sphere, but a
+# handful of frames says nothing about a joint's motion (and the stable-frame filter needs
+# context around each sample).
+MIN_JOINT_FRAMES = 10
+
 # A joint whose markers sweep less than this (degrees) about the centre gets a warning:
 # functional methods need about 20 degrees or more (Ehrig et al. 2006).
 LOW_MOTION_DEGREES = 20.0

@@ -110,7 +110,7 @@ def test_degenerate_data_warns_per_joint(figure, marker_set):
         pos[:, cap.labels.index(label)] = pos[:, ank] + np.einsum("fij,j->fi", shin, offset)
     solution = skeleton.solve(c3d.Capture(cap.labels, pos, rate=cap.rate), figure, marker_set)
     assert not solution.joint("LeftWrist").solved
-    assert any("LeftWrist" in w and "0 valid samples" in w for w in solution.warnings)
+    assert any("LeftWrist" in w and "not solved: 0 frames" in w for w in solution.warnings)
     ankle = solution.joint("RightAnkle")
     assert not ankle.solved and any(w.startswith("not solved:") for w in ankle.warnings)
     assert solution.joint("LeftKnee").solved and solution.joint("RightKnee").solved
@@ -186,3 +186,28 @@ def test_cmu_takes(figure, marker_set):
     knee = solution.joint("LeftKnee").center_in_parent
     hip_to_knee = np.linalg.norm(knee)
     assert 0.3 < hip_to_knee < 0.6   # the thigh frame's origin is the hip centre
+
+
+def test_nothing_solvable_exits_2_and_few_frames_warn(tmp_path, figure, marker_set):
+    cap, _ = synth.figure_capture(figure, marker_set, frames=200, seed=8)
+    hips = [i for i, lb in enumerate(cap.labels) if lb in ("LFWT", "RFWT", "LBWT", "RBWT")]
+    only_root = c3d.Capture([cap.labels[i] for i in hips], cap.positions[:, hips], rate=cap.rate)
+    c3d.write(tmp_path / "root.c3d", only_root)
+    assert cli.main(["solve", str(tmp_path / "root.c3d")]) == 2
+    short = c3d.Capture(cap.labels, cap.positions[:3], rate=cap.rate)
+    solution = skeleton.solve(short, figure, marker_set)
+    assert not any(j.solved for j in solution.joints if j.kind != "fixed")
+    assert all(any("not solved" in w for w in j.warnings) for j in solution.joints if j.kind != "fixed")
+    c3d.write(tmp_path / "ok.c3d", cap)
+    assert cli.main(["solve", str(tmp_path / "ok.c3d")]) == 0
+
+
+def test_coplanar_and_collinear_clouds_do_not_crash(figure, marker_set):
+    cap, _ = synth.figure_capture(figure, marker_set, frames=200, seed=9)
+    pos = cap.positions.copy()
+    for label in ("LHEE", "LTOE", "LMT5"):                       # the foot's markers all on one line
+        k = cap.labels.index(label)
+        pos[:, k] = pos[:, cap.labels.index("LANK")] + np.array([0, 0, 0.01]) * (1 + ["LHEE", "LTOE", "LMT5"].index(label))
+    solution = skeleton.solve(c3d.Capture(cap.labels, pos, rate=cap.rate), figure, marker_set)
+    assert solution.joint("LeftKnee").solved
+    assert solution.joint("RightAnkle").solved
