@@ -205,9 +205,9 @@ def test_nothing_solvable_exits_2_and_few_frames_warn(tmp_path, figure, marker_s
 def test_coplanar_and_collinear_clouds_do_not_crash(figure, marker_set):
     cap, _ = synth.figure_capture(figure, marker_set, frames=200, seed=9)
     pos = cap.positions.copy()
-    for label in ("LHEE", "LTOE", "LMT5"):                       # the foot's markers all on one line
-        k = cap.labels.index(label)
-        pos[:, k] = pos[:, cap.labels.index("LANK")] + np.array([0, 0, 0.01]) * (1 + ["LHEE", "LTOE", "LMT5"].index(label))
+    ank = pos[:, cap.labels.index("LANK")]
+    for n, label in enumerate(("LHEE", "LTOE", "LMT5")):       # the foot's markers all on one line
+        pos[:, cap.labels.index(label)] = ank + np.array([0, 0, 0.01]) * (1 + n)
     solution = skeleton.solve(c3d.Capture(cap.labels, pos, rate=cap.rate), figure, marker_set)
     assert solution.joint("LeftKnee").solved
     assert solution.joint("RightAnkle").solved
