@@ -8,4 +8,4 @@ ensure_env "$BENCH_ENV"
 ensure_env "$DEMO_ENV"
 .venv/bench/bin/python benchmarks/c3d_read.py "$@"
 .venv/bench/bin/python benchmarks/fit_accuracy_speed.py
-.venv/bpy-4.5/bin/python benchmarks/blender_import.py "$@"
+.venv/bpy-4.5/bin/python benchmarks/blender_bench.py "$@"

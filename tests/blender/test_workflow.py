@@ -224,6 +224,12 @@ def test_correlation_operators(ext, scene_with_capture, tmp_path):
 
 def test_drawing_options(ext, scene_with_capture):
     s = bpy.context.scene.rotation_points
+    s.show_data_paths = True
+    markers = [o for o in bpy.data.objects if "c3d_label" in o]
+    assert all(o.motion_path is not None and len(o.motion_path.points) == 600 for o in markers)
+    assert {tuple(round(c, 2) for c in o.motion_path.color) for o in markers} == {(0.75, 0.9, 1.0)}
+    s.show_data_paths = False
+    assert all(o.motion_path is None for o in markers)
     s.draw_floor = True
     assert any(o.get("rotation_points_floor") for o in bpy.context.scene.objects)
     s.draw_floor = False

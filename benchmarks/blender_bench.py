@@ -1,4 +1,4 @@
-"""Blender import time of rotation_points.import_c3d (bpy 4.5), and how it scales."""
+"""Blender timings on bpy 4.5: import_c3d (and how it scales), solve, bake of 16 bones."""
 
 import resource
 import statistics
@@ -50,7 +50,30 @@ def main():
             t = timed_import(path, runs=3)
             print(f"{frames:6d} x {markers:4d}   {t * 1e3:9.1f}   {t / (frames * markers) * 1e6:8.3f}")
     print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3:.0f} MB")
+    bake_timings(tmp_dir=None)
     rig.disable_extension()
+
+
+def bake_timings(tmp_dir):
+    import importlib
+    m = {n: importlib.import_module(f"{ext.__name__}.core.{n}") for n in ("synth", "atm", "markerset", "c3d")}
+    fig = m["atm"].read(ROOT / "assets" / "human16.atm")
+    ms = m["markerset"].read(ROOT / "assets" / "cmu41.txt")
+    cap, _ = m["synth"].figure_capture(fig, ms, frames=5000, seed=0)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "bake5000.c3d"
+        m["c3d"].write(path, cap)
+        bpy.ops.wm.read_homefile(use_empty=True)
+        bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+        bpy.ops.rotation_points.import_c3d(filepath=str(path))
+        t = time.perf_counter()
+        bpy.ops.rotation_points.solve()
+        print(f"solve (16 segments x 5000 frames, with data skeleton): {(time.perf_counter() - t) * 1e3:.0f} ms")
+        for target in ("FIGURE", "NEW"):
+            t = time.perf_counter()
+            bpy.ops.rotation_points.bake(target=target)
+            print(f"bake to {target.lower()} (16 bones x 5000 frames): {(time.perf_counter() - t) * 1e3:.0f} ms "
+                  "(goal 1000 ms)")
 
 
 main()
