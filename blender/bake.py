@@ -8,6 +8,7 @@ import numpy as np
 from ..core import angles, quaternions
 from ..core.kinematics import decompose
 from . import anim
+from .armature import new_armature
 from .figure import FIGURE_TAG
 
 
@@ -75,34 +76,19 @@ def _posed_channels(rest, posed, parents, order):
 
 
 def _new_armature(context, solved, name, head0, Q0):
-    arm = bpy.data.armatures.new(name)
-    ob = bpy.data.objects.new(name, arm)
-    context.scene.collection.objects.link(ob)
     fig = solved.figure
-    view_layer = context.view_layer
-    previous = view_layer.objects.active
-    view_layer.objects.active = ob
-    bpy.ops.object.mode_set(mode='EDIT')
-    try:
-        bones = {}
-        for seg in fig.segments:
-            eb = arm.edit_bones.new(seg.name)
-            h = head0[seg.index]
-            if seg.children and np.isfinite(head0[seg.children[0]]).all():
-                t = head0[seg.children[0]]
-            else:
-                t = h + Q0[seg.index] @ np.array([0, 0, -0.1])
-            if np.linalg.norm(t - h) < 1e-3:
-                t = h + np.array([0, 0, 0.05])
-            eb.head, eb.tail = h.tolist(), t.tolist()
-            bones[seg.name] = eb
-        for seg in fig.segments:
-            if seg.parent is not None:
-                bones[seg.name].parent = bones[fig.segments[seg.parent].name]
-    finally:
-        bpy.ops.object.mode_set(mode='OBJECT')
-        view_layer.objects.active = previous
-    return ob
+    bones = []
+    for seg in fig.segments:
+        h = head0[seg.index]
+        if seg.children and np.isfinite(head0[seg.children[0]]).all():
+            t = head0[seg.children[0]]
+        else:
+            t = h + Q0[seg.index] @ np.array([0, 0, -0.1])
+        if np.linalg.norm(t - h) < 1e-3:
+            t = h + np.array([0, 0, 0.05])
+        parent = fig.segments[seg.parent].name if seg.parent is not None else None
+        bones.append((seg.name, h, t, parent, None))
+    return new_armature(context, name, context.scene.collection, bones)
 
 
 def _write_pose(ob, action_name, frames, channels):

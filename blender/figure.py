@@ -12,6 +12,7 @@ import numpy as np
 
 from ..core import atm, figures, medit
 from ..core.errors import CoreError
+from .armature import new_armature
 
 FIGURE_TAG = "rotation_points_figure"
 MESH_STORE = "rotation_points_medit"
@@ -48,30 +49,26 @@ def _remove_figures(scene):
         bpy.data.objects.remove(ob, do_unlink=True)
 
 
-def _build_armature(context, name, figure, specs, coll):
-    arm = bpy.data.armatures.new(name)
-    ob = bpy.data.objects.new(name, arm)
-    coll.objects.link(ob)
-    view_layer = context.view_layer
-    previous = view_layer.objects.active
-    view_layer.objects.active = ob
-    bpy.ops.object.mode_set(mode='EDIT')
-    try:
-        bones = {}
-        for spec in specs:
-            eb = arm.edit_bones.new(spec.name)
-            eb.head, eb.tail = spec.head.tolist(), spec.tail.tolist()
-            y = (spec.tail - spec.head) / np.linalg.norm(spec.tail - spec.head)
-            eb.align_roll(np.cross(spec.x_axis, y).tolist())
-            bones[spec.name] = eb
-        for spec in specs:
-            if spec.parent:
-                bones[spec.name].parent = bones[spec.parent]
-                bones[spec.name].use_connect = False
-    finally:
-        bpy.ops.object.mode_set(mode='OBJECT')
-        view_layer.objects.active = previous
-    return ob
+def _build_armature(context, name, specs, coll):
+    bones = []
+    for spec in specs:
+        y = (spec.tail - spec.head) / np.linalg.norm(spec.tail - spec.head)
+        bones.append((spec.name, spec.head, spec.tail, spec.parent, np.cross(spec.x_axis, y)))
+    return new_armature(context, name, coll, bones)
+
+
+def _limit(pb, kind, limits, use_names):
+    """A LOCAL-space limit constraint for the axes with (min, max) in ``limits``."""
+    if all(lim is None for lim in limits):
+        return
+    con = pb.constraints.new(kind)
+    con.owner_space = 'LOCAL'
+    for axis, lim in zip("xyz", limits):
+        if lim is not None:
+            for use in use_names:
+                setattr(con, f"{use}_{axis}", True)
+            setattr(con, f"min_{axis}", lim[0])
+            setattr(con, f"max_{axis}", lim[1])
 
 
 def _set_channels(pb, ch):
@@ -83,23 +80,8 @@ def _set_channels(pb, ch):
     else:
         pb.rotation_euler = ch.rotation_values
     pb.location = ch.location_values
-    if any(lim is not None for lim in ch.rotation_limits):
-        con = pb.constraints.new('LIMIT_ROTATION')
-        con.owner_space = 'LOCAL'
-        for axis, lim in zip("xyz", ch.rotation_limits):
-            if lim is not None:
-                setattr(con, f"use_limit_{axis}", True)
-                setattr(con, f"min_{axis}", lim[0])
-                setattr(con, f"max_{axis}", lim[1])
-    if any(lim is not None for lim in ch.location_limits):
-        con = pb.constraints.new('LIMIT_LOCATION')
-        con.owner_space = 'LOCAL'
-        for axis, lim in zip("xyz", ch.location_limits):
-            if lim is not None:
-                setattr(con, f"use_min_{axis}", True)
-                setattr(con, f"use_max_{axis}", True)
-                setattr(con, f"min_{axis}", lim[0])
-                setattr(con, f"max_{axis}", lim[1])
+    _limit(pb, 'LIMIT_ROTATION', ch.rotation_limits, ("use_limit",))
+    _limit(pb, 'LIMIT_LOCATION', ch.location_limits, ("use_min", "use_max"))
 
 
 def _store_segment(pb, seg):
@@ -186,7 +168,7 @@ def load(context, filepath, *, replace=False, height=0.0, collection=""):
     if coll is None:
         coll = bpy.data.collections.new(collection or figure.name)
         scene.collection.children.link(coll)
-    arm_ob = _build_armature(context, figure.name, figure, specs, coll)
+    arm_ob = _build_armature(context, figure.name, specs, coll)
     arm_ob[FIGURE_TAG] = True
     arm_ob["rp_figure_name"] = figure.name
     arm_ob["rp_source"] = str(filepath)

@@ -46,3 +46,11 @@ def run(op, context, loader, keywords, done):
         op.report({'WARNING'}, warning)
     op.report({'INFO'}, done(result))
     return {'FINISHED'}
+
+
+class ViewportDrop:
+    """FileHandler mixin: files dropped on the 3D viewport."""
+
+    @classmethod
+    def poll_drop(cls, context):
+        return context.area is not None and context.area.type == 'VIEW_3D'

@@ -11,6 +11,7 @@ import numpy as np
 
 from .atomic import atomic_open
 from .errors import CoreError, FormatError
+from .files import read_text
 
 TRANSFORMS = {"SCALE_XYZ": 3, "TRANSLATE_X": 1, "TRANSLATE_Y": 1, "TRANSLATE_Z": 1,
               "TRANSLATE_XYZ": 3, "ROTATE_X": 1, "ROTATE_Y": 1, "ROTATE_Z": 1}
@@ -240,10 +241,7 @@ def read(path, *, check_meshes=True, allow_outside=False):
     Mesh files must lie in the ATM file's folder (or below it) unless ``allow_outside``.
     """
     path = Path(path)
-    try:
-        text = path.read_bytes().decode("utf-8", errors="replace")
-    except OSError as exc:
-        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    text = read_text(path)
     cur = _Cursor(path, text)
     cur.expect("FIGURE")
     name = cur.word("the figure name")

@@ -16,6 +16,7 @@ from . import units as unitlib
 from .atomic import write_bytes
 from .binary import PROCESSOR_BYTES, PROCESSOR_CODES, Processor
 from .errors import CoreError, FormatError
+from .files import read_bytes
 
 BLOCK = 512
 MAGIC = 0x50
@@ -278,10 +279,7 @@ def _read(path, *, units=None, rate=None, rate_scale=1.0):
     Raises :class:`FormatError` naming the file and byte offset for malformed input.
     """
     path = Path(path)
-    try:
-        buf = path.read_bytes()
-    except OSError as exc:
-        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    buf = read_bytes(path)
     if len(buf) < BLOCK:
         raise FormatError(path, "byte 0", f"a 512-byte C3D header; the file has {len(buf)} bytes")
     if buf[1] != MAGIC:

@@ -11,6 +11,7 @@ from pathlib import Path
 
 from .atomic import write_text
 from .errors import CoreError, FormatError
+from .files import read_text
 
 UNKNOWN = "unknown"
 
@@ -36,10 +37,7 @@ def strip_subject(label):
 
 def read(path):
     path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
-    except OSError as exc:
-        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    lines = read_text(path).splitlines()
     body = [(n, line.split("//")[0].split("#")[0].strip()) for n, line in enumerate(lines, start=1)]
     body = [(n, line) for n, line in body if line]
     if len(body) < 2:

@@ -20,3 +20,4 @@ class FormatError(CoreError):
 
 class FitError(CoreError):
     """Samples cannot determine the requested fit (too few, stationary, collinear, non-finite)."""
+

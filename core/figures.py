@@ -10,6 +10,7 @@ import numpy as np
 
 from . import atm, geometry, medit
 from .errors import CoreError, FormatError
+from .files import read_bytes
 
 MESH_SUFFIXES = (".mesh", ".meshb")
 SURFACE_SUFFIXES = (".ply",)
@@ -87,10 +88,7 @@ def check_ply_header(path):
     """Element counts of a PLY header against the bytes that follow, before any reader
     allocates by them (binary: count x smallest record; ASCII: 2 bytes per number)."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    data = read_bytes(path)
     end = data.find(b"end_header")
     if not data.startswith(b"ply") or end < 0:
         raise FormatError(path, "byte 0", "a PLY header: 'ply' ... 'end_header'")

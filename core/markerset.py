@@ -16,6 +16,7 @@ import numpy as np
 
 from .atomic import write_text
 from .errors import CoreError, FormatError
+from .files import read_text
 
 
 @dataclass(frozen=True, eq=False)
@@ -55,10 +56,7 @@ def _float(tok):
 def read(path):
     """Read a marker set; duplicate labels are an error naming both lines."""
     path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8", errors="replace").splitlines()
-    except OSError as exc:
-        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    lines = read_text(path).splitlines()
     name, figure, markers, seen = None, "", [], {}
     for number, raw in enumerate(lines, start=1):
         line = _strip(raw)

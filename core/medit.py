@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 
 from .atomic import atomic_open, write_bytes
-from .errors import CoreError, FormatError
+from .errors import FormatError
+from .files import read_bytes
 
 # Element keywords: attribute, vertices per element (each record ends with a reference tag).
 ELEMENTS = {
@@ -168,10 +169,7 @@ def _is_keyword(tok):
 def read(path):
     """Read a MEDIT mesh (``.mesh`` text or ``.meshb`` binary) into a :class:`Mesh`."""
     path = Path(path)
-    try:
-        data = path.read_bytes()
-    except OSError as exc:
-        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    data = read_bytes(path)
     with np.errstate(invalid="ignore", over="ignore"):
         if path.suffix.lower() == ".meshb" or data[:4] in (b"\x00\x00\x00\x01", b"\x01\x00\x00\x00"):
             from . import medit_binary

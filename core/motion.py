@@ -7,6 +7,7 @@ import numpy as np
 
 from .atomic import write_text
 from .errors import CoreError, FormatError
+from .files import read_text
 from .taylor import Expansion
 
 
@@ -21,10 +22,7 @@ def _tokens(path, text):
 def read(path):
     """``(motion name, figure name, [Expansion])`` from a motion file."""
     path = Path(path)
-    try:
-        toks = _tokens(path, path.read_text(encoding="utf-8", errors="replace"))
-    except OSError as exc:
-        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    toks = _tokens(path, read_text(path))
     pos = 0
 
     def take(what):
@@ -128,10 +126,7 @@ def write_angles_csv(path, times, columns, table):
 def read_angles_csv(path):
     """(times (F,), columns, table (F, C)) from a joint-angle CSV."""
     path = Path(path)
-    try:
-        lines = path.read_text(encoding="utf-8").splitlines()
-    except OSError as exc:
-        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    lines = read_text(path).splitlines()
     if not lines or not lines[0].startswith("time"):
         raise FormatError(path, "line 1", "a header starting with 'time'")
     columns = lines[0].split(",")[1:]

@@ -5,7 +5,7 @@ from bpy.props import BoolProperty, FloatProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..blender import figure
-from ..blender.oprun import run
+from ..blender.oprun import ViewportDrop, run
 
 
 class ROTATION_POINTS_OT_import_figure(bpy.types.Operator, ImportHelper):
@@ -46,15 +46,11 @@ class ROTATION_POINTS_OT_export_figure(bpy.types.Operator, ExportHelper):
                    lambda fig: f"Wrote {self.filepath} ({len(fig.segments)} segments)")
 
 
-class ROTATION_POINTS_FH_figure(bpy.types.FileHandler):
+class ROTATION_POINTS_FH_figure(ViewportDrop, bpy.types.FileHandler):
     bl_idname = "ROTATION_POINTS_FH_figure"
     bl_label = "Rotation Points figure"
     bl_import_operator = "rotation_points.import_figure"
     bl_file_extensions = ".atm"
-
-    @classmethod
-    def poll_drop(cls, context):
-        return context.area is not None and context.area.type == 'VIEW_3D'
 
 
 def menu_import(self, context):

@@ -12,7 +12,7 @@ from bpy.props import (
 from bpy_extras.io_utils import ImportHelper, axis_conversion, orientation_helper
 
 from ..blender import markers
-from ..blender.oprun import run
+from ..blender.oprun import ViewportDrop, run
 
 
 @orientation_helper(axis_forward='Y', axis_up='Z')
@@ -75,15 +75,11 @@ def run_import(op, context, keywords):
                lambda r: f"Imported {len(r)} take(s): " + ", ".join(c.name for c in r))
 
 
-class ROTATION_POINTS_FH_c3d(bpy.types.FileHandler):
+class ROTATION_POINTS_FH_c3d(ViewportDrop, bpy.types.FileHandler):
     bl_idname = "ROTATION_POINTS_FH_c3d"
     bl_label = "C3D motion capture"
     bl_import_operator = "rotation_points.import_c3d"
     bl_file_extensions = ".c3d"
-
-    @classmethod
-    def poll_drop(cls, context):
-        return context.area is not None and context.area.type == 'VIEW_3D'
 
 
 def menu_import(self, context):

@@ -36,9 +36,18 @@ def empty_scene():
     yield bpy.context.scene
 
 
+def shared_folder(name):
+    folder = SHARED / name
+    if not folder.is_dir():
+        pytest.skip(f"{folder} not found (../shared is absent in a fresh clone)")
+    return folder
+
+
 @pytest.fixture
 def shared_c3d():
-    folder = SHARED / "c3d"
-    if not folder.is_dir():
-        pytest.skip(f"real C3D files not found at {folder} (../shared is absent in a fresh clone)")
-    return folder
+    return shared_folder("c3d")
+
+
+@pytest.fixture
+def shared_mesh():
+    return shared_folder("mesh")

@@ -156,15 +156,6 @@ def test_export_round_trip_is_exact(ext, tmp_path):
     assert (tmp_path / "human16.atm").read_text() == (ASSETS / "human16.atm").read_text()
 
 
-@pytest.fixture
-def shared_mesh():
-    from conftest import SHARED
-    folder = SHARED / "mesh"
-    if not folder.is_dir():
-        pytest.skip(f"{folder} not found (../shared is absent in a fresh clone)")
-    return folder
-
-
 def test_real_meshes_as_one_segment_figures(ext, shared_mesh, tmp_path):
     for name in ("mmg_mmg3d_tinyBoxt.mesh", "mmg_adaptation_example0_cube.meshb",
                  "mmg_mmg3d_io_generic_cube.mesh"):
@@ -188,10 +179,8 @@ def test_surface_only_mesh_warns_when_open(ext, shared_mesh):
 
 
 def test_ply(ext):
-    from conftest import SHARED
-    folder = SHARED / "ply"
-    if not folder.is_dir():
-        pytest.skip(f"{folder} not found (../shared is absent)")
+    from conftest import shared_folder
+    folder = shared_folder("ply")
     arm = _import(path=folder / "trimesh_fuze.ply")
     ob = arm.children[0]
     assert len(ob.data.vertices) == 502 and len(ob.data.polygons) == 1000

@@ -1,0 +1,17 @@
+"""Reading input files: an unreadable file is a CoreError naming it and why."""
+
+from .errors import CoreError
+
+
+def read_bytes(path):
+    """The bytes of ``path``; an unreadable file is a CoreError naming it and why."""
+    try:
+        with open(path, "rb") as fh:
+            return fh.read()
+    except OSError as exc:
+        raise CoreError(f"{path}: cannot read: {exc.strerror or exc}") from None
+
+
+def read_text(path):
+    """The text of ``path`` (UTF-8, undecodable bytes replaced), or a CoreError naming it."""
+    return read_bytes(path).decode("utf-8", errors="replace")
