@@ -126,6 +126,10 @@ def _demo(args):
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
         c3d.write(Path(args.out) / "demo_capture.c3d", cap)
+        from .atomic import atomic_open
+        with atomic_open(Path(args.out) / "demo_truth.npz", "wb") as fh:
+            np.savez(fh, segment_names=np.array([s.name for s in fig.segments]), centres=truth["centres"],
+                     rotations=truth["rotations"], root_translation=truth["root_translation"])
     solution = skeleton.solve(cap, fig, ms, progress=_progress)
     take = solution.takes[0]
     print(f"{'joint':16s} {'kind':7s} {'error rms mm':>13s} {'std_error mm':>13s}")

@@ -90,6 +90,10 @@ class Moments:
         """These moments with the (N, 3) chunk ``points`` added."""
         return self.merge(Moments.of(points))
 
+    def solve(self, sigma=None):
+        """The sphere centre (3,) of these moments: UGDK with ``sigma`` (metres or (3, 3)), else GDK."""
+        return fit_moments(self, sigma)
+
 
 @dataclass(frozen=True, eq=False)
 class SphereFit:

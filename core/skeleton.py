@@ -208,9 +208,10 @@ class _Solver:
             entries = self.tracks[seg.index]
             if seg.parent is None:
                 if len(entries) < 3:
-                    raise CoreError(f"the root segment {seg.name!r} needs at least 3 markers, "
-                                    f"the capture has {len(entries)} of them")
-                self._frame_from_markers(seg, entries)
+                    self.warnings.append(f"the root segment {seg.name!r} has {len(entries)} of the 3 markers "
+                                         "its frame needs; only joints below segments with 3 markers solve")
+                else:
+                    self._frame_from_markers(seg, entries)
                 continue
             joints.append(self._joint(seg, entries))
         del root
@@ -265,6 +266,10 @@ class _Solver:
         P = seg.parent
         if joint is not None and not joint.dofs:
             return self._fixed(seg, parent, name, entries)
+        if len(entries) >= 3 and not any(np.isfinite(self.axes[c][:, P]).any() for c in range(len(self.captures))):
+            self._frame_from_markers(seg, entries)
+            return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
+                                 warnings=(f"not solved: the frame of {parent.name!r} is never available",))
         if not entries:
             for c in range(len(self.captures)):
                 self.origins[c][:, seg.index] = self.origins[c][:, P]

@@ -1,6 +1,7 @@
 """Taylor expansions on the figure's channels; Save/Get Motion; Save Data."""
 
 import bpy
+import numpy as np
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
@@ -23,11 +24,15 @@ def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window)
     segment = solved.solution.joint(joint).segment if joint else None
     if segment is None:
         raise CoreError("name the joint to expand")
-    reports = expansions.fit(context, solved, arm, segment, dof, frame_start, frame_end, order, whole_take,
-                             window)
-    lines = [f"window {r.expansion.start:.3f}-{r.expansion.end:.3f} s: residual {r.residual:.3f} deg, "
-             f"next-window prediction {r.prediction:.3f} deg" for r in reports]
-    return reports, lines
+    return expansions.fit(context, solved, arm, segment, dof, frame_start, frame_end, order, whole_take,
+                          window)
+
+
+def _summary(reports, joint, dof):
+    """One INFO line: each window's fit residual and how well it predicts the next (degrees)."""
+    parts = [f"{r.expansion.start:.2f}-{r.expansion.end:.2f} s: fit {r.residual:.2f}"
+             + (f", next {r.prediction:.2f}" if np.isfinite(r.prediction) else "") for r in reports]
+    return f"{len(reports)} expansion(s) of {joint} freedom {dof} (RMS degrees) " + "; ".join(parts)
 
 
 class ROTATION_POINTS_OT_fit_taylor(bpy.types.Operator):
@@ -47,8 +52,7 @@ class ROTATION_POINTS_OT_fit_taylor(bpy.types.Operator):
     window: FloatProperty(name="Window", default=0.5, min=0.01, description="Seconds per window")
 
     def execute(self, context):
-        return run(self, context, _fit, self.as_keywords(),
-                   lambda reports: f"{len(reports)} expansion(s) of {self.joint} freedom {self.dof}")
+        return run(self, context, _fit, self.as_keywords(), lambda r: _summary(r, self.joint, self.dof))
 
 
 class ROTATION_POINTS_OT_save_motion(bpy.types.Operator, ExportHelper):

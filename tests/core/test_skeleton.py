@@ -116,12 +116,18 @@ def test_degenerate_data_warns_per_joint(figure, marker_set):
     assert solution.joint("LeftKnee").solved and solution.joint("RightKnee").solved
 
 
-def test_root_needs_three_markers(figure, marker_set):
-    cap, _ = synth.figure_capture(figure, marker_set, frames=100, seed=5)
+def test_root_with_two_markers_solves_what_it_can(figure, marker_set):
+    cap, truth = synth.figure_capture(figure, marker_set, frames=600, seed=5)
     keep = [i for i, lb in enumerate(cap.labels) if lb not in ("LFWT", "RFWT")]
     small = c3d.Capture([cap.labels[i] for i in keep], cap.positions[:, keep], rate=cap.rate)
-    with pytest.raises(CoreError, match="root segment 'Hips' needs at least 3 markers"):
-        skeleton.solve(small, figure, marker_set)
+    solution = skeleton.solve(small, figure, marker_set)
+    assert any("root segment 'Hips' has 2 of the 3 markers" in w for w in solution.warnings)
+    assert not solution.joint("LeftHip").solved and not solution.joint("Waist").solved
+    assert any("never available" in w for w in solution.joint("Waist").warnings)
+    for name in ("UpperNeck", "LeftWrist", "LeftShoulder"):      # below segments with 3+ markers
+        assert solution.joint(name).solved, name
+    errors = _errors(solution, truth, figure)
+    assert errors["UpperNeck"] < 0.005
 
 
 def test_correlation_round_trip_and_resolution(tmp_path, marker_set):
@@ -174,6 +180,8 @@ def test_cli_correlate_and_demo(tmp_path, figure, marker_set):
     assert corr.count == 41 and all(right for _, right, _ in corr.pairs)
     assert cli.main(["demo", "--frames", "600", "--out", str(tmp_path / "demo")]) == 0
     assert (tmp_path / "demo" / "solution.json").is_file()
+    truth = np.load(tmp_path / "demo" / "demo_truth.npz")
+    assert truth["centres"].shape == (600, 16, 3)
 
 
 def test_cmu_takes(figure, marker_set):
