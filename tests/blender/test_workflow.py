@@ -186,11 +186,17 @@ def test_exports(ext, scene_with_capture, core_mods, tmp_path):
     bpy.ops.import_anim.bvh(filepath=str(tmp_path / "f.bvh"), frame_start=1, use_fps_scale=False,
                             rotate_mode='NATIVE', axis_forward='Y', axis_up='Z')  # the exporter writes Z-up
     bvh = [o for o in bpy.data.objects if o.type == 'ARMATURE' and o is not arm][0]
+    before = set(bpy.data.objects)
+    # The importer's anim_offset defaults to 1 frame; 0 maps the file's time 0 back to frame 1.
+    bpy.ops.import_scene.fbx(filepath=str(tmp_path / "f.fbx"), automatic_bone_orientation=False,
+                             anim_offset=0.0)
+    fbx = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE'][0]
     for f in frames:
         bpy.context.scene.frame_set(f)
-        for pb in bvh.pose.bones:
-            got = np.array((bvh.matrix_world @ pb.head)[:])
-            assert np.linalg.norm(got - want[f][pb.name]) < 1e-4, (f, pb.name)
+        for other in (bvh, fbx):
+            for pb in other.pose.bones:
+                got = np.array((other.matrix_world @ pb.head)[:])
+                assert np.linalg.norm(got - want[f][pb.name]) < 1e-4, (other.name, f, pb.name)
 
 
 def test_run_command(ext, core_mods, tmp_path):
