@@ -89,9 +89,9 @@ def solve(context, progress=None):
         raise CoreError("no joint could be solved: " + "; ".join(solution.warnings[:5]))
     solved = Solved(solution, figure, ms, [c.name for c in colls], list(frames), list(captures),
                     arm.name if arm else "")
-    _CACHE[scene.name] = solved
-    _store_results(scene, solution)
     build_data_skeleton(context, solved)
+    _store_results(scene, solution)       # last: nothing after it can fail and leave it half-done
+    _CACHE[scene.name] = solved
     return solved, list(solution.warnings)
 
 
