@@ -15,6 +15,9 @@ from ..core import angles, motion, taylor
 from ..core.errors import CoreError
 
 STORE = "rotation_points_expansions"
+# Generator coefficients are single precision and expanded about frame 0, so their rounding grows
+# with the window's frame number cubed; past this many degrees a fit warns.
+GENERATOR_TOLERANCE_DEG = 0.1
 
 
 def _fps(scene):
@@ -129,10 +132,26 @@ def fit(context, solved, arm_ob, segment, dof, frame_start, frame_end, order=3, 
         reports = [taylor.WindowReport(exp, res, pred)]
     path, index, sign = channel(arm_ob, solved.figure, seg.index, dof)
     fc = _fcurve(arm_ob, path, index)
+    warnings = []
     for r in reports:
         add_generator(fc, r.expansion, fps, frame0, sign)
+        lost = generator_error(fc, r.expansion, fps, frame0, sign)
+        if lost > GENERATOR_TOLERANCE_DEG:
+            warnings.append(f"{seg.name} freedom {dof}, {r.expansion.start:.2f}-{r.expansion.end:.2f} s: Blender's "
+                            f"single-precision Generator coefficients are off by {lost:.2f} deg this far into "
+                            "the take; the motion file keeps full precision")
     _store(scene, [r.expansion for r in reports])
-    return reports
+    return reports, warnings
+
+
+def generator_error(fc, expansion, fps, frame_at_zero, sign):
+    """Largest |Blender's evaluation - the expansion| in degrees over the window's frames."""
+    first = frame_at_zero + expansion.start * fps
+    last = frame_at_zero + expansion.end * fps
+    frames = np.linspace(first, last, 9)[1:-1]
+    want = sign * expansion((frames - frame_at_zero) / fps)
+    got = np.degrees([fc.evaluate(float(f)) for f in frames])
+    return float(np.abs(got - want).max())
 
 
 def save_motion(context, filepath, figure, name="motion"):

@@ -253,3 +253,23 @@ def test_every_operator_declares_undo():
     for name in dir(bpy.ops.rotation_points):
         op = getattr(bpy.types, f"ROTATION_POINTS_OT_{name}", None)
         assert op is not None and 'UNDO' in op.bl_options, name
+
+
+def test_generator_precision_is_checked_far_into_long_takes(ext, core_mods, tmp_path):
+    m = core_mods
+    fig = m["atm"].read(ASSETS / "human16.atm")
+    ms = m["markerset"].read(ASSETS / "cmu41.txt")
+    cap, _ = m["synth"].figure_capture(fig, ms, frames=5000, seed=6)
+    m["c3d"].write(tmp_path / "long.c3d", cap)
+    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "long.c3d"))
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake()
+    solved, arm = _solved(ext), bpy.data.objects["human16"]
+    _, early = ext.blender.expansions.fit(bpy.context, solved, arm, "LeftShin", 0, 101, 161, 3)
+    reports, late = ext.blender.expansions.fit(bpy.context, solved, arm, "LeftShin", 0, 4801, 4861, 3)
+    assert early == [] and len(late) == 1 and "single-precision" in late[0]
+    fc = fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_euler', 0)
+    sign = ext.blender.expansions.channel(arm, fig, fig.segment("LeftShin").index, 0)[2]
+    lost = ext.blender.expansions.generator_error(fc, reports[0].expansion, 120.0, 1.0, sign)
+    assert lost > ext.blender.expansions.GENERATOR_TOLERANCE_DEG
