@@ -18,16 +18,25 @@ def core_mods(ext):
             for name in ("synth", "atm", "markerset", "c3d", "motion", "angles")}
 
 
-@pytest.fixture
-def scene_with_capture(ext, core_mods, tmp_path):
-    m = core_mods
+def synthetic_take(m, path, frames, seed, subject=""):
+    """A synthetic capture of human16 written to ``path``: (figure, capture, truth)."""
     fig = m["atm"].read(ASSETS / "human16.atm")
     ms = m["markerset"].read(ASSETS / "cmu41.txt")
-    cap, truth = m["synth"].figure_capture(fig, ms, frames=600, seed=3, subject="Ann")
-    path = tmp_path / "walk.c3d"
+    cap, truth = m["synth"].figure_capture(fig, ms, frames=frames, seed=seed, subject=subject)
     m["c3d"].write(path, cap)
+    return fig, cap, truth
+
+
+def import_both(path):
     bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
     bpy.ops.rotation_points.import_c3d(filepath=str(path))
+
+
+@pytest.fixture
+def scene_with_capture(ext, core_mods, tmp_path):
+    path = tmp_path / "walk.c3d"
+    fig, cap, truth = synthetic_take(core_mods, path, 600, 3, "Ann")
+    import_both(path)
     return fig, cap, truth, path
 
 
@@ -200,11 +209,7 @@ def test_exports(ext, scene_with_capture, core_mods, tmp_path):
 
 
 def test_run_command(ext, core_mods, tmp_path):
-    m = core_mods
-    fig = m["atm"].read(ASSETS / "human16.atm")
-    ms = m["markerset"].read(ASSETS / "cmu41.txt")
-    cap, _ = m["synth"].figure_capture(fig, ms, frames=300, seed=4)
-    m["c3d"].write(tmp_path / "t.c3d", cap)
+    synthetic_take(core_mods, tmp_path / "t.c3d", 300, 4)
     args = ["run", str(tmp_path / "t.c3d"), "--out", str(tmp_path / "t.blend"), "--bvh", str(tmp_path / "t.bvh"),
             "--fbx", str(tmp_path / "t.fbx"), "--c3d", str(tmp_path / "o.c3d"), "--motion", str(tmp_path / "t.txt"),
             "--data", str(tmp_path / "t.csv"), "--taylor-window", "0.5"]
@@ -256,13 +261,8 @@ def test_every_operator_declares_undo():
 
 
 def test_generator_precision_is_checked_far_into_long_takes(ext, core_mods, tmp_path):
-    m = core_mods
-    fig = m["atm"].read(ASSETS / "human16.atm")
-    ms = m["markerset"].read(ASSETS / "cmu41.txt")
-    cap, _ = m["synth"].figure_capture(fig, ms, frames=6000, seed=0)
-    m["c3d"].write(tmp_path / "long.c3d", cap)
-    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
-    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "long.c3d"))
+    fig, _, _ = synthetic_take(core_mods, tmp_path / "long.c3d", 6000, 0)
+    import_both(tmp_path / "long.c3d")
     bpy.ops.rotation_points.solve()
     bpy.ops.rotation_points.bake()
     solved, arm = _solved(ext), bpy.data.objects["human16"]
