@@ -53,21 +53,32 @@ def write_keys(fcurves, data_path, index, frames, values, interpolation="LINEAR"
     return fc
 
 
-def fcurve_list(id_data):
-    """All F-curves animating ``id_data`` in its assigned action/slot (for reading back)."""
+def _collections(id_data):
+    """The F-curve collections of ``id_data``'s assigned action (and slot, on 4.4+)."""
     action = action_of(id_data)
     if action is None:
         return []
     if not hasattr(action, "slots"):
-        return list(action.fcurves)
+        return [action.fcurves]
     slot = id_data.animation_data.action_slot
-    curves = []
-    for layer in action.layers:
-        for strip in layer.strips:
-            bag = strip.channelbag(slot)
-            if bag is not None:
-                curves.extend(bag.fcurves)
-    return curves
+    bags = (strip.channelbag(slot) for layer in action.layers for strip in layer.strips)
+    return [bag.fcurves for bag in bags if bag is not None]
+
+
+def fcurve_list(id_data):
+    """All F-curves animating ``id_data`` in its assigned action/slot (for reading back)."""
+    return [fc for curves in _collections(id_data) for fc in curves]
+
+
+def ensure_fcurve(id_data, data_path, index, action_name):
+    """The F-curve ``data_path[index]`` of ``id_data``'s action, added where missing (to a new
+    action named ``action_name`` when it has none)."""
+    for fc in fcurve_list(id_data):
+        if fc.data_path == data_path and fc.array_index == index:
+            return fc
+    found = _collections(id_data)
+    curves = found[0] if found else fcurves_for(id_data, action_name)
+    return curves.new(data_path, index=index)
 
 
 def step_keys(mask):

@@ -9,7 +9,6 @@ from ..core import angles, quaternions
 from ..core.kinematics import decompose
 from . import anim
 from .armature import new_armature
-from .figure import FIGURE_TAG
 
 
 def _root_head(solved, take_index):
@@ -38,15 +37,6 @@ def heads(solved, take_index=0):
     return out
 
 
-def _quat_matrix(q):
-    """(F, 4) w, x, y, z (normalised here, as Blender does) -> (F, 3, 3)."""
-    q = q / np.linalg.norm(q, axis=1, keepdims=True)
-    w, x, y, z = q.T
-    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
-                     np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
-                     np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], -2)
-
-
 def _posed_channels(rest, posed, parents, order):
     """Per bone (location (F, 3), quaternion (F, 4)) of matrix_basis, parents first.
 
@@ -66,7 +56,7 @@ def _posed_channels(rest, posed, parents, order):
         q = q.astype(np.float32).astype(np.float64)
         m = np.zeros((frames, 4, 4))
         ok = np.isfinite(q).all(axis=1) & np.isfinite(loc).all(axis=1)
-        m[ok, :3, :3] = _quat_matrix(q[ok])
+        m[ok, :3, :3] = quaternions.to_matrices(q[ok])
         m[:, :3, 3] = loc
         m[:, 3, 3] = 1.0
         m[~ok] = np.nan
@@ -196,9 +186,4 @@ def reference_of(calibration):
     if calibration not in ("REFERENCE", "FIGURE"):
         raise ValueError(f"calibration must be 'REFERENCE' or 'FIGURE', got {calibration!r}")
     return "frame" if calibration == "REFERENCE" else "figure"
-
-
-def figure_target(context):
-    found = [o for o in context.scene.objects if o.type == 'ARMATURE' and o.get(FIGURE_TAG)]
-    return found[0] if found else None
 

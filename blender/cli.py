@@ -1,16 +1,17 @@
 """``blender --background --command rotation_points <subcommand> ...``
 
-Subcommands: ``import`` (C3D files into the scene, optionally saved as .blend) and ``demo``
-(the embedded default). Exit status 0 on success, 2 on bad input, 1 on any other failure.
+Subcommands: ``import`` (C3D files into the scene, optionally saved as .blend), ``run`` (import,
+solve, bake, expansions and exports in one go) and ``demo`` (``run`` on the embedded default).
+Exit status 0 on success, 2 on bad input, 1 on any other failure.
 """
 
-import argparse
 import sys
 from pathlib import Path
 
 import bpy
 
 from ..core import c3d, synth
+from ..core.cli import Parser, progress
 from ..core.errors import CoreError
 from . import markers
 from .transaction import rollback
@@ -18,13 +19,8 @@ from .transaction import rollback
 _handle = None
 
 
-class _Parser(argparse.ArgumentParser):
-    def error(self, message):
-        raise CoreError(f"{self.prog}: {message}")
-
-
 def parser():
-    p = _Parser(prog="blender --command rotation_points",
+    p = Parser(prog="blender --command rotation_points",
                 description="Rotation Points from the command line.")
     sub = p.add_subparsers(dest="command", required=True)
     imp = sub.add_parser("import", help="import C3D captures as animated empties")
@@ -67,16 +63,12 @@ def _run_args(run):
                      help="bake calibration: the reference frame, or the marker set's rest positions")
 
 
-def _progress(message):
-    print(f"rotation_points: {message}", file=sys.stderr, flush=True)
-
-
 def _save(path, backup=True):
     path = Path(path).resolve()
     path.parent.mkdir(parents=True, exist_ok=True)
     bpy.context.preferences.filepaths.save_version = 1 if backup else 0
     bpy.ops.wm.save_as_mainfile(filepath=str(path), check_existing=False)
-    _progress(f"saved {path}")
+    progress(f"saved {path}")
 
 
 def _import(args):
@@ -90,9 +82,9 @@ def _import(args):
             hide_invalid=args.hide_invalid, import_analog=args.analog,
             import_events=not args.no_events)
     for w in warnings:
-        _progress(f"warning: {w}")
+        progress(f"warning: {w}")
     for coll in collections:
-        _progress(f"imported {coll.name}: {len(coll.objects)} markers")
+        progress(f"imported {coll.name}: {len(coll.objects)} markers")
     if args.out:
         _save(args.out)
 
@@ -117,13 +109,13 @@ def pipeline(args):
         settings.correlation_path = str(Path(args.correlation).resolve())
     figure = Path(args.figure).resolve() if args.figure else workflow.ASSETS / "human16.atm"
     _op("import_figure", filepath=str(figure), replace=True)
-    _progress(f"figure {figure.name}")
+    progress(f"figure {figure.name}")
     _op("import_c3d", filepath=str(Path(args.capture).resolve()))
-    _progress(f"capture {Path(args.capture).name}")
+    progress(f"capture {Path(args.capture).name}")
     _op("solve")
     solved = workflow.last(bpy.context)
     for j in solved.solution.joints:
-        _progress(f"  {j.name:14s} {j.kind:7s} std error {j.std_error * 1000:6.2f} mm"
+        progress(f"  {j.name:14s} {j.kind:7s} std error {j.std_error * 1000:6.2f} mm"
                   + (f"  ({'; '.join(j.warnings)})" if j.warnings else ""))
     _op("bake", target='FIGURE', calibration=args.calibration)
     window = args.taylor_window or (0.5 if args.motion else 0.0)
@@ -134,7 +126,7 @@ def pipeline(args):
                 continue
             for dof in range(len(seg.joint.rotations)):
                 _op("fit_taylor", joint=j.name, dof=dof, whole_take=True, window=window)
-        _progress(f"Taylor expansions over {window:g} s windows")
+        progress(f"Taylor expansions over {window:g} s windows")
     for flag, name in (("bvh", "export_bvh"), ("fbx", "export_fbx"), ("c3d", "export_c3d"),
                        ("motion", "save_motion"), ("data", "save_data")):
         path = getattr(args, flag)
@@ -142,7 +134,7 @@ def pipeline(args):
             if flag in ("bvh", "fbx"):
                 bpy.context.view_layer.objects.active = workflow.figure_armature(scene)
             _op(name, filepath=str(Path(path).resolve()))
-            _progress(f"wrote {path}")
+            progress(f"wrote {path}")
     if args.out:
         _save(args.out)
     return solved
@@ -167,7 +159,7 @@ def _demo(args):
     capture, truth = synth.figure_capture(fig, ms, frames=args.frames, noise=0.001, seed=0)
     path = out / "demo_capture.c3d"
     c3d.write(path, capture)
-    _progress(f"wrote {path} ({capture.n_markers} markers x {capture.n_frames} frames, 1 mm noise)")
+    progress(f"wrote {path} ({capture.n_markers} markers x {capture.n_frames} frames, 1 mm noise)")
     ns = parser().parse_args(["run", str(path), "--out", str(out / "demo.blend"), "--bvh", str(out / "demo.bvh"),
                               "--motion", str(out / "demo_motion.txt"), "--data", str(out / "demo_angles.csv"),
                               "--calibration", "FIGURE"])
@@ -184,12 +176,12 @@ def _demo(args):
     report["mean_error_m"], report["worst_error_m"] = float(np.mean(errors)), float(np.max(errors))
     from ..core.atomic import write_text
     write_text(out / "demo_report.json", json.dumps(report, indent=1) + "\n")
-    _progress(f"solved vs true: mean {report['mean_error_m'] * 1000:.2f} mm, worst "
+    progress(f"solved vs true: mean {report['mean_error_m'] * 1000:.2f} mm, worst "
               f"{report['worst_error_m'] * 1000:.2f} mm -> {out / 'demo_report.json'}")
     if not args.no_render:
         picture = render.still(bpy.context, out / "demo.png", frame=bpy.context.scene.frame_start
                                + capture.n_frames // 2)
-        _progress(f"rendered {picture}")
+        progress(f"rendered {picture}")
         _save(out / "demo.blend", backup=False)
 
 

@@ -5,8 +5,8 @@ import bpy
 from ..core import markerset
 from ..core.correlation import strip_subject
 from ..core.errors import CoreError
-from .figure import FIGURE_TAG
-from .markers import TAKE_TAG
+from .figure import figure_armatures
+from .markers import takes
 
 FLOOR_TAG = "rotation_points_floor"
 CORRELATED = (0.75, 0.9, 1.0)     # lighter paths for markers the marker set knows
@@ -15,8 +15,7 @@ FLOOR_SIZE = 10.0                 # metres
 
 
 def _markers(scene):
-    return [o for c in scene.collection.children_recursive if c.get(TAKE_TAG) for o in c.objects
-            if "c3d_label" in o]
+    return [o for c in takes(scene) for o in c.objects if "c3d_label" in o]
 
 
 def _known_labels(scene):
@@ -73,11 +72,11 @@ def floor(scene, show):
 def apply(scene, context=None):
     """Show or hide what the settings say (data paths need a context with objects)."""
     s = scene.rotation_points
+    for ob in figure_armatures(scene):
+        for o in (ob, *ob.children):
+            o.hide_viewport = not s.show_figures
+            o.hide_render = not s.show_figures
     for ob in scene.objects:
-        if ob.get(FIGURE_TAG):
-            for o in (ob, *ob.children):
-                o.hide_viewport = not s.show_figures
-                o.hide_render = not s.show_figures
         if "rp_joint" in ob:
             show = s.show_joint_axes if ob.empty_display_type == 'SINGLE_ARROW' else s.show_joint_spheres
             ob.hide_viewport = not show

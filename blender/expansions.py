@@ -13,6 +13,8 @@ import numpy as np
 
 from ..core import angles, motion, taylor
 from ..core.errors import CoreError
+from . import anim
+from .bake import reference_of
 
 STORE = "rotation_points_expansions"
 # Generator coefficients are single precision and expanded about frame 0, so their rounding grows
@@ -40,31 +42,6 @@ def channel(arm_ob, figure, segment_index, dof):
     return f'pose.bones["{bpy.utils.escape_identifier(seg.name)}"].rotation_euler', i, float(np.sign(local[i]))
 
 
-def _fcurve(arm_ob, data_path, index):
-    from . import anim
-    for fc in anim.fcurve_list(arm_ob):
-        if fc.data_path == data_path and fc.array_index == index:
-            return fc
-    fcurves = _channel_bag(arm_ob)
-    return fcurves.new(data_path, index=index)
-
-
-def _channel_bag(arm_ob):
-    from . import anim
-    action = anim.action_of(arm_ob)
-    if action is None:
-        return anim.fcurves_for(arm_ob, f"{arm_ob.name}|motion")
-    if not hasattr(action, "slots"):
-        return action.fcurves
-    slot = arm_ob.animation_data.action_slot
-    for layer in action.layers:
-        for strip in layer.strips:
-            bag = strip.channelbag(slot)
-            if bag is not None:
-                return bag.fcurves
-    return anim.fcurves_for(arm_ob, f"{arm_ob.name}|motion")
-
-
 def add_generator(fc, expansion, fps, frame_at_zero, sign):
     """A Generator modifier holding ``expansion`` (degrees) as radians on scene frames, restricted
     to its window."""
@@ -83,7 +60,6 @@ def add_generator(fc, expansion, fps, frame_at_zero, sign):
 
 def series(solved, take_index=0, calibration="REFERENCE"):
     """(times (F,) seconds, {segment name: (F, k) degrees}) with a bake's calibration."""
-    from .bake import reference_of
     cap = solved.captures[take_index]
     values = angles.joint_angles(solved.solution, solved.figure, take_index,
                                  reference=reference_of(calibration))
@@ -131,7 +107,7 @@ def fit(context, solved, arm_ob, segment, dof, frame_start, frame_end, order=3, 
         pred = float(np.sqrt(np.mean((exp(times[inside]) - v[inside]) ** 2))) if inside.any() else float("nan")
         reports = [taylor.WindowReport(exp, res, pred)]
     path, index, sign = channel(arm_ob, solved.figure, seg.index, dof)
-    fc = _fcurve(arm_ob, path, index)
+    fc = anim.ensure_fcurve(arm_ob, path, index, f"{arm_ob.name}|motion")
     warnings = []
     for r in reports:
         add_generator(fc, r.expansion, fps, frame0, sign)
@@ -166,7 +142,6 @@ def load_motion(context, filepath, figure, arm_ob):
     """Animate the figure from a motion file's expansions alone (a new action of Generators)."""
     name, fig_name, exps = motion.read(filepath)
     motion.check_against(exps, figure, filepath)
-    from . import anim
     fcurves = anim.fcurves_for(arm_ob, f"{name}|{arm_ob.name}")
     fps = _fps(context.scene)
     frame0 = float(context.scene.frame_start)

@@ -42,8 +42,19 @@ def _scaled(figure, geometries, factor):
     return atm.with_segments(figure, segments), geometries
 
 
+def figure_armatures(scene):
+    """Armatures of imported figures in ``scene``."""
+    return [o for o in scene.objects if o.type == 'ARMATURE' and o.get(FIGURE_TAG)]
+
+
+def figure_armature(scene):
+    """The scene's first imported figure armature, or None."""
+    found = figure_armatures(scene)
+    return found[0] if found else None
+
+
 def _remove_figures(scene):
-    for ob in [o for o in scene.objects if o.get(FIGURE_TAG) and o.type == 'ARMATURE']:
+    for ob in figure_armatures(scene):
         for child in list(ob.children):
             bpy.data.objects.remove(child, do_unlink=True)
         bpy.data.objects.remove(ob, do_unlink=True)
@@ -192,10 +203,10 @@ def _figure_armature(context):
     ob = context.active_object
     if ob is not None and ob.type == 'ARMATURE' and ob.get(FIGURE_TAG):
         return ob
-    found = [o for o in context.scene.objects if o.type == 'ARMATURE' and o.get(FIGURE_TAG)]
-    if not found:
+    found = figure_armature(context.scene)
+    if found is None:
         raise CoreError("no imported figure in the scene (import one with Import Figure)")
-    return found[0]
+    return found
 
 
 def _mesh_from_object(ob, transform):
@@ -256,11 +267,6 @@ def figure_from_armature(arm_ob, path=""):
             objects[i] = objs[0]
     name = str(arm_ob.get("rp_figure_name", arm_ob.name)).replace(" ", "_")
     return atm.Figure(name=name, segments=tuple(segments), path=str(path)), objects
-
-
-def scene_figure(context):
-    """The scene's imported figure armature (the active one first), or CoreError."""
-    return _figure_armature(context)
 
 
 def export(context, filepath):

@@ -104,6 +104,11 @@ def _tag_collection(coll, capture, path, units_label, options):
     coll["c3d_markers"] = capture.n_markers
 
 
+def takes(scene):
+    """Collections of imported captures linked (at any depth) in ``scene``."""
+    return [c for c in scene.collection.children_recursive if c.get(TAKE_TAG)]
+
+
 def scene_capture(coll):
     """The capture of an imported take as the scene holds it: re-read with the import's options,
     positions in Blender world coordinates. Returns ``(capture, frames (F,) scene frames)``."""

@@ -1,10 +1,10 @@
 """How every operator runs its loader: in a transaction, errors as reports, with progress."""
 
 import contextlib
-import sys
 
 import bpy
 
+from ..core.cli import progress as say
 from ..core.errors import CoreError
 from .transaction import rollback
 
@@ -21,7 +21,7 @@ def progress(context, steps=100):
         count[0] += 1
         wm.progress_update(min(count[0], steps))
         if bpy.app.background:
-            print(f"rotation_points: {message}", file=sys.stderr, flush=True)
+            say(message)
     try:
         yield step
     finally:

@@ -9,11 +9,11 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import atm, correlation, markerset, skeleton
+from ..core import atm, correlation, markerset, quaternions, skeleton
 from ..core.errors import CoreError
 from . import anim
-from .figure import FIGURE_TAG, figure_from_armature
-from .markers import TAKE_TAG, scene_capture
+from .figure import figure_armature, figure_from_armature
+from .markers import scene_capture, takes
 
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
 SKELETON_TAG = "rotation_points_data_skeleton"
@@ -32,23 +32,13 @@ class Solved:
     takes: list            # take collection names, in solution order
     frames: list           # (F,) scene frames per take
     captures: list
-    armature: str = ""     # the scene figure the solve used, if any
 
 
 _CACHE = {}
 
 
-def takes(scene):
-    return [c for c in scene.collection.children_recursive if c.get(TAKE_TAG)]
-
-
-def figure_armature(scene):
-    found = [o for o in scene.objects if o.type == 'ARMATURE' and o.get(FIGURE_TAG)]
-    return found[0] if found else None
-
-
 def inputs(context):
-    """(figure, marker set, correlation or None, armature or None) from the scene and settings."""
+    """(figure, marker set, correlation or None) from the scene and its settings."""
     settings = context.scene.rotation_points
     arm = figure_armature(context.scene)
     if arm is not None:
@@ -62,7 +52,7 @@ def inputs(context):
         corr = correlation.read(bpy.path.abspath(settings.correlation_path))
     ms = markerset.read(markerset_path(settings, corr))
     markerset.check_against(ms, figure)
-    return figure, ms, corr, arm
+    return figure, ms, corr
 
 
 def markerset_path(settings, corr=None):
@@ -82,13 +72,12 @@ def solve(context, progress=None):
     colls = takes(scene)
     if not colls:
         raise CoreError("no capture in the scene: import a C3D file first")
-    figure, ms, corr, arm = inputs(context)
+    figure, ms, corr = inputs(context)
     captures, frames = zip(*(scene_capture(c) for c in colls))
     solution = skeleton.solve(list(captures), figure, ms, corr, progress=progress)
     if not any(j.solved for j in solution.joints if j.kind != "fixed"):
         raise CoreError("no joint could be solved: " + "; ".join(solution.warnings[:5]))
-    solved = Solved(solution, figure, ms, [c.name for c in colls], list(frames), list(captures),
-                    arm.name if arm else "")
+    solved = Solved(solution, figure, ms, [c.name for c in colls], list(frames), list(captures))
     build_data_skeleton(context, solved)
     _store_results(scene, solution)       # last: nothing after it can fail and leave it half-done
     _CACHE[scene.name] = solved
@@ -124,20 +113,9 @@ def _remove_data_skeleton(scene):
         bpy.data.collections.remove(coll)
 
 
-def _quaternions_z_to(v):
-    """(F, 4) w, x, y, z quaternions turning +Z onto unit vectors v (F, 3)."""
-    z = np.array([0.0, 0.0, 1.0])
-    axis = np.cross(z, v)
-    w = 1.0 + v @ z
-    q = np.column_stack([w, axis])
-    back = w < 1e-9
-    q[back] = [0.0, 1.0, 0.0, 0.0]
-    return q / np.linalg.norm(q, axis=1, keepdims=True)
-
-
-def animate_object(ob, action_name, frames, location=None, quaternion=None, fcurves=None):
+def animate_object(ob, action_name, frames, location=None, quaternion=None):
     """Bulk location (F, 3) / quaternion (F, 4) keys at scene frames (F,); NaN frames are gaps."""
-    fcurves = fcurves or anim.fcurves_for(ob, action_name)
+    fcurves = anim.fcurves_for(ob, action_name)
     if location is not None:
         ok = np.isfinite(location).all(axis=1)
         for i in range(3):
@@ -185,7 +163,7 @@ def build_data_skeleton(context, solved):
             coll.objects.link(arrow)
             q = np.full((len(axis), 4), np.nan)
             ok = np.isfinite(axis).all(axis=1)
-            q[ok] = _quaternions_z_to(axis[ok])
+            q[ok] = quaternions.turning_z_to(axis[ok])
             animate_object(arrow, f"{solved.takes[0]}|{arrow.name}", frames, location=take.centres[:, k],
                            quaternion=q)
     return coll

@@ -9,13 +9,15 @@ from .errors import CoreError
 ASSETS = Path(__file__).resolve().parents[1] / "assets"
 
 
-class _Parser(argparse.ArgumentParser):
+class Parser(argparse.ArgumentParser):
+    """argparse whose usage errors are CoreErrors (exit status 2, not SystemExit)."""
+
     def error(self, message):
         raise CoreError(f"{self.prog}: {message}")
 
 
 def parser():
-    p = _Parser(prog="python -m core", description="Rotation Points core, without Blender.")
+    p = Parser(prog="python -m core", description="Rotation Points core, without Blender.")
     sub = p.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build-assets", help="regenerate the bundled human16 figure and cmu41 set")
     build.add_argument("--out", default=str(ASSETS), help="folder (default: the bundled assets/)")
@@ -42,7 +44,8 @@ def _figure_args(p):
     p.add_argument("--markerset", default=str(ASSETS / "cmu41.txt"))
 
 
-def _progress(message):
+def progress(message):
+    """A progress or warning line on stderr."""
     print(f"rotation_points: {message}", file=sys.stderr, flush=True)
 
 
@@ -66,7 +69,7 @@ def _load(args):
     caps = [c3d.read(p) for p in args.captures]
     for cap in caps:
         for w in cap.warnings:
-            _progress(f"warning: {Path(cap.source).name}: {w}")
+            progress(f"warning: {Path(cap.source).name}: {w}")
     return fig, ms, caps
 
 
@@ -78,14 +81,14 @@ def _write_outputs(solution, figure, args):
     from .atomic import atomic_open, write_text
     if args.json:
         write_text(args.json, json.dumps(solution.as_dict(), indent=1, allow_nan=True) + "\n")
-        _progress(f"wrote {args.json}")
+        progress(f"wrote {args.json}")
     if args.npz:
         take = solution.takes[0]
         with atomic_open(args.npz, "wb") as fh:
             np.savez(fh, joint_names=np.array(solution.joint_names), centres=take.centres,
                      segment_names=np.array(solution.segment_names), origins=take.origins,
                      axes=take.axes)
-        _progress(f"wrote {args.npz}")
+        progress(f"wrote {args.npz}")
 
 
 def _print_joints(solution):
@@ -99,7 +102,7 @@ def _solve(args):
     from . import correlation, skeleton
     fig, ms, caps = _load(args)
     corr = correlation.read(args.correlation) if args.correlation else None
-    solution = skeleton.solve(caps, fig, ms, corr, frames=_frames(args.frames), progress=_progress)
+    solution = skeleton.solve(caps, fig, ms, corr, frames=_frames(args.frames), progress=progress)
     _print_joints(solution)
     _write_outputs(solution, fig, args)
     return _status(solution)
@@ -108,9 +111,9 @@ def _solve(args):
 def _status(solution):
     solvable = [j for j in solution.joints if j.kind != "fixed"]
     for w in solution.warnings:
-        _progress(f"warning: {w}")
+        progress(f"warning: {w}")
     if solvable and not any(j.solved for j in solvable):
-        _progress("error: no joint could be solved")
+        progress("error: no joint could be solved")
         return 2
     return 0
 
@@ -121,7 +124,7 @@ def _demo(args):
     from . import atm, c3d, markerset, skeleton, synth
     fig = atm.read(ASSETS / "human16.atm")
     ms = markerset.read(ASSETS / "cmu41.txt")
-    _progress(f"synthetic capture: {args.frames} frames of {fig.name} with {ms.name}, 1 mm noise")
+    progress(f"synthetic capture: {args.frames} frames of {fig.name} with {ms.name}, 1 mm noise")
     cap, truth = synth.figure_capture(fig, ms, frames=args.frames, seed=args.seed)
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
@@ -130,7 +133,7 @@ def _demo(args):
         with atomic_open(Path(args.out) / "demo_truth.npz", "wb") as fh:
             np.savez(fh, segment_names=np.array([s.name for s in fig.segments]), centres=truth["centres"],
                      rotations=truth["rotations"], root_translation=truth["root_translation"])
-    solution = skeleton.solve(cap, fig, ms, progress=_progress)
+    solution = skeleton.solve(cap, fig, ms, progress=progress)
     take = solution.takes[0]
     print(f"{'joint':16s} {'kind':7s} {'error rms mm':>13s} {'std_error mm':>13s}")
     errors = []
@@ -154,7 +157,7 @@ def _correlate(args):
     corr = correlation.template(cap.labels, ms)
     correlation.write(args.out, corr)
     matched = sum(1 for _, right, _ in corr.pairs if right)
-    _progress(f"wrote {args.out}: {matched} of {len(cap.labels)} labels matched to {ms.name}")
+    progress(f"wrote {args.out}: {matched} of {len(cap.labels)} labels matched to {ms.name}")
 
 
 def _build_assets(args):

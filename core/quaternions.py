@@ -32,6 +32,24 @@ def from_matrices(R):
     return q / np.linalg.norm(q, axis=1, keepdims=True)
 
 
+def to_matrices(q):
+    """(F, 4) w, x, y, z quaternions, normalised here as Blender does -> (F, 3, 3) rotations."""
+    q = np.asarray(q, dtype=np.float64)
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack([np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], -1),
+                     np.stack([2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], -1),
+                     np.stack([2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)], -1)], -2)
+
+
+def turning_z_to(v):
+    """(F, 4) w, x, y, z quaternions of the shortest rotation taking +Z onto unit vectors v (F, 3)."""
+    v = np.asarray(v, dtype=np.float64)
+    q = np.column_stack([1.0 + v[:, 2], -v[:, 1], v[:, 0], np.zeros(len(v))])   # w, (z x v)
+    q[q[:, 0] < 1e-9] = [0.0, 1.0, 0.0, 0.0]                                      # v = -Z: half turn
+    return q / np.linalg.norm(q, axis=1, keepdims=True)
+
+
 def continuous(q):
     """Flip signs so consecutive quaternions (F, 4) stay on one hemisphere (NaN rows kept)."""
     q = np.array(q, dtype=np.float64)

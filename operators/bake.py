@@ -4,6 +4,7 @@ import bpy
 from bpy.props import EnumProperty, IntProperty
 
 from ..blender import bake, workflow
+from ..blender.figure import figure_armature
 from ..blender.oprun import run
 from ..core.errors import CoreError
 
@@ -14,7 +15,7 @@ def _bake(context, target, calibration, take):
         raise CoreError(f"take {take} does not exist; the solve has {len(solved.takes)}")
     if target == 'NEW':
         return bake.bake_new(context, solved, take)
-    arm = bake.figure_target(context)
+    arm = figure_armature(context.scene)
     if arm is None:
         raise CoreError("no imported figure to bake onto (Add Figure first, or bake to a new armature)")
     return bake.bake_figure(context, solved, arm, take, calibration)

@@ -4,7 +4,8 @@ import bpy
 from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
-from ..blender import bake, exports, workflow
+from ..blender import exports, workflow
+from ..blender.figure import figure_armature
 from ..blender.oprun import run
 from ..core.errors import CoreError
 
@@ -13,7 +14,7 @@ def _armature(context):
     ob = context.active_object
     if ob is not None and ob.type == 'ARMATURE':
         return ob
-    arm = bake.figure_target(context)
+    arm = figure_armature(context.scene)
     if arm is None:
         raise CoreError("no armature to export: bake first")
     return arm

@@ -5,14 +5,14 @@ import numpy as np
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from ..blender import bake, expansions, workflow
-from ..blender.figure import figure_from_armature
+from ..blender import expansions, workflow
+from ..blender.figure import figure_armature, figure_from_armature
 from ..blender.oprun import run
 from ..core.errors import CoreError
 
 
 def _figure(context):
-    arm = bake.figure_target(context)
+    arm = figure_armature(context.scene)
     if arm is None:
         raise CoreError("no imported figure in the scene (Add Figure first)")
     return arm
@@ -102,7 +102,7 @@ class ROTATION_POINTS_OT_save_data(bpy.types.Operator, ExportHelper):
 
     def execute(self, context):
         def save(context, filepath):
-            arm = bake.figure_target(context)
+            arm = figure_armature(context.scene)
             calibration = arm.get("rp_calibration", "REFERENCE") if arm is not None else "REFERENCE"
             return expansions.save_data(filepath, workflow.last(context), calibration=calibration)
         return run(self, context, save, {"filepath": self.filepath},

@@ -2,18 +2,8 @@
 
 import bpy
 
-from ..blender.figure import FIGURE_TAG
-from ..blender.markers import TAKE_TAG
-
-
-def takes(scene):
-    """Collections of imported captures linked (at any depth) in ``scene``."""
-    return [c for c in scene.collection.children_recursive if c.get(TAKE_TAG)]
-
-
-def figures(scene):
-    """Armatures of imported figures in ``scene``."""
-    return [o for o in scene.objects if o.type == 'ARMATURE' and o.get(FIGURE_TAG)]
+from ..blender.figure import figure_armatures
+from ..blender.markers import takes
 
 
 class ROTATION_POINTS_UL_joints(bpy.types.UIList):
@@ -129,7 +119,7 @@ class VIEW3D_PT_rotation_points(bpy.types.Panel):
         row = col.row(align=True)
         row.operator("rotation_points.import_figure", text="Add Figure...", icon='ARMATURE_DATA')
         row.operator("rotation_points.export_figure", text="Export...", icon='EXPORT')
-        for ob in figures(scene):
+        for ob in figure_armatures(scene):
             col.label(text=f"{ob.name}: {len(ob.data.bones)} segments", icon='OUTLINER_OB_ARMATURE')
         col = layout.column(align=True)
         col.label(text="Motion Data")
