@@ -9,6 +9,11 @@ import numpy as np
 INTERPOLATION = {"CONSTANT": 0, "LINEAR": 1, "BEZIER": 2}
 
 
+def scene_fps(scene):
+    """Frames per second of ``scene`` (fps / fps_base)."""
+    return scene.render.fps / scene.render.fps_base
+
+
 def fcurves_for(id_data, action_name):
     """The F-curve collection of a new action assigned to ``id_data`` (object, scene ...)."""
     anim = id_data.animation_data or id_data.animation_data_create()

@@ -22,10 +22,6 @@ STORE = "rotation_points_expansions"
 GENERATOR_TOLERANCE_DEG = 0.1
 
 
-def _fps(scene):
-    return scene.render.fps / scene.render.fps_base
-
-
 def channel(arm_ob, figure, segment_index, dof):
     """(data path, array index, sign) of a rotational freedom's Euler channel on the armature."""
     seg = figure.segments[segment_index]
@@ -89,7 +85,7 @@ def fit(context, solved, arm_ob, segment, dof, frame_start, frame_end, order=3, 
         window=0.5, take_index=0):
     """Fit expansions of one freedom and draw them on its bone channel; returns the reports."""
     scene = context.scene
-    fps = _fps(scene)
+    fps = anim.scene_fps(scene)
     seg = solved.figure.segment(segment)
     times, values = series(solved, take_index, arm_ob.get("rp_calibration", "REFERENCE"))
     if seg.name not in values:
@@ -143,7 +139,7 @@ def load_motion(context, filepath, figure, arm_ob):
     name, fig_name, exps = motion.read(filepath)
     motion.check_against(exps, figure, filepath)
     fcurves = anim.fcurves_for(arm_ob, f"{name}|{arm_ob.name}")
-    fps = _fps(context.scene)
+    fps = anim.scene_fps(context.scene)
     frame0 = float(context.scene.frame_start)
     curves = {}
     for e in exps:

@@ -38,10 +38,6 @@ def split_label(label):
     return (subject, name) if sep and name else ("", label)
 
 
-def _scene_fps(scene):
-    return scene.render.fps / scene.render.fps_base
-
-
 def _set_scene_rate(scene, rate):
     fps = max(1, int(round(rate)))
     scene.render.fps = fps
@@ -147,7 +143,7 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
     scene = context.scene
     if use_scene_rate:
         _set_scene_rate(scene, captures[0][1].rate)
-    fps = _scene_fps(scene)
+    fps = anim.scene_fps(scene)
     collections, last_frame = [], start_frame
     for path, capture in captures:
         take = Path(path).stem

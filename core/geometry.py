@@ -121,12 +121,3 @@ def surface_mass_properties(vertices, triangles, mass=None, density=None):
     a, b, c, d = (corners[:, i] for i in range(4))
     volumes = np.einsum("ij,ij->i", np.cross(b - a, c - a), d - a) / 6.0
     return _solid(corners, volumes, mass, density)
-
-
-def principal_axis(vertices):
-    """Unit (3,) direction of largest extent of a point cloud (V, 3), sign towards -Z."""
-    v = np.asarray(vertices, dtype=np.float64)
-    d = v - v.mean(axis=0)
-    _, _, vt = np.linalg.svd(d, full_matrices=False)
-    axis = vt[0]
-    return -axis if axis[2] > 0 else axis

@@ -5,7 +5,7 @@ Frames: origin (3,) and axes A (3, 3) whose columns are the frame's unit axes in
 coordinates; world -> local is ``A.T @ (p - o)``.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -152,7 +152,6 @@ class _Solver:
     def _window(capture, frames):
         if frames is None:
             return capture
-        from dataclasses import replace
         a, b = frames
         sl = slice(a, b)
         analog = capture.analog
@@ -202,7 +201,6 @@ class _Solver:
     def solve(self):
         joints = []
         fig = self.figure
-        root = fig.root
         for seg in fig.preorder():
             self.progress(f"segment {seg.name}")
             entries = self.tracks[seg.index]
@@ -214,7 +212,6 @@ class _Solver:
                     self._frame_from_markers(seg, entries)
                 continue
             joints.append(self._joint(seg, entries))
-        del root
         t0 = self._reference_frame()
         takes = []
         index = {j.segment: k for k, j in enumerate(joints)}
@@ -265,17 +262,13 @@ class _Solver:
         nan3 = np.full(3, np.nan)
         P = seg.parent
         if joint is not None and not joint.dofs:
-            return self._fixed(seg, parent, name, entries)
+            return self._fixed(seg, parent, name)
         if len(entries) >= 3 and not any(np.isfinite(self.axes[c][:, P]).any() for c in range(len(self.captures))):
             self._frame_from_markers(seg, entries)
             return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
                                  warnings=(f"not solved: the frame of {parent.name!r} is never available",))
         if not entries:
-            for c in range(len(self.captures)):
-                self.origins[c][:, seg.index] = self.origins[c][:, P]
-                self.axes[c][:, seg.index] = self.axes[c][:, P]
-            self.rest_axes[seg.index] = self.rest_axes[P]
-            self.rest_origins[seg.index] = self.rest_origins[P]
+            self._parent_frame(seg)
             return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
                                  warnings=("no markers on the segment; the joint cannot be solved",))
         tracks, used = [], []
@@ -332,14 +325,18 @@ class _Solver:
             return None
         return B.T @ (seg.joint.center - o)
 
-    def _fixed(self, seg, parent, name, entries):
-        """A joint without freedoms: the segment moves with its parent; centre from the figure."""
+    def _parent_frame(self, seg):
+        """A segment without markers of its own moves in its parent's frame (METHOD.md 7)."""
         P = seg.parent
         for c in range(len(self.captures)):
             self.origins[c][:, seg.index] = self.origins[c][:, P]
             self.axes[c][:, seg.index] = self.axes[c][:, P]
         self.rest_axes[seg.index] = self.rest_axes[P]
         self.rest_origins[seg.index] = self.rest_origins[P]
+
+    def _fixed(self, seg, parent, name):
+        """A joint without freedoms: the segment moves with its parent; centre from the figure."""
+        self._parent_frame(seg)
         center = self._figure_centre_in_parent(seg)
         center = np.full(3, np.nan) if center is None else center
         return JointSolution(name, seg.name, parent.name, "fixed", bool(np.isfinite(center).all()),

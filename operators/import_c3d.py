@@ -67,12 +67,8 @@ class ROTATION_POINTS_OT_import_c3d(bpy.types.Operator, ImportHelper):
         if not self.use_screen_axes:
             keywords["axis_matrix"] = axis_conversion(
                 from_forward=self.axis_forward, from_up=self.axis_up).to_3x3()
-        return run_import(self, context, keywords)
-
-
-def run_import(op, context, keywords):
-    return run(op, context, markers.load, keywords,
-               lambda r: f"Imported {len(r)} take(s): " + ", ".join(c.name for c in r))
+        return run(self, context, markers.load, keywords,
+                   lambda r: f"Imported {len(r)} take(s): " + ", ".join(c.name for c in r))
 
 
 class ROTATION_POINTS_FH_c3d(ViewportDrop, bpy.types.FileHandler):
