@@ -160,20 +160,15 @@ def _demo(args):
     path = out / "demo_capture.c3d"
     c3d.write(path, capture)
     progress(f"wrote {path} ({capture.n_markers} markers x {capture.n_frames} frames, 1 mm noise)")
-    ns = parser().parse_args(["run", str(path), "--out", str(out / "demo.blend"), "--bvh", str(out / "demo.bvh"),
+    ns = parser().parse_args(["run", str(path), "--bvh", str(out / "demo.bvh"),
                               "--motion", str(out / "demo_motion.txt"), "--data", str(out / "demo_angles.csv"),
                               "--calibration", "FIGURE"])
     solved = pipeline(ns)
-    take = solved.solution.takes[0]
-    report = {"capture": str(path), "frames": capture.n_frames, "noise_m": 0.001, "joints": []}
-    for k, j in enumerate(solved.solution.joints):
-        s = fig.segment(j.segment).index
-        e = np.linalg.norm(take.centres[:, k] - truth["centres"][:, s], axis=1)
-        report["joints"].append({"name": j.name, "kind": j.kind, "solved": j.solved,
-                                 "error_rms_m": float(np.sqrt(np.nanmean(e ** 2))) if j.solved else None,
-                                 "std_error_m": j.std_error})
-    errors = [j["error_rms_m"] for j in report["joints"] if j["error_rms_m"] is not None]
-    report["mean_error_m"], report["worst_error_m"] = float(np.mean(errors)), float(np.max(errors))
+    errors = synth.centre_errors(solved.solution, truth, fig)
+    report = {"capture": str(path), "frames": capture.n_frames, "noise_m": 0.001,
+              "joints": [{"name": j.name, "kind": j.kind, "solved": j.solved, "error_rms_m": errors.get(j.name),
+                          "std_error_m": j.std_error} for j in solved.solution.joints],
+              "mean_error_m": float(np.mean(list(errors.values()))), "worst_error_m": max(errors.values())}
     from ..core.atomic import write_text
     write_text(out / "demo_report.json", json.dumps(report, indent=1) + "\n")
     progress(f"solved vs true: mean {report['mean_error_m'] * 1000:.2f} mm, worst "
@@ -182,7 +177,7 @@ def _demo(args):
         picture = render.still(bpy.context, out / "demo.png", frame=bpy.context.scene.frame_start
                                + capture.n_frames // 2)
         progress(f"rendered {picture}")
-        _save(out / "demo.blend", backup=False)
+    _save(out / "demo.blend", backup=False)
 
 
 def main(argv):

@@ -134,16 +134,12 @@ def _demo(args):
             np.savez(fh, segment_names=np.array([s.name for s in fig.segments]), centres=truth["centres"],
                      rotations=truth["rotations"], root_translation=truth["root_translation"])
     solution = skeleton.solve(cap, fig, ms, progress=progress)
-    take = solution.takes[0]
+    errors = synth.centre_errors(solution, truth, fig)
     print(f"{'joint':16s} {'kind':7s} {'error rms mm':>13s} {'std_error mm':>13s}")
-    errors = []
-    for k, j in enumerate(solution.joints):
-        s = fig.segment(j.segment).index
-        e = np.linalg.norm(take.centres[:, k] - truth["centres"][:, s], axis=1)
-        rms = float(np.sqrt(np.nanmean(e ** 2)))
-        errors.append(rms)
-        print(f"{j.name:16s} {j.kind:7s} {rms * 1000:13.2f} {j.std_error * 1000:13.2f}")
-    print(f"mean {np.mean(errors) * 1000:.2f} mm, worst {np.max(errors) * 1000:.2f} mm")
+    for j in solution.joints:
+        error = f"{errors[j.name] * 1000:13.2f}" if j.name in errors else f"{'unsolved':>13s}"
+        print(f"{j.name:16s} {j.kind:7s} {error} {j.std_error * 1000:13.2f}")
+    print(f"mean {np.mean(list(errors.values())) * 1000:.2f} mm, worst {max(errors.values()) * 1000:.2f} mm")
     if args.out:
         args.json, args.npz = str(Path(args.out) / "solution.json"), str(Path(args.out) / "solution.npz")
         _write_outputs(solution, fig, args)

@@ -68,6 +68,18 @@ def _marker_rest(figure, markerset):
     return out
 
 
+def centre_errors(solution, truth, figure, take=0):
+    """{joint name: RMS metres of its solved world centre against ``truth['centres']``} for the
+    solved joints of a :class:`core.skeleton.Solution` of a :func:`figure_capture`."""
+    centres = solution.takes[take].centres
+    out = {}
+    for k, j in enumerate(solution.joints):
+        if j.solved:
+            e = np.linalg.norm(centres[:, k] - truth["centres"][:, figure.segment(j.segment).index], axis=1)
+            out[j.name] = float(np.sqrt(np.nanmean(e ** 2)))
+    return out
+
+
 def figure_capture(figure, markerset, frames=1200, rate=120.0, noise=0.001, seed=0,
                    range_fraction=0.8, gaps=0.0, wobble=0.0, walk=0.5, subject=""):
     """A synthetic capture of ``figure`` carrying the markers of ``markerset``.

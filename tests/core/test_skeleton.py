@@ -28,19 +28,9 @@ def solved(figure, marker_set):
     return cap, truth, skeleton.solve(cap, figure, marker_set)
 
 
-def _errors(solution, truth, figure):
-    take = solution.takes[0]
-    out = {}
-    for k, j in enumerate(solution.joints):
-        s = figure.segment(j.segment).index
-        e = np.linalg.norm(take.centres[:, k] - truth["centres"][:, s], axis=1)
-        out[j.name] = float(np.sqrt(np.nanmean(e ** 2)))
-    return out
-
-
 def test_every_joint_within_5mm_and_3mm_on_average(solved, figure):
     cap, truth, solution = solved
-    errors = _errors(solution, truth, figure)
+    errors = synth.centre_errors(solution, truth, figure)
     assert len(errors) == 15
     assert max(errors.values()) < 0.005, errors
     assert np.mean(list(errors.values())) < 0.003, errors
@@ -92,8 +82,7 @@ def test_takes_pool_and_gaps(figure, marker_set):
     assert len(solution.takes) == 2
     knee = solution.joint("LeftKnee")
     assert len(knee.frames_used) == 2 and all(300 < f < 900 for f in knee.frames_used)
-    errors = [_errors(skeleton.Solution(solution.joints, solution.segment_names, (t,), 0, solution.rest_axes),
-                      truth, figure) for t, truth in zip(solution.takes, (ta, tb))]
+    errors = [synth.centre_errors(solution, truth, figure, take=k) for k, truth in enumerate((ta, tb))]
     for e in errors:
         assert max(e.values()) < 0.008, e
 
@@ -126,7 +115,7 @@ def test_root_with_two_markers_solves_what_it_can(figure, marker_set):
     assert any("never available" in w for w in solution.joint("Waist").warnings)
     for name in ("UpperNeck", "LeftWrist", "LeftShoulder"):      # below segments with 3+ markers
         assert solution.joint(name).solved, name
-    errors = _errors(solution, truth, figure)
+    errors = synth.centre_errors(solution, truth, figure)
     assert errors["UpperNeck"] < 0.005
 
 
