@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from . import c3d_params
+from . import c3d_params, points
 from . import units as unitlib
 from .atomic import write_bytes
 from .binary import PROCESSOR_BYTES, PROCESSOR_CODES, Processor
@@ -115,6 +115,19 @@ class Capture:
     def times(self):
         """(F,) seconds from the start of the recording (frame 1 at 0 s)."""
         return (np.arange(self.n_frames) + (self.first_frame - 1)) / self.rate
+
+    @property
+    def point_kinds(self):
+        """(M,) tuple: 'marker', 'model' or a quantity kind per point (:mod:`core.points`).
+
+        Only 'marker' points are lab positions; model outputs and quantities (angles, forces,
+        moments, powers) stored in point slots are never used as markers."""
+        return points.kinds(self.labels, self.parameters)
+
+    @property
+    def marker_indices(self):
+        """(K,) int array: the indices of the points that are markers."""
+        return np.array([i for i, k in enumerate(self.point_kinds) if k == points.MARKER], dtype=np.int64)
 
     def marker(self, label):
         """(F, 3) track of the marker called ``label``."""
@@ -265,17 +278,20 @@ def _decode_block(block, proc, integer, words, unsigned=False):
     return proc.decode_floats(block.view(proc.float_raw).reshape(len(block), words))
 
 
-def read(path, *, units=None, rate=None, rate_scale=1.0):
+def read(path, *, units=None, rate=None, rate_scale=1.0, zero_gaps=True):
     """Read a C3D file (see :func:`_read`); garbage numbers in a file become NaN quietly."""
     with np.errstate(invalid="ignore", over="ignore"):
-        return _read(path, units=units, rate=rate, rate_scale=rate_scale)
+        return _read(path, units=units, rate=rate, rate_scale=rate_scale, zero_gaps=zero_gaps)
 
 
-def _read(path, *, units=None, rate=None, rate_scale=1.0):
+def _read(path, *, units=None, rate=None, rate_scale=1.0, zero_gaps=True):
     """Read a C3D file.
 
     units: override POINT:UNITS ('mm', 'cm', 'm', 'in', 'ft'), for files that state it wrongly.
     rate: override the point rate (Hz); rate_scale: multiply the rate (2.0 for the "x2" fix).
+    zero_gaps: a marker sample stored as exactly (0, 0, 0) is a gap (some writers store gaps so,
+    with a valid residual word); it is read as invalid, with a warning. Model outputs and
+    quantities (:mod:`core.points`) keep their zeros.
     Raises :class:`FormatError` naming the file and byte offset for malformed input.
     """
     path = Path(path)
@@ -381,6 +397,16 @@ def _read(path, *, units=None, rate=None, rate_scale=1.0):
     labels, renamed = _unique_labels(raw_labels, n_markers)
     if renamed:
         warnings.append("labels renamed to be unique and non-empty: " + ", ".join(renamed))
+
+    if zero_gaps and n_markers:
+        is_marker = np.array([k == points.MARKER for k in points.kinds(labels, params)])
+        zero = (positions[..., 0] == 0) & (positions[..., 1] == 0) & (positions[..., 2] == 0) & is_marker
+        zero &= ~invalid
+        if zero.any():
+            positions[zero] = np.nan
+            residuals[zero] = np.nan
+            cameras[zero] = 0
+            warnings.append(f"{int(zero.sum())} marker samples stored as (0, 0, 0) read as gaps")
 
     rate_factor = point_rate / file_rate if file_rate > 0 else 1.0
     analog, alabels, aunits, arate = _read_analog(params, block[:, pw:], proc, integer, analog_words,

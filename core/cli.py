@@ -4,9 +4,11 @@ import argparse
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from .errors import CoreError
 
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
+from .files import ASSETS
 
 
 class Parser(argparse.ArgumentParser):
@@ -34,14 +36,14 @@ def parser():
     demo.add_argument("--seed", type=int, default=0)
     corr = sub.add_parser("correlate", help="write a correlation template for a capture")
     corr.add_argument("capture")
-    corr.add_argument("--markerset", default=str(ASSETS / "cmu41.txt"))
+    corr.add_argument("--markerset", help="marker set (default: the bundled set that fits the labels)")
     corr.add_argument("-o", "--out", required=True)
     return p
 
 
 def _figure_args(p):
     p.add_argument("--figure", default=str(ASSETS / "human16.atm"))
-    p.add_argument("--markerset", default=str(ASSETS / "cmu41.txt"))
+    p.add_argument("--markerset", help="marker set (default: the bundled set that fits the labels)")
 
 
 def progress(message):
@@ -64,8 +66,9 @@ def _frames(text):
 def _load(args):
     from . import atm, c3d, markerset
     fig = atm.read(args.figure)
-    ms = markerset.read(args.markerset)
-    markerset.check_against(ms, fig)
+    ms = markerset.read(args.markerset) if args.markerset else None
+    if ms is not None:
+        markerset.check_against(ms, fig)
     caps = [c3d.read(p) for p in args.captures]
     for cap in caps:
         for w in cap.warnings:
@@ -80,7 +83,7 @@ def _write_outputs(solution, figure, args):
 
     from .atomic import atomic_open, write_text
     if args.json:
-        write_text(args.json, json.dumps(solution.as_dict(), indent=1, allow_nan=True) + "\n")
+        write_text(args.json, json.dumps(solution.as_dict(), indent=1, allow_nan=False) + "\n")
         progress(f"wrote {args.json}")
     if args.npz:
         take = solution.takes[0]
@@ -92,16 +95,22 @@ def _write_outputs(solution, figure, args):
 
 
 def _print_joints(solution):
-    print(f"{'joint':16s} {'kind':7s} {'rms mm':>8s} {'se mm':>7s} {'samples':>8s}  warnings")
+    progress(solution.matched)
+    print(f"{'joint':16s} {'kind':8s} {'method':7s} {'rms mm':>8s} {'se mm':>7s} {'data %':>7s} {'samples':>8s}  warnings")
     for j in solution.joints:
-        print(f"{j.name:16s} {j.kind:7s} {j.rms * 1000:8.2f} {j.std_error * 1000:7.2f} {j.n:8d}  "
-              + "; ".join(j.warnings))
+        share = f"{j.data_share * 100:7.0f}" if np.isfinite(j.data_share) else f"{'-':>7s}"
+        print(f"{j.name:16s} {j.kind:8s} {j.method:7s} {j.rms * 1000:8.2f} {j.std_error * 1000:7.2f} {share} "
+              f"{j.n:8d}  " + "; ".join(j.warnings))
 
 
 def _solve(args):
-    from . import correlation, skeleton
+    from . import correlation, markerset, skeleton
     fig, ms, caps = _load(args)
     corr = correlation.read(args.correlation) if args.correlation else None
+    if corr is not None and ms is None:
+        bundled = ASSETS / corr.markerset
+        ms = markerset.read(bundled if bundled.is_file() else
+                            correlation.markerset_path(corr, Path(args.correlation).parent))
     solution = skeleton.solve(caps, fig, ms, corr, frames=_frames(args.frames), progress=progress)
     _print_joints(solution)
     _write_outputs(solution, fig, args)
@@ -148,8 +157,9 @@ def _demo(args):
 
 def _correlate(args):
     from . import c3d, correlation, markerset
-    ms = markerset.read(args.markerset)
     cap = c3d.read(args.capture)
+    ms = markerset.read(args.markerset) if args.markerset else markerset.detect(
+        cap.labels, cap.point_kinds, source=args.capture).markerset
     corr = correlation.template(cap.labels, ms)
     correlation.write(args.out, corr)
     matched = sum(1 for _, right, _ in corr.pairs if right)

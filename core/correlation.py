@@ -74,13 +74,15 @@ def write(path, corr):
     write_text(path, dumps(corr))
 
 
-def template(labels, markerset, markerset_file=None):
-    """"Save Temp Correlation": each capture label matched to the marker set by its label with
-    the ``Subject:`` prefix removed; unmatched labels are 'unknown'."""
-    known = markerset.by_label()
+def template(labels, markerset, markerset_file=None, kinds=None):
+    """"Save Temp Correlation": each capture label matched to the marker set as the solver
+    matches it (:func:`core.markerset.match`: subject prefix, case and separators ignored);
+    unmatched labels and points that are not markers (``kinds``) are 'unknown'."""
+    from .markerset import match
+    mapping = match(labels, markerset, kinds).mapping
     pairs = []
-    for label in labels:
-        m = known.get(strip_subject(label))
+    for i, label in enumerate(labels):
+        m = mapping.get(i)
         pairs.append((label, m.label if m else None, m.description if m else ""))
     name = markerset_file or (Path(markerset.path).name if markerset.path else f"{markerset.name}.txt")
     return Correlation(len(labels), name, tuple(pairs))

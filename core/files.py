@@ -1,6 +1,11 @@
 """Reading input files: an unreadable file is a CoreError naming it and why."""
 
+from pathlib import Path
+
 from .errors import CoreError
+
+ASSETS = Path(__file__).resolve().parents[1] / "assets"
+"""The bundled figure, meshes and marker sets (the one assets path every layer uses)."""
 
 
 def read_bytes(path):

@@ -189,16 +189,36 @@ def _information(stats):
 
 
 def _gauss_newton(tracks, center, radii, steps):
-    """Gauss-Newton on sum (|x - c| - r_k)^2 over (c, r_1..r_K), from the closed form."""
+    """Damped Gauss-Newton on sum (|x - c| - r_k)^2 over (c, r_1..r_K), from the closed form.
+
+    ``steps`` full steps at least; then on until the step is under GAUSS_NEWTON_TOLERANCE of the
+    radius (at most GAUSS_NEWTON_MAX_STEPS); a step that raises the error is halved, so a poor
+    start (a shallow cap) cannot run away.
+    """
     K = len(tracks)
-    for _ in range(steps):
+
+    def cost(c, r):
+        res, _, _ = _geometric(tracks, c, r)
+        return float(res @ res)
+
+    current = cost(center, radii)
+    for it in range(tol.GAUSS_NEWTON_MAX_STEPS):
         res, normals, owner = _geometric(tracks, center, radii)
         J = np.zeros((len(res), 3 + K))
         J[:, :3] = -normals
         J[np.arange(len(res)), 3 + owner] = -1.0
         step, *_ = np.linalg.lstsq(J, -res, rcond=None)
-        center = center + step[:3]
-        radii = radii + step[3:]
+        for _ in range(tol.GAUSS_NEWTON_HALVINGS):
+            trial_c, trial_r = center + step[:3], radii + step[3:]
+            trial = cost(trial_c, trial_r)
+            if trial <= current:
+                break
+            step = step / 2
+        else:
+            break
+        center, radii, current = trial_c, trial_r, trial
+        if it + 1 >= steps and np.linalg.norm(step[:3]) < tol.GAUSS_NEWTON_TOLERANCE * max(radii.max(), 1e-9):
+            break
     return center, radii
 
 
@@ -228,13 +248,57 @@ def _check_spread(moments, what):
     return n, scale
 
 
-def fit_joint(tracks, sigma=None, *, refine="auto"):
-    """Rotation point of a segment (see :func:`_fit`); the axis sign follows the motion."""
-    fit, tracks = _fit(tracks, sigma, refine)
+def fit_joint(tracks, sigma=None, *, refine="auto", kind=None):
+    """Rotation point of a segment from its markers' tracks in the parent's frame.
+
+    Parameters
+    ----------
+    tracks : list of (N_k, 3) arrays
+        One per marker, metres (NaN rows ignored); each marker keeps its own radius about one
+        common centre.
+    sigma : float, (3, 3) array or None
+        Marker noise, metres (or m^2 covariance); estimated from the residuals when None.
+    refine : {'auto', 'never', 'always'}
+        Gauss-Newton steps on the geometric error ('auto': where the closed form loses to it).
+    kind : {None, 'ball', 'hinge'}
+        None detects a hinge from the data; 'hinge' solves in-plane whatever the data.
+
+    Returns
+    -------
+    JointFit
+        centre (3,), radii (K,), kind, axis (3,) (the sign follows the motion's right-hand
+        rule), rms (m), std_error (m), Cramer-Rao covariance (3, 3) m^2, n, sigma (m).
+
+    Raises
+    ------
+    FitError
+        Fewer than 4 samples, markers that do not move, collinear samples.
+
+    Examples
+    --------
+    >>> from core.synth import sphere_cap
+    >>> pts, centre = sphere_cap(np.random.default_rng(0), 500, 0.2, 60, 0.001)
+    >>> fit = fit_joint([pts])
+    >>> fit.kind, bool(np.linalg.norm(fit.center - centre) < 0.002)
+    ('ball', True)
+    """
+    if kind not in (None, "ball", "hinge"):
+        raise FitError(f"kind must be None, 'ball' or 'hinge', got {kind!r}")
+    fit, tracks = _fit(tracks, sigma, refine, detect_hinges=kind is None, force_hinge=kind == "hinge")
     return _finish_axis(fit, tracks)
 
 
-def _fit(tracks, sigma=None, refine="auto", detect_hinges=True):
+def _capped(moments, s2, index):
+    """s2 (m^2) limited so that the noise correction keeps eigenvalue ``index`` of the pooled
+    scatter (0: smallest, for spheres; 1: second, for joints that may be hinges) positive.
+    Returns (s2, capped?)."""
+    A = sum(m.M2 for m in moments)
+    dof = sum(max(m.n - 1, 0) for m in moments)
+    limit = tol.NOISE_CORRECTION_CAP * float(np.linalg.eigvalsh(A)[index]) / max(dof, 1)
+    return (limit, True) if s2 > limit else (s2, False)
+
+
+def _fit(tracks, sigma=None, refine="auto", detect_hinges=True, force_hinge=False, allow_hinge=True):
     """Rotation point of a segment from the tracks of its markers in the parent's frame.
 
     tracks: list of (N_k, 3) arrays, one per marker (NaN rows ignored); each marker keeps its
@@ -256,16 +320,27 @@ def _fit(tracks, sigma=None, refine="auto", detect_hinges=True):
     warnings = []
     Sigma = _sigma_matrix(sigma)
     estimate = Sigma is None
+    index = 1 if allow_hinge else 0
     if estimate:
         Sigma = np.zeros((3, 3))
+    else:
+        s2, capped = _capped(moments, float(np.max(np.linalg.eigvalsh(Sigma))), index)
+        if capped:
+            Sigma = np.eye(3) * s2
+            warnings.append("the noise exceeds the spread of the samples across the cap: its correction "
+                            "is limited and the centre is poorly determined")
     dof = n - 3 - len(tracks)
+    capped = False
     for _ in range(3 if estimate else 1):
-        center, kind, axis, cond = _solve(moments, Sigma, scale)
+        center, kind, axis, cond = _solve(moments, Sigma, scale, force_hinge, allow_hinge)
         radii = _radii(moments, center, Sigma)
         if not estimate:
             break
         s2 = sum(st[0] for st in _stats(tracks, center, radii)) / max(dof, 1)
+        s2, capped = _capped(moments, s2, index)
         Sigma = np.eye(3) * s2
+    if capped:
+        warnings.append("the estimated noise exceeds the spread across the cap: its correction is limited")
     sig2 = float(np.trace(Sigma)) / 3.0
     if detect_hinges and kind == "ball" and _circles_fit(tracks, moments, Sigma, center, radii):
         center, kind, axis, cond = _solve(moments, Sigma, scale, force_hinge=True)
@@ -326,7 +401,7 @@ def _circles_fit(tracks, moments, Sigma, ball_center, ball_radii):
     return float(inplane @ inplane) < tol.HINGE_RESIDUAL_RATIO * float(ball_res @ ball_res)
 
 
-def _solve(moments, Sigma, scale, force_hinge=False):
+def _solve(moments, Sigma, scale, force_hinge=False, allow_hinge=True):
     """Centre, kind, axis and condition number of the corrected pooled scatter."""
     A, b = _normal_equations(moments, Sigma)
     if not np.isfinite(A).all():
@@ -337,7 +412,10 @@ def _solve(moments, Sigma, scale, force_hinge=False):
         raise FitError("the samples are collinear (or stationary): no rotation point is defined")
     cond = float(lmax / abs(lmin)) if lmin != 0 else np.inf
     ref = sum(m.n * m.mean for m in moments) / sum(m.n for m in moments)
-    if force_hinge or lmin <= 0 or cond > tol.HINGE_RATIO:
+    if not allow_hinge and lmin <= tol.COLLINEAR_RATIO * lmax:
+        raise FitError("the points lie on a circle (coplanar): a sphere centre is not defined; "
+                       "use fit_joint for hinges")
+    if force_hinge or (allow_hinge and (lmin <= 0 or cond > tol.HINGE_RATIO)):
         axis = vectors[:, 0]
         U = vectors[:, 1:]
         center = ref + U @ np.linalg.solve(U.T @ A @ U, U.T @ (b - A @ ref))
@@ -367,10 +445,7 @@ def fit_sphere(points, sigma=None, *, refine="auto"):
         keep = np.isfinite(p).all(axis=1)
         warnings = (f"{int((~keep).sum())} non-finite samples ignored",)
         p = p[keep]
-    fit, _ = _fit([p], sigma, refine, detect_hinges=False)
-    if fit.kind == "hinge":
-        raise FitError("the points lie on a circle (coplanar): a sphere centre is not defined; "
-                       "use fit_joint for hinges")
+    fit, _ = _fit([p], sigma, refine, detect_hinges=False, allow_hinge=False)
     return SphereFit(center=fit.center, radius=float(fit.radii[0]), rms=fit.rms,
                      std_error=fit.std_error, covariance=fit.covariance, n=fit.n,
                      condition=fit.condition, sigma=fit.sigma, warnings=warnings + fit.warnings)
@@ -383,3 +458,45 @@ def fit_moments(moments, sigma):
     center, _, _, _ = _solve(moments, _sigma_matrix(sigma) if sigma is not None else np.zeros((3, 3)),
                              scale)
     return center
+
+
+def jackknife(tracks, blocks, fit, K):
+    """Leave-one-block-out jackknife covariance (3, 3) m^2 of a :func:`fit_joint` centre.
+
+    tracks: list of (N_k, 3) samples per marker (as given to :func:`fit_joint`); blocks: list of
+    (N_k,) int time-block indices in [0, K). Each block's moments are subtracted by merging the
+    others (prefix and suffix merges, METHOD section 4), so each refit is one 3x3 solve with the
+    fit's noise correction. For a hinge the covariance is restricted to the plane normal to the
+    axis, the direction the motion does not determine.
+    """
+    Sigma = np.eye(3) * fit.sigma ** 2
+    per = []
+    for p, b in zip(tracks, blocks):
+        p, b = np.asarray(p, np.float64), np.asarray(b)
+        keep = np.isfinite(p).all(axis=1)
+        p, b = p[keep], b[keep]
+        per.append([Moments.of(p[b == k]) for k in range(K)])
+    prefix = [[Moments()] for _ in per]
+    suffix = [[Moments()] for _ in per]
+    for m, row in enumerate(per):
+        for k in range(K):
+            prefix[m].append(prefix[m][-1].merge(row[k]))
+            suffix[m].append(suffix[m][-1].merge(row[K - 1 - k]))
+    centres = []
+    for k in range(K):
+        if not any(row[k].n for row in per):
+            continue
+        moments = [prefix[m][k].merge(suffix[m][K - 1 - k]) for m in range(len(per))]
+        try:
+            c, _, _, _ = _solve(moments, Sigma, 0.0, force_hinge=fit.kind == "hinge")
+        except FitError:
+            continue
+        centres.append(c)
+    if len(centres) < 2:
+        return np.zeros((3, 3))
+    d = np.array(centres) - np.mean(centres, axis=0)
+    cov = (len(centres) - 1) / len(centres) * d.T @ d
+    if fit.kind == "hinge":
+        P = np.eye(3) - np.outer(fit.axis, fit.axis)
+        cov = P @ cov @ P
+    return cov

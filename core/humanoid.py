@@ -143,6 +143,65 @@ for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
         CMU41.append((_p + _lbl, _side_name + _seg, (_s * (_base + _x), _y, _z), f"{_side_name} {_d}"))
 
 
+# Plug-in Gait (Vicon) on the same figure, world rest positions: the pelvis (PSI or SACR), the
+# legs with their wand/cluster, medial and foot variants, and the upper body. Markers whose
+# place varies between labs (the knee alignment device) carry no position.
+PIG_LOWER = [
+    ("LASI", "Hips", (0.12, -0.09, 1.00), "Left anterior superior iliac spine"),
+    ("RASI", "Hips", (-0.12, -0.09, 1.00), "Right anterior superior iliac spine"),
+    ("LPSI", "Hips", (0.045, 0.10, 1.03), "Left posterior superior iliac spine"),
+    ("RPSI", "Hips", (-0.045, 0.10, 1.03), "Right posterior superior iliac spine"),
+    ("SACR", "Hips", (0.0, 0.11, 1.02), "Sacrum"),
+]
+_PIG_LEG = [
+    ("THI", "Thigh", (0.07, -0.01, 0.70), "thigh, lateral"),
+    ("THAP", "Thigh", (0.065, -0.05, 0.76), "thigh wand or cluster, proximal"),
+    ("THAD", "Thigh", (0.06, -0.05, 0.62), "thigh wand or cluster, distal"),
+    ("KNE", "Thigh", (0.05, 0.0, 0.50), "knee, lateral epicondyle"),
+    ("MKN", "Thigh", (-0.05, 0.0, 0.50), "knee, medial epicondyle"),
+    ("MFE", "Thigh", (-0.05, 0.0, 0.50), "knee, medial epicondyle"),
+    ("KAX", "Thigh", None, "knee alignment device, axis"),
+    ("KD1", "Thigh", None, "knee alignment device, arm 1"),
+    ("KD2", "Thigh", None, "knee alignment device, arm 2"),
+    ("TIB", "Shin", (0.05, 0.0, 0.28), "tibia, lateral"),
+    ("TIAP", "Shin", (0.045, -0.04, 0.38), "tibia wand or cluster, proximal"),
+    ("TIAD", "Shin", (0.04, -0.04, 0.20), "tibia wand or cluster, distal"),
+    ("ANK", "Shin", (0.035, 0.0, 0.08), "ankle, lateral malleolus"),
+    ("MED", "Shin", (-0.035, 0.0, 0.08), "ankle, medial malleolus"),
+    ("MMA", "Shin", (-0.035, 0.0, 0.08), "ankle, medial malleolus"),
+    ("HEE", "Foot", (0.0, 0.06, 0.03), "heel"),
+    ("TOE", "Foot", (0.0, -0.15, 0.02), "toe, second metatarsal head"),
+    ("MT5", "Foot", (0.045, -0.10, 0.02), "fifth metatarsal head"),
+    ("FMH", "Foot", (-0.04, -0.10, 0.02), "first metatarsal head"),
+    ("VMH", "Foot", (0.045, -0.10, 0.02), "fifth metatarsal head"),
+]
+PIG_UPPER = [(lbl if lbl != "RBAC" else "RBAK", seg, pos, desc) for lbl, seg, pos, desc in CMU41
+             if seg in ("Chest", "Head")]
+_PIG_ARM = [("UPA", "UpperArm"), ("ELB", "UpperArm"), ("FRM", "Forearm"), ("FRA", "Forearm"),
+            ("WRA", "Forearm"), ("WRB", "Forearm"), ("FIN", "Hand")]
+for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
+    for _lbl, _seg, _pos, _d in _PIG_LEG:
+        _where = None if _pos is None else (_s * (0.09 + _pos[0]), _pos[1], _pos[2])
+        PIG_LOWER.append((_p + _lbl, _side_name + _seg, _where, f"{_side_name} {_d}"))
+    _cmu = {lbl: (seg, pos, desc) for lbl, seg, pos, desc in CMU41}
+    for _lbl, _seg in _PIG_ARM:
+        _seg_name, _pos, _d = _cmu[_p + ("FRM" if _lbl == "FRA" else _lbl)]
+        PIG_UPPER.append((_p + _lbl, _seg_name, _pos, _d))
+# Plug-in Gait's own rules for the hips (Davis regression), knees and ankles (chord from the
+# lateral wand and marker, with the PROCESSING widths).
+PIG_PRIORS = tuple(p for side, s in (("Left", "L"), ("Right", "R")) for p in (
+    markerset.Prior(f"{side}Hip", "DAVIS"),
+    markerset.Prior(f"{side}Knee", "CHORD", (f"{s}THI", f"{s}KNE", f"{s}KNEEWIDTH")),
+    markerset.Prior(f"{side}Ankle", "CHORD", (f"{s}TIB", f"{s}ANK", f"{s}ANKLEWIDTH"))))
+# name, description, markers, priors
+MARKER_SETS = (
+    ("cmu41", "CMU 41-marker Vicon set (also HDM05's labels)", CMU41, ()),
+    ("pig_lowerbody", "Plug-in Gait lower body: PSI or SACR pelvis, wands, clusters, KAD, medial markers",
+     PIG_LOWER, PIG_PRIORS),
+    ("pig_fullbody", "Plug-in Gait full body", PIG_LOWER + PIG_UPPER, PIG_PRIORS),
+)
+
+
 def figure_and_meshes(folder="."):
     """The human16 :class:`core.atm.Figure` (path ``folder/human16.atm``) and its meshes by file."""
     specs = _segments()
@@ -162,21 +221,27 @@ def figure_and_meshes(folder="."):
     return fig, meshes
 
 
-def marker_set(figure):
-    """The cmu41 marker set with positions relative to each segment's joint centre."""
+def marker_set(figure, name="cmu41"):
+    """A bundled marker set (:data:`MARKER_SETS`) with positions relative to each segment's
+    joint centre, metres."""
     centres = {s.name: s.joint.center for s in figure.segments}
-    markers = tuple(markerset.Marker(lbl, seg, np.round(np.array(pos) - centres[seg], 6), desc)
-                    for lbl, seg, pos, desc in CMU41)
-    return markerset.MarkerSet(name="cmu41", markers=markers, figure=figure.name)
+    entries = {n: (desc, m, p) for n, desc, m, p in MARKER_SETS}
+    if name not in entries:
+        raise KeyError(f"no bundled marker set {name!r}; there are {', '.join(entries)}")
+    desc, table, priors = entries[name]
+    markers = tuple(markerset.Marker(lbl, seg, None if pos is None else np.round(np.array(pos) - centres[seg], 6), d)
+                    for lbl, seg, pos, d in table)
+    return markerset.MarkerSet(name=name, markers=markers, figure=figure.name, description=desc, priors=priors)
 
 
 def write_assets(folder):
-    """Write human16.atm, its meshes and cmu41.txt into ``folder``."""
+    """Write human16.atm, its meshes and the bundled marker sets into ``folder``."""
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     fig, meshes = figure_and_meshes(folder)
     for file, mesh in meshes.items():
         medit.write(folder / file, mesh)
     atm.write(folder / "human16.atm", fig)
-    markerset.write(folder / "cmu41.txt", marker_set(fig))
+    for name, _, _, _ in MARKER_SETS:
+        markerset.write(folder / f"{name}.txt", marker_set(fig, name))
     return fig

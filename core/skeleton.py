@@ -1,36 +1,65 @@
-"""The hierarchy (METHOD.md section 7): segment frames from markers, each joint's rotation
-point fitted in its parent's frame, pre-order from the root, takes of one actor pooled.
+"""The hierarchy: segment frames from markers, each joint's rotation point in its parent's frame,
+pre-order from the root, takes of one actor pooled (docs/METHOD.md, "The hierarchy" and "Real
+captures").
+
+Per joint the solver measures two estimates where it can and keeps the better-determined one:
+the one-sided closed form (the child's markers in the parent's frame, GDK/UGDK with multiple
+radii, hinges in-plane) and the symmetric SCoRE/SARA solution when the child has a frame of its
+own (three or more markers). Each estimate's covariance is the larger of its Cramer-Rao and
+leave-one-block-out jackknife covariances; it is merged with an anatomical prior
+(:mod:`core.anatomy`) so that directions the motion does not determine follow anatomy.
 
 Frames: origin (3,) and axes A (3, 3) whose columns are the frame's unit axes in world
 coordinates; world -> local is ``A.T @ (p - o)``.
 """
 
 from dataclasses import dataclass, field, replace
+from pathlib import Path
 
 import numpy as np
 
+from . import anatomy
 from . import correlation as corrmod
 from . import fit as fitmod
+from . import markerset as msmod
+from . import score as scoremod
 from . import tolerances as tol
 from .errors import CoreError, FitError
+from .frames import best_triple, cluster_frames, fill_gaps, frame_axes, rigid_fill, rigidity_residual
+
+__all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
+
+BALL, HINGE, FIXED, UNSOLVED = "ball", "hinge", "fixed", "unsolved"
+_NAN3 = np.full(3, np.nan)
 
 
-def frame_axes(a, b, c):
-    """Axes(a, b, c) by Gram-Schmidt for (F, 3) points -> (F, 3, 3); NaN where collinear."""
-    e1 = b - a
-    n1 = np.linalg.norm(e1, axis=-1, keepdims=True)
-    e1 = e1 / np.where(n1 > tol.MIN_FRAME_EDGE, n1, np.nan)
-    v = c - a
-    e2 = v - np.sum(v * e1, axis=-1, keepdims=True) * e1
-    n2 = np.linalg.norm(e2, axis=-1, keepdims=True)
-    e2 = e2 / np.where(n2 > tol.MIN_FRAME_EDGE, n2, np.nan)
-    return np.stack([e1, e2, np.cross(e1, e2)], axis=-1)
+def _plain(value):
+    """JSON-ready: arrays to lists, NaN and infinities to None (strict parsers reject NaN)."""
+    if isinstance(value, np.ndarray):
+        return _plain(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
 
 
 @dataclass(frozen=True, eq=False)
 class JointSolution:
-    """One joint: centre in the parent's and in its own segment's frame (metres), hinge or
-    least-variance axis in the parent's frame, fit quality; solved False when it could not be."""
+    """One joint.
+
+    center_in_parent, center_in_child: (3,) metres in the parent's and the segment's marker
+    frames; axis_in_parent: (3,) unit hinge axis (least-determined direction for a ball);
+    covariance: (3, 3) m^2 of center_in_parent, combined with the anatomical prior; std_error:
+    sqrt(trace(covariance)), metres; method: 'sphere' (one-sided closed form), 'score'
+    (symmetric), 'figure' (a fixed joint) or ''; data_share: 0-1, how much of the position the
+    motion determined (the rest came from the prior); prior_in_parent: (3,) the prior or NaN;
+    implausible: reasons the result is anatomically implausible (empty when it is not).
+    """
 
     name: str
     segment: str
@@ -46,14 +75,27 @@ class JointSolution:
     frames_used: tuple = ()
     radii: tuple = ()
     warnings: tuple = ()
+    covariance: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
+    method: str = ""
+    data_share: float = float("nan")
+    prior_in_parent: np.ndarray = field(default_factory=lambda: _NAN3.copy())
+    implausible: tuple = ()
+
+    @classmethod
+    def unsolved(cls, name, segment, parent, reason, frames_used=()):
+        """A joint that could not be solved, with the reason as its one warning."""
+        return cls(name, segment, parent, UNSOLVED, False, _NAN3.copy(), _NAN3.copy(), _NAN3.copy(),
+                   frames_used=tuple(frames_used), warnings=(reason,))
 
     def as_dict(self):
-        return {"name": self.name, "segment": self.segment, "parent": self.parent, "kind": self.kind,
-                "solved": self.solved, "center_in_parent": self.center_in_parent.tolist(),
-                "center_in_child": self.center_in_child.tolist(),
-                "axis_in_parent": self.axis_in_parent.tolist(), "rms": self.rms,
-                "std_error": self.std_error, "n": self.n, "frames_used": list(self.frames_used),
-                "radii": list(self.radii), "warnings": list(self.warnings)}
+        return _plain({"name": self.name, "segment": self.segment, "parent": self.parent, "kind": self.kind,
+                       "solved": self.solved, "center_in_parent": self.center_in_parent,
+                       "center_in_child": self.center_in_child, "axis_in_parent": self.axis_in_parent,
+                       "rms": self.rms, "std_error": self.std_error, "n": self.n,
+                       "frames_used": list(self.frames_used), "radii": list(self.radii),
+                       "warnings": list(self.warnings), "covariance": self.covariance,
+                       "method": self.method, "data_share": self.data_share,
+                       "prior_in_parent": self.prior_in_parent, "implausible": list(self.implausible)})
 
 
 @dataclass(frozen=True, eq=False)
@@ -70,14 +112,21 @@ class Take:
 
 @dataclass(frozen=True, eq=False)
 class Solution:
+    """The solved skeleton: joints in figure pre-order (root excluded), per-take frames and
+    centres, the figure's rest frames (S, 3, 3) and origins (S, 3) (NaN where unknown),
+    {segment: marker labels}, the marker set used, the capture labels it left out, warnings."""
+
     joints: tuple
     segment_names: tuple
     takes: tuple
     reference_frame: int
-    rest_axes: np.ndarray           # (S, 3, 3) the figure's rest frames, NaN where unknown
+    rest_axes: np.ndarray
     segment_markers: dict = field(default_factory=dict)
-    rest_origins: np.ndarray = None  # (S, 3) origins of those rest frames
+    rest_origins: np.ndarray = None
     warnings: tuple = ()
+    markerset: str = ""
+    ignored_labels: tuple = ()
+    matched: str = ""
 
     @property
     def joint_names(self):
@@ -90,10 +139,38 @@ class Solution:
         raise CoreError(f"no joint {name!r} in the solution")
 
     def as_dict(self):
-        return {"segments": list(self.segment_names), "reference_frame": self.reference_frame,
-                "joints": [j.as_dict() for j in self.joints], "warnings": list(self.warnings),
-                "takes": [{"frames": len(t.origins), "rate": t.rate, "first_frame": t.first_frame}
-                          for t in self.takes]}
+        return _plain({"segments": list(self.segment_names), "reference_frame": self.reference_frame,
+                       "markerset": self.markerset, "matched": self.matched,
+                       "ignored_labels": list(self.ignored_labels),
+                       "joints": [j.as_dict() for j in self.joints], "warnings": list(self.warnings),
+                       "takes": [{"frames": len(t.origins), "rate": t.rate, "first_frame": t.first_frame}
+                                 for t in self.takes]})
+
+
+@dataclass(eq=False)
+class Track:
+    """One marker of a segment across the takes: ``raw`` as measured, ``filled`` with short gaps
+    bridged (for frames only), ``fit`` the samples the joint fits use; each a list of (F, 3)
+    metres per take. rest: (3,) offset from the segment's joint centre at rest, or None."""
+
+    label: str
+    rest: object
+    raw: list
+    filled: list = None
+    fit: list = None
+
+
+@dataclass(frozen=True, eq=False)
+class _Estimate:
+    center: np.ndarray
+    covariance: np.ndarray
+    kind: str
+    axis: np.ndarray
+    rms: float
+    n: int
+    method: str
+    radii: tuple = ()
+    warnings: tuple = ()
 
 
 def _stable(track, group):
@@ -118,35 +195,40 @@ def _stable(track, group):
     return ok
 
 
-def _best_triple(tracks):
-    """Indices of the three markers spanning the largest median triangle."""
-    best, area = None, -1.0
-    n = len(tracks)
-    for i in range(n):
-        for j in range(i + 1, n):
-            for k in range(j + 1, n):
-                a = np.linalg.norm(np.cross(tracks[j] - tracks[i], tracks[k] - tracks[i]), axis=1)
-                fin = a[np.isfinite(a)]
-                med = float(np.median(fin)) if fin.size else 0.0
-                if med > area:
-                    best, area = (i, j, k), med
-    return best
+def _rigid_frames(entries, c):
+    """(F,) bool: frames of take ``c`` whose rigidity residual is not an outlier."""
+    res = rigidity_residual(np.stack([e.raw[c] for e in entries]))
+    fin = np.isfinite(res)
+    if fin.sum() < 10:
+        return np.ones(len(res), bool)
+    med = np.median(res[fin])
+    mad = np.median(np.abs(res[fin] - med))
+    return ~(fin & (res > tol.RIGIDITY_MIN + med + tol.RIGIDITY_MADS * mad))
 
 
 class _Solver:
     def __init__(self, captures, figure, markerset, correlation, frames, sigma, refine,
                  min_samples, stable, progress):
-        self.figure, self.markerset = figure, markerset
-        self.sigma, self.refine, self.min_samples = sigma, refine, min_samples
+        self.figure = figure
+        self.sigma, self.refine, self.min_samples, self.stable = sigma, refine, min_samples, stable
         self.progress = progress or (lambda message: None)
         self.warnings = []
         self.captures = [self._window(c, frames) for c in captures]
-        self.tracks = self._tracks(correlation, stable)
+        self.parameters = self.captures[0].parameters
+        self.markerset, self.ignored, self.matched = self._choose_markerset(markerset, correlation)
+        self.offsets = np.cumsum([0] + [c.n_frames for c in self.captures])
+        self.tracks = self._tracks(correlation)
         S = len(figure.segments)
         self.origins = [np.full((c.n_frames, S, 3), np.nan) for c in self.captures]
         self.axes = [np.full((c.n_frames, S, 3, 3), np.nan) for c in self.captures]
+        # frames built from measured samples only (no bridged gaps): the only ones fits use
+        self.measured = [np.zeros((c.n_frames, S), bool) for c in self.captures]
         self.rest_axes = np.full((S, 3, 3), np.nan)
         self.rest_origins = np.full((S, 3), np.nan)
+        self.framed_by = {}          # segment index -> the tracks its frame is built from
+        self.own_centre = {}         # segment index -> its joint centre (3,) in its own frame
+        self.origin_cov = {}         # segment index -> (3, 3) m^2 of its frame origin, in its frame
+        self.independent = set()     # segments whose frame does not depend on their joint
 
     @staticmethod
     def _window(capture, frames):
@@ -159,13 +241,33 @@ class _Solver:
                        camera_masks=capture.camera_masks[sl], first_frame=capture.first_frame + (a or 0),
                        analog=np.zeros((0, 0)) if analog.size else analog)
 
-    def _tracks(self, correlation, stable):
-        """{segment index: [(label, rest offset or None, [raw (F,3) per take], [fit (F,3) per take])]}"""
+    def _choose_markerset(self, markerset, correlation):
+        """The marker set (given, or detected from the first take's labels), the labels it leaves
+        out and a one-line summary."""
+        first = self.captures[0]
+        if correlation is not None:
+            return markerset, (), f"correlation {correlation.path or '(given)'}"
+        if markerset is None:
+            m = msmod.detect(first.labels, first.point_kinds, source=Path(first.source).name or "take 1")
+        else:
+            m = msmod.match(first.labels, markerset, first.point_kinds)
+        return m.markerset, m.ignored, m.summary()
+
+    def _block(self, c, frames):
+        """Jackknife block (int array) of frame indices ``frames`` of take ``c``."""
+        K = tol.JACKKNIFE_BLOCKS
+        return ((self.offsets[c] + np.asarray(frames)) * K) // max(int(self.offsets[-1]), 1)
+
+    def _tracks(self, correlation):
+        """{segment index: [Track]} from the marker set, plus unnamed markers that move rigidly
+        with a segment."""
         out = {s.index: [] for s in self.figure.segments}
         by_label = {}
         for c, cap in enumerate(self.captures):
-            corr = correlation or corrmod.template(cap.labels, self.markerset)
-            mapping, notes = corrmod.resolve(corr, cap.labels, self.markerset)
+            if correlation is not None:
+                mapping, notes = corrmod.resolve(correlation, cap.labels, self.markerset)
+            else:
+                mapping, notes = msmod.match(cap.labels, self.markerset, cap.point_kinds).mapping, []
             self.warnings += [f"take {c + 1}: {n}" for n in notes]
             for col, marker in mapping.items():
                 by_label.setdefault(marker.label, {})[c] = col
@@ -177,26 +279,156 @@ class _Solver:
             except CoreError:
                 raise CoreError(f"marker set {self.markerset.name!r}: marker {marker.label!r} is on "
                                 f"segment {marker.segment!r}, which figure {self.figure.name!r} lacks") from None
-            raw = []
-            for c, cap in enumerate(self.captures):
-                col = by_label[marker.label].get(c)
-                raw.append(cap.positions[:, col] if col is not None else np.full((cap.n_frames, 3), np.nan))
-            out[seg.index].append([marker.label, marker.position, raw, None])
+            out[seg.index].append(Track(marker.label, marker.position, self._columns(by_label[marker.label])))
+        if correlation is None:
+            self._join_rigid(out)
         for entries in out.values():
             for e in entries:
-                fits = []
-                for c in range(len(self.captures)):
-                    others = [o[2][c] for o in entries if o is not e]
-                    group = np.stack(others, axis=1) if others else np.zeros((len(e[2][c]), 0, 3))
-                    ok = _stable(e[2][c], group) if stable else np.isfinite(e[2][c]).all(axis=1)
-                    fits.append(np.where(ok[:, None], e[2][c], np.nan))
-                e[3] = fits
+                e.filled = [fill_gaps(r, cap.rate) for r, cap in zip(e.raw, self.captures)]
+            for c in range(len(self.captures)):
+                rigid = _rigid_frames(entries, c) if len(entries) >= 2 and self.stable else None
+                for e in entries:
+                    if not self.stable:
+                        ok = np.isfinite(e.raw[c]).all(axis=1)
+                    else:
+                        others = [o.raw[c] for o in entries if o is not e]
+                        group = np.stack(others, axis=1) if others else np.zeros((len(e.raw[c]), 0, 3))
+                        ok = _stable(e.raw[c], group) & (rigid if rigid is not None else True)
+                    e.fit = (e.fit or []) + [np.where(ok[:, None], e.raw[c], np.nan)]
         return out
 
+    def _columns(self, cols):
+        return [cap.positions[:, cols[c]] if c in cols else np.full((cap.n_frames, 3), np.nan)
+                for c, cap in enumerate(self.captures)]
+
+    def _join_rigid(self, out):
+        """Markers the set does not name join the segment they keep their distances to."""
+        joined = []
+        for label in self.ignored:
+            cols = {c: cap.labels.index(label) for c, cap in enumerate(self.captures) if label in cap.labels}
+            raw = self._columns(cols)
+            track = np.concatenate(raw)
+            if np.isfinite(track).all(axis=1).sum() < tol.MIN_JOINT_FRAMES:
+                continue
+            scores = {}
+            for s, entries in out.items():
+                if len(entries) < 2:
+                    continue
+                spread = []
+                for e in entries:
+                    d = np.linalg.norm(track - np.concatenate(e.raw), axis=1)
+                    d = d[np.isfinite(d)]
+                    spread.append(np.std(d) if len(d) >= tol.MIN_JOINT_FRAMES else np.inf)
+                scores[s] = max(spread)
+            if not scores:
+                continue
+            ranked = sorted(scores.items(), key=lambda kv: kv[1])
+            best, value = ranked[0]
+            runner = ranked[1][1] if len(ranked) > 1 else np.inf
+            if value < tol.JOIN_STD and runner > tol.JOIN_CONTRAST * value:
+                joined.append((best, Track(label, None, raw)))
+        for s, track in joined:
+            out[s].append(track)
+            self.warnings.append(f"marker {track.label!r} moves rigidly with {self.figure.segments[s].name!r}; "
+                                 "it joins that segment")
+        self.ignored = tuple(lbl for lbl in self.ignored if lbl not in {t.label for _, t in joined})
+
+    # ------------------------------------------------------------------------------- frames
+
     def _rest_marker(self, seg, entry):
-        if entry[1] is None or seg.joint is None:
+        if entry.rest is None or seg.joint is None:
             return None
-        return seg.joint.center + entry[1]
+        return seg.joint.center + entry.rest
+
+    def _frame_from_markers(self, seg, entries):
+        """A segment's own frame from three or more markers (rigid least squares, gaps bridged)."""
+        raw = np.stack([np.concatenate(e.raw) for e in entries])
+        stacked = np.stack([np.concatenate(e.filled) for e in entries])
+        triple = best_triple(raw, prefer=[self._rest_marker(seg, e) is not None for e in entries])
+        origins, axes, shape = cluster_frames(raw, triple)
+        measured = np.isfinite(axes).all(axis=(1, 2))
+        bridged_o, bridged_a, _ = cluster_frames(stacked, triple, shape)
+        origins = np.where(measured[:, None], origins, bridged_o)
+        axes = np.where(measured[:, None, None], axes, bridged_a)
+        filled = rigid_fill(stacked, origins, axes, shape)
+        for c in range(len(self.captures)):
+            sl = slice(self.offsets[c], self.offsets[c + 1])
+            self.origins[c][:, seg.index] = origins[sl]
+            self.axes[c][:, seg.index] = axes[sl]
+            self.measured[c][:, seg.index] = measured[sl]
+            for e, f in zip(entries, filled):
+                e.filled[c] = f[sl]
+        rest = [self._rest_marker(seg, entries[x]) for x in triple]
+        if all(r is not None for r in rest):
+            self.rest_origins[seg.index] = rest[0]
+            self.rest_axes[seg.index] = frame_axes(*(r[None] for r in rest))[0]
+        self.framed_by[seg.index] = entries
+        self.independent.add(seg.index)
+
+    def _parent_frame(self, seg):
+        """A segment without markers of its own moves in its parent's frame."""
+        P = seg.parent
+        for c in range(len(self.captures)):
+            self.origins[c][:, seg.index] = self.origins[c][:, P]
+            self.axes[c][:, seg.index] = self.axes[c][:, P]
+            self.measured[c][:, seg.index] = self.measured[c][:, P]
+        self.rest_axes[seg.index] = self.rest_axes[P]
+        self.rest_origins[seg.index] = self.rest_origins[P]
+        self.framed_by[seg.index] = self.framed_by.get(P, [])
+
+    def _child_frame(self, seg, entries, center, axis):
+        """The frame of a segment with fewer than 3 markers, from its joint centre (in the
+        parent's frame) and its markers; returns the centre in that frame."""
+        P = seg.parent
+        n = len(entries)
+        for c in range(len(self.captures)):
+            o = self.origins[c][:, P] + np.einsum("fij,j->fi", self.axes[c][:, P], center)
+            self.origins[c][:, seg.index] = o
+            if n == 2:
+                self.axes[c][:, seg.index] = frame_axes(o, entries[0].filled[c], entries[1].filled[c])
+                seen = np.isfinite(entries[0].raw[c]).all(axis=1) & np.isfinite(entries[1].raw[c]).all(axis=1)
+            else:
+                v = np.einsum("fij,j->fi", self.axes[c][:, P], axis)
+                self.axes[c][:, seg.index] = frame_axes(o, o + v, entries[0].filled[c])
+                seen = np.isfinite(entries[0].raw[c]).all(axis=1)
+            self.measured[c][:, seg.index] = (seen & self.measured[c][:, P]
+                                              & np.isfinite(self.axes[c][:, seg.index]).all(axis=(1, 2)))
+        rest = [self._rest_marker(seg, e) for e in entries]
+        B = self.rest_axes[P]
+        if seg.joint is not None and all(r is not None for r in rest) and np.isfinite(B).all():
+            o = seg.joint.center
+            self.rest_origins[seg.index] = o
+            if n == 2:
+                self.rest_axes[seg.index] = frame_axes(o[None], rest[0][None], rest[1][None])[0]
+            else:
+                self.rest_axes[seg.index] = frame_axes(o[None], (o + B @ axis)[None], rest[0][None])[0]
+        self.framed_by[seg.index] = entries
+        return np.zeros(3)
+
+    def _to_own_frame(self, seg, cov):
+        """(3, 3) covariance in the parent's frame re-expressed in the segment's own frame."""
+        P = seg.parent
+        R = np.concatenate([np.einsum("fji,fjk->fik", self.axes[c][:, seg.index], self.axes[c][:, P])
+                            for c in range(len(self.captures))])
+        R = R[np.isfinite(R).all(axis=(1, 2))]
+        if not len(R):
+            return cov
+        U, _, Vt = np.linalg.svd(R.mean(axis=0))
+        M = U @ Vt                                  # the mean rotation, parent -> own
+        return M @ cov @ M.T
+
+    def _centre_in_child(self, seg, center):
+        """Mean position of the parent-frame ``center`` in the segment's own (marker) frame."""
+        P = seg.parent
+        acc = []
+        for c in range(len(self.captures)):
+            world = self.origins[c][:, P] + np.einsum("fij,j->fi", self.axes[c][:, P], center)
+            local = np.einsum("fji,fj->fi", self.axes[c][:, seg.index], world - self.origins[c][:, seg.index])
+            acc.append(local[np.isfinite(local).all(axis=1)])
+        acc = np.concatenate(acc)
+        return acc.mean(axis=0) if len(acc) else _NAN3.copy()
+
+    # ------------------------------------------------------------------------------- solve
 
     def solve(self):
         joints = []
@@ -212,184 +444,366 @@ class _Solver:
                     self._frame_from_markers(seg, entries)
                 continue
             joints.append(self._joint(seg, entries))
-        t0 = self._reference_frame()
+        joints = self._check_plausible(joints)
+        takes = self._takes(joints)
+        seg_markers = {fig.segments[s].name: [e.label for e in entries] for s, entries in self.tracks.items()}
+        solvable = [j for j in joints if j.kind != FIXED]
+        if solvable and not any(j.solved for j in solvable):
+            self.warnings.append(f"no joint could be solved ({self.matched})")
+        return Solution(joints=tuple(joints), segment_names=tuple(s.name for s in fig.segments),
+                        takes=tuple(takes), reference_frame=self._reference_frame(), rest_axes=self.rest_axes,
+                        segment_markers=seg_markers, rest_origins=self.rest_origins,
+                        warnings=tuple(self.warnings + [w for j in joints for w in
+                                                        (f"{j.name}: {x}" for x in j.warnings)]),
+                        markerset=self.markerset.name, ignored_labels=tuple(self.ignored), matched=self.matched)
+
+    def _takes(self, joints):
         takes = []
         index = {j.segment: k for k, j in enumerate(joints)}
         for c, cap in enumerate(self.captures):
             centres = np.full((cap.n_frames, len(joints), 3), np.nan)
-            for seg in fig.segments:
+            for seg in self.figure.segments:
                 if seg.parent is None or seg.name not in index:
                     continue
                 j = joints[index[seg.name]]
-                if not np.isfinite(j.center_in_parent).all():
+                if not j.solved or not np.isfinite(j.center_in_parent).all():
                     continue
                 o, A = self.origins[c][:, seg.parent], self.axes[c][:, seg.parent]
                 world = o + np.einsum("fij,j->fi", A, j.center_in_parent)
-                if len(self.tracks[seg.index]) >= 3 and np.isfinite(j.center_in_child).all():
-                    # the centre is fixed in both segments: average the two estimates
+                if seg.index in self.independent and np.isfinite(j.center_in_child).all():
+                    # the centre is fixed in both segments: average the two estimates, or take
+                    # the one that exists
                     oc, Ac = self.origins[c][:, seg.index], self.axes[c][:, seg.index]
                     other = oc + np.einsum("fij,j->fi", Ac, j.center_in_child)
-                    world = np.where(np.isfinite(other), (world + other) / 2, world)
+                    both = np.isfinite(other).all(axis=1) & np.isfinite(world).all(axis=1)
+                    world = np.where(both[:, None], (world + other) / 2,
+                                     np.where(np.isfinite(world), world, other))
                 centres[:, index[seg.name]] = world
             takes.append(Take(self.origins[c], self.axes[c], centres, cap.rate, cap.first_frame))
-        seg_markers = {fig.segments[s].name: [e[0] for e in entries] for s, entries in self.tracks.items()}
-        unsolved = [j for j in joints if not j.solved and j.kind != "fixed"]
-        if len(unsolved) == len([j for j in joints if j.kind != "fixed"]) and unsolved:
-            self.warnings.append("no joint could be solved")
-        return Solution(joints=tuple(joints), segment_names=tuple(s.name for s in fig.segments),
-                        takes=tuple(takes), reference_frame=t0, rest_axes=self.rest_axes,
-                        segment_markers=seg_markers, rest_origins=self.rest_origins,
-                        warnings=tuple(self.warnings + [w for j in joints for w in
-                                                        (f"{j.name}: {x}" for x in j.warnings)]))
-
-    def _frame_from_markers(self, seg, entries):
-        i, j, k = _best_triple(np.concatenate([np.stack([e[2][c] for e in entries], axis=1)
-                                               for c in range(len(self.captures))], axis=0).transpose(1, 0, 2))
-        for c in range(len(self.captures)):
-            a, b, d = entries[i][2][c], entries[j][2][c], entries[k][2][c]
-            self.origins[c][:, seg.index] = a
-            self.axes[c][:, seg.index] = frame_axes(a, b, d)
-        rest = [self._rest_marker(seg, entries[x]) for x in (i, j, k)]
-        if all(r is not None for r in rest):
-            self.rest_origins[seg.index] = rest[0]
-            self.rest_axes[seg.index] = frame_axes(*(r[None] for r in rest))[0]
+        return takes
 
     def _joint(self, seg, entries):
         fig = self.figure
         parent = fig.segments[seg.parent]
         joint = seg.joint
         name = joint.name if joint is not None else seg.name
-        nan3 = np.full(3, np.nan)
         P = seg.parent
         if joint is not None and not joint.dofs:
             return self._fixed(seg, parent, name)
-        if len(entries) >= 3 and not any(np.isfinite(self.axes[c][:, P]).any() for c in range(len(self.captures))):
-            self._frame_from_markers(seg, entries)
-            return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
-                                 warnings=(f"not solved: the frame of {parent.name!r} is never available",))
+        if not any(np.isfinite(self.axes[c][:, P]).any() for c in range(len(self.captures))):
+            if len(entries) >= 3:
+                self._frame_from_markers(seg, entries)
+            return JointSolution.unsolved(name, seg.name, parent.name,
+                                          f"not solved: the frame of {parent.name!r} is never available")
         if not entries:
             self._parent_frame(seg)
-            return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
-                                 warnings=("no markers on the segment; the joint cannot be solved",))
-        tracks, used = [], []
+            return JointSolution.unsolved(name, seg.name, parent.name,
+                                          "no markers on the segment; the joint cannot be solved")
+        if len(entries) >= 3:
+            self._frame_from_markers(seg, entries)
+        tracks, blocks, frames_used = self._parent_tracks(P, entries)
+        if sum(frames_used) < tol.MIN_JOINT_FRAMES:
+            return self._unsolved(seg, entries, name, parent, frames_used,
+                                  f"not solved: {sum(frames_used)} frames see the joint's markers "
+                                  f"and its parent's frame; at least {tol.MIN_JOINT_FRAMES} needed")
+        candidates, reasons = [], []
+        figure_hinge = joint is not None and len(joint.rotations) == 1
+        sta2 = self._soft_tissue(P, entries)
+        try:
+            one_sided, motion = self._one_sided(tracks, blocks, HINGE if figure_hinge else None, sta2)
+        except FitError as exc:
+            one_sided, motion = None, None
+            reasons.append(str(exc))
+        if motion is not None and motion < tol.MIN_MOTION_DEGREES:
+            return self._unsolved(seg, entries, name, parent, frames_used,
+                                  f"not solved: the markers do not move about the joint ({motion:.1f} degrees)")
+        if one_sided is not None:
+            candidates.append(one_sided)
+        if seg.index in self.independent:
+            hinge = (one_sided is not None and one_sided.kind == HINGE) or figure_hinge
+            try:
+                candidates.append(self._score(seg, hinge, sta2))
+            except FitError as exc:
+                reasons.append(str(exc))
+        if not candidates:
+            return self._unsolved(seg, entries, name, parent, frames_used, f"not solved: {'; '.join(reasons)}")
+        chained = self.origin_cov.get(P)
+        if chained is not None:
+            # the parent's frame hangs on its own joint centre: that centre's error moves this one
+            candidates = [replace(e, covariance=_in_plane(e, e.covariance + chained)) for e in candidates]
+        best = min(candidates, key=lambda e: np.trace(e.covariance))
+        warnings = list(best.warnings)
+        if best.n < self.min_samples:
+            warnings.append(f"few samples ({best.n})")
+        if motion is not None and motion < tol.LOW_MOTION_DEGREES:
+            warnings.append(f"low range of motion ({motion:.0f} degrees)")
+        kind = best.kind
+        if best.kind == HINGE and joint is not None and len(joint.rotations) > 1:
+            kind = BALL
+            warnings.append("nearly planar motion: the centre's position along its least-moved axis "
+                            "comes from anatomy")
+        prior = self._prior(seg, P, best.axis if best.kind == HINGE else None)
+        center, cov, share = anatomy.combine(best.center, best.covariance, prior)
+        if best.kind == HINGE and prior is None:
+            center = self._mechanical_axis(P, entries, center, best.axis)
+            warnings.append("hinge centre placed on the mechanical axis (no anatomical prior)")
+        if len(entries) >= 3:
+            center_child = self._centre_in_child(seg, center)
+        else:
+            center_child = self._child_frame(seg, entries, center, best.axis)
+        self.own_centre[seg.index] = center_child
+        if len(entries) < 3:
+            self.origin_cov[seg.index] = self._to_own_frame(seg, cov)
+        return JointSolution(name, seg.name, parent.name, kind, True, center, center_child, best.axis,
+                             best.rms, float(np.sqrt(max(np.trace(cov), 0.0))), best.n, tuple(frames_used),
+                             best.radii, tuple(warnings), covariance=cov, method=best.method,
+                             data_share=share, prior_in_parent=prior if prior is not None else _NAN3.copy())
+
+    def _unsolved(self, seg, entries, name, parent, frames_used, reason):
+        if len(entries) < 3:
+            self._child_frame_unknown(seg)
+        return JointSolution.unsolved(name, seg.name, parent.name, reason, frames_used)
+
+    def _child_frame_unknown(self, seg):
+        self.framed_by[seg.index] = self.tracks[seg.index]
+
+    def _parent_tracks(self, P, entries):
+        """The child's fit samples in the parent's frame: list of (N_k, 3) per marker, their
+        jackknife blocks, and the frames used per take."""
+        tracks, blocks, used = [], [], []
         for e in entries:
-            pieces, count = [], []
+            pieces, bl, count = [], [], []
             for c in range(len(self.captures)):
                 o, A = self.origins[c][:, P], self.axes[c][:, P]
-                q = np.einsum("fji,fj->fi", A, e[3][c] - o)
-                q = q[np.isfinite(q).all(axis=1)]
-                pieces.append(q)
-                count.append(len(q))
+                q = np.einsum("fji,fj->fi", A, e.fit[c] - o)
+                ok = np.isfinite(q).all(axis=1) & self.measured[c][:, P]
+                pieces.append(q[ok])
+                bl.append(self._block(c, np.flatnonzero(ok)))
+                count.append(int(ok.sum()))
             tracks.append(np.concatenate(pieces))
+            blocks.append(np.concatenate(bl))
             used.append(count)
-        frames_used = tuple(int(max(u[c] for u in used)) for c in range(len(self.captures)))
-        if sum(frames_used) < tol.MIN_JOINT_FRAMES:
-            self._child_frame(seg, entries, None, None)
-            return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
-                                 frames_used=frames_used,
-                                 warnings=(f"not solved: {sum(frames_used)} frames see the joint's markers "
-                                           f"and its parent's frame; at least {tol.MIN_JOINT_FRAMES} needed",))
-        try:
-            result = fitmod.fit_joint(tracks, self.sigma, refine=self.refine)
-        except FitError as exc:
-            self._child_frame(seg, entries, None, None)
-            return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
-                                 frames_used=frames_used, warnings=(f"not solved: {exc}",))
-        warnings = list(result.warnings)
-        if result.n < self.min_samples:
-            warnings.append(f"few samples ({result.n})")
+        frames_used = [int(max(u[c] for u in used)) for c in range(len(self.captures))]
+        return tracks, blocks, frames_used
+
+    def _soft_tissue(self, P, entries):
+        """Mean square (m^2) of the soft-tissue motion of the joint's markers that the noise does
+        not explain: the rigidity residuals of the parent's and the segment's markers less the
+        noise of a distance (2 sigma^2)."""
+        total = 0.0
+        for group in (self.framed_by.get(P, []), entries):
+            if len(group) < 2:
+                continue
+            res = np.concatenate([rigidity_residual(np.stack([e.raw[c] for e in group]))
+                                  for c in range(len(self.captures))])
+            res = res[np.isfinite(res)]
+            if len(res):
+                total += float(np.mean(res ** 2))
+        return total
+
+    @staticmethod
+    def _data_covariance(cr, jk, per_sample, sigma, sta2):
+        """The larger of the Cramer-Rao and jackknife covariances, plus the part of soft-tissue
+        artefact that moves with the joint and so shifts the centre systematically:
+        (a^2 - 2 sigma^2) times the covariance of a single sample (per_sample)."""
+        systematic = max(sta2 - 2 * sigma ** 2, 0.0) * per_sample
+        return (jk if np.trace(jk) > np.trace(cr) else cr) + systematic
+
+    def _one_sided(self, tracks, blocks, kind, sta2):
+        result = fitmod.fit_joint(tracks, self.sigma, refine=self.refine, kind=kind)
         motion = _range_of_motion(tracks, result)
-        if motion < tol.MIN_MOTION_DEGREES:
-            self._child_frame(seg, entries, None, None)
-            return JointSolution(name, seg.name, parent.name, "unsolved", False, nan3, nan3, nan3,
-                                 frames_used=frames_used,
-                                 warnings=(f"not solved: the markers do not move about the joint "
-                                           f"({motion:.1f} degrees)",))
-        if motion < tol.LOW_MOTION_DEGREES:
-            warnings.append(f"low range of motion ({motion:.0f} degrees)")
-        center = result.center
-        prior = self._figure_centre_in_parent(seg)
-        if result.kind == "hinge" and prior is not None:
-            center = center + result.axis * ((prior - center) @ result.axis)
-        center_child = self._child_frame(seg, entries, center, result.axis)
-        return JointSolution(name, seg.name, parent.name, result.kind, True, center, center_child,
-                             result.axis, result.rms, result.std_error, result.n, frames_used,
-                             tuple(float(r) for r in result.radii), tuple(warnings))
+        jk = fitmod.jackknife(tracks, blocks, result, tol.JACKKNIFE_BLOCKS)
+        per_sample = result.covariance * result.n / max(result.sigma ** 2, 1e-300)
+        cov = self._data_covariance(result.covariance, jk, per_sample, result.sigma, sta2)
+        return _Estimate(result.center, cov, result.kind, result.axis, result.rms, result.n, "sphere",
+                         tuple(float(r) for r in result.radii), result.warnings), motion
 
-    def _figure_centre_in_parent(self, seg):
-        """The figure's joint centre in the parent's marker frame at rest, or None.
+    def _score(self, seg, hinge, sta2):
+        P, S = seg.parent, seg.index
+        both = np.concatenate([m[:, P] & m[:, S] for m in self.measured])
+        cat = lambda arrays: np.where(both.reshape((-1,) + (1,) * (arrays[0].ndim - 1)),  # noqa: E731
+                                      np.concatenate(arrays), np.nan)
+        Rp = cat([a[:, P] for a in self.axes])
+        tp = cat([o[:, P] for o in self.origins])
+        Rc = cat([a[:, S] for a in self.axes])
+        tc = cat([o[:, S] for o in self.origins])
+        blocks = np.concatenate([self._block(c, np.arange(cap.n_frames)) for c, cap in enumerate(self.captures)])
+        sf = scoremod.fit(Rp, tp, Rc, tc, blocks, tol.JACKKNIFE_BLOCKS, hinge=hinge)
+        cov = self._data_covariance(sf.cramer_rao, sf.jackknife, sf.per_frame, sf.sigma, sta2)
+        return _Estimate(sf.center_parent, cov, sf.kind, sf.axis_parent, sf.rms, sf.n, "score")
 
-        Pins a hinge's centre along its axis, where the motion leaves it free (METHOD.md 6)."""
-        B, o = self.rest_axes[seg.parent], self.rest_origins[seg.parent]
-        if seg.joint is None or not (np.isfinite(B).all() and np.isfinite(o).all()):
+    def _prior(self, seg, P, axis=None):
+        """The anatomical prior (3,) of the joint in the parent's frame, or None.
+
+        axis: (3,) the hinge axis in the parent's frame, where the data found one: a single
+        anchor marker's offset is then taken along it (the lateral knee marker sits on the
+        flexion axis)."""
+        joint = seg.joint
+        frame_tracks = self.framed_by.get(P, [])
+        owner = {id(e): s for s, es in self.tracks.items() for e in es}
+        world = {e.label: np.concatenate(e.filled) for es in self.tracks.values() for e in es}
+        origins = np.concatenate([o[:, P] for o in self.origins])
+        axes = np.concatenate([a[:, P] for a in self.axes])
+        rule = self.markerset.prior(joint.name) if self.markerset is not None else None
+        if rule is not None:
+            point = self._rule_point(rule, seg, P, world, origins, axes)
+            c0 = anatomy.in_frame(point, origins, axes) if point is not None else _NAN3
+            if np.isfinite(c0).all():
+                return c0
+        B = self.rest_axes[P]
+        o_rest = self.rest_origins[P]
+        if not (np.isfinite(B).all() and np.isfinite(o_rest).all()):
             return None
-        return B.T @ (seg.joint.center - o)
+        rest = {}
+        for e in frame_tracks:
+            s = self.figure.segments[owner.get(id(e), P)]
+            r = self._rest_marker(s, e)
+            if r is not None:
+                rest[e.label] = r
+        if not rest:
+            return None
+        found = anatomy.anchor_offset(joint.center, rest, B, self.parameters, joint.name, axis)
+        if found is not None:
+            labels, offset = found
+            point = np.mean([world[lbl] for lbl in labels], axis=0)
+            anchor = anatomy.in_frame(point, origins, axes)
+            return anchor + offset if np.isfinite(anchor).all() else None
+        labels = list(rest)
+        data = np.array([anatomy.in_frame(world[lbl], origins, axes) for lbl in labels])
+        ok = np.isfinite(data).all(axis=1)
+        if not ok.any():
+            return None
+        labels = [lbl for lbl, k in zip(labels, ok) if k]
+        data = data[ok]
+        ref = np.array([B.T @ (rest[lbl] - o_rest) for lbl in labels])
+        scale = 1.0
+        if len(labels) >= 2:
+            ratios = [np.linalg.norm(data[a] - data[b]) / np.linalg.norm(ref[a] - ref[b])
+                      for a in range(len(labels)) for b in range(a + 1, len(labels))
+                      if np.linalg.norm(ref[a] - ref[b]) > tol.MIN_FRAME_EDGE]
+            scale = float(np.median(ratios)) if ratios else 1.0
+        return data.mean(axis=0) + scale * (B.T @ (joint.center - o_rest) - ref.mean(axis=0))
 
-    def _parent_frame(self, seg):
-        """A segment without markers of its own moves in its parent's frame (METHOD.md 7)."""
-        P = seg.parent
-        for c in range(len(self.captures)):
-            self.origins[c][:, seg.index] = self.origins[c][:, P]
-            self.axes[c][:, seg.index] = self.axes[c][:, P]
-        self.rest_axes[seg.index] = self.rest_axes[P]
-        self.rest_origins[seg.index] = self.rest_origins[P]
+    def _rule_point(self, rule, seg, P, world, origins, axes):
+        """(F, 3) world positions of a marker-set PRIOR rule's joint centre, or None when its
+        markers (or the parent's proximal joint) are missing."""
+        if rule.rule == "DAVIS":
+            side = rule.args[0] if rule.args else rule.joint[:1].upper()
+            return anatomy.davis_hip(world, side, self.parameters)
+        wand, lateral = rule.args[:2]
+        if wand not in world or lateral not in world or P not in self.own_centre:
+            return None
+        proximal = origins + np.einsum("fij,j->fi", axes, self.own_centre[P])
+        width = anatomy.processing(self.parameters, rule.args[2]) if len(rule.args) > 2 else None
+        if width is not None:
+            diameter = anatomy.processing(self.parameters, "MARKERDIAMETER") or anatomy.DEFAULT_MARKER_DIAMETER
+            delta = width / 2 + diameter / 2
+        else:
+            m = self.markerset.by_label().get(lateral)
+            if m is None or m.position is None:
+                return None
+            owner = self.figure.segment(m.segment)
+            delta = float(np.linalg.norm(owner.joint.center + m.position - seg.joint.center))
+        return anatomy.chord(proximal, world[wand], world[lateral], delta)
+
+    def _mechanical_axis(self, P, entries, center, axis):
+        """The point of the hinge axis nearest the line from the parent's proximal joint (its
+        frame origin) to the child's farthest marker."""
+        far = []
+        for e in entries:
+            q = np.concatenate([np.einsum("fji,fj->fi", self.axes[c][:, P], e.raw[c] - self.origins[c][:, P])
+                                for c in range(len(self.captures))])
+            q = q[np.isfinite(q).all(axis=1)]
+            if len(q):
+                far.append(np.median(q, axis=0))
+        if not far:
+            return center
+        b = max(far, key=lambda v: np.linalg.norm(v - center))
+        a = np.zeros(3)
+        u = (b - a) / max(np.linalg.norm(b - a), 1e-12)
+        w0 = center - a
+        ab, ad, bd = axis @ u, axis @ w0, u @ w0
+        denom = 1 - ab * ab
+        if denom < 1e-9:
+            return center
+        t = (ab * bd - ad) / denom
+        return center + t * axis
 
     def _fixed(self, seg, parent, name):
         """A joint without freedoms: the segment moves with its parent; centre from the figure."""
         self._parent_frame(seg)
-        center = self._figure_centre_in_parent(seg)
-        center = np.full(3, np.nan) if center is None else center
-        return JointSolution(name, seg.name, parent.name, "fixed", bool(np.isfinite(center).all()),
-                             center, np.zeros(3), np.full(3, np.nan),
-                             warnings=() if np.isfinite(center).all() else
-                             ("fixed joint: the figure's rest frames are unknown",))
+        B, o = self.rest_axes[seg.parent], self.rest_origins[seg.parent]
+        known = seg.joint is not None and np.isfinite(B).all() and np.isfinite(o).all()
+        center = B.T @ (seg.joint.center - o) if known else _NAN3.copy()
+        return JointSolution(name, seg.name, parent.name, FIXED, bool(known), center, np.zeros(3), _NAN3.copy(),
+                             warnings=() if known else ("fixed joint: the figure's rest frames are unknown",),
+                             covariance=np.zeros((3, 3)) if known else np.full((3, 3), np.nan),
+                             method="figure" if known else "", data_share=0.0 if known else np.nan)
 
-    def _child_frame(self, seg, entries, center, axis):
-        """Build the segment's own frame (METHOD.md section 7); returns its centre in that frame."""
-        P = seg.parent
-        n = len(entries)
-        if n >= 3:
-            self._frame_from_markers(seg, entries)
-            if center is None:
-                return np.full(3, np.nan)
-            acc = []
-            for c in range(len(self.captures)):
-                world = self.origins[c][:, P] + np.einsum("fij,j->fi", self.axes[c][:, P], center)
-                local = np.einsum("fji,fj->fi", self.axes[c][:, seg.index], world - self.origins[c][:, seg.index])
-                acc.append(local[np.isfinite(local).all(axis=1)])
-            acc = np.concatenate(acc)
-            return acc.mean(axis=0) if len(acc) else np.full(3, np.nan)
-        if center is None:
-            return np.full(3, np.nan)
-        for c in range(len(self.captures)):
-            o = self.origins[c][:, P] + np.einsum("fij,j->fi", self.axes[c][:, P], center)
-            self.origins[c][:, seg.index] = o
-            if n == 2:
-                self.axes[c][:, seg.index] = frame_axes(o, entries[0][2][c], entries[1][2][c])
-            else:
-                v = np.einsum("fij,j->fi", self.axes[c][:, P], axis)
-                self.axes[c][:, seg.index] = frame_axes(o, o + v, entries[0][2][c])
-        rest = [self._rest_marker(seg, e) for e in entries]
-        B = self.rest_axes[P]
-        if seg.joint is not None and all(r is not None for r in rest) and np.isfinite(B).all():
-            o = seg.joint.center
-            self.rest_origins[seg.index] = o
-            if n == 2:
-                self.rest_axes[seg.index] = frame_axes(o[None], rest[0][None], rest[1][None])[0]
-            else:
-                self.rest_axes[seg.index] = frame_axes(o[None], (o + B @ axis)[None], rest[0][None])[0]
-        return np.zeros(3)
+    def _check_plausible(self, joints):
+        """Flag bones far from their figure length and centres far outside their limb."""
+        fig = self.figure
+        index = {j.segment: k for k, j in enumerate(joints)}
+        takes = self._takes(joints)
+        out = []
+        for k, j in enumerate(joints):
+            if not j.solved or j.kind == FIXED:
+                out.append(j)
+                continue
+            seg = fig.segment(j.segment)
+            reasons = []
+            parent = fig.segments[seg.parent]
+            pk = index.get(parent.name)
+            if pk is not None and joints[pk].solved and parent.joint is not None:
+                length = np.linalg.norm(takes[0].centres[:, k] - takes[0].centres[:, pk], axis=1)
+                length = length[np.isfinite(length)]
+                figure_length = float(np.linalg.norm(seg.joint.center - parent.joint.center))
+                if len(length) and figure_length > 0:
+                    got = float(np.median(length))
+                    if not 1 / tol.IMPLAUSIBLE_LENGTH <= got / figure_length <= tol.IMPLAUSIBLE_LENGTH:
+                        reasons.append(f"implausible: the bone from {parent.joint.name} is {got * 1000:.0f} mm, "
+                                       f"the figure's {figure_length * 1000:.0f} mm")
+            depth, figure_depth = self._depth(seg, takes[0].centres[:, k])
+            if depth is not None and depth > tol.IMPLAUSIBLE_DEPTH + 2 * figure_depth:
+                reasons.append(f"implausible: the centre is {depth * 1000:.0f} mm from its nearest marker "
+                               f"(the figure's {figure_depth * 1000:.0f} mm)")
+            out.append(replace(j, implausible=tuple(reasons), warnings=j.warnings + tuple(reasons)))
+        return out
+
+    def _depth(self, seg, centre):
+        """Median distance (m) from the centre to the nearest marker of the joint's two segments,
+        and the figure's at rest; (None, None) without markers."""
+        best, figure_best = None, np.inf
+        for s in (seg, self.figure.segments[seg.parent]):
+            for e in self.tracks[s.index]:
+                d = np.linalg.norm(centre - e.raw[0], axis=1)
+                d = d[np.isfinite(d)]
+                if len(d):
+                    best = min(best, float(np.median(d))) if best is not None else float(np.median(d))
+                r = self._rest_marker(s, e)
+                if r is not None:
+                    figure_best = min(figure_best, float(np.linalg.norm(r - seg.joint.center)))
+        return best, (figure_best if np.isfinite(figure_best) else 0.0)
 
     def _reference_frame(self):
         ok = np.isfinite(self.axes[0]).all(axis=(2, 3)).sum(axis=1)
         return int(np.argmax(ok)) if len(ok) else 0
 
 
+def _in_plane(estimate, cov):
+    """A hinge estimate's covariance restricted to the plane normal to its axis: the motion says
+    nothing along the axis, and adding other errors must not make it seem to."""
+    if estimate.kind != HINGE:
+        return cov
+    P = np.eye(3) - np.outer(estimate.axis, estimate.axis)
+    return P @ cov @ P
+
+
 def _range_of_motion(tracks, result):
     """Degrees swept about the centre by the farthest marker (the best-measured direction)."""
     k = int(np.argmax(result.radii))
     d = tracks[k] - result.center
-    if result.kind == "hinge":
+    if result.kind == HINGE:
         d = d - np.outer(d @ result.axis, result.axis)
     d = d / np.linalg.norm(d, axis=1, keepdims=True)
     mean = d.mean(axis=0)
@@ -398,19 +812,42 @@ def _range_of_motion(tracks, result):
     return float(np.percentile(angle, 98) * 2)
 
 
-def solve(captures, figure, markerset, correlation=None, *, frames=None, sigma=None,
+def solve(captures, figure, markerset=None, correlation=None, *, frames=None, sigma=None,
           refine="auto", min_samples=30, stable=True, progress=None):
     """Solve every joint of ``figure`` from one or more captures of one actor.
 
-    captures: a Capture or a list (takes pool). correlation: a :class:`core.correlation.
-    Correlation` or None to match labels with their ``Subject:`` prefix removed. frames:
-    (start, stop) indices applied to each take. Joints that cannot be solved carry solved=False
-    and a warning saying why; the root needs at least 3 markers.
+    Parameters
+    ----------
+    captures : Capture or list of Capture
+        Takes of one actor; their samples pool (positions (F, M, 3) metres, NaN in gaps).
+    figure : core.atm.Figure
+    markerset : core.markerset.MarkerSet or None
+        None: the bundled set that names most of the first take's labels (:func:`core.
+        markerset.detect`). Model outputs stored as points are never used as markers.
+    correlation : core.correlation.Correlation or None
+        Overrides the label matching entirely.
+    frames : (start, stop) or None
+        Python slice of frame indices applied to each take.
+    sigma : float or None
+        Marker noise (m); estimated from the residuals when None.
+
+    Returns
+    -------
+    Solution
+        Joints that cannot be solved carry ``solved=False`` and a warning saying why.
+
+    Raises
+    ------
+    CoreError
+        No capture; a marker set naming a segment the figure lacks; ``markerset.NoMarkerSet``
+        when no bundled set names the labels (the message lists them and how to map them).
     """
     if not isinstance(captures, (list, tuple)):
         captures = [captures]
     if not captures:
         raise CoreError("no capture given")
+    if markerset is None and correlation is not None:
+        raise CoreError("a correlation needs the marker set it names")
     solver = _Solver(captures, figure, markerset, correlation, frames, sigma, refine, min_samples,
                      stable, progress)
     return solver.solve()

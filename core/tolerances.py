@@ -29,6 +29,17 @@ HINGE_RESIDUAL_RATIO = 2.0
 # refine='auto' then takes Gauss-Newton steps on the geometric error.
 SMALL_CAP_DEGREES = 30.0
 GAUSS_NEWTON_STEPS = 2
+# ...and on, damped, until a step moves the centre less than this fraction of the radius (the
+# closed form at a 20 degree cap can start centimetres off), at most MAX_STEPS, halving a step
+# that raises the error at most HALVINGS times.
+GAUSS_NEWTON_TOLERANCE = 1e-6
+GAUSS_NEWTON_MAX_STEPS = 50
+GAUSS_NEWTON_HALVINGS = 12
+# The noise correction (C - sigma^2 I) may take at most this fraction of the scatter's smallest
+# eigenvalue across the cap (the second smallest for joints, whose hinges legitimately have
+# none): past it the correction would flip the fit through a singular matrix, sending the
+# centre metres away, when the noise is as large as the cap is deep.
+NOISE_CORRECTION_CAP = 0.5
 # ...and also when the noise exceeds this fraction of a marker's cap depth r (1 - cos theta):
 # the algebraic fit's bias grows with (noise / depth)^2 while the MLE's does not; at 0.05 the
 # bias is still under a tenth of the standard error, past it the steps pay for themselves.
@@ -61,3 +72,52 @@ LOW_MOTION_DEGREES = 20.0
 # (a marker glued to the wrong segment, a joint held still): the fit would model noise, so the
 # joint is left unsolved.
 MIN_MOTION_DEGREES = 5.0
+
+# --- real captures -------------------------------------------------------------------------
+
+# Cluster frames: the second singular value of a frame's marker scatter under this fraction of
+# the first means the visible markers are (nearly) collinear: no rotation is defined.
+CLUSTER_MIN_SPREAD = 0.05
+
+# Gaps up to this long (seconds) are bridged by cubic interpolation for building segment frames
+# only (never as fitting samples): about a quarter of a gait cycle, over which a marker's path
+# stays close to a cubic (Vicon and Qualisys fill comparable gaps by default).
+MAX_FILL_SECONDS = 0.35
+# ...with the tangents at each edge from a line through this many samples (a one-frame
+# difference would carry twice the marker noise into the whole gap).
+FILL_SLOPE_SAMPLES = 6
+
+# Rigidity: frames whose RMS change of a segment's inter-marker distances exceeds
+# RIGIDITY_MIN + RIGIDITY_MADS median absolute deviations of its median are soft-tissue bursts
+# or marker swaps; they get no weight in the joint fits (skin markers slide 1-3 cm, so the
+# floor is set at 8 mm).
+RIGIDITY_MIN = 0.008
+RIGIDITY_MADS = 4.0
+
+# A marker no marker set names joins the segment whose markers keep their distances to it:
+# distance standard deviation under JOIN_STD (wands and clusters stay within 1-3 mm; skin
+# markers of a neighbouring segment drift by centimetres), at least JOIN_CONTRAST times lower
+# than for any other segment (a static trial, where everything is rigid, joins nothing).
+JOIN_STD = 0.006
+JOIN_CONTRAST = 3.0
+
+# Jackknife over time: blocks of consecutive frames (METHOD: K >= 10).
+JACKKNIFE_BLOCKS = 10
+
+# Anatomical priors: the standard deviation per axis of a prior joint centre (regressions such
+# as Davis et al. err by 10-20 mm); two markers whose midpoint lies within ANCHOR_PAIR of the
+# figure's joint straddle it; otherwise the nearest marker within ANCHOR_MAX anchors it.
+PRIOR_SD = 0.015
+ANCHOR_PAIR = 0.02
+ANCHOR_MAX = 0.08
+# PROCESSING lengths are millimetres (Vicon); a value under this is already metres.
+PROCESSING_METRES_BELOW = 5.0
+# Smallest standard deviation (m) a data estimate is credited with in a direction it measures:
+# below a tenth of a millimetre nothing is physically known.
+COVARIANCE_FLOOR = 1e-4
+
+# Plausibility: a bone longer than IMPLAUSIBLE_LENGTH times its figure length (or shorter than
+# its inverse), or a centre farther from its nearest marker than IMPLAUSIBLE_DEPTH metres plus
+# twice the figure's depth, is flagged.
+IMPLAUSIBLE_LENGTH = 2.0
+IMPLAUSIBLE_DEPTH = 0.05

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from conftest import SHARED, shared_or_skip
 
-from core import c3d, units
+from core import c3d, points, units
 
 C3D_DIR = SHARED / "c3d"
 FILES = sorted(p.name for p in C3D_DIR.glob("*.c3d")) if C3D_DIR.is_dir() else []
@@ -75,22 +75,62 @@ def test_positions_and_validity(case, which):
         return
     frame = o[f"{which}_frame_index"]
     got = cap.positions[frame] / _factor(cap)
+    kinds = cap.point_kinds
     for k, p in enumerate(points):
-        if p["xyz"] is None:
-            assert np.isnan(got[k]).all(), (p["label"], got[k])
+        if p["xyz"] is None or (kinds[k] == "marker" and p["xyz"] == [0.0, 0.0, 0.0]):
+            assert np.isnan(got[k]).all(), (p["label"], got[k])   # (0, 0, 0) markers are gaps
         else:
             want = np.array(p["xyz"])
             assert np.allclose(got[k], want, atol=ABS, rtol=REL), (p["label"], got[k], want)
 
 
 def test_positions_are_metres(case):
-    """Physical bound, independent of how the unit was decided: a lab is under 20 m across."""
+    """Physical bound on the markers, independent of how the unit was decided: a lab is under
+    20 m across. Model outputs stored as points (angles, moments ...) are not positions."""
     name, entry, cap = case
-    finite = cap.positions[np.isfinite(cap.positions)]
+    markers = cap.positions[:, cap.marker_indices]
+    finite = markers[np.isfinite(markers)]
     if finite.size:
         assert np.abs(finite).max() < 20.0
-        spread = np.nanmax(cap.positions, axis=(0, 1)) - np.nanmin(cap.positions, axis=(0, 1))
+        spread = np.nanmax(markers, axis=(0, 1)) - np.nanmin(markers, axis=(0, 1))
         assert spread.max() > 0.05
+
+
+def test_quantities_listed_in_the_point_group_are_not_markers(case):
+    """Every label the file lists in POINT:ANGLES/FORCES/MOMENTS/POWERS has that kind."""
+    name, entry, cap = case
+    point = cap.parameters.get("POINT", {})
+    kinds = dict(zip(cap.labels, cap.point_kinds))
+    for group, kind in points.QUANTITY_PARAMETERS.items():
+        listed = point.get(group, ())
+        for label in (listed,) if isinstance(listed, str) else listed:
+            if label.strip() in kinds:
+                assert kinds[label.strip()] == kind, (label, group)
+
+
+def test_plug_in_gait_outputs_are_not_markers():
+    """Sample23 stores moments up to 61,500 N mm as points; its markers are a lab's positions.
+    Its bone outputs (?FEP, ?FEO, ?TIO, PELO ...) are model points, its skin markers markers."""
+    cap = c3d.read(shared_or_skip("c3d", "c3dio_Sample23_Vicon_analysis.c3d"))
+    kinds = dict(zip(cap.labels, cap.point_kinds))
+    raw = np.abs(cap.positions[:, cap.labels.index("LHipMoment")]) / _factor(cap)
+    assert np.nanmax(raw) > 20000 and kinds["LHipMoment"] == "moment"
+    assert {kinds[k] for k in ("LFEP", "LFEO", "LTIO", "PELO", "RFEP", "LFOO")} == {"model"}
+    assert {kinds[k] for k in ("LHipAngles", "RAbsAnkleAngle")} == {"angle"}
+    assert {kinds[k] for k in ("LASI", "RASI", "SACR", "LKNE", "LTIB", "LANK", "LTOE", "C7", "LSHO")} == {"marker"}
+    assert len(cap.marker_indices) == 19
+
+
+def test_zero_marker_samples_are_gaps():
+    """Sample23 writes its markers' gaps as (0, 0, 0) with a valid residual: they read as gaps,
+    with a warning giving the count; the stored zeros are there with zero_gaps=False."""
+    path = shared_or_skip("c3d", "c3dio_Sample23_Vicon_analysis.c3d")
+    cap, stored = c3d.read(path), c3d.read(path, zero_gaps=False)
+    zero = (stored.positions == 0).all(axis=2)[:, cap.marker_indices]
+    assert zero.sum() > 3000          # 27% of its marker samples
+    assert f"{zero.sum()} marker samples stored as (0, 0, 0) read as gaps" in cap.warnings
+    assert np.isnan(cap.positions[:, cap.marker_indices][zero]).all()
+    assert np.isfinite(cap.positions[:, cap.marker_indices][~zero]).all()
 
 
 def test_invalid_counts(case):
@@ -101,9 +141,12 @@ def test_invalid_counts(case):
         assert cap.n_markers == 0
         return
     nan_counts = o.get("nan_counts_with_nonneg_residual", {})
+    stored = c3d.read(C3D_DIR / name, zero_gaps=False)
+    zero = stored.valid & (stored.positions == 0).all(axis=2) & (np.array(cap.point_kinds) == "marker")
+    assert (cap.valid == stored.valid & ~zero).all()
     for label, count in counts.items():
         k = cap.labels.index(label)
-        mine = int((~cap.valid[:, k]).sum())
+        mine = int((~cap.valid[:, k]).sum()) - int(zero[:, k].sum())
         if "pyc3d" in entry["sources_used"]:
             assert mine == count + nan_counts.get(label, 0), label
         else:

@@ -1,0 +1,74 @@
+"""What each C3D point is: a marker, a model output, or a quantity stored in point slots.
+
+Vicon Nexus and pyCGM2 store their model outputs as C3D points beside the markers: joint angles
+(degrees), forces, moments (N mm), powers and scalars, listed by name in the POINT group's
+ANGLES, FORCES, MOMENTS, POWERS, SCALARS and REACTIONS parameters; and virtual points such as
+Plug-in Gait's bone origins (PELO, LFEO, LTIO ...), joint centres (LHJC, LKJC_CGM_2.4 ...) and
+the centre of mass. None of them is a marker: they are never fitted, and only markers are lab
+positions in metres.
+"""
+
+import re
+
+MARKER = "marker"
+MODEL = "model"
+# POINT parameter -> kind of the points it lists
+QUANTITY_PARAMETERS = {"ANGLES": "angle", "FORCES": "force", "MOMENTS": "moment", "POWERS": "power",
+                       "SCALARS": "scalar", "REACTIONS": "reaction"}
+_BY_NAME = [(re.compile(p, re.IGNORECASE), kind) for p, kind in (
+    (r"angles?(_|$)", "angle"), (r"(force|grf)(_|$)", "force"), (r"moment(_|$)", "moment"),
+    (r"power(_|$)", "power"))]
+# Plug-in Gait bone outputs (origin O, anterior A, lateral L, proximal P), pyCGM2 outputs,
+# joint centres and centres of mass.
+_MODEL_NAMES = re.compile(
+    r"^((PEL|HED|TRX|CSP|THO|SKU|[LR](FE|TI|FO|TO|HU|RA|HN|CL|SK))[OAPL]"
+    r"|.*_CGM_?[0-9.]*[OAPL]?"
+    r"|[LR]?(HJC|KJC|AJC|SJC|EJC|WJC|FJC|TJC)(_.*)?"
+    r"|CENT(RE|ER)OFMASS.*|COM|COMFLOOR)$", re.IGNORECASE)
+
+
+def _listed(parameters):
+    out = {}
+    point = parameters.get("POINT", {}) if parameters else {}
+    for name, kind in QUANTITY_PARAMETERS.items():
+        value = point.get(name)
+        values = (value,) if isinstance(value, str) else value if isinstance(value, tuple) else ()
+        for label in values:
+            if isinstance(label, str) and label.strip():
+                out.setdefault(label.strip(), kind)
+    return out
+
+
+def kind_of(label, listed=None):
+    """The kind of one point: ``'marker'``, ``'model'`` or a quantity (``'angle'``, ``'force'``,
+    ``'moment'``, ``'power'``, ``'scalar'``, ``'reaction'``).
+
+    label: the point's label, with or without a ``Subject:`` prefix. listed: {label: kind} from
+    the POINT parameters (see :func:`kinds`), which take precedence over the name.
+    """
+    bare = label.rpartition(":")[2].strip()
+    base = bare.split("#")[0]
+    if listed:
+        for name in (label.strip(), bare, base):
+            if name in listed:
+                return listed[name]
+    if _MODEL_NAMES.match(base):
+        return MODEL
+    for pattern, kind in _BY_NAME:
+        if pattern.search(base):
+            return kind
+    return MARKER
+
+
+def kinds(labels, parameters=None):
+    """Tuple of :func:`kind_of` for every label, using a C3D's POINT parameters when given.
+
+    Examples
+    --------
+    >>> kinds(["LASI", "LHJC", "LFEO", "LHipAngles", "Jim:RKNE"])
+    ('marker', 'model', 'model', 'angle', 'marker')
+    >>> kinds(["A", "B"], {"POINT": {"MOMENTS": ("B",)}})
+    ('marker', 'moment')
+    """
+    listed = _listed(parameters)
+    return tuple(kind_of(label, listed) for label in labels)
