@@ -176,14 +176,14 @@ def combine(center, cov, prior, prior_sd=None):
     sd = tol.PRIOR_SD if prior_sd is None else prior_sd
     if prior is None or not np.isfinite(prior).all():
         return center, cov, 1.0
-    H = np.linalg.pinv(cov + tol.COVARIANCE_FLOOR ** 2 * _support(cov), hermitian=True)
+    H = np.linalg.pinv(cov + tol.COVARIANCE_FLOOR ** 2 * support(cov), hermitian=True)
     Pi = np.eye(3) / sd ** 2
     out = np.linalg.inv(H + Pi)
     c = out @ (H @ center + Pi @ prior)
     return c, out, float(np.trace(H @ out) / 3)
 
 
-def _support(cov):
+def support(cov):
     """Projector onto the directions in which ``cov`` carries information (its range)."""
     values, vectors = np.linalg.eigh((cov + cov.T) / 2)
     keep = values > 1e-12 * max(values.max(), 1e-300)

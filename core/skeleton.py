@@ -347,9 +347,9 @@ class _Solver:
         triple = best_triple(raw, prefer=[self._rest_marker(seg, e) is not None for e in entries])
         origins, axes, shape = cluster_frames(raw, triple)
         measured = np.isfinite(axes).all(axis=(1, 2))
-        bridged_o, bridged_a, _ = cluster_frames(stacked, triple, shape)
-        origins = np.where(measured[:, None], origins, bridged_o)
-        axes = np.where(measured[:, None, None], axes, bridged_a)
+        if not measured.all():
+            rows = np.flatnonzero(~measured)
+            origins[rows], axes[rows], _ = cluster_frames(stacked[:, rows], triple, shape)
         filled = rigid_fill(stacked, origins, axes, shape)
         for c in range(len(self.captures)):
             sl = slice(self.offsets[c], self.offsets[c + 1])
@@ -542,8 +542,8 @@ class _Solver:
             kind = BALL
             warnings.append("nearly planar motion: the centre's position along its least-moved axis "
                             "comes from anatomy")
-        prior = self._prior(seg, P, best.axis if best.kind == HINGE else None)
-        center, cov, share = anatomy.combine(best.center, best.covariance, prior)
+        prior, prior_sd = self._prior(seg, P, self._trusted_axis(seg, P, best))
+        center, cov, share = anatomy.combine(best.center, best.covariance, prior, prior_sd)
         if best.kind == HINGE and prior is None:
             center = self._mechanical_axis(P, entries, center, best.axis)
             warnings.append("hinge centre placed on the mechanical axis (no anatomical prior)")
@@ -587,34 +587,40 @@ class _Solver:
         return tracks, blocks, frames_used
 
     def _soft_tissue(self, P, entries):
-        """Mean square (m^2) of the soft-tissue motion of the joint's markers that the noise does
-        not explain: the rigidity residuals of the parent's and the segment's markers less the
-        noise of a distance (2 sigma^2)."""
+        """Mean square (m^2) of the slow soft-tissue motion of the joint's markers: over the
+        parent's and the segment's marker pairs, the variance of their distance less its
+        frame-to-frame part (white noise adds var(diff) / 2, soft tissue moves slowly)."""
         total = 0.0
         for group in (self.framed_by.get(P, []), entries):
-            if len(group) < 2:
-                continue
-            res = np.concatenate([rigidity_residual(np.stack([e.raw[c] for e in group]))
-                                  for c in range(len(self.captures))])
-            res = res[np.isfinite(res)]
-            if len(res):
-                total += float(np.mean(res ** 2))
+            slow = []
+            for a in range(len(group)):
+                for b in range(a + 1, len(group)):
+                    for c in range(len(self.captures)):
+                        d = np.linalg.norm(group[a].raw[c] - group[b].raw[c], axis=1)
+                        step = np.diff(d)
+                        d, step = d[np.isfinite(d)], step[np.isfinite(step)]
+                        if len(d) >= tol.MIN_JOINT_FRAMES and len(step):
+                            slow.append(max(float(np.var(d) - np.var(step) / 2), 0.0))
+            if slow:
+                total += float(np.mean(slow))
         return total
 
     @staticmethod
-    def _data_covariance(cr, jk, per_sample, sigma, sta2):
-        """The larger of the Cramer-Rao and jackknife covariances, plus the part of soft-tissue
-        artefact that moves with the joint and so shifts the centre systematically:
-        (a^2 - 2 sigma^2) times the covariance of a single sample (per_sample)."""
-        systematic = max(sta2 - 2 * sigma ** 2, 0.0) * per_sample
-        return (jk if np.trace(jk) > np.trace(cr) else cr) + systematic
+    def _data_covariance(cr, jk, per_sample, sta2):
+        """The larger of the Cramer-Rao and jackknife covariances, plus the soft-tissue artefact
+        that moves with the joint and so shifts the centre systematically (sta2 times the
+        covariance of a single sample), plus the floor of functional methods on skin markers
+        (MODEL_SD, in proportion to the soft tissue the capture shows, up to STA_FULL)."""
+        base = (jk if np.trace(jk) > np.trace(cr) else cr) + sta2 * per_sample
+        floor = tol.MODEL_SD ** 2 * min(1.0, sta2 / tol.STA_FULL ** 2)
+        return base + floor * anatomy.support(base)
 
     def _one_sided(self, tracks, blocks, kind, sta2):
         result = fitmod.fit_joint(tracks, self.sigma, refine=self.refine, kind=kind)
         motion = _range_of_motion(tracks, result)
         jk = fitmod.jackknife(tracks, blocks, result, tol.JACKKNIFE_BLOCKS)
         per_sample = result.covariance * result.n / max(result.sigma ** 2, 1e-300)
-        cov = self._data_covariance(result.covariance, jk, per_sample, result.sigma, sta2)
+        cov = self._data_covariance(result.covariance, jk, per_sample, sta2)
         return _Estimate(result.center, cov, result.kind, result.axis, result.rms, result.n, "sphere",
                          tuple(float(r) for r in result.radii), result.warnings), motion
 
@@ -629,11 +635,15 @@ class _Solver:
         tc = cat([o[:, S] for o in self.origins])
         blocks = np.concatenate([self._block(c, np.arange(cap.n_frames)) for c, cap in enumerate(self.captures)])
         sf = scoremod.fit(Rp, tp, Rc, tc, blocks, tol.JACKKNIFE_BLOCKS, hinge=hinge)
-        cov = self._data_covariance(sf.cramer_rao, sf.jackknife, sf.per_frame, sf.sigma, sta2)
+        # the two images of the centre differ by soft tissue and by motion the joint model
+        # lacks (forearm pronation, the two axes of an ankle), correlated over time: taken as
+        # fully systematic, besides the markers' own soft-tissue motion
+        cov = self._data_covariance(sf.cramer_rao, sf.jackknife, sf.per_frame, sta2 + 3 * sf.sigma ** 2)
         return _Estimate(sf.center_parent, cov, sf.kind, sf.axis_parent, sf.rms, sf.n, "score")
 
     def _prior(self, seg, P, axis=None):
-        """The anatomical prior (3,) of the joint in the parent's frame, or None.
+        """The anatomical prior (3,) of the joint in the parent's frame (or None) and its
+        standard deviation per axis (m).
 
         axis: (3,) the hinge axis in the parent's frame, where the data found one: a single
         anchor marker's offset is then taken along it (the lateral knee marker sits on the
@@ -646,14 +656,14 @@ class _Solver:
         axes = np.concatenate([a[:, P] for a in self.axes])
         rule = self.markerset.prior(joint.name) if self.markerset is not None else None
         if rule is not None:
-            point = self._rule_point(rule, seg, P, world, origins, axes)
+            point, sd = self._rule_point(rule, seg, P, world, origins, axes)
             c0 = anatomy.in_frame(point, origins, axes) if point is not None else _NAN3
             if np.isfinite(c0).all():
-                return c0
+                return c0, sd
         B = self.rest_axes[P]
         o_rest = self.rest_origins[P]
         if not (np.isfinite(B).all() and np.isfinite(o_rest).all()):
-            return None
+            return None, tol.PRIOR_SD
         rest = {}
         for e in frame_tracks:
             s = self.figure.segments[owner.get(id(e), P)]
@@ -661,18 +671,18 @@ class _Solver:
             if r is not None:
                 rest[e.label] = r
         if not rest:
-            return None
+            return None, tol.PRIOR_SD
         found = anatomy.anchor_offset(joint.center, rest, B, self.parameters, joint.name, axis)
         if found is not None:
             labels, offset = found
             point = np.mean([world[lbl] for lbl in labels], axis=0)
             anchor = anatomy.in_frame(point, origins, axes)
-            return anchor + offset if np.isfinite(anchor).all() else None
+            return (anchor + offset if np.isfinite(anchor).all() else None), tol.PRIOR_SD
         labels = list(rest)
         data = np.array([anatomy.in_frame(world[lbl], origins, axes) for lbl in labels])
         ok = np.isfinite(data).all(axis=1)
         if not ok.any():
-            return None
+            return None, tol.PRIOR_SD
         labels = [lbl for lbl, k in zip(labels, ok) if k]
         data = data[ok]
         ref = np.array([B.T @ (rest[lbl] - o_rest) for lbl in labels])
@@ -682,29 +692,41 @@ class _Solver:
                       for a in range(len(labels)) for b in range(a + 1, len(labels))
                       if np.linalg.norm(ref[a] - ref[b]) > tol.MIN_FRAME_EDGE]
             scale = float(np.median(ratios)) if ratios else 1.0
-        return data.mean(axis=0) + scale * (B.T @ (joint.center - o_rest) - ref.mean(axis=0))
+        return data.mean(axis=0) + scale * (B.T @ (joint.center - o_rest) - ref.mean(axis=0)), tol.PRIOR_SD
+
+    def _trusted_axis(self, seg, P, estimate):
+        """The estimate's hinge axis (3,) for the anchor rule, where the figure's joint is a hinge
+        and the measured axis lies within AXIS_TRUST_DEGREES of the figure's (pronation or a
+        marker glued elsewhere can send a fitted axis anywhere); else None."""
+        joint = seg.joint
+        B = self.rest_axes[P]
+        if estimate.kind != HINGE or joint is None or len(joint.rotations) != 1 or not np.isfinite(B).all():
+            return None
+        figure_axis = B.T @ joint.rotations[0].axis
+        cos = abs(float(figure_axis @ estimate.axis)) / max(np.linalg.norm(figure_axis), 1e-12)
+        return estimate.axis if cos >= np.cos(np.radians(tol.AXIS_TRUST_DEGREES)) else None
 
     def _rule_point(self, rule, seg, P, world, origins, axes):
-        """(F, 3) world positions of a marker-set PRIOR rule's joint centre, or None when its
-        markers (or the parent's proximal joint) are missing."""
+        """(F, 3) world positions of a marker-set PRIOR rule's joint centre (None when its
+        markers, or the parent's proximal joint, are missing) and the rule's standard deviation."""
         if rule.rule == "DAVIS":
             side = rule.args[0] if rule.args else rule.joint[:1].upper()
-            return anatomy.davis_hip(world, side, self.parameters)
+            return anatomy.davis_hip(world, side, self.parameters), tol.PRIOR_SD
         wand, lateral = rule.args[:2]
         if wand not in world or lateral not in world or P not in self.own_centre:
-            return None
+            return None, tol.PRIOR_SD
         proximal = origins + np.einsum("fij,j->fi", axes, self.own_centre[P])
         width = anatomy.processing(self.parameters, rule.args[2]) if len(rule.args) > 2 else None
         if width is not None:
             diameter = anatomy.processing(self.parameters, "MARKERDIAMETER") or anatomy.DEFAULT_MARKER_DIAMETER
-            delta = width / 2 + diameter / 2
+            delta, sd = width / 2 + diameter / 2, tol.PRIOR_SD_MEASURED
         else:
             m = self.markerset.by_label().get(lateral)
             if m is None or m.position is None:
-                return None
+                return None, tol.PRIOR_SD
             owner = self.figure.segment(m.segment)
-            delta = float(np.linalg.norm(owner.joint.center + m.position - seg.joint.center))
-        return anatomy.chord(proximal, world[wand], world[lateral], delta)
+            delta, sd = float(np.linalg.norm(owner.joint.center + m.position - seg.joint.center)), tol.PRIOR_SD
+        return anatomy.chord(proximal, world[wand], world[lateral], delta), sd
 
     def _mechanical_axis(self, P, entries, center, axis):
         """The point of the hinge axis nearest the line from the parent's proximal joint (its

@@ -80,9 +80,9 @@ MIN_MOTION_DEGREES = 5.0
 CLUSTER_MIN_SPREAD = 0.05
 
 # Gaps up to this long (seconds) are bridged by cubic interpolation for building segment frames
-# only (never as fitting samples): about a quarter of a gait cycle, over which a marker's path
+# only (never as fitting samples): about a fifth of a gait cycle, over which a marker's path
 # stays close to a cubic (Vicon and Qualisys fill comparable gaps by default).
-MAX_FILL_SECONDS = 0.35
+MAX_FILL_SECONDS = 0.25
 # ...with the tangents at each edge from a line through this many samples (a one-frame
 # difference would carry twice the marker noise into the whole gap).
 FILL_SLOPE_SAMPLES = 6
@@ -108,6 +108,21 @@ JACKKNIFE_BLOCKS = 10
 # as Davis et al. err by 10-20 mm); two markers whose midpoint lies within ANCHOR_PAIR of the
 # figure's joint straddle it; otherwise the nearest marker within ANCHOR_MAX anchors it.
 PRIOR_SD = 0.015
+# A measured hinge axis places the anchor's offset (the lateral knee marker lies on the flexion
+# axis) only within this angle of the figure's axis; marker placement differs from the figure's
+# by 10-20 degrees, pronation or soft tissue send a fitted elbow axis anywhere.
+AXIS_TRUST_DEGREES = 30.0
+# ...and of one built from the subject's measured anatomy (a caliper width from PROCESSING and a
+# palpated lateral marker, Plug-in Gait's chord): a few millimetres of palpation and caliper error.
+PRIOR_SD_MEASURED = 0.008
+# Functional methods on skin markers are not better than about a centimetre (Ehrig et al. 2006):
+# clusters and wands slide over the bone as rigid bodies, which no rigidity test and no
+# resampling in time can see. Every measured direction of a data estimate carries at least this
+# standard deviation (m).
+MODEL_SD = 0.01
+# ...in full once the capture's markers show this much slow soft-tissue motion (RMS change of
+# their distances, m; skin markers show 3-15 mm), in proportion below it (rigid markers: none).
+STA_FULL = 0.003
 ANCHOR_PAIR = 0.02
 ANCHOR_MAX = 0.08
 # PROCESSING lengths are millimetres (Vicon); a value under this is already metres.
