@@ -62,7 +62,12 @@ def fmt(x, width=6):
     return f"{x * 1000:{width}.0f}" if np.isfinite(x) else f"{'-':>{width}s}"
 
 
-def capture_row(path, figure):
+# dynamic trial -> the same subject's static trial, pooled as a second take (it lends the
+# subject's PROCESSING measurements: knee and ankle widths, thigh and shank rotation offsets)
+STATIC = {"tsal_MH_MH_Dynamic_BF08.c3d": "tsal_MH_MH_Cal_01.c3d", "tsal_FMC_MH0222_BP06.c3d": "tsal_FMC_MH0222_BP01.c3d"}
+
+
+def capture_row(path, figure, static=None):
     cap = c3d.read(path)
     try:
         match = markerset.detect(cap.labels, cap.point_kinds, source=path.name)
@@ -72,10 +77,12 @@ def capture_row(path, figure):
     if not legs:
         return None
     t0 = time.perf_counter()
-    solution = skeleton.solve(cap, figure, match.markerset)
+    takes = [cap] + ([c3d.read(static)] if static is not None else [])
+    solution = skeleton.solve(takes, figure, match.markerset)
     seconds = time.perf_counter() - t0
     got = centres(solution)
-    row = {"file": path.name, "set": match.markerset.name, "frames": cap.n_frames, "seconds": seconds}
+    name = path.name if static is None else f"{path.stem} + static"
+    row = {"file": name, "set": match.markerset.name, "frames": cap.n_frames, "seconds": seconds}
     for side, name in SIDES.items():
         for joint in JOINTS:
             c = got.get(name + joint)
@@ -189,6 +196,8 @@ def main(argv=None):
         return 0
     figure = atm.read(ASSETS / "human16.atm")
     rows = [r for r in (capture_row(path, figure) for path in sorted(data.glob("*.c3d"))) if r is not None]
+    rows += [capture_row(data / dyn, figure, data / static) for dyn, static in sorted(STATIC.items())
+             if (data / dyn).exists() and (data / static).exists()]
     print_captures(rows)
     print_cmu(data, figure)
     return 0

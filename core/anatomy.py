@@ -121,6 +121,25 @@ def chord(proximal, wand, lateral, delta):
     return lateral - t * u - side * n
 
 
+def turn_about(points, a, b, angle):
+    """(F, 3) ``points`` turned by ``angle`` radians (right-handed) about the lines from ``a`` to
+    ``b`` (F, 3)."""
+    from .rotations import rotvec_to_matrix
+    u = b - a
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    return a + np.einsum("fij,fj->fi", rotvec_to_matrix(u * angle), points - a)
+
+
+def rotation_parameter(parameters, name):
+    """A PROCESSING angle (radians, as Vicon writes them) or 0 where absent."""
+    value = (parameters or {}).get("PROCESSING", {}).get(name.upper())
+    try:
+        v = float(np.ravel(value)[0])
+    except (TypeError, ValueError, IndexError):
+        return 0.0
+    return v if np.isfinite(v) else 0.0
+
+
 def in_frame(world, origins, axes):
     """Median (3,) of (F, 3) world points expressed in frames (F, 3), (F, 3, 3); NaN if never seen."""
     q = np.einsum("fji,fj->fi", axes, world - origins)

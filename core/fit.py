@@ -341,6 +341,10 @@ def _fit(tracks, sigma=None, refine="auto", detect_hinges=True, force_hinge=Fals
         Sigma = np.eye(3) * s2
     if capped:
         warnings.append("the estimated noise exceeds the spread across the cap: its correction is limited")
+    if kind == "ball" and allow_hinge and detect_hinges and _far(moments, center, scale):
+        center, kind, axis, cond = _solve(moments, Sigma, scale, force_hinge=True)
+        warnings.append("the samples lie nearly on a plane: solved in-plane, the centre's position "
+                        "across the plane is not determined by the motion")
     sig2 = float(np.trace(Sigma)) / 3.0
     if detect_hinges and kind == "ball" and _circles_fit(tracks, moments, Sigma, center, radii):
         center, kind, axis, cond = _solve(moments, Sigma, scale, force_hinge=True)
@@ -363,6 +367,13 @@ def _fit(tracks, sigma=None, refine="auto", detect_hinges=True, force_hinge=Fals
     return JointFit(center=center, radii=radii, kind=kind, axis=axis, rms=rms,
                     std_error=float(np.sqrt(max(np.trace(cov), 0.0))), covariance=cov, n=n,
                     sigma=float(np.sqrt(sig2)), condition=cond, warnings=tuple(warnings)), tracks
+
+
+def _far(moments, center, scale):
+    """True when the centre lies more than FAR_CENTRE times the samples' RMS spread from their
+    mean: a sphere that flat is a plane, and its centre is not determined."""
+    ref = sum(m.n * m.mean for m in moments) / sum(m.n for m in moments)
+    return float(np.linalg.norm(center - ref)) > tol.FAR_CENTRE * np.sqrt(scale)
 
 
 def _inefficient(stats, radii, sigma):

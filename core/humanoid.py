@@ -188,11 +188,12 @@ for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
         _seg_name, _pos, _d = _cmu[_p + ("FRM" if _lbl == "FRA" else _lbl)]
         PIG_UPPER.append((_p + _lbl, _seg_name, _pos, _d))
 # Plug-in Gait's own rules for the hips (Davis regression), knees and ankles (chord from the
-# lateral wand and marker, with the PROCESSING widths).
+# lateral wand and marker, with the PROCESSING widths and the static trial's thigh and shank
+# rotation offsets).
 PIG_PRIORS = tuple(p for side, s in (("Left", "L"), ("Right", "R")) for p in (
     markerset.Prior(f"{side}Hip", "DAVIS"),
-    markerset.Prior(f"{side}Knee", "CHORD", (f"{s}THI", f"{s}KNE", f"{s}KNEEWIDTH")),
-    markerset.Prior(f"{side}Ankle", "CHORD", (f"{s}TIB", f"{s}ANK", f"{s}ANKLEWIDTH"))))
+    markerset.Prior(f"{side}Knee", "CHORD", (f"{s}THI", f"{s}KNE", f"{s}KNEEWIDTH", f"{s}THIGHROTATION")),
+    markerset.Prior(f"{side}Ankle", "CHORD", (f"{s}TIB", f"{s}ANK", f"{s}ANKLEWIDTH", f"{s}SHANKROTATION"))))
 # name, description, markers, priors
 MARKER_SETS = (
     ("cmu41", "CMU 41-marker Vicon set (also HDM05's labels)", CMU41, ()),

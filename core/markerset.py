@@ -5,7 +5,7 @@ labels to a set, and choosing the bundled set that fits a capture.
     FIGURE human16                  # optional
     DESCRIPTION CMU 41-marker set   # optional
     PRIOR LeftHip DAVIS             # optional: an anatomical rule for a joint's prior
-    PRIOR LeftKnee CHORD LTHI LKNE LKNEEWIDTH
+    PRIOR LeftKnee CHORD LTHI LKNE LKNEEWIDTH LTHIGHROTATION
     LFWT  Hips  0.12 -0.08 0.05  Left front waist
 
 Positions are metres in the segment's rest frame: origin at the segment's joint centre, axes
@@ -39,18 +39,20 @@ class Marker:
 
 
 # PRIOR rules and the number of label/parameter words each takes
-PRIOR_RULES = {"DAVIS": (0, 1), "CHORD": (2, 3)}
+PRIOR_RULES = {"DAVIS": (0, 1), "CHORD": (2, 4)}
 
 
 @dataclass(frozen=True, eq=False)
 class Prior:
     """An anatomical rule for one joint's prior (:mod:`core.anatomy`).
 
-    DAVIS: Plug-in Gait's hip regression from LASI, RASI and SACR (or LPSI, RPSI). CHORD wand
-    lateral [WIDTH]: the joint lies half the PROCESSING WIDTH plus a marker radius (else the
-    figure's depth) from the ``lateral`` marker, perpendicular to the line from the parent's
-    proximal joint, in the plane of that joint, ``wand`` and ``lateral`` (Plug-in Gait's knee
-    and ankle).
+    DAVIS [L|R]: Plug-in Gait's hip regression from LASI, RASI and SACR (or LPSI, RPSI); the
+    side defaults to the joint name's first letter. CHORD wand lateral [WIDTH [ROTATION]]: the
+    joint lies half the PROCESSING WIDTH plus a marker radius (else the figure's depth) from the
+    ``lateral`` marker, perpendicular to the line from the parent's proximal joint, in the plane
+    of that joint, ``wand`` and ``lateral``, the wand first turned about that line by the
+    PROCESSING ROTATION offset (radians; right-handed for a lateral label starting with L,
+    mirrored for R): Plug-in Gait's knee and ankle.
     """
 
     joint: str

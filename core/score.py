@@ -13,6 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import tolerances as tol
 from .errors import FitError
 
 
@@ -39,6 +40,16 @@ class ScoreFit:
     sigma: float
     rms: float
     n: int
+
+
+def relative_motion(Rp, Rc):
+    """Degrees the child turns against the parent: twice the 98th percentile of the angle of
+    R_p^T R_c (F, 3, 3) from its mean rotation."""
+    Q = np.einsum("fji,fjk->fik", Rp, Rc)
+    U, _, Vt = np.linalg.svd(Q.mean(axis=0))
+    M = U @ Vt
+    cos = (np.einsum("ij,fij->f", M, Q) - 1) / 2
+    return float(2 * np.percentile(np.degrees(np.arccos(np.clip(cos, -1, 1))), 98))
 
 
 def _sums(Rp, tp, Rc, tc, blocks, K):
@@ -99,6 +110,10 @@ def fit(Rp, tp, Rc, tc, blocks=None, K=10, hinge=False):
         blocks = (np.arange(len(ok)) * K) // max(len(ok), 1)
     Rp, tp, Rc, tc, blocks = Rp[ok], tp[ok], Rc[ok], tc[ok], np.asarray(blocks)[ok]
     blocks = np.clip(blocks, 0, K - 1)
+    turn = relative_motion(Rp, Rc)
+    if turn < tol.MIN_MOTION_DEGREES:
+        raise FitError(f"SCoRE: the segments turn {turn:.1f} degrees against each other; "
+                       f"at least {tol.MIN_MOTION_DEGREES:g} needed")
     Nb, rb, bbb, nb = _sums(Rp, tp, Rc, tc, blocks, K)
     N, r, bb = Nb.sum(axis=0), rb.sum(axis=0), bbb.sum()
     x, null, values = _solve(N, r, hinge)

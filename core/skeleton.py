@@ -214,7 +214,7 @@ class _Solver:
         self.progress = progress or (lambda message: None)
         self.warnings = []
         self.captures = [self._window(c, frames) for c in captures]
-        self.parameters = self.captures[0].parameters
+        self.parameters = _subject_parameters(self.captures)
         self.markerset, self.ignored, self.matched = self._choose_markerset(markerset, correlation)
         self.offsets = np.cumsum([0] + [c.n_frames for c in self.captures])
         self.tracks = self._tracks(correlation)
@@ -282,6 +282,14 @@ class _Solver:
             out[seg.index].append(Track(marker.label, marker.position, self._columns(by_label[marker.label])))
         if correlation is None:
             self._join_rigid(out)
+        for s, entries in out.items():
+            keep = [e for e in entries if all(np.isfinite(r).all(axis=1).mean() >= tol.TRACK_MIN_SHARE
+                                              for r in e.raw)]
+            for e in entries:
+                if e not in keep:
+                    self.warnings.append(f"marker {e.label!r} is seen in under {tol.TRACK_MIN_SHARE:.0%} of "
+                                         "the frames of a take; left out of the solve")
+            out[s] = keep
         for entries in out.values():
             for e in entries:
                 e.filled = [fill_gaps(r, cap.rate) for r, cap in zip(e.raw, self.captures)]
@@ -506,6 +514,11 @@ class _Solver:
             return self._unsolved(seg, entries, name, parent, frames_used,
                                   f"not solved: {sum(frames_used)} frames see the joint's markers "
                                   f"and its parent's frame; at least {tol.MIN_JOINT_FRAMES} needed")
+        moving = max(_motion_over_jitter(t) for t in tracks)
+        if moving < tol.MOTION_OVER_JITTER:
+            return self._unsolved(seg, entries, name, parent, frames_used,
+                                  f"not solved: the markers do not move about the joint (their spread is "
+                                  f"{moving:.1f} times their frame-to-frame jitter)")
         candidates, reasons = [], []
         figure_hinge = joint is not None and len(joint.rotations) == 1
         sta2 = self._soft_tissue(P, entries)
@@ -726,7 +739,12 @@ class _Solver:
                 return None, tol.PRIOR_SD
             owner = self.figure.segment(m.segment)
             delta, sd = float(np.linalg.norm(owner.joint.center + m.position - seg.joint.center)), tol.PRIOR_SD
-        return anatomy.chord(proximal, world[wand], world[lateral], delta), sd
+        wand_point = world[wand]
+        if len(rule.args) > 3:
+            angle = anatomy.rotation_parameter(self.parameters, rule.args[3])
+            angle = -angle if lateral.upper().startswith("R") else angle
+            wand_point = anatomy.turn_about(wand_point, proximal, world[lateral], angle)
+        return anatomy.chord(proximal, wand_point, world[lateral], delta), sd
 
     def _mechanical_axis(self, P, entries, center, axis):
         """The point of the hinge axis nearest the line from the parent's proximal joint (its
@@ -812,6 +830,16 @@ class _Solver:
         return int(np.argmax(ok)) if len(ok) else 0
 
 
+def _subject_parameters(captures):
+    """The takes' parameters with one PROCESSING group: each subject measurement from the first
+    take that has it (a static trial pooled with a walk lends its knee and ankle widths)."""
+    processing = {}
+    for cap in captures:
+        for key, value in (cap.parameters or {}).get("PROCESSING", {}).items():
+            processing.setdefault(key, value)
+    return {**(captures[0].parameters or {}), "PROCESSING": processing}
+
+
 def _in_plane(estimate, cov):
     """A hinge estimate's covariance restricted to the plane normal to its axis: the motion says
     nothing along the axis, and adding other errors must not make it seem to."""
@@ -819,6 +847,15 @@ def _in_plane(estimate, cov):
         return cov
     P = np.eye(3) - np.outer(estimate.axis, estimate.axis)
     return P @ cov @ P
+
+
+def _motion_over_jitter(track):
+    """Variance of a (N, 3) track over the variance white noise alone would give it (half that
+    of its frame-to-frame steps): about 1 for a marker that only jitters, far more for motion."""
+    if len(track) < 3:
+        return 0.0
+    jitter = float(np.trace(np.cov(np.diff(track, axis=0).T))) / 2
+    return float(np.trace(np.cov(track.T))) / max(jitter, 1e-300)
 
 
 def _range_of_motion(tracks, result):

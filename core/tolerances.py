@@ -40,6 +40,10 @@ GAUSS_NEWTON_HALVINGS = 12
 # none): past it the correction would flip the fit through a singular matrix, sending the
 # centre metres away, when the noise is as large as the cap is deep.
 NOISE_CORRECTION_CAP = 0.5
+# A joint fit whose ball centre lies over this many times the samples' RMS spread from their
+# mean is treated as planar (in-plane, like a hinge): a real joint's markers sit 1-5 spreads from
+# it even at 20 degree caps, a flat cloud sends the centre metres away.
+FAR_CENTRE = 20.0
 # ...and also when the noise exceeds this fraction of a marker's cap depth r (1 - cos theta):
 # the algebraic fit's bias grows with (noise / depth)^2 while the MLE's does not; at 0.05 the
 # bias is still under a tenth of the standard error, past it the steps pay for themselves.
@@ -72,6 +76,9 @@ LOW_MOTION_DEGREES = 20.0
 # (a marker glued to the wrong segment, a joint held still): the fit would model noise, so the
 # joint is left unsolved.
 MIN_MOTION_DEGREES = 5.0
+# ...and when no marker's spread in the parent's frame reaches this multiple of what its
+# frame-to-frame jitter alone gives (1 for pure noise; smooth motion at 100 Hz gives thousands).
+MOTION_OVER_JITTER = 10.0
 
 # --- real captures -------------------------------------------------------------------------
 
@@ -100,6 +107,11 @@ RIGIDITY_MADS = 4.0
 # than for any other segment (a static trial, where everything is rigid, joins nothing).
 JOIN_STD = 0.006
 JOIN_CONTRAST = 3.0
+
+# A marker seen in fewer than this share of the frames of any take is left out: a static
+# trial's knee alignment device, pooled with walks that lack it, would leave the thigh without
+# a consistent set of frame markers.
+TRACK_MIN_SHARE = 0.2
 
 # Jackknife over time: blocks of consecutive frames (METHOD: K >= 10).
 JACKKNIFE_BLOCKS = 10
