@@ -64,7 +64,8 @@ def fmt(x, width=6):
 
 # dynamic trial -> the same subject's static trial, pooled as a second take (it lends the
 # subject's PROCESSING measurements: knee and ankle widths, thigh and shank rotation offsets)
-STATIC = {"tsal_MH_MH_Dynamic_BF08.c3d": "tsal_MH_MH_Cal_01.c3d", "tsal_FMC_MH0222_BP06.c3d": "tsal_FMC_MH0222_BP01.c3d"}
+STATIC = {"tsal_MH_MH_Dynamic_BF08.c3d": "tsal_MH_MH_Cal_01.c3d",
+          "tsal_FMC_MH0222_BP06.c3d": "tsal_FMC_MH0222_BP01.c3d"}
 
 
 def capture_row(path, figure, static=None):
@@ -182,8 +183,8 @@ def print_cmu(data, figure):
         worst = max(worst, float(np.abs(d).max()))
         print(f"{name:16s}{rms * 1000:11.1f}{np.abs(d).max() * 1000:11.1f}{se_a[name] * 1000:7.1f}"
               f"{se_b[name] * 1000:7.1f}{ratio:7.2f}")
-    print(f"  worst invariant change {worst * 1000:.1f} mm; RMS of the ratios {np.sqrt(np.mean(np.square(ratios))):.2f} "
-          f"(goal 0.5-2)")
+    ratio = float(np.sqrt(np.mean(np.square(ratios))))
+    print(f"  worst invariant change {worst * 1000:.1f} mm; RMS of the ratios {ratio:.2f} (goal 0.5-2)")
 
 
 def main(argv=None):

@@ -13,6 +13,7 @@ import bpy
 from ..core import c3d, synth
 from ..core.cli import Parser, progress
 from ..core.errors import CoreError
+from ..core.files import ASSETS
 from . import markers
 from .transaction import rollback
 
@@ -49,7 +50,7 @@ def parser():
 def _run_args(run):
     run.add_argument("capture", help="C3D file")
     run.add_argument("--figure", help="ATM figure (default: the bundled human16)")
-    run.add_argument("--markerset", help="marker set (default: the bundled cmu41)")
+    run.add_argument("--markerset", help="marker set (default: the bundled set that fits the labels)")
     run.add_argument("--correlation", help="marker association file (default: match labels)")
     run.add_argument("--out", help="save the scene to this .blend")
     run.add_argument("--bvh", help="BVH of the baked figure")
@@ -107,7 +108,7 @@ def pipeline(args):
         settings.markerset_dir, settings.markerset_file = str(path.parent), path.name
     if args.correlation:
         settings.correlation_path = str(Path(args.correlation).resolve())
-    figure = Path(args.figure).resolve() if args.figure else workflow.ASSETS / "human16.atm"
+    figure = Path(args.figure).resolve() if args.figure else ASSETS / "human16.atm"
     _op("import_figure", filepath=str(figure), replace=True)
     progress(f"figure {figure.name}")
     _op("import_c3d", filepath=str(Path(args.capture).resolve()))
@@ -150,12 +151,12 @@ def _demo(args):
     import numpy as np
 
     from ..core import atm, markerset
-    from . import render, workflow
+    from . import render
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
     bpy.ops.wm.read_homefile(use_empty=True)
-    fig = atm.read(workflow.ASSETS / "human16.atm")
-    ms = markerset.read(workflow.ASSETS / "cmu41.txt")
+    fig = atm.read(ASSETS / "human16.atm")
+    ms = markerset.read(ASSETS / "cmu41.txt")
     capture, truth = synth.figure_capture(fig, ms, frames=args.frames, noise=0.001, seed=0)
     path = out / "demo_capture.c3d"
     c3d.write(path, capture)

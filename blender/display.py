@@ -3,7 +3,6 @@
 import bpy
 
 from ..core import markerset
-from ..core.correlation import strip_subject
 from ..core.errors import CoreError
 from .figure import figure_armatures
 from .markers import takes
@@ -19,11 +18,14 @@ def _markers(scene):
 
 
 def _known_labels(scene):
+    """Normalised labels of the chosen marker set, or of every bundled set when none is chosen."""
     from .workflow import markerset_path
     try:
-        return set(markerset.read(markerset_path(scene.rotation_points)).by_label())
+        path = markerset_path(scene.rotation_points)
+        sets = [markerset.read(path)] if path is not None else markerset.bundled()
     except CoreError:
         return set()
+    return {markerset.normalise(m.label) for ms in sets for m in ms.markers}
 
 
 def data_paths(context, show):
@@ -46,7 +48,7 @@ def data_paths(context, show):
     for ob in obs:
         if ob.motion_path is not None:
             ob.motion_path.use_custom_color = True
-            ob.motion_path.color = CORRELATED if strip_subject(ob["c3d_label"]) in known else UNCORRELATED
+            ob.motion_path.color = CORRELATED if markerset.normalise(ob["c3d_label"]) in known else UNCORRELATED
 
 
 def floor(scene, show):

@@ -11,11 +11,11 @@ import numpy as np
 
 from ..core import atm, correlation, markerset, quaternions, skeleton
 from ..core.errors import CoreError
+from ..core.files import ASSETS
 from . import anim
 from .figure import figure_armature, figure_from_armature
 from .markers import scene_capture, takes
 
-ASSETS = Path(__file__).resolve().parents[1] / "assets"
 SKELETON_TAG = "rotation_points_data_skeleton"
 SPHERE_SIGMAS = 3.0      # a joint sphere's radius in standard errors
 MIN_SPHERE = 0.005       # metres: a sphere stays visible however small the error
@@ -50,20 +50,22 @@ def inputs(context):
     corr = None
     if settings.correlation_path:
         corr = correlation.read(bpy.path.abspath(settings.correlation_path))
-    ms = markerset.read(markerset_path(settings, corr))
-    markerset.check_against(ms, figure)
+    path = markerset_path(settings, corr)
+    ms = markerset.read(path) if path is not None else None
+    if ms is not None:
+        markerset.check_against(ms, figure)
     return figure, ms, corr
 
 
 def markerset_path(settings, corr=None):
     """The marker set: the correlation's MARKERSET (inside the marker-set directory), the chosen
-    file, or the bundled cmu41."""
+    file, or None: the bundled set that names most of the capture's labels."""
     folder = bpy.path.abspath(settings.markerset_dir) if settings.markerset_dir else str(ASSETS)
     if corr is not None:
         return correlation.markerset_path(corr, folder)
     if settings.markerset_file:
         return Path(folder) / settings.markerset_file
-    return ASSETS / "cmu41.txt"
+    return None
 
 
 def solve(context, progress=None):
@@ -77,11 +79,13 @@ def solve(context, progress=None):
     solution = skeleton.solve(list(captures), figure, ms, corr, progress=progress)
     if not any(j.solved for j in solution.joints if j.kind != "fixed"):
         raise CoreError("no joint could be solved: " + "; ".join(solution.warnings[:5]))
+    if ms is None:
+        ms = markerset.read(ASSETS / f"{solution.markerset}.txt")
     solved = Solved(solution, figure, ms, [c.name for c in colls], list(frames), list(captures))
     build_data_skeleton(context, solved)
     _store_results(scene, solution)       # last: nothing after it can fail and leave it half-done
     _CACHE[scene.name] = solved
-    return solved, list(solution.warnings)
+    return solved, [solution.matched] + list(solution.warnings)
 
 
 def last(context):
@@ -102,8 +106,11 @@ def _store_results(scene, solution):
         item.axis = np.nan_to_num(j.axis_in_parent).tolist()
         item.rms, item.std_error, item.samples = float(np.nan_to_num(j.rms)), float(
             np.nan_to_num(j.std_error)), int(j.n)
+        item.data_share = float(np.nan_to_num(j.data_share))
+        item.method = j.method
+        item.implausible = bool(j.implausible)
         item.warnings = "; ".join(j.warnings)
-    scene["rotation_points_solution"] = json.dumps(solution.as_dict(), allow_nan=True)
+    scene["rotation_points_solution"] = json.dumps(solution.as_dict(), allow_nan=False)
 
 
 def _remove_data_skeleton(scene):

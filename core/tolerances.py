@@ -82,9 +82,11 @@ MOTION_OVER_JITTER = 10.0
 
 # --- real captures -------------------------------------------------------------------------
 
-# Cluster frames: the second singular value of a frame's marker scatter under this fraction of
-# the first means the visible markers are (nearly) collinear: no rotation is defined.
-CLUSTER_MIN_SPREAD = 0.05
+# Cluster frames: the second singular value of a frame's marker scatter (squared extents) under
+# this fraction of the first means the visible markers are (nearly) collinear: no rotation is
+# defined. 1e-3 is a triangle about 3% as wide as it is long (a foot's heel-toe-metatarsal
+# triangle is 20%).
+CLUSTER_MIN_SPREAD = 1e-3
 
 # Gaps up to this long (seconds) are bridged by cubic interpolation for building segment frames
 # only (never as fitting samples): about a fifth of a gait cycle, over which a marker's path
@@ -119,7 +121,7 @@ JACKKNIFE_BLOCKS = 10
 # Anatomical priors: the standard deviation per axis of a prior joint centre (regressions such
 # as Davis et al. err by 10-20 mm); two markers whose midpoint lies within ANCHOR_PAIR of the
 # figure's joint straddle it; otherwise the nearest marker within ANCHOR_MAX anchors it.
-PRIOR_SD = 0.015
+PRIOR_SD = 0.012
 # A measured hinge axis places the anchor's offset (the lateral knee marker lies on the flexion
 # axis) only within this angle of the figure's axis; marker placement differs from the figure's
 # by 10-20 degrees, pronation or soft tissue send a fitted elbow axis anywhere.

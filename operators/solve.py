@@ -8,6 +8,7 @@ from ..blender import workflow
 from ..blender.oprun import progress, run
 from ..core import correlation
 from ..core.errors import CoreError
+from ..core.files import ASSETS
 
 
 class ROTATION_POINTS_OT_solve(bpy.types.Operator):
@@ -35,7 +36,11 @@ def _save_correlation(context, filepath):
     settings = context.scene.rotation_points
     from ..core import markerset
     path = workflow.markerset_path(settings)
-    corr = correlation.template(capture.labels, markerset.read(path), path.name)
+    if path is None:
+        ms = markerset.detect(capture.labels, capture.point_kinds, source=colls[0].name).markerset
+        corr = correlation.template(capture.labels, ms, f"{ms.name}.txt", capture.point_kinds)
+    else:
+        corr = correlation.template(capture.labels, markerset.read(path), path.name, capture.point_kinds)
     correlation.write(filepath, corr)
     return corr
 
@@ -43,7 +48,7 @@ def _save_correlation(context, filepath):
 def _load_correlation(context, filepath):
     corr = correlation.read(filepath)
     settings = context.scene.rotation_points
-    folder = bpy.path.abspath(settings.markerset_dir) if settings.markerset_dir else str(workflow.ASSETS)
+    folder = bpy.path.abspath(settings.markerset_dir) if settings.markerset_dir else str(ASSETS)
     path = correlation.markerset_path(corr, folder)
     if not path.is_file():
         raise CoreError(f"{filepath}: MARKERSET {corr.markerset!r} not found in {folder}")

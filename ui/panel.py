@@ -13,8 +13,11 @@ class ROTATION_POINTS_UL_joints(bpy.types.UIList):
         row = layout.row(align=True)
         row.alert = bool(item.warnings) or not item.solved
         kind_icon = {'hinge': 'CON_ROTLIMIT', 'ball': 'SPHERE', 'fixed': 'LOCKED'}.get(item.kind, 'ERROR')
-        row.label(text=item.name, icon=kind_icon)
-        row.label(text=f"{item.std_error * 1000:.1f} mm" if item.solved else item.kind)
+        row.label(text=item.name, icon='ERROR' if item.implausible else kind_icon)
+        if item.solved:
+            row.label(text=f"{item.std_error * 1000:.1f} mm, {item.data_share * 100:.0f}% data")
+        else:
+            row.label(text=item.kind)
 
 
 def _files(layout, settings):
@@ -70,6 +73,8 @@ def _analysis(layout, settings, scene):
         col = box.column(align=True)
         col.label(text=f"{j.name} ({j.segment}): {j.kind}, {j.samples} samples")
         col.label(text=f"RMS {j.rms * 1000:.2f} mm, std error {j.std_error * 1000:.2f} mm")
+        if j.solved:
+            col.label(text=f"{j.method or '-'}; {j.data_share * 100:.0f}% from the motion, the rest anatomy")
         if j.warnings:
             warn = col.row()
             warn.alert = True

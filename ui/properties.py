@@ -29,6 +29,10 @@ class RotationPointsJoint(bpy.types.PropertyGroup):
     rms: FloatProperty(name="RMS", subtype='DISTANCE', unit='LENGTH')
     std_error: FloatProperty(name="Std Error", subtype='DISTANCE', unit='LENGTH')
     samples: IntProperty(name="Samples")
+    data_share: FloatProperty(name="Data Share", subtype='FACTOR', min=0.0, max=1.0,
+                              description="How much of the centre the motion determined (the rest is anatomy)")
+    method: StringProperty(name="Method", description="sphere (one-sided), score (symmetric), figure")
+    implausible: BoolProperty(name="Implausible", description="Anatomically implausible: see the warnings")
     warnings: StringProperty(name="Warnings")
 
 
@@ -38,7 +42,8 @@ class RotationPointsSettings(bpy.types.PropertyGroup):
     markerset_dir: StringProperty(name="Marker Set Dir", subtype='DIR_PATH',
                                   description="Folder of marker-set files (default: the bundled ones)")
     markerset_file: StringProperty(name="Marker Set", default="",
-                                   description="Marker-set file in that folder (default: cmu41.txt)")
+                                   description="Marker-set file in that folder (default: the bundled set "
+                                               "that names most of the capture's labels)")
     figure_path: StringProperty(name="Figure", subtype='FILE_PATH',
                                 description="ATM figure when none is in the scene (default: human16)")
     motion_path: StringProperty(name="Motion Data", subtype='FILE_PATH', description="C3D capture to import")

@@ -99,7 +99,8 @@ def test_degenerate_data_warns_per_joint(figure, marker_set):
         pos[:, cap.labels.index(label)] = pos[:, ank] + np.einsum("fij,j->fi", shin, offset)
     solution = skeleton.solve(c3d.Capture(cap.labels, pos, rate=cap.rate), figure, marker_set)
     assert not solution.joint("LeftWrist").solved
-    assert any("LeftWrist" in w and "not solved: 0 frames" in w for w in solution.warnings)
+    assert "marker 'LFIN' is seen in under 20% of the frames of a take; left out of the solve" in solution.warnings
+    assert solution.joint("LeftWrist").warnings == ("no markers on the segment; the joint cannot be solved",)
     ankle = solution.joint("RightAnkle")
     assert not ankle.solved and any(w.startswith("not solved:") for w in ankle.warnings)
     assert solution.joint("LeftKnee").solved and solution.joint("RightKnee").solved
@@ -179,7 +180,10 @@ def test_cmu_takes(figure, marker_set):
     assert all(j.solved for j in solution.joints if j.kind != "fixed")
     for j in solution.joints:
         if j.solved and j.kind != "fixed":
-            assert j.rms < 0.05 and j.std_error < 0.01, j.name   # soft tissue: centimetres at worst
+            # soft tissue: centimetres at worst, and a fit that misses by more (a pronating forearm
+            # forced to a hinge) gets little weight; the error is bounded by the anatomical prior
+            assert j.rms < 0.05 or j.data_share < 0.3, j.name
+            assert 0.002 < j.std_error < np.sqrt(3) * 0.015, j.name
     knee = solution.joint("LeftKnee").center_in_parent
     hip_to_knee = np.linalg.norm(knee)
     assert 0.3 < hip_to_knee < 0.6   # the thigh frame's origin is the hip centre
