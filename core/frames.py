@@ -129,8 +129,9 @@ def fill_gaps(track, rate, max_seconds=None):
 
 
 def _slope(track, ok, end, direction, default):
-    """Velocity (per frame) at a gap's edge sample ``end``: least-squares line through up to
-    FILL_SLOPE_SAMPLES contiguous samples on the side away from the gap."""
+    """Velocity (per frame) at a gap's edge sample ``end``: the slope at ``end`` of a least-squares
+    parabola through up to FILL_SLOPE_SAMPLES contiguous samples on the side away from the gap
+    (a line through fewer than four)."""
     run = [end]
     while len(run) < tol.FILL_SLOPE_SAMPLES:
         nxt = run[-1] + direction
@@ -140,8 +141,11 @@ def _slope(track, ok, end, direction, default):
     if len(run) < 2:
         return default
     t = np.array(run, dtype=np.float64) - end
-    t -= t.mean()
-    return (t @ track[run]) / (t @ t)
+    if len(run) < 4:
+        t -= t.mean()
+        return (t @ track[run]) / (t @ t)
+    coeffs = np.polyfit(t, track[run], 2)          # a parabola: its slope at the edge itself
+    return coeffs[1]
 
 
 def rigidity_residual(tracks):

@@ -92,9 +92,10 @@ CLUSTER_MIN_SPREAD = 1e-3
 # only (never as fitting samples): about a fifth of a gait cycle, over which a marker's path
 # stays close to a cubic (Vicon and Qualisys fill comparable gaps by default).
 MAX_FILL_SECONDS = 0.25
-# ...with the tangents at each edge from a line through this many samples (a one-frame
-# difference would carry twice the marker noise into the whole gap).
-FILL_SLOPE_SAMPLES = 6
+# ...with the tangents at each edge from a parabola through this many samples (a one-frame
+# difference would carry twice the marker noise into the whole gap; a line's slope belongs to
+# the middle of its samples, not to the edge).
+FILL_SLOPE_SAMPLES = 12
 
 # Rigidity: frames whose RMS change of a segment's inter-marker distances exceeds
 # RIGIDITY_MIN + RIGIDITY_MADS median absolute deviations of its median are soft-tissue bursts

@@ -188,3 +188,28 @@ def test_invariances(seed, a, b, g, shift, radius):
         return np.var(d ** 2)
     assert objective(fit.fit_sphere(p, 0.0, refine="never").center, p) <= objective(c, p) * (1 + 1e-9)
     assert np.linalg.norm(f.center - c) < 20 * f.std_error + 1e-9
+
+
+@pytest.mark.parametrize("sigma", [None, 0.003])
+def test_shallow_caps_give_the_mle_never_an_error_or_a_wild_centre(sigma):
+    """A 20 degree cap, r = 0.1 m, 3 mm noise: the noise is as large as the cap is deep. The
+    closed form is limited and refined to the geometric MLE (scipy's, from the true centre)."""
+    rng = np.random.default_rng(20)
+    ours, mle = [], []
+    for _ in range(60):
+        p, c = cap_points(rng, 300, 0.1, 20, 0.003)
+        f = fit.fit_sphere(p, sigma)
+        ours.append(np.linalg.norm(f.center - c))
+        mle.append(np.linalg.norm(mle_center(p, c) - c))
+    rms = lambda a: float(np.sqrt(np.mean(np.square(a))))  # noqa: E731
+    assert rms(ours) <= 1.5 * rms(mle) and max(ours) < 0.1
+
+
+def test_a_flat_cloud_is_solved_in_plane():
+    """Samples scattered over a flat patch with noise: fit_joint solves in the plane and says so
+    instead of placing a centre metres away."""
+    rng = np.random.default_rng(2)
+    p = np.column_stack([rng.uniform(-0.15, 0.15, (400, 2)), rng.normal(scale=0.002, size=400)])
+    f = fit.fit_joint([p])
+    assert f.kind == "hinge" and abs(f.axis[2]) > 0.999
+    assert np.linalg.norm(f.center - p.mean(axis=0)) < 0.5

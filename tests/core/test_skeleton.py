@@ -212,3 +212,54 @@ def test_coplanar_and_collinear_clouds_do_not_crash(figure, marker_set):
     solution = skeleton.solve(c3d.Capture(cap.labels, pos, rate=cap.rate), figure, marker_set)
     assert solution.joint("LeftKnee").solved
     assert solution.joint("RightAnkle").solved
+
+
+def test_gaps_and_noise_keep_centres_close_and_present(figure, marker_set):
+    """8% of every marker's frames missing in runs, 2 mm noise: joint centres on at least 85% of
+    the frames (segment frames bridge short gaps), mean error under 5 mm, worst joint under 9 mm."""
+    cap, truth = synth.figure_capture(figure, marker_set, frames=2400, noise=0.002, gaps=0.08, seed=3)
+    solution = skeleton.solve(cap, figure, marker_set)
+    errors = synth.centre_errors(solution, truth, figure)
+    assert len(errors) == 15
+    assert np.mean(list(errors.values())) < 0.005 and max(errors.values()) < 0.009, errors
+    seen = np.isfinite(solution.takes[0].centres).all(axis=2).mean(axis=0)
+    assert seen.min() >= 0.85, seen
+
+
+def test_a_bone_twice_its_figure_length_is_flagged(figure, marker_set):
+    """Markers of a figure whose left shin is 1.1 m long, solved with the bundled figure."""
+    from dataclasses import replace
+    segs = list(figure.segments)
+    foot = figure.segment("LeftFoot")
+    segs[foot.index] = replace(foot, joint=replace(foot.joint, center=foot.joint.center - [0, 0, 0.68]))
+    tall = replace(figure, segments=tuple(segs))
+    cap, _ = synth.figure_capture(tall, marker_set, frames=1200, seed=6)
+    solution = skeleton.solve(cap, figure, marker_set)
+    ankle = solution.joint("LeftAnkle")
+    assert ankle.solved and len(ankle.implausible) == 2
+    words = ankle.implausible[0].split()
+    assert " ".join(words[:6]) == "implausible: the bone from LeftKnee is" and int(words[6]) > 840
+    assert ankle.implausible[0].endswith(" mm, the figure's 420 mm")
+    assert ankle.implausible[1].startswith("implausible: the centre is ")
+    assert all(w in ankle.warnings for w in ankle.implausible)
+    assert not solution.joint("RightAnkle").implausible
+    assert solution.as_dict()["joints"][solution.joint_names.index("LeftAnkle")]["implausible"] == list(
+        ankle.implausible)
+
+
+def test_an_unnamed_rigid_marker_joins_its_segment(figure, marker_set):
+    """A thigh wand no marker set names moves rigidly with the thigh: it joins it, with a warning;
+    in a capture where nothing moves, nothing is rigid against anything else and it joins nothing."""
+    cap, truth = synth.figure_capture(figure, marker_set, frames=900, seed=4)
+    thigh = figure.segment("LeftThigh")
+    R, o = truth["rotations"][:, thigh.index], truth["centres"][:, thigh.index]
+    wand = o + np.einsum("fij,j->fi", R, [0.12, 0.02, -0.25])
+    labels = cap.labels + ("WAND",)
+    pos = np.concatenate([cap.positions, wand[:, None]], axis=1)
+    solution = skeleton.solve(c3d.Capture(labels, pos, rate=cap.rate), figure, marker_set)
+    assert "WAND" in solution.segment_markers["LeftThigh"]
+    assert "marker 'WAND' moves rigidly with 'LeftThigh'; it joins that segment" in solution.warnings
+    assert solution.ignored_labels == ()
+    still = np.repeat(pos[:1], 50, axis=0) + np.random.default_rng(0).normal(scale=0.0005, size=(50,) + pos.shape[1:])
+    static = skeleton.solve(c3d.Capture(labels, still, rate=cap.rate), figure, marker_set)
+    assert static.ignored_labels == ("WAND",)

@@ -1,0 +1,68 @@
+"""Segment frames: rigid cluster fits, rigid and temporal gap filling, rigidity residuals."""
+
+import numpy as np
+
+from core import frames, synth
+from core.rotations import rotvec_to_matrix
+
+
+def _rigid(frames_=200, seed=0):
+    """(K, F, 3) four markers of one rigid body moving smoothly, with its rotations and origins."""
+    rng = np.random.default_rng(seed)
+    shape = rng.normal(scale=0.1, size=(4, 3))
+    R = rotvec_to_matrix(synth.smooth_path(rng, frames_, 100.0, 3, 1.0))
+    t = synth.smooth_path(rng, frames_, 100.0, 3, 0.5) + [0, 0, 1]
+    return np.einsum("fij,kj->kfi", R, shape) + t[None], R, t, shape
+
+
+def test_cluster_frames_follow_the_body_and_fill_its_gaps():
+    tracks, R, t, shape = _rigid()
+    gappy = tracks.copy()
+    gappy[0, 50:80] = np.nan                      # one marker missing: three still frame it
+    gappy[1, 120:130] = np.nan
+    o, A, local = frames.cluster_frames(gappy, (0, 1, 2))
+    assert np.isfinite(A).all()
+    # the frame turns with the body: A_t A_0^T is the body's rotation from frame 0
+    assert np.allclose(np.einsum("fij,kj->fik", A, A[0]), np.einsum("fij,kj->fik", R, R[0]), atol=1e-9)
+    filled = frames.rigid_fill(gappy, o, A, local)
+    assert np.allclose(filled, tracks, atol=1e-9)
+
+
+def test_cluster_frames_refuse_collinear_markers():
+    line = np.zeros((3, 5, 3))
+    line[:, :, 0] = np.array([0.0, 0.1, 0.2])[:, None]
+    _, A, _ = frames.cluster_frames(line, (0, 1, 2))
+    assert np.isnan(A).all()
+
+
+def test_fill_gaps_bridges_short_gaps_only():
+    f = np.arange(100, dtype=float)
+    line = np.stack([0.01 * f, 0.002 * f, np.ones(100)], axis=1)
+    gappy = line.copy()
+    gappy[40:55] = np.nan                         # 0.15 s at 100 Hz
+    gappy[0:3] = np.nan                           # the start: nothing before it
+    gappy[70:100] = np.nan                        # the end
+    out = frames.fill_gaps(gappy, 100.0, max_seconds=0.25)
+    assert np.allclose(out[40:55], line[40:55], atol=1e-12)
+    assert np.isnan(out[0:3]).all() and np.isnan(out[70:]).all()
+    long = line.copy()
+    long[20:60] = np.nan                          # 0.4 s: longer than the limit
+    assert np.isnan(frames.fill_gaps(long, 100.0, max_seconds=0.25)[20:60]).all()
+
+
+def test_fill_gaps_follows_a_smooth_path():
+    t = np.arange(300) / 100.0
+    path = np.stack([0.1 * np.sin(2 * np.pi * t), 0.05 * np.cos(2 * np.pi * 0.7 * t), t * 0], axis=1)
+    gappy = path.copy()
+    gappy[100:120] = np.nan                       # 0.2 s of a 1 Hz, 0.1 m motion
+    error = np.linalg.norm(frames.fill_gaps(gappy, 100.0)[100:120] - path[100:120], axis=1)
+    assert error.max() < 0.002
+
+
+def test_rigidity_residual():
+    tracks, _, _, _ = _rigid()
+    assert np.allclose(frames.rigidity_residual(tracks), 0, atol=1e-12)
+    moved = tracks.copy()
+    moved[3, 10] += (moved[3, 10] - moved[0, 10]) / np.linalg.norm(moved[3, 10] - moved[0, 10]) * 0.02
+    res = frames.rigidity_residual(moved)
+    assert res[10] > 0.005 and np.allclose(np.delete(res, 10), 0, atol=1e-12)

@@ -1,0 +1,107 @@
+"""Bundled marker sets, label matching and detection, PRIOR rules."""
+
+import numpy as np
+import pytest
+from conftest import ROOT
+
+from core import atm, markerset, points
+from core.errors import FormatError
+
+ASSETS = ROOT / "assets"
+PIG_LOWER = "LASI RASI LPSI RPSI LTHI LKNE LTIB LANK LHEE LTOE RTHI RKNE RTIB RANK RHEE RTOE".split()
+PIG_UPPER = "LFHD RFHD LBHD RBHD C7 T10 CLAV STRN RBAK LSHO LUPA LELB LFRM LWRA LWRB LFIN".split()
+
+
+@pytest.fixture(scope="module")
+def bundled():
+    return {ms.name: ms for ms in markerset.bundled()}
+
+
+def test_every_bundled_set_fits_the_figure(bundled):
+    fig = atm.read(ASSETS / "human16.atm")
+    assert sorted(bundled) == ["cmu41", "pig_fullbody", "pig_lowerbody"]
+    for ms in bundled.values():
+        markerset.check_against(ms, fig)
+        joints = {s.joint.name for s in fig.segments}
+        assert {p.joint for p in ms.priors} <= joints, ms.name
+    assert {m.label for m in bundled["pig_lowerbody"].markers} < {m.label for m in bundled["pig_fullbody"].markers}
+
+
+@pytest.mark.parametrize("labels, expect", [
+    (PIG_LOWER, "pig_lowerbody"),
+    ([lb for lb in PIG_LOWER if "PSI" not in lb] + ["SACR"], "pig_lowerbody"),
+    (PIG_LOWER + PIG_UPPER, "pig_fullbody"),
+    (["Jim:" + lb for lb in PIG_LOWER], "pig_lowerbody"),
+    (["251112_KUO_" + lb for lb in PIG_LOWER], "pig_lowerbody"),
+    ([lb.lower()[:1] + "_" + lb.lower()[1:] for lb in PIG_LOWER], "pig_lowerbody"),
+    ("LFWT RFWT LBWT RBWT LTHI LKNE LSHN LANK LHEE LTOE LMT5".split(), "cmu41"),
+])
+def test_detection(labels, expect):
+    found = markerset.detect(labels)
+    assert found.markerset.name == expect
+    assert len(found.mapping) == len(labels)
+    assert found.ignored == () and found.outputs == ()
+
+
+def test_wands_clusters_and_medial_markers_join_their_segments(bundled):
+    labels = PIG_LOWER + ["LTHAP", "LTHAD", "LTIAP", "LTIAD", "LMED", "LMKN", "LFMH", "LVMH", "LKAX"]
+    found = markerset.detect(labels)
+    seg = {m.label: m.segment for m in found.mapping.values()}
+    assert {seg[k] for k in ("LTHAP", "LTHAD", "LMKN", "LKAX")} == {"LeftThigh"}
+    assert {seg[k] for k in ("LTIAP", "LTIAD", "LMED")} == {"LeftShin"}
+    assert {seg[k] for k in ("LFMH", "LVMH")} == {"LeftFoot"}
+
+
+def test_model_outputs_are_never_markers():
+    labels = PIG_LOWER + ["LHJC", "LKJC_CGM_2.4", "LFEO", "PELO", "LHipAngles", "LKneeMoment", "CentreOfMass", "*52"]
+    found = markerset.detect(labels)
+    assert found.outputs == ("LHJC", "LKJC_CGM_2.4", "LFEO", "PELO", "LHipAngles", "LKneeMoment", "CentreOfMass")
+    assert found.ignored == ("*52",)
+    assert points.kinds(["LKneeMoment"], {"POINT": {"MOMENTS": ("LKneeMoment",)}}) == ("moment",)
+    assert found.summary() == ("marker set 'pig_lowerbody': 16 markers matched; ignored 1 unknown marker(s): *52; "
+                               "7 model output(s) not used as markers")
+
+
+def test_ties_go_to_the_smaller_set():
+    """A lower-body capture is named as fully by the full-body set: the smaller set is reported."""
+    assert markerset.detect(PIG_LOWER).markerset.name == "pig_lowerbody"
+
+
+def test_no_set_names_the_labels():
+    with pytest.raises(markerset.NoMarkerSet) as info:
+        markerset.detect(["Marker_1", "Marker_2", "LHipAngles"], source="lab.c3d")
+    assert str(info.value) == (
+        "lab.c3d: no marker set names its markers (found 2: Marker_1, Marker_2); the bundled sets are "
+        "cmu41, pig_lowerbody, pig_fullbody. Map the labels in a correlation file: python -m core correlate "
+        "CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve with --correlation corr.txt "
+        "(or give --markerset)")
+
+
+def test_priors_round_trip(tmp_path, bundled):
+    ms = bundled["pig_fullbody"]
+    markerset.write(tmp_path / "m.txt", ms)
+    back = markerset.read(tmp_path / "m.txt")
+    assert [(p.joint, p.rule, p.args) for p in back.priors] == [(p.joint, p.rule, p.args) for p in ms.priors]
+    assert back.prior("LeftKnee").args == ("LTHI", "LKNE", "LKNEEWIDTH", "LTHIGHROTATION")
+    assert back.prior("LeftHip").rule == "DAVIS" and back.prior("Waist") is None
+    assert back.description == ms.description
+    for a, b in zip(back.markers, ms.markers):
+        assert a.label == b.label and a.segment == b.segment
+        assert (a.position is None and b.position is None) or np.allclose(a.position, b.position)
+
+
+@pytest.mark.parametrize("line, expected", [
+    ("PRIOR LeftHip GUESS", "'PRIOR joint RULE [args]' with RULE one of DAVIS, CHORD, got 'PRIOR LeftHip GUESS'"),
+    ("PRIOR LeftKnee CHORD LTHI", "PRIOR CHORD takes 2 to 4 words after it, got 1"),
+    ("PRIOR LeftHip DAVIS L R", "PRIOR DAVIS takes 0 to 1 words after it, got 2"),
+])
+def test_prior_errors(tmp_path, line, expected):
+    path = tmp_path / "m.txt"
+    path.write_text(f"MARKERSET m\n{line}\nLASI Hips\n")
+    with pytest.raises(FormatError) as info:
+        markerset.read(path)
+    assert str(info.value) == f"{path}: line 2: {expected}"
+    path.write_text("MARKERSET m\nPRIOR LeftHip DAVIS\nPRIOR LeftHip DAVIS\n")
+    with pytest.raises(FormatError) as info:
+        markerset.read(path)
+    assert str(info.value) == f"{path}: line 3: one PRIOR per joint; 'LeftHip' has one already"

@@ -1,0 +1,166 @@
+"""The solver on real lab captures, with labels as stored, against the joint centres the labs'
+pipelines (Vicon Nexus Plug-in Gait, pyCGM2) stored in the same files, and on two CMU takes of
+one subject. Bounds are the measured figures (benchmarks/real_captures.py) with a margin."""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from conftest import ROOT, shared_or_skip
+
+from core import atm, c3d, markerset, skeleton
+
+PLUG_IN_GAIT = ["ioanim_sample00_Vicon_pyCGM2_CGM24_Walking01", "c3dio_Sample03_gait-pig-nz",
+                "c3dio_Sample23_Vicon_analysis", "tsal_FMC_MH0222_BP06", "tsal_MH_MH_Dynamic_BF08"]
+LAB = {"Hip": ("HJC", "FEP"), "Knee": ("KJC", "FEO"), "Ankle": ("AJC", "TIO")}
+
+
+@pytest.fixture(scope="module")
+def figure():
+    return atm.read(ROOT / "assets" / "human16.atm")
+
+
+def _lab(cap, side, joint):
+    keys = [markerset.normalise(lbl) for lbl in cap.labels]
+    for suffix in LAB[joint]:
+        for k, key in enumerate(keys):
+            if key.startswith(side + suffix):
+                return cap.positions[:, k]
+    raise AssertionError(f"no lab centre for {side}{joint}")
+
+
+def _distance(a, b):
+    return float(np.nanmedian(np.linalg.norm(a - b, axis=1)))
+
+
+@pytest.fixture(scope="module")
+def solved(figure):
+    out = {}
+    for name in PLUG_IN_GAIT:
+        cap = c3d.read(shared_or_skip("c3d", f"{name}.c3d"))
+        out[name] = cap, skeleton.solve(cap, figure)
+    return out
+
+
+def test_plug_in_gait_labels_solve_hips_knees_ankles(solved):
+    for name, (cap, solution) in solved.items():
+        assert solution.markerset in ("pig_lowerbody", "pig_fullbody"), name
+        for side in ("Left", "Right"):
+            for joint in LAB:
+                assert solution.joint(side + joint).solved, (name, side + joint)
+        used = {lbl for labels in solution.segment_markers.values() for lbl in labels}
+        kinds = dict(zip(cap.labels, cap.point_kinds))
+        assert all(kinds.get(lbl, "marker") == "marker" for lbl in used), name
+        assert solution.matched.startswith(f"marker set {solution.markerset!r}: "), name
+
+
+def test_centres_near_the_lab_pipelines(solved):
+    hips, others = [], []
+    for name, (cap, solution) in solved.items():
+        for s, side in (("L", "Left"), ("R", "Right")):
+            for joint in LAB:
+                k = solution.joint_names.index(side + joint)
+                d = _distance(solution.takes[0].centres[:, k], _lab(cap, s, joint))
+                (hips if joint == "Hip" else others).append(d)
+                assert d < 0.045, (name, side + joint, d)
+    assert np.median(hips) < 0.015 and max(hips) < 0.03
+    assert np.median(others) < 0.02
+
+
+def test_knee_and_ankle_centres_sit_inside_the_joint(solved):
+    """Half a knee (ankle) width from the lateral marker, as anatomy has it; never at the skin."""
+    for name, (cap, solution) in solved.items():
+        found = markerset.detect(cap.labels, cap.point_kinds)
+        marker = {m.label: cap.positions[:, i] for i, m in found.mapping.items()}
+        for s, side in (("L", "Left"), ("R", "Right")):
+            knee = solution.takes[0].centres[:, solution.joint_names.index(side + "Knee")]
+            ankle = solution.takes[0].centres[:, solution.joint_names.index(side + "Ankle")]
+            assert 0.035 < _distance(knee, marker[s + "KNE"]) < 0.075, (name, side)
+            assert 0.02 < _distance(ankle, marker[s + "ANK"]) < 0.065, (name, side)
+
+
+def test_left_and_right_legs_agree(solved):
+    for name, (cap, solution) in solved.items():
+        T = solution.takes[0].centres
+        idx = solution.joint_names.index
+        for a, b in (("Hip", "Knee"), ("Knee", "Ankle")):
+            left = _distance(T[:, idx("Left" + a)], T[:, idx("Left" + b)])
+            right = _distance(T[:, idx("Right" + a)], T[:, idx("Right" + b)])
+            assert abs(left - right) < 0.02, (name, a, b, left, right)
+
+
+def test_a_static_trial_lends_the_subjects_measurements(figure):
+    """The walk BF08 has no PROCESSING; its static trial does (knee widths, rotation offsets)."""
+    walk = c3d.read(shared_or_skip("c3d", "tsal_MH_MH_Dynamic_BF08.c3d"))
+    static = c3d.read(shared_or_skip("c3d", "tsal_MH_MH_Cal_01.c3d"))
+    alone, pooled = skeleton.solve(walk, figure), skeleton.solve([walk, static], figure)
+    errors = []
+    for solution in (alone, pooled):
+        k = solution.joint_names.index("LeftKnee")
+        errors.append(_distance(solution.takes[0].centres[:, k], _lab(walk, "L", "Knee")))
+    assert errors[1] < errors[0] and errors[1] < 0.012
+    # the static frames make the right ankle's cloud nearly flat: solved in-plane, never metres away
+    ankle = pooled.joint("RightAnkle")
+    assert ankle.solved and any(w.startswith("the samples lie nearly on a plane") for w in ankle.warnings)
+    assert not ankle.implausible
+    assert "marker 'LKAX' is seen in under 20% of the frames of a take; left out of the solve" in pooled.warnings
+
+
+def test_two_takes_of_one_subject_agree_within_their_errors(figure):
+    """The distance from a joint centre to each marker of its two segments does not depend on
+    frames; its change between the CMU takes 85_02 and 85_12, over the combined standard errors
+    (one axis of each), has an RMS near 1."""
+    takes = [c3d.read(shared_or_skip("c3d", f"cmu_85_{t}.c3d")) for t in ("02", "12")]
+    sols = [skeleton.solve(cap, figure) for cap in takes]
+    ratios, changes = [], []
+    for j0 in sols[0].joints:
+        if not j0.solved or j0.kind == "fixed":
+            continue
+        j1 = sols[1].joint(j0.name)
+        d = []
+        for seg in (j0.segment, j0.parent):
+            for label in sols[0].segment_markers[seg]:
+                dist = [_distance(s.takes[0].centres[:, s.joint_names.index(j0.name)],
+                                  cap.positions[:, [markerset.normalise(lb) for lb in cap.labels].index(label)])
+                        for s, cap in zip(sols, takes)]
+                d.append(dist[0] - dist[1])
+        rms = float(np.sqrt(np.mean(np.square(d))))
+        changes.append(np.abs(d).max())
+        ratios.append(rms / np.hypot(j0.std_error, j1.std_error) * np.sqrt(3))
+    assert 0.4 < np.sqrt(np.mean(np.square(ratios))) < 2.0
+    assert max(changes) < 0.035
+
+
+def test_an_unknown_marker_set_is_an_error_naming_the_labels(tmp_path):
+    path = shared_or_skip("c3d", "ezc3dtf_Optotrak.c3d")
+    run = subprocess.run([sys.executable, "-m", "core", "solve", str(path)], cwd=ROOT, capture_output=True,
+                         text=True)
+    assert run.returncode == 2
+    labels = ", ".join(f"Marker_{i}" for i in range(1, 41))
+    assert run.stderr.splitlines()[-1] == (
+        f"error: ezc3dtf_Optotrak.c3d: no marker set names its markers (found 54: {labels} and 14 more); "
+        "the bundled sets are cmu41, pig_lowerbody, pig_fullbody. Map the labels in a correlation file: "
+        "python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve "
+        "with --correlation corr.txt (or give --markerset)")
+
+
+def test_json_is_strict_and_carries_the_new_fields(tmp_path):
+    path = shared_or_skip("c3d", "c3dio_Sample03_gait-pig-nz.c3d")
+    out = tmp_path / "s.json"
+    run = subprocess.run([sys.executable, "-m", "core", "solve", str(path), "--json", str(out)], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+
+    def refuse(token):
+        raise ValueError(f"non-standard JSON token {token}")
+    data = json.loads(out.read_text(), parse_constant=refuse)
+    assert data["markerset"] == "pig_lowerbody" and data["ignored_labels"] == ["*5", "*10"]   # never seen
+    knee = next(j for j in data["joints"] if j["name"] == "LeftKnee")
+    assert knee["method"] in ("sphere", "score") and 0 <= knee["data_share"] <= 1
+    assert len(knee["covariance"]) == 3 and knee["implausible"] == []
+    wrist = next(j for j in data["joints"] if j["name"] == "LeftWrist")
+    assert wrist["solved"] is False and wrist["rms"] is None
+    assert ("rotation_points: marker set 'pig_lowerbody': 13 markers matched; ignored 2 unknown marker(s): "
+            "*5, *10; 70 model output(s) not used as markers\n") in run.stderr
