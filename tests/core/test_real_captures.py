@@ -82,7 +82,7 @@ def test_knee_and_ankle_centres_sit_inside_the_joint(solved):
 
 
 def test_left_and_right_legs_agree(solved):
-    for name, (cap, solution) in solved.items():
+    for name, (_, solution) in solved.items():
         T = solution.takes[0].centres
         idx = solution.joint_names.index
         for a, b in (("Hip", "Knee"), ("Knee", "Ankle")):
