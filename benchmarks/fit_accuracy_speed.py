@@ -1,13 +1,15 @@
 """Closed-form fits against scipy's geometric MLE and numpy's Kasa lstsq, on the same points.
 
-Prints: accuracy (RMS centre error, ratio to the MLE, sigma known and estimated; std_error vs
-actual), speed at N = 100,000 on a 60 degree cap, multiple radii against a joint MLE, hinge
-axes, the whole-skeleton solve's scaling in frames, and the CMU solve.
+Prints: accuracy (RMS centre error, ratio to the MLE started from the true centre, sigma known
+and estimated; std_error vs actual; caps from 20 degrees, where the noise is as deep as the
+cap), speed at N = 100,000 on a 60 degree cap, multiple radii against a joint MLE, hinge axes,
+the whole-skeleton solve's scaling in frames, a 5000-frame take and the CMU solve.
 """
 
 import statistics
 import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -16,7 +18,7 @@ from scipy.optimize import least_squares
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from core import atm, fit, markerset, skeleton, synth  # noqa: E402
+from core import atm, c3d, fit, markerset, skeleton, synth  # noqa: E402
 
 cap_points = synth.sphere_cap
 
@@ -42,7 +44,7 @@ def accuracy(trials=200, n=300):
     print(f"{'cap':>4s} {'noise':>5s} {'r':>4s} {'UGDK':>7s} {'est.':>7s} {'MLE':>7s} {'Kasa':>7s} "
           f"{'UGDK/MLE':>9s} {'est/MLE':>8s} {'se/actual':>9s}")
     rng = np.random.default_rng(0)
-    for degrees in (30, 45, 60, 90):
+    for degrees in (20, 30, 45, 60, 90):
         for sigma in (0.001, 0.003):
             for radius in (0.1, 0.3):
                 ours, est, ref, lin, se = [], [], [], [], []
@@ -51,7 +53,7 @@ def accuracy(trials=200, n=300):
                     f = fit.fit_sphere(p, sigma)
                     ours.append(np.linalg.norm(f.center - c))
                     est.append(np.linalg.norm(fit.fit_sphere(p).center - c))
-                    ref.append(np.linalg.norm(mle(p, f.center) - c))
+                    ref.append(np.linalg.norm(mle(p, c) - c))      # the MLE at its best: from the truth
                     lin.append(np.linalg.norm(kasa(p) - c))
                     se.append(f.std_error)
                 print(f"{degrees:4d} {sigma * 1000:5.0f} {radius:4.1f} {rms(ours) * 1e3:7.3f} {rms(est) * 1e3:7.3f} "
@@ -134,10 +136,18 @@ def skeleton_scaling():
     fig = atm.read(ROOT / "assets" / "human16.atm")
     ms = markerset.read(ROOT / "assets" / "cmu41.txt")
     print("whole-skeleton solve (human16, 41 markers) by frames:")
-    for frames in (1000, 4000, 16000):
+    for frames in (1000, 5000, 16000):
         cap, _ = synth.figure_capture(fig, ms, frames=frames, seed=0)
         t = best_of(lambda cap=cap: skeleton.solve(cap, fig, ms), 3)[0]
         print(f"  {frames:6d} frames: {t * 1e3:8.1f} ms  ({t / frames * 1e6:.1f} us per frame)")
+    cap, _ = synth.figure_capture(fig, ms, frames=5000, seed=1)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "take5000.c3d"
+        c3d.write(path, cap)
+        t = time.perf_counter()
+        subprocess.run([sys.executable, "-m", "core", "solve", str(path)], cwd=ROOT, check=True, capture_output=True)
+        print(f"python -m core solve (5000-frame full-body take): {time.perf_counter() - t:.3f} s wall, "
+              "interpreter start included")
     cmu = ROOT.parent / "shared" / "data" / "c3d" / "cmu_85_12.c3d"
     if cmu.exists():
         t = time.perf_counter()

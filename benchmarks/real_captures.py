@@ -21,25 +21,14 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from core import atm, c3d, markerset, skeleton  # noqa: E402
+from core import atm, c3d, markerset, points, skeleton  # noqa: E402
 from core.files import ASSETS  # noqa: E402
 
 JOINTS = ("Hip", "Knee", "Ankle")
-LAB = {"Hip": ("HJC", "FEP"), "Knee": ("KJC", "FEO"), "Ankle": ("AJC", "TIO")}
 LATERAL = {"Knee": "KNE", "Ankle": "ANK"}
 LENGTHS = {"thigh": ("Hip", "Knee"), "shank": ("Knee", "Ankle"), "upper arm": ("Shoulder", "Elbow"),
            "forearm": ("Elbow", "Wrist")}
 SIDES = {"L": "Left", "R": "Right"}
-
-
-def lab_centre(cap, side, joint):
-    """(F, 3) the lab pipeline's centre of ``side`` ('L'/'R') ``joint``, or None."""
-    keys = [markerset.normalise(lbl) for lbl in cap.labels]
-    for suffix in LAB[joint]:
-        for k, key in enumerate(keys):
-            if key.startswith(side + suffix):
-                return cap.positions[:, k]
-    return None
 
 
 def marker(cap, match, label):
@@ -87,7 +76,7 @@ def capture_row(path, figure, static=None):
     for side, name in SIDES.items():
         for joint in JOINTS:
             c = got.get(name + joint)
-            lab = lab_centre(cap, side, joint)
+            lab = points.lab_centre(cap, side, joint)
             row[f"{side}{joint} lab"] = median_distance(c, lab) if c is not None and lab is not None else np.nan
             if joint in LATERAL:
                 m = marker(cap, match, side + LATERAL[joint])
@@ -111,13 +100,16 @@ def print_captures(rows):
         seen = min(r[f"{s}{j} seen"] for s in "LR" for j in JOINTS)
         line += f"{seen * 100:6.0f}{r['seconds']:6.2f}"
         print(line)
-    for kind, joints in (("hip", ("Hip",)), ("knee+ankle", ("Knee", "Ankle"))):
-        vals = np.array([r[f"{s}{j} lab"] for r in rows for s in "LR" for j in joints])
-        ok = vals[np.isfinite(vals)]
-        missing = int((~np.isfinite(vals)).sum())
-        if ok.size:
-            print(f"  {kind} to the lab's centre: median {np.median(ok) * 1000:.1f} mm, worst "
-                  f"{ok.max() * 1000:.1f} mm over {ok.size} centres ({missing} without one)")
+    single = [r for r in rows if not r["file"].endswith(" + static")]
+    pooled = {r["file"].replace(" + static", ".c3d"): r for r in rows if r["file"].endswith(" + static")}
+    paired = [pooled.get(r["file"], r) for r in single]
+    for title, group in (("each capture alone", single), ("walks with their static trials", paired)):
+        for kind, joints in (("hip", ("Hip",)), ("knee+ankle", ("Knee", "Ankle"))):
+            vals = np.array([r[f"{s}{j} lab"] for r in group for s in "LR" for j in joints])
+            ok = vals[np.isfinite(vals)]
+            if ok.size:
+                print(f"  {title}: {kind} to the lab's centre: median {np.median(ok) * 1000:.1f} mm, worst "
+                      f"{ok.max() * 1000:.1f} mm over {ok.size} centres")
     for joint in LATERAL:
         vals = np.array([r[f"{s}{joint} lat"] for r in rows for s in "LR"])
         ok = vals[np.isfinite(vals)]

@@ -85,7 +85,7 @@ def solve(context, progress=None):
     build_data_skeleton(context, solved)
     _store_results(scene, solution)       # last: nothing after it can fail and leave it half-done
     _CACHE[scene.name] = solved
-    return solved, [solution.matched] + list(solution.warnings)
+    return solved, list(solution.warnings)
 
 
 def last(context):

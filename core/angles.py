@@ -1,4 +1,4 @@
-"""Joint angles from a :class:`core.skeleton.Solution` (METHOD.md section 8), in degrees.
+"""Joint angles from a :class:`core.skeleton.Solution` (docs/METHOD.md section 8), in degrees.
 
 Each segment's rotation from rest is ``Q_s(t) = A_s(t) B_s^T`` (B_s: its marker frame at the
 figure's rest pose; where unknown, its frame at the reference frame t0). A joint's local

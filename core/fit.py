@@ -1,4 +1,4 @@
-"""Closed-form rotation points (METHOD.md sections 1-6): GDK, UGDK, IGDK moments, the
+"""Closed-form rotation points (docs/METHOD.md sections 1-6): GDK, UGDK, IGDK moments, the
 multiple-radii joint fit and hinges, with Cramer-Rao standard errors.
 
 Points are (N, 3) metres; sigma is the per-coordinate noise, metres (scalar) or a (3, 3)
@@ -41,7 +41,7 @@ def _central(d):
 @dataclass
 class Moments:
     """IGDK state of one point set: n, mean (3,), M2 = sum d d^T (3, 3), M3 = sum d |d|^2 (3,),
-    about the mean. ``add`` a chunk, ``merge`` another set, then fit (METHOD.md section 4)."""
+    about the mean. ``add`` a chunk, ``merge`` another set, then fit (docs/METHOD.md section 4)."""
 
     n: int = 0
     mean: np.ndarray = field(default_factory=lambda: np.zeros(3))
@@ -71,7 +71,7 @@ class Moments:
         return cls(n, shift + m, M2, M3)
 
     def merge(self, other):
-        """Moments of the union of two sets (exact, METHOD.md section 4)."""
+        """Moments of the union of two sets (exact, docs/METHOD.md section 4)."""
         if other.n == 0:
             return Moments(self.n, self.mean.copy(), self.M2.copy(), self.M3.copy())
         if self.n == 0:
@@ -302,7 +302,7 @@ def _fit(tracks, sigma=None, refine="auto", detect_hinges=True, force_hinge=Fals
     """Rotation point of a segment from the tracks of its markers in the parent's frame.
 
     tracks: list of (N_k, 3) arrays, one per marker (NaN rows ignored); each marker keeps its
-    own radius about one common centre (METHOD.md section 5). A hinge (METHOD.md section 6) is
+    own radius about one common centre (docs/METHOD.md section 5). A hinge (docs/METHOD.md section 6) is
     detected from the corrected scatter and solved in-plane. sigma: noise in metres (scalar or
     (3, 3) covariance), estimated from the residuals when None. refine: 'auto' (Gauss-Newton
     only on small caps), 'never' or 'always'.
@@ -476,7 +476,7 @@ def jackknife(tracks, blocks, fit, K):
 
     tracks: list of (N_k, 3) samples per marker (as given to :func:`fit_joint`); blocks: list of
     (N_k,) int time-block indices in [0, K). Each block's moments are subtracted by merging the
-    others (prefix and suffix merges, METHOD section 4), so each refit is one 3x3 solve with the
+    others (prefix and suffix merges, docs/METHOD.md section 4), so each refit is one 3x3 solve with the
     fit's noise correction. For a hinge the covariance is restricted to the plane normal to the
     axis, the direction the motion does not determine.
     """

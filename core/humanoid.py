@@ -145,7 +145,9 @@ for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
 
 # Plug-in Gait (Vicon) on the same figure, world rest positions: the pelvis (PSI or SACR), the
 # legs with their wand/cluster, medial and foot variants, and the upper body. Markers whose
-# place varies between labs (the knee alignment device) carry no position.
+# place varies between labs (the knee alignment device) carry no position. The lateral knee and
+# ankle markers sit half a typical adult's knee (100 mm) and ankle (70 mm) width plus a 7 mm
+# marker radius from the joint: Plug-in Gait's depth where the subject was not measured.
 PIG_LOWER = [
     ("LASI", "Hips", (0.12, -0.09, 1.00), "Left anterior superior iliac spine"),
     ("RASI", "Hips", (-0.12, -0.09, 1.00), "Right anterior superior iliac spine"),
@@ -157,18 +159,18 @@ _PIG_LEG = [
     ("THI", "Thigh", (0.07, -0.01, 0.70), "thigh, lateral"),
     ("THAP", "Thigh", (0.065, -0.05, 0.76), "thigh wand or cluster, proximal"),
     ("THAD", "Thigh", (0.06, -0.05, 0.62), "thigh wand or cluster, distal"),
-    ("KNE", "Thigh", (0.05, 0.0, 0.50), "knee, lateral epicondyle"),
-    ("MKN", "Thigh", (-0.05, 0.0, 0.50), "knee, medial epicondyle"),
-    ("MFE", "Thigh", (-0.05, 0.0, 0.50), "knee, medial epicondyle"),
+    ("KNE", "Thigh", (0.057, 0.0, 0.50), "knee, lateral epicondyle"),
+    ("MKN", "Thigh", (-0.057, 0.0, 0.50), "knee, medial epicondyle"),
+    ("MFE", "Thigh", (-0.057, 0.0, 0.50), "knee, medial epicondyle"),
     ("KAX", "Thigh", None, "knee alignment device, axis"),
     ("KD1", "Thigh", None, "knee alignment device, arm 1"),
     ("KD2", "Thigh", None, "knee alignment device, arm 2"),
     ("TIB", "Shin", (0.05, 0.0, 0.28), "tibia, lateral"),
     ("TIAP", "Shin", (0.045, -0.04, 0.38), "tibia wand or cluster, proximal"),
     ("TIAD", "Shin", (0.04, -0.04, 0.20), "tibia wand or cluster, distal"),
-    ("ANK", "Shin", (0.035, 0.0, 0.08), "ankle, lateral malleolus"),
-    ("MED", "Shin", (-0.035, 0.0, 0.08), "ankle, medial malleolus"),
-    ("MMA", "Shin", (-0.035, 0.0, 0.08), "ankle, medial malleolus"),
+    ("ANK", "Shin", (0.042, 0.0, 0.08), "ankle, lateral malleolus"),
+    ("MED", "Shin", (-0.042, 0.0, 0.08), "ankle, medial malleolus"),
+    ("MMA", "Shin", (-0.042, 0.0, 0.08), "ankle, medial malleolus"),
     ("HEE", "Foot", (0.0, 0.06, 0.03), "heel"),
     ("TOE", "Foot", (0.0, -0.15, 0.02), "toe, second metatarsal head"),
     ("MT5", "Foot", (0.045, -0.10, 0.02), "fifth metatarsal head"),

@@ -72,3 +72,21 @@ def kinds(labels, parameters=None):
     """
     listed = _listed(parameters)
     return tuple(kind_of(label, listed) for label in labels)
+
+
+# joint -> label stems of the lab pipeline's centre of it, preferred first: joint centres
+# (Plug-in Gait's ?HJC, pyCGM2's ?HJC_CGM_2.4), else Plug-in Gait's bone points (?FEP = hip,
+# ?FEO = knee, ?TIO = ankle)
+LAB_CENTRES = {"Hip": ("HJC", "FEP"), "Knee": ("KJC", "FEO"), "Ankle": ("AJC", "TIO")}
+
+
+def lab_centre(capture, side, joint):
+    """(F, 3) metres: the joint centre a lab pipeline stored in ``capture`` for ``side`` ('L' or
+    'R') ``joint`` ('Hip', 'Knee' or 'Ankle'), or None where the file has none."""
+    from .markerset import normalise
+    keys = [normalise(label) for label in capture.labels]
+    for stem in LAB_CENTRES[joint]:
+        for k, key in enumerate(keys):
+            if key.startswith(side + stem):
+                return capture.positions[:, k]
+    return None

@@ -1,6 +1,5 @@
 """The hierarchy: segment frames from markers, each joint's rotation point in its parent's frame,
-pre-order from the root, takes of one actor pooled (docs/METHOD.md, "The hierarchy" and "Real
-captures").
+pre-order from the root, takes of one actor pooled (docs/METHOD.md, sections 7 and 10-14).
 
 Per joint the solver measures two estimates where it can and keeps the better-determined one:
 the one-sided closed form (the child's markers in the parent's frame, GDK/UGDK with multiple

@@ -1,4 +1,4 @@
-"""Taylor expansions of joint-angle paths over time windows (METHOD.md section 8).
+"""Taylor expansions of joint-angle paths over time windows (docs/METHOD.md section 8).
 
 In a window [start, end] (seconds) with centre t0 and half-width h, theta(t) ~ sum a_k u^k with
 u = (t - t0) / h, fitted by least squares (scaled time keeps it well conditioned); the stored

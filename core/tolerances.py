@@ -14,7 +14,7 @@ STATIONARY_VARIANCE = 1e-10
 COLLINEAR_RATIO = 1e-9
 
 # Largest / smallest eigenvalue ratio above which the motion is planar: a hinge (the
-# dissertation listing's threshold, METHOD.md section 6).
+# dissertation listing's threshold, docs/METHOD.md section 6).
 HINGE_RATIO = 1e4
 
 # fit_joint also calls a joint a hinge when circles in the least-variance plane explain the
@@ -25,7 +25,7 @@ HINGE_RATIO = 1e4
 # secondary motion).
 HINGE_RESIDUAL_RATIO = 2.0
 
-# Cap half-angle (degrees) under which the closed form loses to the MLE (METHOD.md section 3):
+# Cap half-angle (degrees) under which the closed form loses to the MLE (docs/METHOD.md section 3):
 # refine='auto' then takes Gauss-Newton steps on the geometric error.
 SMALL_CAP_DEGREES = 30.0
 GAUSS_NEWTON_STEPS = 2
@@ -116,7 +116,7 @@ JOIN_CONTRAST = 3.0
 # a consistent set of frame markers.
 TRACK_MIN_SHARE = 0.2
 
-# Jackknife over time: blocks of consecutive frames (METHOD: K >= 10).
+# Jackknife over time: blocks of consecutive frames (docs/METHOD.md section 13: K >= 10).
 JACKKNIFE_BLOCKS = 10
 
 # Anatomical priors: the standard deviation per axis of a prior joint centre (regressions such

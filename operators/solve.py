@@ -24,7 +24,7 @@ class ROTATION_POINTS_OT_solve(bpy.types.Operator):
                 solved, warnings = workflow.solve(context, progress=step)
             return solved, warnings
         return run(self, context, solve, {}, lambda s: f"Solved {sum(j.solved for j in s.solution.joints)} "
-                                                       f"of {len(s.solution.joints)} joints")
+                                                       f"of {len(s.solution.joints)} joints ({s.solution.matched})")
 
 
 def _save_correlation(context, filepath):

@@ -10,11 +10,11 @@ import numpy as np
 import pytest
 from conftest import ROOT, shared_or_skip
 
-from core import atm, c3d, markerset, skeleton
+from core import atm, c3d, markerset, points, skeleton
 
 PLUG_IN_GAIT = ["ioanim_sample00_Vicon_pyCGM2_CGM24_Walking01", "c3dio_Sample03_gait-pig-nz",
                 "c3dio_Sample23_Vicon_analysis", "tsal_FMC_MH0222_BP06", "tsal_MH_MH_Dynamic_BF08"]
-LAB = {"Hip": ("HJC", "FEP"), "Knee": ("KJC", "FEO"), "Ankle": ("AJC", "TIO")}
+LAB = points.LAB_CENTRES
 
 
 @pytest.fixture(scope="module")
@@ -23,12 +23,9 @@ def figure():
 
 
 def _lab(cap, side, joint):
-    keys = [markerset.normalise(lbl) for lbl in cap.labels]
-    for suffix in LAB[joint]:
-        for k, key in enumerate(keys):
-            if key.startswith(side + suffix):
-                return cap.positions[:, k]
-    raise AssertionError(f"no lab centre for {side}{joint}")
+    centre = points.lab_centre(cap, side, joint)
+    assert centre is not None, f"no lab centre for {side}{joint}"
+    return centre
 
 
 def _distance(a, b):
