@@ -107,8 +107,8 @@ def chord(proximal, wand, lateral, delta):
 
     >>> hip, wand, knee = np.array([[0.0, 0, 0.4]]), np.array([[0.08, 0, 0.2]]), np.array([[0.05, 0, 0]])
     >>> p = chord(hip, wand, knee, 0.05)
-    >>> round(float(np.linalg.norm(p - knee)), 6), round(float(((hip - p) @ (knee - p).T)[0, 0]), 9)
-    (0.05, 0.0)
+    >>> round(float(np.linalg.norm(p - knee)), 6), bool(abs(((hip - p) @ (knee - p).T)[0, 0]) < 1e-12)
+    (0.05, True)
     """
     u = lateral - proximal
     length = np.linalg.norm(u, axis=1, keepdims=True)
