@@ -14,7 +14,8 @@ FLOOR_SIZE = 10.0                 # metres
 
 
 def _markers(scene):
-    return [o for c in takes(scene) for o in c.objects if "c3d_label" in o]
+    """The imported markers (not the model outputs a lab pipeline stores as points)."""
+    return [o for c in takes(scene) for o in c.objects if "c3d_label" in o and o.get("c3d_kind", "marker") == "marker"]
 
 
 def _known_labels(scene):

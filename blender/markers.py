@@ -12,7 +12,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import axes, c3d
+from ..core import axes, c3d, points
 from ..core.errors import CoreError
 from . import anim
 
@@ -173,13 +173,17 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
                    "residual_limit": residual_limit, "matrix": (matrix * scale).tolist(),
                    "start_frame": start_frame, "frame_ratio": ratio}
         _tag_collection(coll, capture, path, capture.source_units, options)
-        for k, label in enumerate(capture.labels):
+        for k, (label, kind) in enumerate(zip(capture.labels, capture.point_kinds)):
             subject, name = split_label(label)
             ob = bpy.data.objects.new(name, None)
-            ob.empty_display_type = 'SPHERE'
+            ob.empty_display_type = 'SPHERE' if kind == points.MARKER else 'PLAIN_AXES'
             ob.empty_display_size = MARKER_SIZE * scale
             ob["c3d_label"] = label
+            ob["c3d_kind"] = kind
             ob["subject"] = subject
+            if kind not in (points.MARKER, points.MODEL):
+                # angles, forces, moments, powers in point slots: values, not places
+                ob.hide_viewport = ob.hide_render = True
             coll.objects.link(ob)
             _animate_marker(ob, take, positions[:, k], frames, hide_invalid)
         if import_analog and capture.analog.size:

@@ -175,3 +175,23 @@ def test_loader_reports_warnings(ext, shared_c3d):
 def test_operator_supports_undo_and_presets():
     op = bpy.types.ROTATION_POINTS_OT_import_c3d
     assert {'REGISTER', 'UNDO'} <= set(op.bl_options)
+
+
+def test_model_outputs_are_not_shown_as_markers(ext, shared_c3d):
+    """Sample23 stores Plug-in Gait's moments, angles and bone points as C3D points: quantities
+    are hidden (their values are not places), model points drawn as axes, markers as spheres;
+    motion paths are drawn for markers only."""
+    path = shared_c3d / "c3dio_Sample23_Vicon_analysis.c3d"
+    bpy.ops.rotation_points.import_c3d(filepath=str(path))
+    by_label = _by_label("c3dio_Sample23_Vicon_analysis")
+    moment, angle, bone, marker = (by_label[k] for k in ("LHipMoment", "LHipAngles", "LFEP", "LASI"))
+    assert (moment["c3d_kind"], angle["c3d_kind"], bone["c3d_kind"], marker["c3d_kind"]) == (
+        "moment", "angle", "model", "marker")
+    assert moment.hide_viewport and moment.hide_render and angle.hide_viewport
+    assert not bone.hide_viewport and bone.empty_display_type == 'PLAIN_AXES'
+    assert not marker.hide_viewport and marker.empty_display_type == 'SPHERE'
+    import importlib
+    display = importlib.import_module(f"{ext.__name__}.blender.display")
+    assert sorted(ob["c3d_label"] for ob in display._markers(bpy.context.scene)) == sorted(
+        lb for lb, kind in zip(ext.core.c3d.read(path).labels, ext.core.c3d.read(path).point_kinds)
+        if kind == "marker")
