@@ -161,3 +161,26 @@ def test_json_is_strict_and_carries_the_new_fields(tmp_path):
     assert wrist["solved"] is False and wrist["rms"] is None
     assert ("rotation_points: marker set 'pig_lowerbody': 13 markers matched; ignored 2 unknown marker(s): "
             "*5, *10; 70 model output(s) not used as markers\n") in run.stderr
+
+
+def test_a_correlation_file_overrides_the_detection(tmp_path, figure):
+    """correlate writes the detected set's template (model outputs 'unknown'); solving with it,
+    without --markerset, reads the set the file names and gives the detected solve's joints."""
+    path = shared_or_skip("c3d", "tsal_FMC_MH0222_BP06.c3d")
+    corr = tmp_path / "corr.txt"
+    run = subprocess.run([sys.executable, "-m", "core", "correlate", str(path), "-o", str(corr)], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    text = corr.read_text()
+    assert text.startswith("90 WANDS\nMARKERSET pig_lowerbody.txt\n")
+    assert "\nLHipMoment = unknown\n" in text and "\nLKNE = LKNE Left knee, lateral epicondyle\n" in text
+    out = tmp_path / "s.json"
+    run = subprocess.run([sys.executable, "-m", "core", "solve", str(path), "--correlation", str(corr), "--json",
+                          str(out)], cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    data = json.loads(out.read_text())
+    assert data["matched"] == f"correlation {corr}"
+    detected = skeleton.solve(c3d.read(path), figure)
+    for joint in data["joints"]:
+        if joint["solved"] and joint["kind"] != "fixed":
+            assert np.allclose(joint["center_in_parent"], detected.joint(joint["name"]).center_in_parent, atol=1e-9)
