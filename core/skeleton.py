@@ -518,31 +518,9 @@ class _Solver:
             return self._unsolved(seg, entries, name, parent, frames_used,
                                   f"not solved: the markers do not move about the joint (their spread is "
                                   f"{moving:.1f} times their frame-to-frame jitter)")
-        candidates, reasons = [], []
-        figure_hinge = joint is not None and len(joint.rotations) == 1
-        sta2 = self._soft_tissue(P, entries)
-        try:
-            one_sided, motion = self._one_sided(tracks, blocks, HINGE if figure_hinge else None, sta2)
-        except FitError as exc:
-            one_sided, motion = None, None
-            reasons.append(str(exc))
-        if motion is not None and motion < tol.MIN_MOTION_DEGREES:
-            return self._unsolved(seg, entries, name, parent, frames_used,
-                                  f"not solved: the markers do not move about the joint ({motion:.1f} degrees)")
-        if one_sided is not None:
-            candidates.append(one_sided)
-        if seg.index in self.independent:
-            hinge = (one_sided is not None and one_sided.kind == HINGE) or figure_hinge
-            try:
-                candidates.append(self._score(seg, hinge, sta2))
-            except FitError as exc:
-                reasons.append(str(exc))
-        if not candidates:
-            return self._unsolved(seg, entries, name, parent, frames_used, f"not solved: {'; '.join(reasons)}")
-        chained = self.origin_cov.get(P)
-        if chained is not None:
-            # the parent's frame hangs on its own joint centre: that centre's error moves this one
-            candidates = [replace(e, covariance=_in_plane(e, e.covariance + chained)) for e in candidates]
+        candidates, motion, reason = self._estimates(seg, entries, tracks, blocks)
+        if reason is not None:
+            return self._unsolved(seg, entries, name, parent, frames_used, reason)
         best = min(candidates, key=lambda e: np.trace(e.covariance))
         warnings = list(best.warnings)
         if best.n < self.min_samples:
@@ -571,13 +549,41 @@ class _Solver:
                              best.radii, tuple(warnings), covariance=cov, method=best.method,
                              data_share=share, prior_in_parent=prior if prior is not None else _NAN3.copy())
 
-    def _unsolved(self, seg, entries, name, parent, frames_used, reason):
-        if len(entries) < 3:
-            self._child_frame_unknown(seg)
-        return JointSolution.unsolved(name, seg.name, parent.name, reason, frames_used)
+    def _estimates(self, seg, entries, tracks, blocks):
+        """The joint's estimates in the parent's frame: the one-sided closed form and, where the
+        segment has a frame of its own, SCoRE; with the markers' range of motion (degrees, or
+        None) and the reason nothing could be estimated (or None)."""
+        P, joint = seg.parent, seg.joint
+        candidates, reasons = [], []
+        figure_hinge = joint is not None and len(joint.rotations) == 1
+        sta2 = self._soft_tissue(P, entries)
+        try:
+            one_sided, motion = self._one_sided(tracks, blocks, HINGE if figure_hinge else None, sta2)
+            candidates.append(one_sided)
+        except FitError as exc:
+            one_sided, motion = None, None
+            reasons.append(str(exc))
+        if motion is not None and motion < tol.MIN_MOTION_DEGREES:
+            return [], motion, f"not solved: the markers do not move about the joint ({motion:.1f} degrees)"
+        if seg.index in self.independent:
+            hinge = (one_sided is not None and one_sided.kind == HINGE) or figure_hinge
+            try:
+                candidates.append(self._score(seg, hinge, sta2))
+            except FitError as exc:
+                reasons.append(str(exc))
+        if not candidates:
+            return [], motion, f"not solved: {'; '.join(reasons)}"
+        chained = self.origin_cov.get(P)
+        if chained is not None:
+            # the parent's frame hangs on its own joint centre: that centre's error moves this one
+            candidates = [replace(e, covariance=_in_plane(e, e.covariance + chained)) for e in candidates]
+        return candidates, motion, None
 
-    def _child_frame_unknown(self, seg):
-        self.framed_by[seg.index] = self.tracks[seg.index]
+    def _unsolved(self, seg, entries, name, parent, frames_used, reason):
+        """An unsolved joint; a segment framed by its joint centre is left without a frame."""
+        if len(entries) < 3:
+            self.framed_by[seg.index] = entries
+        return JointSolution.unsolved(name, seg.name, parent.name, reason, frames_used)
 
     def _parent_tracks(self, P, entries):
         """The child's fit samples in the parent's frame: list of (N_k, 3) per marker, their
