@@ -120,8 +120,10 @@ TRACK_MIN_SHARE = 0.2
 JACKKNIFE_BLOCKS = 10
 
 # Anatomical priors: the standard deviation per axis of a prior joint centre (regressions such
-# as Davis et al. err by 10-20 mm); two markers whose midpoint lies within ANCHOR_PAIR of the
-# figure's joint straddle it; otherwise the nearest marker within ANCHOR_MAX anchors it.
+# as Davis et al. err by 10-20 mm; 12 mm, measured on the CMU takes 85_02/85_12, makes the
+# between-take changes 0.6 combined standard errors, 15 mm 0.5); two markers whose midpoint lies
+# within ANCHOR_PAIR of the figure's joint straddle it; otherwise the nearest marker within
+# ANCHOR_MAX anchors it.
 PRIOR_SD = 0.012
 # A measured hinge axis places the anchor's offset (the lateral knee marker lies on the flexion
 # axis) only within this angle of the figure's axis; marker placement differs from the figure's
