@@ -15,29 +15,44 @@ def _full_snapshot():
 
 
 CALLS = [
-    ("import_c3d", {"filepath": "/nonexistent/x.c3d"}, "cannot read"),
-    ("import_figure", {"filepath": "/nonexistent/x.atm"}, "cannot read"),
-    ("export_figure", {"filepath": "/tmp/rp_fail/x.atm"}, "no imported figure"),
-    ("solve", {}, "no capture"),
-    ("save_correlation", {"filepath": "/tmp/rp_fail/c.txt"}, "no capture"),
-    ("load_correlation", {"filepath": "/nonexistent/c.txt"}, "cannot read"),
-    ("bake", {"target": 'NEW'}, "no capture"),
-    ("fit_taylor", {"joint": "LeftKnee"}, "no capture"),
-    ("save_motion", {"filepath": "/tmp/rp_fail/m.txt"}, "no imported figure"),
-    ("load_motion", {"filepath": "/nonexistent/m.txt"}, "no imported figure"),
-    ("save_data", {"filepath": "/tmp/rp_fail/a.csv"}, "no capture"),
-    ("export_bvh", {"filepath": "/tmp/rp_fail/a.bvh"}, "no armature"),
-    ("export_fbx", {"filepath": "/tmp/rp_fail/a.fbx"}, "no armature"),
-    ("export_c3d", {"filepath": "/tmp/rp_fail/a.c3d"}, "no capture"),
+    ("import_c3d", {"filepath": "/nonexistent/x.c3d"}, "/nonexistent/x.c3d: cannot read: No such file or directory"),
+    ("import_figure", {"filepath": "/nonexistent/x.atm"},
+     "/nonexistent/x.atm: cannot read: No such file or directory"),
+    ("export_figure", {"filepath": "/tmp/rp_fail/x.atm"},
+     "no imported figure in the scene (import one with Import Figure)"),
+    ("solve", {}, "no capture in the scene: import a C3D file first"),
+    ("save_correlation", {"filepath": "/tmp/rp_fail/c.txt"}, "no capture in the scene to correlate"),
+    ("load_correlation", {"filepath": "/nonexistent/c.txt"},
+     "/nonexistent/c.txt: cannot read: No such file or directory"),
+    ("bake", {"target": 'NEW'}, "no capture in the scene: import a C3D file first"),
+    ("fit_taylor", {"joint": "LeftKnee"}, "no capture in the scene: import a C3D file first"),
+    ("save_motion", {"filepath": "/tmp/rp_fail/m.txt"}, "no imported figure in the scene (Add Figure first)"),
+    ("load_motion", {"filepath": "/nonexistent/m.txt"}, "no imported figure in the scene (Add Figure first)"),
+    ("save_data", {"filepath": "/tmp/rp_fail/a.csv"}, "no capture in the scene: import a C3D file first"),
+    ("export_bvh", {"filepath": "/tmp/rp_fail/a.bvh"}, "no armature to export: bake first"),
+    ("export_fbx", {"filepath": "/tmp/rp_fail/a.fbx"}, "no armature to export: bake first"),
+    ("export_c3d", {"filepath": "/tmp/rp_fail/a.c3d"}, "no capture in the scene: import a C3D file first"),
 ]
 
 
-@pytest.mark.parametrize("name,kwargs,match", CALLS, ids=[c[0] for c in CALLS])
-def test_failing_calls_change_nothing(ext, name, kwargs, match):
-    before = _full_snapshot()
-    with pytest.raises(RuntimeError, match=match):
+def _settings(ext):
+    import importlib
+    transaction = importlib.import_module(f"{ext.__name__}.blender.transaction")
+    return transaction.snapshot_group(bpy.context.scene.rotation_points)
+
+
+@pytest.mark.parametrize("touched", [False, True], ids=["fresh", "settings-read"])
+@pytest.mark.parametrize("name,kwargs,message", CALLS, ids=[c[0] for c in CALLS])
+def test_failing_calls_change_nothing(ext, name, kwargs, message, touched):
+    """The report is the message alone (no traceback), also once the panel has read the settings
+    group (which made Blender 4.2-4.5 refuse to restore it), and nothing changed."""
+    if touched:
+        bpy.context.scene.rotation_points.taylor_order = 4
+    before, settings = _full_snapshot(), _settings(ext)
+    with pytest.raises(RuntimeError) as info:
         getattr(bpy.ops.rotation_points, name)(**kwargs)
-    assert _full_snapshot() == before
+    assert str(info.value) == f"Error: {message}\n"
+    assert _full_snapshot() == before and _settings(ext) == settings
 
 
 def test_every_operator_has_a_failing_call_above():
@@ -61,3 +76,45 @@ def test_failing_export_keeps_the_old_file(ext, tmp_path, monkeypatch):
     with pytest.raises(RuntimeError, match="simulated exporter failure"):
         bpy.ops.rotation_points.export_bvh(filepath=str(target))
     assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["keep.bvh"]
+
+
+def test_a_failed_rebake_keeps_the_previous_animation(ext, tmp_path, monkeypatch):
+    """A second bake onto the figure that fails half way (after it assigned its new action and
+    set the calibration) leaves the first bake's action, calibration and selection, and no
+    orphan action."""
+    import importlib
+    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
+                                  for m in ("synth", "atm", "markerset", "c3d"))
+    fig = atm.read(ROOT / "assets" / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=200, seed=2)
+    c3d.write(tmp_path / "walk.c3d", cap)
+    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE', calibration='REFERENCE')
+    arm = bpy.data.objects["human16"]
+    first = arm.animation_data.action
+    slot = getattr(arm.animation_data, "action_slot", None)
+    for ob in bpy.context.view_layer.objects:
+        ob.select_set(ob.name == "human16")
+    bpy.context.view_layer.objects.active = arm
+    before, settings = _full_snapshot(), _settings(ext)
+    selected = sorted(ob.name for ob in bpy.context.view_layer.objects if ob.select_get())
+    anim = importlib.import_module(f"{ext.__name__}.blender.anim")
+    real = anim.write_keys
+    calls = []
+
+    def fail_later(*args, **kwargs):
+        calls.append(1)
+        if len(calls) > 5:
+            raise ext.core.errors.CoreError("simulated failure while baking")
+        return real(*args, **kwargs)
+    monkeypatch.setattr(anim, "write_keys", fail_later)
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE')
+    assert str(info.value) == "Error: simulated failure while baking\n" and len(calls) == 6
+    assert arm.animation_data.action == first and arm["rp_calibration"] == "REFERENCE"
+    assert getattr(arm.animation_data, "action_slot", None) == slot
+    assert _full_snapshot() == before and _settings(ext) == settings
+    assert sorted(ob.name for ob in bpy.context.view_layer.objects if ob.select_get()) == selected
+    assert bpy.context.view_layer.objects.active == arm
