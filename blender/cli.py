@@ -11,6 +11,7 @@ from pathlib import Path
 import bpy
 
 from ..core import c3d, synth
+from ..core.atomic import prepare
 from ..core.cli import Parser, progress
 from ..core.errors import CoreError
 from ..core.files import ASSETS
@@ -65,10 +66,19 @@ def _run_args(run):
 
 
 def _save(path, backup=True):
+    """Save the scene as ``path`` (a .blend1 backup of an old file unless ``backup`` is False);
+    the user's save-versions preference is left as it was."""
     path = Path(path).resolve()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    bpy.context.preferences.filepaths.save_version = 1 if backup else 0
-    bpy.ops.wm.save_as_mainfile(filepath=str(path), check_existing=False)
+    prepare(path)
+    prefs = bpy.context.preferences.filepaths
+    versions = prefs.save_version
+    prefs.save_version = 1 if backup else 0
+    try:
+        bpy.ops.wm.save_as_mainfile(filepath=str(path), check_existing=False)
+    except RuntimeError as exc:
+        raise CoreError(f"{path}: cannot write: {_report(exc)}") from None
+    finally:
+        prefs.save_version = versions
     progress(f"saved {path}")
 
 
@@ -82,7 +92,9 @@ def _import(args):
             use_scene_rate=not args.keep_scene_rate, residual_limit=args.residual_limit,
             hide_invalid=args.hide_invalid, import_analog=args.analog,
             import_events=not args.no_events)
+    from . import oprun
     for w in warnings:
+        oprun.WARNINGS.append(w)
         progress(f"warning: {w}")
     for coll in collections:
         progress(f"imported {coll.name}: {len(coll.objects)} markers")
@@ -90,12 +102,24 @@ def _import(args):
         _save(args.out)
 
 
+class OperatorBug(Exception):
+    """An operator failed with a Python traceback: a bug, not bad input."""
+
+
+def _report(exc):
+    return str(exc).replace("Error: ", "", 1).strip()
+
+
 def _op(name, **kwargs):
-    """Call ``bpy.ops.rotation_points.<name>``; its ERROR report becomes a CoreError."""
+    """Call ``bpy.ops.rotation_points.<name>``: its ERROR report becomes a CoreError (bad input);
+    a traceback in it, an :class:`OperatorBug`."""
     try:
         getattr(bpy.ops.rotation_points, name)(**kwargs)
     except RuntimeError as exc:
-        raise CoreError(str(exc).replace("Error: ", "", 1).strip()) from None
+        text = _report(exc)
+        if "Traceback (most recent call last)" in text:
+            raise OperatorBug(text) from None
+        raise CoreError(text) from None
 
 
 def pipeline(args):
@@ -182,18 +206,27 @@ def _demo(args):
 
 
 def main(argv):
-    """Run the command line ``argv`` (list of str, without the program name); returns the exit code."""
+    """Run the command line ``argv`` (list of str, without the program name); returns the exit
+    code: 0 success, 2 bad input (the message names the file and place), 1 any other failure
+    (with its traceback, for a bug report). Warnings go to stderr, and their count at the end."""
+    from . import oprun
+    oprun.WARNINGS.clear()
     try:
         args = parser().parse_args(list(argv))
         {"import": _import, "run": _run, "demo": _demo}[args.command](args)
     except CoreError as exc:
         print(f"rotation_points: error: {exc}", file=sys.stderr)
         return 2
-    except (OSError, RuntimeError) as exc:
-        print(f"rotation_points: failed: {exc}", file=sys.stderr)
-        return 1
     except SystemExit as exc:
         return int(exc.code or 0)
+    except Exception as exc:  # a bug: report it whole, exit 1
+        import traceback
+        detail = str(exc) if isinstance(exc, OperatorBug) else traceback.format_exc()
+        print(f"rotation_points: failed (a bug; please report it):\n{detail}", file=sys.stderr)
+        return 1
+    finally:
+        if oprun.WARNINGS:
+            progress(f"{len(oprun.WARNINGS)} warning(s)")
     return 0
 
 

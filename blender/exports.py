@@ -1,41 +1,35 @@
 """Exports to other tools: BVH and FBX through Blender's exporters with lossless settings, and
-C3D with the solved joint centres as virtual markers. Every file is written under a temporary
-name and renamed into place, so a failure leaves an old file intact."""
+C3D with the solved joint centres as virtual markers. Every file goes through the one atomic
+writer (core.atomic), so a failure leaves an old file intact; the user's selection is kept."""
 
 import contextlib
-import os
 from dataclasses import replace
-from pathlib import Path
 
 import bpy
 import numpy as np
 
 from ..core import c3d
-from ..core.errors import CoreError
+from ..core.atomic import atomic_path
 
 
 @contextlib.contextmanager
-def _temporary(filepath):
-    path = Path(filepath).resolve()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
-    try:
-        yield tmp
-        if not tmp.is_file():
-            raise CoreError(f"{path}: the exporter wrote nothing")
-        os.replace(tmp, path)
-    finally:
-        with contextlib.suppress(FileNotFoundError):
-            tmp.unlink()
-
-
 def _only_selected(context, obs):
+    """Select just ``obs`` (the first active) for an exporter; the user's selection and active
+    object come back afterwards, whatever happens."""
     view_layer = context.view_layer
-    for o in view_layer.objects:
-        o.select_set(False)
-    for o in obs:
-        o.select_set(True)
-    view_layer.objects.active = obs[0]
+    selected = [o for o in view_layer.objects if o.select_get()]
+    active = view_layer.objects.active
+    try:
+        for o in view_layer.objects:
+            o.select_set(False)
+        for o in obs:
+            o.select_set(True)
+        view_layer.objects.active = obs[0]
+        yield
+    finally:
+        for o in view_layer.objects:
+            o.select_set(o in selected)
+        view_layer.objects.active = active
 
 
 def _action_range(arm_ob, scene):
@@ -49,8 +43,7 @@ def _action_range(arm_ob, scene):
 def export_bvh(context, arm_ob, filepath):
     """BVH of ``arm_ob`` over its action's frames: native rotation orders, every frame."""
     start, end = _action_range(arm_ob, context.scene)
-    _only_selected(context, [arm_ob])
-    with _temporary(filepath) as tmp:
+    with _only_selected(context, [arm_ob]), atomic_path(filepath) as tmp:
         bpy.ops.export_anim.bvh(filepath=str(tmp), check_existing=False, frame_start=start, frame_end=end,
                                 global_scale=1.0, rotate_mode='NATIVE', root_transform_only=False)
     return start, end
@@ -60,8 +53,7 @@ def export_fbx(context, arm_ob, filepath):
     """FBX of the armature and its skinned meshes: every frame baked, no simplification, no leaf
     bones, -Z forward / Y up as most tools expect."""
     obs = [arm_ob, *[o for o in arm_ob.children if o.type == 'MESH']]
-    _only_selected(context, obs)
-    with _temporary(filepath) as tmp:
+    with _only_selected(context, obs), atomic_path(filepath) as tmp:
         bpy.ops.export_scene.fbx(
             filepath=str(tmp), check_existing=False, use_selection=True,
             object_types={'ARMATURE', 'MESH'}, bake_anim=True, bake_anim_use_all_bones=True,

@@ -11,6 +11,7 @@ import bpy
 import numpy as np
 
 from ..core import atm, figures, medit
+from ..core.atomic import prepare
 from ..core.errors import CoreError
 from .armature import new_armature
 
@@ -279,7 +280,7 @@ def export(context, filepath):
         if seg.index not in objects:
             raise CoreError(f"segment {seg.name!r} has no mesh object skinned to it")
         meshes[seg.mesh_file] = _mesh_from_object(objects[seg.index], seg.mesh_matrix())
-    path.parent.mkdir(parents=True, exist_ok=True)
+    prepare(path)
     for file, mesh in meshes.items():
         medit.write(path.parent / file, mesh)
     atm.write(path, figure)

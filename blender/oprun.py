@@ -28,6 +28,11 @@ def progress(context, steps=100):
         wm.progress_end()
 
 
+# Warnings reported in background runs, in order (the command line prints them on stderr as they
+# come and counts them at the end).
+WARNINGS = []
+
+
 def run(op, context, loader, keywords, done):
     """Call ``loader(context, **keywords)`` in a transaction; report errors and warnings.
 
@@ -44,6 +49,9 @@ def run(op, context, loader, keywords, done):
         result, warnings = result
     for warning in warnings:
         op.report({'WARNING'}, warning)
+        if bpy.app.background:
+            WARNINGS.append(warning)
+            say(f"warning: {warning}")
     op.report({'INFO'}, done(result))
     return {'FINISHED'}
 

@@ -5,6 +5,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from ..core.atomic import atomic_path
 from .workflow import SKELETON_TAG, figure_armature
 
 SPHERE_RADIUS = 0.025   # metres: rendered joint markers
@@ -62,9 +63,7 @@ def still(context, filepath, frame):
     scene.render.resolution_percentage = 100
     scene.render.image_settings.file_format = 'PNG'
     path = Path(filepath).resolve()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f".{path.stem}.tmp.png")
-    scene.render.filepath = str(tmp)
-    bpy.ops.render.render(write_still=True)
-    tmp.replace(path)
+    with atomic_path(path) as tmp:
+        scene.render.filepath = str(tmp)
+        bpy.ops.render.render(write_still=True)
     return path

@@ -118,3 +118,38 @@ def test_a_failed_rebake_keeps_the_previous_animation(ext, tmp_path, monkeypatch
     assert _full_snapshot() == before and _settings(ext) == settings
     assert sorted(ob.name for ob in bpy.context.view_layer.objects if ob.select_get()) == selected
     assert bpy.context.view_layer.objects.active == arm
+
+
+@pytest.mark.parametrize("name", ["export_bvh", "export_fbx", "save_motion", "save_data", "export_c3d",
+                                  "save_correlation", "export_figure"])
+def test_write_errors_are_reports_naming_the_path(ext, tmp_path, name):
+    """Writing below a file that is not a folder: the report names the path, nothing changed, and
+    an export leaves the selection and active object as they were."""
+    import importlib
+    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
+                                  for m in ("synth", "atm", "markerset", "c3d"))
+    fig = atm.read(ROOT / "assets" / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=120, seed=3)
+    c3d.write(tmp_path / "walk.c3d", cap)
+    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    if name == "save_motion":
+        bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", frame_start=1, frame_end=60)
+    arm = bpy.data.objects["human16"]
+    marker = next(o for o in bpy.context.view_layer.objects if "c3d_label" in o)
+    for ob in bpy.context.view_layer.objects:
+        ob.select_set(ob == marker)
+    bpy.context.view_layer.objects.active = arm if name in ("export_bvh", "export_fbx") else marker
+    active = bpy.context.view_layer.objects.active
+    (tmp_path / "plain").write_text("a file")
+    target = tmp_path / "plain" / "out.txt"
+    before, settings = _full_snapshot(), _settings(ext)
+    with pytest.raises(RuntimeError) as info:
+        getattr(bpy.ops.rotation_points, name)(filepath=str(target))
+    assert str(info.value) == f"Error: {target}: cannot write: {tmp_path / 'plain'} is not a folder\n"
+    assert _full_snapshot() == before and _settings(ext) == settings
+    assert [o for o in bpy.context.view_layer.objects if o.select_get()] == [marker]
+    assert bpy.context.view_layer.objects.active == active
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plain", "walk.c3d"]

@@ -6,6 +6,7 @@ import sys
 from pathlib import Path
 
 import bpy
+import numpy as np
 import pytest
 from helpers import RecordingLayout
 from rig import ROOT
@@ -110,3 +111,38 @@ def test_built_zip_installs_like_a_user_would():
     assert line, proc.stdout + proc.stderr
     result = json.loads(line[0][7:])
     assert result == {"enabled": True, "operator": True, "panel": True, "trimesh": "5.2.4"}
+
+
+def test_cli_exit_codes_warnings_and_preferences(ext, tmp_path, capsys, monkeypatch):
+    """0 with warnings on stderr and their count; 2 for bad input, the message naming the file;
+    1 for a bug, with its traceback; the user's save-versions preference is left as it was."""
+    import importlib
+
+    from fixtures_blender import sample_capture
+    prefs = bpy.context.preferences.filepaths
+    prefs.save_version = 3
+    cap_path = tmp_path / "take.c3d"
+    ext.core.c3d.write(cap_path, sample_capture(ext))
+    assert ext.blender.cli.main(["import", str(cap_path), "--out", str(tmp_path / "a.blend")]) == 0
+    assert prefs.save_version == 3
+    capsys.readouterr()
+    twice = tmp_path / "twice.c3d"
+    ext.core.c3d.write(twice, ext.core.c3d.Capture(labels=["A", "A"], positions=np.ones((5, 2, 3))))
+    assert ext.blender.cli.main(["import", str(twice)]) == 0
+    err = capsys.readouterr().err.splitlines()
+    assert "rotation_points: warning: twice.c3d: labels renamed to be unique and non-empty: 'A' -> 'A#1'" in err
+    assert err[-1] == "rotation_points: 1 warning(s)"
+    (tmp_path / "plain").write_text("x")
+    code = ext.blender.cli.main(["import", str(cap_path), "--out", str(tmp_path / "plain" / "b.blend")])
+    err = capsys.readouterr().err
+    assert code == 2 and prefs.save_version == 3
+    assert err.splitlines()[-1] == (f"rotation_points: error: {tmp_path / 'plain' / 'b.blend'}: cannot write: "
+                                    f"{tmp_path / 'plain'} is not a folder")
+    markers = importlib.import_module(f"{ext.__name__}.blender.markers")
+
+    def broken(*args, **kwargs):
+        raise ZeroDivisionError("simulated bug")
+    monkeypatch.setattr(markers, "load", broken)
+    assert ext.blender.cli.main(["import", str(cap_path)]) == 1
+    err = capsys.readouterr().err
+    assert "rotation_points: failed (a bug; please report it):" in err and "ZeroDivisionError: simulated bug" in err

@@ -154,8 +154,9 @@ def test_write_is_atomic(tmp_path, monkeypatch):
         raise OSError("disk full")
 
     monkeypatch.setattr(os, "fsync", boom)
-    with pytest.raises(OSError):
+    with pytest.raises(CoreError) as info:           # an OS error is a WriteError naming the path
         c3d.write(path, sample_capture())
+    assert str(info.value) == f"{path}: cannot write: disk full"
     assert path.read_bytes() == b"old contents"
     assert [p.name for p in tmp_path.iterdir()] == ["keep.c3d"]
 
