@@ -4,6 +4,7 @@
     MARKERSET cmu41.txt
     Jim:RTHI = RTHI Right thigh
     Jim:Root = unknown
+    "RKNE#25" = unknown              # labels with spaces, '=', '#', '/' or quotes are quoted
 """
 
 from dataclasses import dataclass
@@ -35,10 +36,84 @@ def strip_subject(label):
     return label.rpartition(":")[2] or label
 
 
+_SPECIAL = set(' \t"=#/\\')
+
+
+def quote(label):
+    """A label as a correlation file writes it: as it is, or in double quotes (with ``\\"`` and
+    ``\\\\`` escaped) when it holds a space, ``=``, ``#``, ``/``, a quote or a backslash, or
+    is empty.
+
+    >>> quote("Jim:RKNE"), quote("RKNE#25"), quote('r "asis"')
+    ('Jim:RKNE', '"RKNE#25"', '"r \\\\"asis\\\\""')
+    """
+    if label and not (set(label) & _SPECIAL):
+        return label
+    return '"' + label.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _words(line):
+    """Tokens of a line: quoted labels unquoted, ``=`` on its own; a ``#`` or ``//`` outside
+    quotes ends the line. Returns (tokens, the text after the second word's end) or raises
+    ValueError for an unclosed quote."""
+    tokens, i, n = [], 0, len(line)
+    while i < n:
+        ch = line[i]
+        if ch in " \t":
+            i += 1
+        elif ch == "#" or line.startswith("//", i):
+            break
+        elif ch == "=":
+            tokens.append(("=", i + 1))
+            i += 1
+        elif ch == '"':
+            j, text = i + 1, []
+            while j < n and line[j] != '"':
+                if line[j] == "\\" and j + 1 < n:
+                    j += 1
+                text.append(line[j])
+                j += 1
+            if j >= n:
+                raise ValueError("an unclosed quote")
+            tokens.append(("".join(text), j + 1))
+            i = j + 1
+        else:
+            j = i
+            while j < n and line[j] not in ' \t="' and line[j] != "#" and not line.startswith("//", j):
+                j += 1
+            tokens.append((line[i:j], j))
+            i = j
+    return tokens
+
+
+def _strip_comment(line):
+    """The line up to a ``#`` or ``//`` outside quotes."""
+    inside, i = False, 0
+    while i < len(line):
+        ch = line[i]
+        if ch == "\\" and inside:
+            i += 2
+            continue
+        if ch == '"':
+            inside = not inside
+        elif not inside and (ch == "#" or line.startswith("//", i)):
+            return line[:i]
+        i += 1
+    return line
+
+
 def read(path):
+    """Read a correlation file; labels may be quoted (:func:`quote`).
+
+    Raises
+    ------
+    FormatError
+        Naming the file and line: a missing header, a line that is not
+        ``capture_label = markerset_label [description]``, a label given twice.
+    """
     path = Path(path)
     lines = read_text(path).splitlines()
-    body = [(n, line.split("//")[0].split("#")[0].strip()) for n, line in enumerate(lines, start=1)]
+    body = [(n, _strip_comment(line).strip()) for n, line in enumerate(lines, start=1)]
     body = [(n, line) for n, line in body if line]
     if len(body) < 2:
         raise FormatError(path, "line 1", "'N WANDS' and 'MARKERSET file' on the first two lines")
@@ -50,23 +125,27 @@ def read(path):
     if len(words) != 2 or words[0].upper() != "MARKERSET":
         raise FormatError(path, f"line {n2}", f"'MARKERSET file', got {second!r}")
     pairs, seen = [], {}
+    expected = "'capture_label = markerset_label [description]'"
     for n, line in body[2:]:
-        left, eq, rest = line.partition("=")
-        left, rest = left.strip(), rest.split(maxsplit=1)
-        if not eq or len(left.split()) != 1 or not rest:
-            raise FormatError(path, f"line {n}", f"'capture_label = markerset_label [description]', got {line!r}")
+        try:
+            tokens = _words(line)
+        except ValueError as exc:
+            raise FormatError(path, f"line {n}", f"{expected}, got {line!r} ({exc})") from None
+        if len(tokens) < 3 or tokens[1][0] != "=" or tokens[0][0] == "=" or tokens[2][0] == "=":
+            raise FormatError(path, f"line {n}", f"{expected}, got {line!r}")
+        left, right = tokens[0][0], tokens[2][0]
         if left in seen:
             raise FormatError(path, f"line {n}", f"each capture label once; {left!r} is on line {seen[left]}")
         seen[left] = n
-        right = rest[0]
-        pairs.append((left, None if right.lower() == UNKNOWN else right, rest[1] if len(rest) > 1 else ""))
+        description = line[tokens[2][1]:].strip()
+        pairs.append((left, None if right.lower() == UNKNOWN else right, description))
     return Correlation(int(first.split()[0]), words[1].strip(), tuple(pairs), str(path))
 
 
 def dumps(corr):
     out = [f"{corr.count} WANDS", f"MARKERSET {corr.markerset}"]
     for left, right, desc in corr.pairs:
-        out.append(f"{left} = {right or UNKNOWN} {desc}".rstrip())
+        out.append(f"{quote(left)} = {quote(right) if right else UNKNOWN} {desc}".rstrip())
     return "\n".join(out) + "\n"
 
 

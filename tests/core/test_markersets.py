@@ -105,3 +105,23 @@ def test_prior_errors(tmp_path, line, expected):
     with pytest.raises(FormatError) as info:
         markerset.read(path)
     assert str(info.value) == f"{path}: line 3: one PRIOR per joint; 'LeftHip' has one already"
+
+
+def test_correlation_labels_round_trip(tmp_path, bundled):
+    """Labels with '#' (the C3D reader's duplicates), spaces, '=', '//', quotes, backslashes,
+    non-ASCII letters or nothing at all are quoted, and read back as they were."""
+    from core import correlation
+    labels = ["Jim:RKNE", "RKNE#25", "r asis", "a=b", "x//y", 'say "hi"', "back\\slash", "Ωmega", ""]
+    corr = correlation.template(labels, bundled["cmu41"])
+    correlation.write(tmp_path / "c.txt", corr)
+    text = (tmp_path / "c.txt").read_text(encoding="utf-8")
+    assert '\n"RKNE#25" = unknown\n' in text and '\n"say \\"hi\\"" = unknown\n' in text
+    assert "\nJim:RKNE = RKNE Right knee, lateral\n" in text and '\n"" = unknown\n' in text
+    back = correlation.read(tmp_path / "c.txt")
+    assert [p[0] for p in back.pairs] == labels
+    assert back.mapping() == {"Jim:RKNE": "RKNE"}
+    (tmp_path / "bad.txt").write_text('2 WANDS\nMARKERSET cmu41.txt\n"open = RKNE\n')
+    with pytest.raises(FormatError) as info:
+        correlation.read(tmp_path / "bad.txt")
+    assert str(info.value) == (f"{tmp_path / 'bad.txt'}: line 3: 'capture_label = markerset_label "
+                               "[description]', got '\"open = RKNE' (an unclosed quote)")

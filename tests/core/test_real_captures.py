@@ -184,3 +184,20 @@ def test_a_correlation_file_overrides_the_detection(tmp_path, figure):
     for joint in data["joints"]:
         if joint["solved"] and joint["kind"] != "fixed":
             assert np.allclose(joint["center_in_parent"], detected.joint(joint["name"]).center_in_parent, atol=1e-9)
+
+
+def test_a_template_for_a_capture_with_duplicate_labels_reads_back(tmp_path):
+    """MAC Sample_Jump2 holds RKNE twice (read as RKNE and RKNE#15): its correlation template
+    quotes the renamed label and reads back. (With the template, which joins no unnamed marker
+    to the pelvis, the two-marker pelvis frames nothing: the solve says so.)"""
+    path = shared_or_skip("c3d", "ioanim_sample00_MAC_Sample_Jump2.c3d")
+    corr = tmp_path / "corr.txt"
+    run = subprocess.run([sys.executable, "-m", "core", "correlate", str(path), "-o", str(corr)], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    assert '\n"RKNE#15" = unknown\n' in corr.read_text()
+    run = subprocess.run([sys.executable, "-m", "core", "solve", str(path), "--correlation", str(corr)], cwd=ROOT,
+                         capture_output=True, text=True)
+    assert run.returncode == 2 and run.stderr.splitlines()[-1] == "rotation_points: error: no joint could be solved"
+    assert "rotation_points: warning: the root segment 'Hips' has 2 of the 3 markers its frame needs; only " \
+           "joints below segments with 3 markers solve" in run.stderr
