@@ -1,6 +1,6 @@
 """All-or-nothing scene changes: on an exception, remove what was added, and put back the
 settings, the existing objects' actions, slots, F-curve modifiers and custom properties, and
-the selection."""
+the selection; on success, remove the actions the change left unused."""
 
 import contextlib
 
@@ -137,11 +137,13 @@ def _restore(scene, state):
 
 @contextlib.contextmanager
 def rollback(context):
-    """Run the block; if it raises, the blend data and scene settings are as they were."""
+    """Run the block; if it raises, the blend data and scene settings are as they were; if it
+    succeeds, the actions it left without users are removed."""
     scene = context.scene
     before = {name: _pointers(name) for name in ID_COLLECTIONS}
     state = _scene_state(scene)
     objects = _objects_state(context)
+    used = {a.as_pointer() for a in bpy.data.actions if a.users > 0}
     try:
         yield
     except BaseException:
@@ -152,3 +154,7 @@ def rollback(context):
                 coll.remove(id_)
         _restore(scene, state)
         raise
+    # no litter: actions the block left without users (a re-bake's previous keys, a removed data
+    # skeleton's) go; an action the user protects with a fake user counts as used and stays
+    for action in [a for a in bpy.data.actions if a.as_pointer() in used and a.users == 0]:
+        bpy.data.actions.remove(action)

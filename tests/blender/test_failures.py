@@ -153,3 +153,25 @@ def test_write_errors_are_reports_naming_the_path(ext, tmp_path, name):
     assert [o for o in bpy.context.view_layer.objects if o.select_get()] == [marker]
     assert bpy.context.view_layer.objects.active == active
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plain", "walk.c3d"]
+
+
+def test_solving_and_baking_again_leave_no_orphans(ext, tmp_path):
+    """The whole workflow twice on one take: the data-block counts after the second round are the
+    counts after the first, and no action is left without users."""
+    import importlib
+    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
+                                  for m in ("synth", "atm", "markerset", "c3d"))
+    fig = atm.read(ROOT / "assets" / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=150, seed=5)
+    c3d.write(tmp_path / "walk.c3d", cap)
+    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    counts = []
+    for _ in range(2):
+        bpy.ops.rotation_points.solve()
+        bpy.ops.rotation_points.bake(target='FIGURE')
+        bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE')
+        counts.append({name: len(getattr(bpy.data, name)) for name in ("objects", "actions", "collections",
+                                                                           "armatures", "meshes")})
+    assert counts[0] == counts[1]
+    assert [a.name for a in bpy.data.actions if a.users == 0] == []
