@@ -3,7 +3,7 @@
 import bpy
 
 from . import operators, ui
-from .blender import cli
+from .blender import cli, state
 
 classes = operators.classes + ui.classes
 
@@ -14,9 +14,11 @@ def register():
     ui.register_properties()
     operators.register_menus()
     cli.register()
+    state.register()
 
 
 def unregister():
+    state.unregister()
     cli.unregister()
     operators.unregister_menus()
     ui.unregister_properties()

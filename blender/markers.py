@@ -7,6 +7,7 @@
 import json
 import math
 import os
+from dataclasses import replace
 from pathlib import Path
 
 import bpy
@@ -14,7 +15,7 @@ import numpy as np
 
 from ..core import axes, c3d, points
 from ..core.errors import CoreError
-from . import anim
+from . import anim, state
 
 UNIT_ITEMS = {"AUTO": None, "MM": "mm", "CM": "cm", "M": "m", "IN": "in", "FT": "ft"}
 MARKER_SIZE = 0.01  # metres: display radius of a marker empty
@@ -106,9 +107,13 @@ def takes(scene):
 
 
 def scene_capture(coll):
-    """The capture of an imported take as the scene holds it: re-read with the import's options,
-    positions in Blender world coordinates. Returns ``(capture, frames (F,) scene frames)``."""
-    from dataclasses import replace
+    """The capture of an imported take as the scene holds it, positions in Blender world
+    coordinates: kept in memory since the import (read again with the import's options after
+    the file was reopened, when the C3D is unchanged). Returns ``(capture, frames (F,))``."""
+    return state.capture_of(coll, _read_take)
+
+
+def _read_take(coll):
     opts = json.loads(coll["rp_import"])
     capture = c3d.read(coll["c3d_source"], units=opts["units"], rate=opts["rate"],
                        rate_scale=opts["rate_scale"])
@@ -173,6 +178,8 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
                    "residual_limit": residual_limit, "matrix": (matrix * scale).tolist(),
                    "start_frame": start_frame, "frame_ratio": ratio}
         _tag_collection(coll, capture, path, capture.source_units, options)
+        coll["c3d_stamp"] = state.stamp(path)
+        state.keep_capture(coll, replace(capture, positions=positions), frames)
         for k, (label, kind) in enumerate(zip(capture.labels, capture.point_kinds)):
             subject, name = split_label(label)
             ob = bpy.data.objects.new(name, None)

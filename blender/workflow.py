@@ -12,7 +12,7 @@ import numpy as np
 from ..core import atm, correlation, markerset, quaternions, skeleton
 from ..core.errors import CoreError
 from ..core.files import ASSETS
-from . import anim
+from . import anim, state
 from .figure import figure_armature, figure_from_armature
 from .markers import scene_capture, takes
 
@@ -32,9 +32,6 @@ class Solved:
     takes: list            # take collection names, in solution order
     frames: list           # (F,) scene frames per take
     captures: list
-
-
-_CACHE = {}
 
 
 def inputs(context):
@@ -75,6 +72,7 @@ def solve(context, progress=None):
     if not colls:
         raise CoreError("no capture in the scene: import a C3D file first")
     figure, ms, corr = inputs(context)
+    identity = state.takes_identity(colls)
     captures, frames = zip(*(scene_capture(c) for c in colls))
     solution = skeleton.solve(list(captures), figure, ms, corr, progress=progress)
     if not any(j.solved for j in solution.joints if j.kind != "fixed"):
@@ -84,15 +82,26 @@ def solve(context, progress=None):
     solved = Solved(solution, figure, ms, [c.name for c in colls], list(frames), list(captures))
     build_data_skeleton(context, solved)
     _store_results(scene, solution)       # last: nothing after it can fail and leave it half-done
-    _CACHE[scene.name] = solved
+    state.keep_solve(scene, identity, solved)
     return solved, list(solution.warnings)
 
 
 def last(context):
-    """The scene's last solve (solving again when Blender was restarted since)."""
-    solved = _CACHE.get(context.scene.name)
-    if solved is None or any(name not in bpy.data.collections for name in solved.takes):
-        solved, _ = solve(context)
+    """The scene's current solve.
+
+    Raises
+    ------
+    CoreError
+        No capture in the scene, or no solve of the takes the scene holds now (none yet, the
+        takes or their import options changed, or the file was opened since).
+    """
+    colls = takes(context.scene)
+    if not colls:
+        raise CoreError("no capture in the scene: import a C3D file first")
+    solved = state.current_solve(context.scene, state.takes_identity(colls))
+    if solved is None:
+        raise CoreError("no current solve of the scene's takes: press Solve (none yet, the takes changed, "
+                        "or the file was opened since the last one)")
     return solved
 
 

@@ -278,3 +278,42 @@ def test_generator_precision_is_checked_far_into_long_takes(ext, core_mods, tmp_
     tol = ext.blender.expansions.GENERATOR_TOLERANCE_DEG
     assert early == [] and (len(late) == 1) == (lost[1] > tol)
     assert all("single-precision" in w for w in late)
+
+
+def test_a_solve_belongs_to_its_file_and_takes(ext, core_mods, tmp_path):
+    """Solve a 300-frame take, start a new file, import a 500-frame take and bake: the old solve
+    is not used; Solve, and the bake has 500 frames."""
+    synthetic_take(core_mods, tmp_path / "short.c3d", 300, 1)
+    synthetic_take(core_mods, tmp_path / "long.c3d", 500, 2)
+    import_both(tmp_path / "short.c3d")
+    bpy.ops.rotation_points.solve()
+    bpy.ops.wm.read_homefile(use_empty=True)
+    import_both(tmp_path / "long.c3d")
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.rotation_points.bake(target='NEW')
+    assert str(info.value) == ("Error: no current solve of the scene's takes: press Solve (none yet, the takes "
+                               "changed, or the file was opened since the last one)\n")
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='NEW')
+    q = keys(fcurve(bpy.data.objects["long Skeleton"], ext, 'pose.bones["LeftShin"].rotation_quaternion', 0))
+    assert len(q) == 500
+
+
+def test_takes_stay_in_memory_and_a_changed_file_is_told(ext, core_mods, tmp_path):
+    """The samples are kept from the import: the solve does not need the file. Once the file is
+    opened again (memory dropped), a C3D changed since its import is refused, naming it."""
+    path = tmp_path / "walk.c3d"
+    synthetic_take(core_mods, path, 300, 4)
+    import_both(path)
+    path.unlink()
+    bpy.ops.rotation_points.solve()                 # from memory
+    synthetic_take(core_mods, path, 310, 5)         # another capture under the same name
+    state = importlib.import_module(f"{ext.__name__}.blender.state")
+    state.forget()                                  # what opening the .blend again does
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.rotation_points.solve()
+    assert str(info.value) == (f"Error: {path}: the take 'walk' changed on disk since it was imported; "
+                               "import it again\n")
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.rotation_points.bake(target='NEW')
+    assert str(info.value).startswith("Error: no current solve of the scene's takes")
