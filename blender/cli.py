@@ -195,7 +195,8 @@ def _demo(args):
                           "std_error_m": j.std_error} for j in solved.solution.joints],
               "mean_error_m": float(np.mean(list(errors.values()))), "worst_error_m": max(errors.values())}
     from ..core.atomic import write_text
-    write_text(out / "demo_report.json", json.dumps(report, indent=1) + "\n")
+    from ..core.solution import plain
+    write_text(out / "demo_report.json", json.dumps(plain(report), indent=1, allow_nan=False) + "\n")
     progress(f"solved vs true: mean {report['mean_error_m'] * 1000:.2f} mm, worst "
               f"{report['worst_error_m'] * 1000:.2f} mm -> {out / 'demo_report.json'}")
     if not args.no_render:

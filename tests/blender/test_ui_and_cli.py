@@ -76,7 +76,9 @@ def test_cli_demo(ext, tmp_path):
     for name in ("demo.blend", "demo.bvh", "demo_motion.txt", "demo_angles.csv", "demo_report.json",
                  "demo.png", "demo_capture.c3d"):
         assert (tmp_path / name).is_file(), name
-    report = json.loads((tmp_path / "demo_report.json").read_text())
+    def refuse(token):
+        raise ValueError(f"non-standard JSON token {token}")
+    report = json.loads((tmp_path / "demo_report.json").read_text(), parse_constant=refuse)
     assert report["worst_error_m"] < 0.005 and report["mean_error_m"] < 0.003
     assert (tmp_path / "demo.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert len(bpy.data.collections["demo_capture"].objects) == 41
