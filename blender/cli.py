@@ -107,7 +107,11 @@ class OperatorBug(Exception):
 
 
 def _report(exc):
-    return str(exc).replace("Error: ", "", 1).strip()
+    """An operator's error text without Blender's 'Error: ' or 'Operator ... .poll() ' lead."""
+    text = str(exc).replace("Error: ", "", 1).strip()
+    if text.startswith("Operator bpy.ops.") and ".poll() " in text:
+        text = text.split(".poll() ", 1)[1]
+    return text
 
 
 def _op(name, **kwargs):
@@ -126,18 +130,15 @@ def pipeline(args):
     """import figure + capture, solve, bake, expansions, exports; returns the cached solve."""
     from . import workflow
     scene = bpy.context.scene
-    settings = scene.rotation_points
-    if args.markerset:
-        path = Path(args.markerset).resolve()
-        settings.markerset_dir, settings.markerset_file = str(path.parent), path.name
-    if args.correlation:
-        settings.correlation_path = str(Path(args.correlation).resolve())
+    markerset = str(Path(args.markerset).resolve()) if args.markerset else ""
+    correlation = str(Path(args.correlation).resolve()) if args.correlation else ""
     figure = Path(args.figure).resolve() if args.figure else ASSETS / "human16.atm"
     _op("import_figure", filepath=str(figure), replace=True)
     progress(f"figure {figure.name}")
     _op("import_c3d", filepath=str(Path(args.capture).resolve()))
     progress(f"capture {Path(args.capture).name}")
-    _op("solve")
+    _op("solve", markerset=markerset, correlation=correlation,
+        markerset_dir=str(Path(markerset).parent) if markerset else "")
     solved = workflow.last(bpy.context)
     for j in solved.solution.joints:
         progress(f"  {j.name:14s} {j.kind:7s} std error {j.std_error * 1000:6.2f} mm"

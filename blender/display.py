@@ -20,10 +20,10 @@ def _markers(scene):
 
 def _known_labels(scene):
     """Normalised labels of the chosen marker set, or of every bundled set when none is chosen."""
-    from .workflow import markerset_path
+    from .workflow import panel_markerset
     try:
-        path = markerset_path(scene.rotation_points)
-        sets = [markerset.read(path)] if path is not None else markerset.bundled()
+        path = panel_markerset(scene.rotation_points)
+        sets = [markerset.read(path)] if path else markerset.bundled()
     except CoreError:
         return set()
     return {markerset.normalise(m.label) for ms in sets for m in ms.markers}

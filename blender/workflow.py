@@ -9,7 +9,9 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import atm, correlation, markerset, quaternions, skeleton
+from ..core import atm, quaternions, skeleton
+from ..core import correlation as correlation_file
+from ..core import markerset as markerset_file
 from ..core.errors import CoreError
 from ..core.files import ASSETS
 from . import anim, state
@@ -34,51 +36,59 @@ class Solved:
     captures: list
 
 
-def inputs(context):
-    """(figure, marker set, correlation or None) from the scene and its settings."""
-    settings = context.scene.rotation_points
+def inputs(context, figure="", markerset="", markerset_dir="", correlation=""):
+    """(figure, marker set or None, correlation or None) for a solve.
+
+    figure: an ATM file used when the scene holds no imported figure (default: human16);
+    markerset: a marker-set file (default: detected from the labels); correlation: a
+    correlation file, whose MARKERSET is looked up in ``markerset_dir`` (default: the bundled
+    sets). Paths may be Blender-relative (``//``).
+    """
     arm = figure_armature(context.scene)
     if arm is not None:
-        figure, _ = figure_from_armature(arm)
-    elif settings.figure_path:
-        figure = atm.read(bpy.path.abspath(settings.figure_path))
+        fig, _ = figure_from_armature(arm)
     else:
-        figure = atm.read(ASSETS / "human16.atm")
-    corr = None
-    if settings.correlation_path:
-        corr = correlation.read(bpy.path.abspath(settings.correlation_path))
-    path = markerset_path(settings, corr)
-    ms = markerset.read(path) if path is not None else None
+        fig = atm.read(bpy.path.abspath(figure) if figure else ASSETS / "human16.atm")
+    corr = correlation_file.read(bpy.path.abspath(correlation)) if correlation else None
+    path = markerset_path(markerset, markerset_dir, corr)
+    ms = markerset_file.read(path) if path is not None else None
     if ms is not None:
-        markerset.check_against(ms, figure)
-    return figure, ms, corr
+        markerset_file.check_against(ms, fig)
+    return fig, ms, corr
 
 
-def markerset_path(settings, corr=None):
-    """The marker set: the correlation's MARKERSET (inside the marker-set directory), the chosen
-    file, or None: the bundled set that names most of the capture's labels."""
-    folder = bpy.path.abspath(settings.markerset_dir) if settings.markerset_dir else str(ASSETS)
+def markerset_path(markerset="", markerset_dir="", corr=None):
+    """The marker set: the correlation's MARKERSET (inside ``markerset_dir``, default the
+    bundled sets), the file ``markerset``, or None: the bundled set that names most labels."""
     if corr is not None:
-        return correlation.markerset_path(corr, folder)
-    if settings.markerset_file:
-        return Path(folder) / settings.markerset_file
-    return None
+        folder = bpy.path.abspath(markerset_dir) if markerset_dir else str(ASSETS)
+        return correlation_file.markerset_path(corr, folder)
+    return Path(bpy.path.abspath(markerset)) if markerset else None
 
 
-def solve(context, progress=None):
-    """Solve every imported take of the scene (they pool as one actor); returns :class:`Solved`."""
+def panel_markerset(settings):
+    """The marker-set file the panel's folder and file settings name, or ''."""
+    if not settings.markerset_file:
+        return ""
+    folder = bpy.path.abspath(settings.markerset_dir) if settings.markerset_dir else str(ASSETS)
+    return str(Path(folder) / settings.markerset_file)
+
+
+def solve(context, progress=None, figure="", markerset="", markerset_dir="", correlation=""):
+    """Solve every imported take of the scene (they pool as one actor) with :func:`inputs`;
+    returns ``(Solved, warnings)``."""
     scene = context.scene
     colls = takes(scene)
     if not colls:
         raise CoreError("no capture in the scene: import a C3D file first")
-    figure, ms, corr = inputs(context)
+    figure, ms, corr = inputs(context, figure, markerset, markerset_dir, correlation)
     identity = state.takes_identity(colls)
     captures, frames = zip(*(scene_capture(c) for c in colls))
     solution = skeleton.solve(list(captures), figure, ms, corr, progress=progress)
     if not any(j.solved for j in solution.joints if j.kind != "fixed"):
         raise CoreError("no joint could be solved: " + "; ".join(solution.warnings[:5]))
     if ms is None:
-        ms = markerset.read(ASSETS / f"{solution.markerset}.txt")
+        ms = markerset_file.read(ASSETS / f"{solution.markerset}.txt")
     solved = Solved(solution, figure, ms, [c.name for c in colls], list(frames), list(captures))
     build_data_skeleton(context, solved)
     _store_results(scene, solution)       # last: nothing after it can fail and leave it half-done

@@ -7,6 +7,7 @@ from ..blender import bake, workflow
 from ..blender.figure import figure_armature
 from ..blender.oprun import run
 from ..core.errors import CoreError
+from . import requires
 
 
 def _bake(context, target, calibration, take):
@@ -21,12 +22,13 @@ def _bake(context, target, calibration, take):
     return bake.bake_figure(context, solved, arm, take, calibration)
 
 
-class ROTATION_POINTS_OT_bake(bpy.types.Operator):
+class ROTATION_POINTS_OT_bake(requires.Requires, bpy.types.Operator):
     """Write the solved motion as bone keys"""
 
     bl_idname = "rotation_points.bake"
     bl_label = "Bake to Bones"
     bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.solve,)
 
     target: EnumProperty(name="Target", default='FIGURE', items=[
         ('FIGURE', "Figure", "Turn the imported figure's bones so its segments follow the data"),

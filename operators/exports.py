@@ -8,6 +8,7 @@ from ..blender import exports, workflow
 from ..blender.figure import figure_armature
 from ..blender.oprun import run
 from ..core.errors import CoreError
+from . import requires
 
 
 def _armature(context):
@@ -20,8 +21,9 @@ def _armature(context):
     return arm
 
 
-class _Export(ExportHelper):
+class _Export(requires.Requires, ExportHelper):
     bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.armature,)
 
 
 class ROTATION_POINTS_OT_export_bvh(bpy.types.Operator, _Export):
@@ -55,6 +57,7 @@ class ROTATION_POINTS_OT_export_c3d(bpy.types.Operator, _Export):
 
     bl_idname = "rotation_points.export_c3d"
     bl_label = "Export C3D"
+    requires = (requires.solve,)
     filename_ext = ".c3d"
     filter_glob: StringProperty(default="*.c3d", options={'HIDDEN'})
 

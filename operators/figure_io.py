@@ -4,8 +4,9 @@ import bpy
 from bpy.props import BoolProperty, FloatProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from ..blender import figure
+from ..blender import defaults, figure
 from ..blender.oprun import ViewportDrop, run
+from . import requires
 
 
 class ROTATION_POINTS_OT_import_figure(bpy.types.Operator, ImportHelper):
@@ -17,9 +18,9 @@ class ROTATION_POINTS_OT_import_figure(bpy.types.Operator, ImportHelper):
 
     filename_ext = ".atm"
     filter_glob: StringProperty(default="*.atm;*.mesh;*.meshb;*.ply", options={'HIDDEN'})
-    replace: BoolProperty(name="Replace Figure", default=False,
+    replace: BoolProperty(name="Replace Figure", default=defaults.REPLACE_FIGURE,
                           description="Remove the scene's imported figures first")
-    height: FloatProperty(name="Height", default=0.0, min=0.0, subtype='DISTANCE', unit='LENGTH',
+    height: FloatProperty(name="Height", default=defaults.HEIGHT, min=0.0, subtype='DISTANCE', unit='LENGTH',
                           description="Scale the figure to this height (0 = as stored)")
     collection: StringProperty(name="Collection", default="",
                                description="Collection to put the figure in (default: a new one)")
@@ -30,12 +31,13 @@ class ROTATION_POINTS_OT_import_figure(bpy.types.Operator, ImportHelper):
                    lambda r: f"Imported figure {r.name} ({len(r.pose.bones)} segments)")
 
 
-class ROTATION_POINTS_OT_export_figure(bpy.types.Operator, ExportHelper):
+class ROTATION_POINTS_OT_export_figure(requires.Requires, bpy.types.Operator, ExportHelper):
     """Write the scene's figure as ATM with its MESH files beside it"""
 
     bl_idname = "rotation_points.export_figure"
     bl_label = "Export Figure"
     bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.figure,)
 
     filename_ext = ".atm"
     filter_glob: StringProperty(default="*.atm", options={'HIDDEN'})

@@ -11,7 +11,7 @@ from bpy.props import (
 )
 from bpy_extras.io_utils import ImportHelper, axis_conversion, orientation_helper
 
-from ..blender import markers
+from ..blender import defaults, markers
 from ..blender.oprun import ViewportDrop, run
 
 
@@ -58,7 +58,7 @@ class ROTATION_POINTS_OT_import_c3d(bpy.types.Operator, ImportHelper):
                                 description="Analog channels as F-curves on an 'Analog' empty")
     import_events: BoolProperty(name="Events as Markers", default=True,
                                 description="C3D events as timeline markers")
-    height: FloatProperty(name="Data Height", default=0.0, min=0.0, subtype='DISTANCE', unit='LENGTH',
+    height: FloatProperty(name="Data Height", default=defaults.HEIGHT, min=0.0, subtype='DISTANCE', unit='LENGTH',
                           description="Scale the capture so its markers span this height (0 = as stored)")
 
     def execute(self, context):

@@ -9,46 +9,58 @@ from ..blender.oprun import progress, run
 from ..core import correlation
 from ..core.errors import CoreError
 from ..core.files import ASSETS
+from . import requires
 
 
-class ROTATION_POINTS_OT_solve(bpy.types.Operator):
+class ROTATION_POINTS_OT_solve(requires.Requires, bpy.types.Operator):
     """Find every joint's rotation centre (and hinge axis) from the scene's captures"""
 
     bl_idname = "rotation_points.solve"
     bl_label = "Solve"
     bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.take,)
+
+    figure: StringProperty(name="Figure", subtype='FILE_PATH',
+                           description="ATM figure when none is in the scene (default: the bundled human16)")
+    markerset: StringProperty(name="Marker Set", subtype='FILE_PATH',
+                              description="Marker-set file (default: the bundled set that names most labels)")
+    markerset_dir: StringProperty(name="Marker Set Dir", subtype='DIR_PATH',
+                                  description="Folder a correlation file's MARKERSET is looked up in "
+                                              "(default: the bundled marker sets)")
+    correlation: StringProperty(name="Correlation", subtype='FILE_PATH',
+                                description="Marker association file (default: match the labels)")
 
     def execute(self, context):
-        def solve(context):
+        def solve(context, **inputs):
             with progress(context, 32) as step:
-                solved, warnings = workflow.solve(context, progress=step)
+                solved, warnings = workflow.solve(context, progress=step, **inputs)
             return solved, warnings
-        return run(self, context, solve, {}, lambda s: f"Solved {sum(j.solved for j in s.solution.joints)} "
-                                                       f"of {len(s.solution.joints)} joints ({s.solution.matched})")
+        return run(self, context, solve, self.as_keywords(),
+                   lambda s: f"Solved {sum(j.solved for j in s.solution.joints)} "
+                             f"of {len(s.solution.joints)} joints ({s.solution.matched})")
 
 
-def _save_correlation(context, filepath):
+def _save_correlation(context, filepath, markerset=""):
+    from ..blender.markers import scene_capture
+    from ..core import markerset as markerset_file
     colls = workflow.takes(context.scene)
     if not colls:
         raise CoreError("no capture in the scene to correlate")
-    from ..blender.markers import scene_capture
     capture, _ = scene_capture(colls[0])
-    settings = context.scene.rotation_points
-    from ..core import markerset
-    path = workflow.markerset_path(settings)
+    path = workflow.markerset_path(markerset)
     if path is None:
-        ms = markerset.detect(capture.labels, capture.point_kinds, source=colls[0].name).markerset
+        ms = markerset_file.detect(capture.labels, capture.point_kinds, source=colls[0].name).markerset
         corr = correlation.template(capture.labels, ms, f"{ms.name}.txt", capture.point_kinds)
     else:
-        corr = correlation.template(capture.labels, markerset.read(path), path.name, capture.point_kinds)
+        corr = correlation.template(capture.labels, markerset_file.read(path), path.name, capture.point_kinds)
     correlation.write(filepath, corr)
     return corr
 
 
-def _load_correlation(context, filepath):
+def _load_correlation(context, filepath, markerset_dir=""):
     corr = correlation.read(filepath)
     settings = context.scene.rotation_points
-    folder = bpy.path.abspath(settings.markerset_dir) if settings.markerset_dir else str(ASSETS)
+    folder = bpy.path.abspath(markerset_dir) if markerset_dir else str(ASSETS)
     path = correlation.markerset_path(corr, folder)
     if not path.is_file():
         raise CoreError(f"{filepath}: MARKERSET {corr.markerset!r} not found in {folder}")
@@ -56,17 +68,20 @@ def _load_correlation(context, filepath):
     return corr
 
 
-class ROTATION_POINTS_OT_save_correlation(bpy.types.Operator, ExportHelper):
+class ROTATION_POINTS_OT_save_correlation(requires.Requires, bpy.types.Operator, ExportHelper):
     """Save Temp Correlation: a correlation file for the first take, labels matched to the marker set"""
 
     bl_idname = "rotation_points.save_correlation"
     bl_label = "Save Temp Correlation"
     bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.take,)
     filename_ext = ".txt"
     filter_glob: StringProperty(default="*.txt", options={'HIDDEN'})
+    markerset: StringProperty(name="Marker Set", subtype='FILE_PATH',
+                              description="Marker-set file (default: the bundled set that names most labels)")
 
     def execute(self, context):
-        return run(self, context, _save_correlation, {"filepath": self.filepath},
+        return run(self, context, _save_correlation, {"filepath": self.filepath, "markerset": self.markerset},
                    lambda c: f"Wrote {self.filepath}: {sum(1 for p in c.pairs if p[1])} of {c.count} matched")
 
 
@@ -78,9 +93,12 @@ class ROTATION_POINTS_OT_load_correlation(bpy.types.Operator, ImportHelper):
     bl_options = {'REGISTER', 'UNDO'}
     filename_ext = ".txt"
     filter_glob: StringProperty(default="*.txt", options={'HIDDEN'})
+    markerset_dir: StringProperty(name="Marker Set Dir", subtype='DIR_PATH',
+                                  description="Folder the file's MARKERSET is looked up in (default: the bundled sets)")
 
     def execute(self, context):
-        return run(self, context, _load_correlation, {"filepath": self.filepath},
+        return run(self, context, _load_correlation,
+                   {"filepath": self.filepath, "markerset_dir": self.markerset_dir},
                    lambda c: f"Correlation {self.filepath}: {len(c.mapping())} markers mapped")
 
 

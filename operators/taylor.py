@@ -5,10 +5,11 @@ import numpy as np
 from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from ..blender import expansions, workflow
+from ..blender import defaults, expansions, workflow
 from ..blender.figure import figure_armature, figure_from_armature
 from ..blender.oprun import run
 from ..core.errors import CoreError
+from . import requires
 
 
 def _figure(context):
@@ -35,32 +36,34 @@ def _summary(reports, joint, dof):
     return f"{len(reports)} expansion(s) of {joint} freedom {dof} (RMS degrees) " + "; ".join(parts)
 
 
-class ROTATION_POINTS_OT_fit_taylor(bpy.types.Operator):
+class ROTATION_POINTS_OT_fit_taylor(requires.Requires, bpy.types.Operator):
     """Fit a Taylor expansion to a joint angle over a time window and draw it as a Generator F-curve"""
 
     bl_idname = "rotation_points.fit_taylor"
     bl_label = "Fit Taylor"
     bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.solve, requires.figure)
 
     joint: StringProperty(name="Joint", description="Solved joint (its segment's freedom is expanded)")
     dof: IntProperty(name="Freedom", default=0, min=0)
-    frame_start: IntProperty(name="Start", default=1)
-    frame_end: IntProperty(name="End", default=60)
-    order: IntProperty(name="Order", default=3, min=0, max=10)
+    frame_start: IntProperty(name="Start", default=defaults.TAYLOR_START)
+    frame_end: IntProperty(name="End", default=defaults.TAYLOR_END)
+    order: IntProperty(name="Order", default=defaults.TAYLOR_ORDER, min=0, max=defaults.TAYLOR_MAX_ORDER)
     whole_take: BoolProperty(name="Whole Take", default=False,
                              description="Cover the take with consecutive windows")
-    window: FloatProperty(name="Window", default=0.5, min=0.01, description="Seconds per window")
+    window: FloatProperty(name="Window", default=defaults.TAYLOR_WINDOW, min=0.01, description="Seconds per window")
 
     def execute(self, context):
         return run(self, context, _fit, self.as_keywords(), lambda r: _summary(r, self.joint, self.dof))
 
 
-class ROTATION_POINTS_OT_save_motion(bpy.types.Operator, ExportHelper):
+class ROTATION_POINTS_OT_save_motion(requires.Requires, bpy.types.Operator, ExportHelper):
     """Save Motion: the Taylor expansions as a motion file"""
 
     bl_idname = "rotation_points.save_motion"
     bl_label = "Save Motion"
     bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.figure,)
     filename_ext = ".txt"
     filter_glob: StringProperty(default="*.txt", options={'HIDDEN'})
 
@@ -73,12 +76,13 @@ class ROTATION_POINTS_OT_save_motion(bpy.types.Operator, ExportHelper):
                    lambda e: f"Wrote {len(e)} expansions to {self.filepath}")
 
 
-class ROTATION_POINTS_OT_load_motion(bpy.types.Operator, ImportHelper):
+class ROTATION_POINTS_OT_load_motion(requires.Requires, bpy.types.Operator, ImportHelper):
     """Get Motion: animate the figure from a motion file's expansions alone"""
 
     bl_idname = "rotation_points.load_motion"
     bl_label = "Get Motion"
     bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.figure,)
     filename_ext = ".txt"
     filter_glob: StringProperty(default="*.txt", options={'HIDDEN'})
 
@@ -91,12 +95,13 @@ class ROTATION_POINTS_OT_load_motion(bpy.types.Operator, ImportHelper):
                    lambda e: f"Animated the figure from {len(e)} expansions")
 
 
-class ROTATION_POINTS_OT_save_data(bpy.types.Operator, ExportHelper):
+class ROTATION_POINTS_OT_save_data(requires.Requires, bpy.types.Operator, ExportHelper):
     """Save Data: the joint angles as CSV (time, then one column per freedom, degrees)"""
 
     bl_idname = "rotation_points.save_data"
     bl_label = "Save Data"
     bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.solve,)
     filename_ext = ".csv"
     filter_glob: StringProperty(default="*.csv", options={'HIDDEN'})
 

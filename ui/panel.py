@@ -4,6 +4,7 @@ import bpy
 
 from ..blender.figure import figure_armatures
 from ..blender.markers import takes
+from ..blender.workflow import panel_markerset
 
 
 class ROTATION_POINTS_UL_joints(bpy.types.UIList):
@@ -40,8 +41,9 @@ def _files(layout, settings):
     row = box.row(align=True)
     row.prop(settings, "correlation_path")
     row = box.row(align=True)
-    row.operator("rotation_points.save_correlation", text="Save Temp Correlation")
-    row.operator("rotation_points.load_correlation", text="Get Correlation")
+    row.operator("rotation_points.save_correlation", text="Save Temp Correlation").markerset = \
+        panel_markerset(settings)
+    row.operator("rotation_points.load_correlation", text="Get Correlation").markerset_dir = settings.markerset_dir
 
 
 def _options(layout, settings):
@@ -66,7 +68,9 @@ def _drawing(layout, settings):
 def _analysis(layout, settings, scene):
     box = layout.box()
     box.label(text="Analysis", icon='CON_PIVOT')
-    box.operator("rotation_points.solve", text="Solve", icon='PLAY')
+    op = box.operator("rotation_points.solve", text="Solve", icon='PLAY')
+    op.figure, op.markerset = settings.figure_path, panel_markerset(settings)
+    op.markerset_dir, op.correlation = settings.markerset_dir, settings.correlation_path
     box.template_list("ROTATION_POINTS_UL_joints", "", settings, "joints", settings, "joint_index", rows=5)
     if 0 <= settings.joint_index < len(settings.joints):
         j = settings.joints[settings.joint_index]

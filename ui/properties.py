@@ -11,6 +11,8 @@ from bpy.props import (
     StringProperty,
 )
 
+from ..blender import defaults
+
 
 def _redraw_display(self, context):
     from ..blender import display
@@ -49,13 +51,13 @@ class RotationPointsSettings(bpy.types.PropertyGroup):
     motion_path: StringProperty(name="Motion Data", subtype='FILE_PATH', description="C3D capture to import")
     correlation_path: StringProperty(name="Correlation", subtype='FILE_PATH',
                                      description="Marker association file (default: match labels)")
-    replace_figure: BoolProperty(name="Replace", default=True, description="Adding a figure replaces the "
-                                                                           "scene's figure")
+    replace_figure: BoolProperty(name="Replace", default=defaults.REPLACE_FIGURE,
+                                 description="Adding a figure replaces the scene's figure")
     feet_to_metres: BoolProperty(name="ft->m", default=False, description="The capture is in feet")
     double_rate: BoolProperty(name="x2", default=False, description="Double the capture's frame rate")
-    data_height: FloatProperty(name="Data Height", default=0.0, min=0.0, subtype='DISTANCE', unit='LENGTH',
+    data_height: FloatProperty(name="Data Height", default=defaults.HEIGHT, min=0.0, subtype='DISTANCE', unit='LENGTH',
                                description="Scale the capture to this height (0 = as stored)")
-    figure_height: FloatProperty(name="Figure Height", default=0.0, min=0.0, subtype='DISTANCE',
+    figure_height: FloatProperty(name="Figure Height", default=defaults.HEIGHT, min=0.0, subtype='DISTANCE',
                                  unit='LENGTH', description="Scale the figure to this height (0 = as stored)")
     show_data_paths: BoolProperty(name="Show Data Paths", default=False, update=_redraw_display,
                                   description="Motion paths of the markers, lighter for correlated ones")
@@ -65,10 +67,11 @@ class RotationPointsSettings(bpy.types.PropertyGroup):
     show_joint_axes: BoolProperty(name="Joint Axes", default=True, update=_redraw_display)
     joints: CollectionProperty(type=RotationPointsJoint)
     joint_index: IntProperty(name="Joint", default=0)
-    taylor_start: IntProperty(name="Start", default=1, description="First scene frame of the window")
-    taylor_end: IntProperty(name="End", default=60, description="Last scene frame of the window")
-    taylor_order: IntProperty(name="Order", default=3, min=0, max=10)
-    taylor_window: FloatProperty(name="Window", default=0.5, min=0.01, unit='TIME_ABSOLUTE',
+    taylor_start: IntProperty(name="Start", default=defaults.TAYLOR_START,
+                              description="First scene frame of the window")
+    taylor_end: IntProperty(name="End", default=defaults.TAYLOR_END, description="Last scene frame of the window")
+    taylor_order: IntProperty(name="Order", default=defaults.TAYLOR_ORDER, min=0, max=defaults.TAYLOR_MAX_ORDER)
+    taylor_window: FloatProperty(name="Window", default=defaults.TAYLOR_WINDOW, min=0.01, unit='TIME_ABSOLUTE',
                                  description="Seconds per window for the whole take")
 
 

@@ -14,24 +14,28 @@ def _full_snapshot():
     return state
 
 
+NO_TAKE = "no capture in the scene: import a C3D file first"
+NO_FIGURE = "no imported figure in the scene (Add Figure first)"
+# operator, arguments, what its failure on an empty scene says, and whether its poll says it
+# (the button is greyed out with that tooltip) or its run reports it
 CALLS = [
-    ("import_c3d", {"filepath": "/nonexistent/x.c3d"}, "/nonexistent/x.c3d: cannot read: No such file or directory"),
+    ("import_c3d", {"filepath": "/nonexistent/x.c3d"}, "/nonexistent/x.c3d: cannot read: No such file or directory",
+     False),
     ("import_figure", {"filepath": "/nonexistent/x.atm"},
-     "/nonexistent/x.atm: cannot read: No such file or directory"),
-    ("export_figure", {"filepath": "/tmp/rp_fail/x.atm"},
-     "no imported figure in the scene (import one with Import Figure)"),
-    ("solve", {}, "no capture in the scene: import a C3D file first"),
-    ("save_correlation", {"filepath": "/tmp/rp_fail/c.txt"}, "no capture in the scene to correlate"),
+     "/nonexistent/x.atm: cannot read: No such file or directory", False),
+    ("export_figure", {"filepath": "/tmp/rp_fail/x.atm"}, NO_FIGURE, True),
+    ("solve", {}, NO_TAKE, True),
+    ("save_correlation", {"filepath": "/tmp/rp_fail/c.txt"}, NO_TAKE, True),
     ("load_correlation", {"filepath": "/nonexistent/c.txt"},
-     "/nonexistent/c.txt: cannot read: No such file or directory"),
-    ("bake", {"target": 'NEW'}, "no capture in the scene: import a C3D file first"),
-    ("fit_taylor", {"joint": "LeftKnee"}, "no capture in the scene: import a C3D file first"),
-    ("save_motion", {"filepath": "/tmp/rp_fail/m.txt"}, "no imported figure in the scene (Add Figure first)"),
-    ("load_motion", {"filepath": "/nonexistent/m.txt"}, "no imported figure in the scene (Add Figure first)"),
-    ("save_data", {"filepath": "/tmp/rp_fail/a.csv"}, "no capture in the scene: import a C3D file first"),
-    ("export_bvh", {"filepath": "/tmp/rp_fail/a.bvh"}, "no armature to export: bake first"),
-    ("export_fbx", {"filepath": "/tmp/rp_fail/a.fbx"}, "no armature to export: bake first"),
-    ("export_c3d", {"filepath": "/tmp/rp_fail/a.c3d"}, "no capture in the scene: import a C3D file first"),
+     "/nonexistent/c.txt: cannot read: No such file or directory", False),
+    ("bake", {"target": 'NEW'}, NO_TAKE, True),
+    ("fit_taylor", {"joint": "LeftKnee"}, NO_TAKE, True),
+    ("save_motion", {"filepath": "/tmp/rp_fail/m.txt"}, NO_FIGURE, True),
+    ("load_motion", {"filepath": "/nonexistent/m.txt"}, NO_FIGURE, True),
+    ("save_data", {"filepath": "/tmp/rp_fail/a.csv"}, NO_TAKE, True),
+    ("export_bvh", {"filepath": "/tmp/rp_fail/a.bvh"}, "no armature to export: bake first", True),
+    ("export_fbx", {"filepath": "/tmp/rp_fail/a.fbx"}, "no armature to export: bake first", True),
+    ("export_c3d", {"filepath": "/tmp/rp_fail/a.c3d"}, NO_TAKE, True),
 ]
 
 
@@ -42,16 +46,22 @@ def _settings(ext):
 
 
 @pytest.mark.parametrize("touched", [False, True], ids=["fresh", "settings-read"])
-@pytest.mark.parametrize("name,kwargs,message", CALLS, ids=[c[0] for c in CALLS])
-def test_failing_calls_change_nothing(ext, name, kwargs, message, touched):
-    """The report is the message alone (no traceback), also once the panel has read the settings
-    group (which made Blender 4.2-4.5 refuse to restore it), and nothing changed."""
+@pytest.mark.parametrize("name,kwargs,message,by_poll", CALLS, ids=[c[0] for c in CALLS])
+def test_failing_calls_change_nothing(ext, name, kwargs, message, by_poll, touched):
+    """The failure says the message alone (no traceback), also once the panel has read the
+    settings group (which made Blender 4.2-4.5 refuse to restore it), and nothing changed.
+    Operators that cannot run are greyed out by their poll, saying why."""
     if touched:
         bpy.context.scene.rotation_points.taylor_order = 4
     before, settings = _full_snapshot(), _settings(ext)
+    op = getattr(bpy.ops.rotation_points, name)
+    assert op.poll() is not by_poll
     with pytest.raises(RuntimeError) as info:
-        getattr(bpy.ops.rotation_points, name)(**kwargs)
-    assert str(info.value) == f"Error: {message}\n"
+        op(**kwargs)
+    if by_poll:
+        assert str(info.value) == f"Operator bpy.ops.rotation_points.{name}.poll() {message}"
+    else:
+        assert str(info.value) == f"Error: {message}\n"
     assert _full_snapshot() == before and _settings(ext) == settings
 
 

@@ -148,3 +148,41 @@ def test_cli_exit_codes_warnings_and_preferences(ext, tmp_path, capsys, monkeypa
     assert ext.blender.cli.main(["import", str(cap_path)]) == 1
     err = capsys.readouterr().err
     assert "rotation_points: failed (a bug; please report it):" in err and "ZeroDivisionError: simulated bug" in err
+
+
+def test_each_option_has_one_default():
+    """Options both the panel and an operator offer start from the same value."""
+    settings = bpy.context.scene.rotation_points.bl_rna.properties
+    ops = bpy.ops.rotation_points
+    pairs = [("replace_figure", ops.import_figure, "replace"), ("figure_height", ops.import_figure, "height"),
+             ("data_height", ops.import_c3d, "height"), ("taylor_start", ops.fit_taylor, "frame_start"),
+             ("taylor_end", ops.fit_taylor, "frame_end"), ("taylor_order", ops.fit_taylor, "order"),
+             ("taylor_window", ops.fit_taylor, "window")]
+    for setting, op, prop in pairs:
+        assert settings[setting].default == op.get_rna_type().properties[prop].default, setting
+
+
+def test_solve_takes_its_inputs_as_properties(ext, tmp_path):
+    """A marker set and a correlation passed to the operator (as the panel and the command line
+    do) are used, and the user's panel settings are not touched."""
+    import importlib
+    synth, atm, markerset, c3d, correlation = (importlib.import_module(f"{ext.__name__}.core.{m}")
+                                               for m in ("synth", "atm", "markerset", "c3d", "correlation"))
+    fig = atm.read(ROOT / "assets" / "human16.atm")
+    ms = markerset.read(ROOT / "assets" / "cmu41.txt")
+    cap, _ = synth.figure_capture(fig, ms, frames=200, seed=1)
+    c3d.write(tmp_path / "walk.c3d", cap)
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    settings = bpy.context.scene.rotation_points
+    before = (settings.markerset_dir, settings.markerset_file, settings.correlation_path)
+    bpy.ops.rotation_points.solve(markerset=str(ROOT / "assets" / "cmu41.txt"))
+    assert bpy.context.scene["rotation_points_solution"].count('"markerset": "cmu41"') == 1
+    keep = [lb for lb in cap.labels if lb != "LKNE"]          # the knee marker left out by the file
+    corr = correlation.Correlation(len(cap.labels), "cmu41.txt", tuple((lb, lb, "") for lb in keep))
+    correlation.write(tmp_path / "c.txt", corr)
+    bpy.ops.rotation_points.solve(correlation=str(tmp_path / "c.txt"))
+    solution = json.loads(bpy.context.scene["rotation_points_solution"])
+    assert solution["matched"] == f"correlation {tmp_path / 'c.txt'}"
+    solved = ext.blender.workflow.last(bpy.context)
+    assert solved.solution.segment_markers["LeftThigh"] == ["LTHI"]
+    assert (settings.markerset_dir, settings.markerset_file, settings.correlation_path) == before

@@ -291,8 +291,9 @@ def test_a_solve_belongs_to_its_file_and_takes(ext, core_mods, tmp_path):
     import_both(tmp_path / "long.c3d")
     with pytest.raises(RuntimeError) as info:
         bpy.ops.rotation_points.bake(target='NEW')
-    assert str(info.value) == ("Error: no current solve of the scene's takes: press Solve (none yet, the takes "
-                               "changed, or the file was opened since the last one)\n")
+    assert str(info.value) == ("Operator bpy.ops.rotation_points.bake.poll() no current solve of the scene's "
+                               "takes: press Solve (none yet, the takes changed, or the file was opened since "
+                               "the last one)")
     bpy.ops.rotation_points.solve()
     bpy.ops.rotation_points.bake(target='NEW')
     q = keys(fcurve(bpy.data.objects["long Skeleton"], ext, 'pose.bones["LeftShin"].rotation_quaternion', 0))
@@ -316,4 +317,5 @@ def test_takes_stay_in_memory_and_a_changed_file_is_told(ext, core_mods, tmp_pat
                                "import it again\n")
     with pytest.raises(RuntimeError) as info:
         bpy.ops.rotation_points.bake(target='NEW')
-    assert str(info.value).startswith("Error: no current solve of the scene's takes")
+    assert str(info.value).startswith("Operator bpy.ops.rotation_points.bake.poll() no current solve of the "
+                                      "scene's takes")
