@@ -129,7 +129,22 @@ def bake_new(context, solved, take_index=0):
     preorder = [pos_index[seg.index] for seg in fig.preorder()]
     channels = _posed_channels(rest, posed, parents, preorder)
     _write_pose(ob, f"{solved.takes[take_index]}|{name}", frames, channels)
+    _replace_earlier(ob, name)
     return ob
+
+
+def _replace_earlier(ob, name):
+    """Baking a take to a new armature again replaces the armature it made before (removed only
+    now that the new one is complete, so a failed bake keeps it)."""
+    for old in [o for o in bpy.data.objects if o is not ob and o.type == 'ARMATURE'
+                and o.get("rp_baked_from") == ob["rp_baked_from"]]:
+        data, action = old.data, (old.animation_data.action if old.animation_data else None)
+        bpy.data.objects.remove(old, do_unlink=True)
+        if data.users == 0:
+            bpy.data.armatures.remove(data)
+        if action is not None and action.users == 0:
+            bpy.data.actions.remove(action)
+    ob.name = ob.data.name = name
 
 
 def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE"):

@@ -167,7 +167,7 @@ def test_write_errors_are_reports_naming_the_path(ext, tmp_path, name):
 
 def test_solving_and_baking_again_leave_no_orphans(ext, tmp_path):
     """The whole workflow twice on one take: the data-block counts after the second round are the
-    counts after the first, and no action is left without users."""
+    counts after the first, no action is left without users, and one new armature is there."""
     import importlib
     synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
                                   for m in ("synth", "atm", "markerset", "c3d"))
@@ -181,7 +181,105 @@ def test_solving_and_baking_again_leave_no_orphans(ext, tmp_path):
         bpy.ops.rotation_points.solve()
         bpy.ops.rotation_points.bake(target='FIGURE')
         bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE')
+        bpy.ops.rotation_points.bake(target='NEW')               # replaces its earlier armature
         counts.append({name: len(getattr(bpy.data, name)) for name in ("objects", "actions", "collections",
                                                                            "armatures", "meshes")})
     assert counts[0] == counts[1]
     assert [a.name for a in bpy.data.actions if a.users == 0] == []
+    assert [o.name for o in bpy.data.objects if o.get("rp_baked_from")] == ["walk Skeleton"]
+
+
+STATES = ("import", "solve", "bake", "fit")
+
+
+def _worked_in(ext, tmp_path, upto):
+    """A scene worked in up to ``upto``: figure and capture imported, then solved, baked, fitted."""
+    import importlib
+    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
+                                  for m in ("synth", "atm", "markerset", "c3d"))
+    fig = atm.read(ROOT / "assets" / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=120, seed=7)
+    c3d.write(tmp_path / "walk.c3d", cap)
+    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    steps = STATES.index(upto)
+    if steps >= 1:
+        bpy.ops.rotation_points.solve()
+    if steps >= 2:
+        bpy.ops.rotation_points.bake(target='FIGURE')
+    if steps >= 3:
+        bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", frame_start=1, frame_end=60)
+
+
+def _matrix_call(name, state, tmp_path):
+    """(arguments, the exact failure text) of a failing call of ``name`` in a scene at ``state``."""
+    below = tmp_path / "plain" / f"out.{name}"
+    cannot_write = f"Error: {below}: cannot write: {tmp_path / 'plain'} is not a folder\n"
+    missing = tmp_path / "missing.txt"
+    cannot_read = f"Error: {missing}: cannot read: No such file or directory\n"
+    no_solve = (f"Operator bpy.ops.rotation_points.{name}.poll() no current solve of the scene's takes: press "
+                "Solve (none yet, the takes changed, or the file was opened since the last one)")
+    solved = state != "import"
+    table = {
+        "import_c3d": ({"filepath": str(missing)}, cannot_read),
+        "import_figure": ({"filepath": str(tmp_path / "missing.atm")},
+                          f"Error: {tmp_path / 'missing.atm'}: cannot read: No such file or directory\n"),
+        "export_figure": ({"filepath": str(below)}, cannot_write),
+        "solve": ({"correlation": str(missing)}, cannot_read),
+        "save_correlation": ({"filepath": str(below)}, cannot_write),
+        "load_correlation": ({"filepath": str(missing)}, cannot_read),
+        "bake": ({"take": 7}, "Error: take 7 does not exist; the solve has 1\n" if solved else no_solve),
+        "fit_taylor": ({"joint": "Nope"}, "Error: no joint 'Nope' in the solution\n" if solved else no_solve),
+        "save_motion": ({"filepath": str(below)}, cannot_write if state == "fit" else
+                        "Error: no Taylor expansions to save: fit some first\n"),
+        "load_motion": ({"filepath": str(missing)}, cannot_read),
+        "save_data": ({"filepath": str(below)}, cannot_write if solved else no_solve),
+        "export_bvh": ({"filepath": str(below)}, cannot_write),
+        "export_fbx": ({"filepath": str(below)}, cannot_write),
+        "export_c3d": ({"filepath": str(below)}, cannot_write if solved else no_solve),
+    }
+    return table[name]
+
+
+@pytest.mark.parametrize("state", STATES)
+@pytest.mark.parametrize("name", [c[0] for c in CALLS])
+def test_failures_in_a_worked_in_scene(ext, tmp_path, state, name):
+    """After an import, a solve, a bake and a fit, every operator's failing call says exactly why
+    and leaves the scene, its settings, the figure's animation and the selection as they were."""
+    _worked_in(ext, tmp_path, state)
+    (tmp_path / "plain").write_text("a file")
+    kwargs, expected = _matrix_call(name, state, tmp_path)
+    arm = bpy.data.objects["human16"]
+    action = arm.animation_data.action if arm.animation_data else None
+    selected = sorted(o.name for o in bpy.context.view_layer.objects if o.select_get())
+    active = bpy.context.view_layer.objects.active
+    before, settings = _full_snapshot(), _settings(ext)
+    with pytest.raises(RuntimeError) as info:
+        getattr(bpy.ops.rotation_points, name)(**kwargs)
+    assert str(info.value) == expected
+    assert _full_snapshot() == before and _settings(ext) == settings
+    assert (arm.animation_data.action if arm.animation_data else None) == action
+    assert sorted(o.name for o in bpy.context.view_layer.objects if o.select_get()) == selected
+    assert bpy.context.view_layer.objects.active == active
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["plain", "walk.c3d"]
+
+
+def test_every_operator_is_in_the_worked_in_matrix(tmp_path):
+    assert sorted(c[0] for c in CALLS) == sorted(dir(bpy.ops.rotation_points))
+    for name in dir(bpy.ops.rotation_points):
+        for state in STATES:
+            assert _matrix_call(name, state, tmp_path)
+
+
+def test_a_successful_export_keeps_the_selection(ext, tmp_path):
+    _worked_in(ext, tmp_path, "bake")
+    marker = next(o for o in bpy.context.view_layer.objects if "c3d_label" in o)
+    for ob in bpy.context.view_layer.objects:
+        ob.select_set(ob == marker)
+    arm = bpy.data.objects["human16"]
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.rotation_points.export_bvh(filepath=str(tmp_path / "a.bvh"))
+    bpy.ops.rotation_points.export_fbx(filepath=str(tmp_path / "a.fbx"))
+    assert [o for o in bpy.context.view_layer.objects if o.select_get()] == [marker]
+    assert bpy.context.view_layer.objects.active == arm
+    assert (tmp_path / "a.bvh").is_file() and (tmp_path / "a.fbx").is_file()
