@@ -88,20 +88,34 @@ def test_failing_export_keeps_the_old_file(ext, tmp_path, monkeypatch):
     assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["keep.bvh"]
 
 
+STATES = ("import", "solve", "bake", "fit")
+
+
+def _worked_in(ext, tmp_path, upto):
+    """A scene worked in up to ``upto``: figure and capture imported, then solved, baked, fitted."""
+    import importlib
+    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
+                                  for m in ("synth", "atm", "markerset", "c3d"))
+    fig = atm.read(ROOT / "assets" / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=120, seed=7)
+    c3d.write(tmp_path / "walk.c3d", cap)
+    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    steps = STATES.index(upto)
+    if steps >= 1:
+        bpy.ops.rotation_points.solve()
+    if steps >= 2:
+        bpy.ops.rotation_points.bake(target='FIGURE')
+    if steps >= 3:
+        bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", frame_start=1, frame_end=60)
+
+
 def test_a_failed_rebake_keeps_the_previous_animation(ext, tmp_path, monkeypatch):
     """A second bake onto the figure that fails half way (after it assigned its new action and
     set the calibration) leaves the first bake's action, calibration and selection, and no
     orphan action."""
     import importlib
-    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
-                                  for m in ("synth", "atm", "markerset", "c3d"))
-    fig = atm.read(ROOT / "assets" / "human16.atm")
-    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=200, seed=2)
-    c3d.write(tmp_path / "walk.c3d", cap)
-    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
-    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
-    bpy.ops.rotation_points.solve()
-    bpy.ops.rotation_points.bake(target='FIGURE', calibration='REFERENCE')
+    _worked_in(ext, tmp_path, "bake")                   # baked with calibration REFERENCE
     arm = bpy.data.objects["human16"]
     first = arm.animation_data.action
     slot = getattr(arm.animation_data, "action_slot", None)
@@ -135,18 +149,7 @@ def test_a_failed_rebake_keeps_the_previous_animation(ext, tmp_path, monkeypatch
 def test_write_errors_are_reports_naming_the_path(ext, tmp_path, name):
     """Writing below a file that is not a folder: the report names the path, nothing changed, and
     an export leaves the selection and active object as they were."""
-    import importlib
-    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
-                                  for m in ("synth", "atm", "markerset", "c3d"))
-    fig = atm.read(ROOT / "assets" / "human16.atm")
-    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=120, seed=3)
-    c3d.write(tmp_path / "walk.c3d", cap)
-    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
-    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
-    bpy.ops.rotation_points.solve()
-    bpy.ops.rotation_points.bake(target='FIGURE')
-    if name == "save_motion":
-        bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", frame_start=1, frame_end=60)
+    _worked_in(ext, tmp_path, "fit" if name == "save_motion" else "bake")
     arm = bpy.data.objects["human16"]
     marker = next(o for o in bpy.context.view_layer.objects if "c3d_label" in o)
     for ob in bpy.context.view_layer.objects:
@@ -168,14 +171,7 @@ def test_write_errors_are_reports_naming_the_path(ext, tmp_path, name):
 def test_solving_and_baking_again_leave_no_orphans(ext, tmp_path):
     """The whole workflow twice on one take: the data-block counts after the second round are the
     counts after the first, no action is left without users, and one new armature is there."""
-    import importlib
-    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
-                                  for m in ("synth", "atm", "markerset", "c3d"))
-    fig = atm.read(ROOT / "assets" / "human16.atm")
-    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=150, seed=5)
-    c3d.write(tmp_path / "walk.c3d", cap)
-    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
-    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    _worked_in(ext, tmp_path, "import")
     counts = []
     for _ in range(2):
         bpy.ops.rotation_points.solve()
@@ -187,28 +183,6 @@ def test_solving_and_baking_again_leave_no_orphans(ext, tmp_path):
     assert counts[0] == counts[1]
     assert [a.name for a in bpy.data.actions if a.users == 0] == []
     assert [o.name for o in bpy.data.objects if o.get("rp_baked_from")] == ["walk Skeleton"]
-
-
-STATES = ("import", "solve", "bake", "fit")
-
-
-def _worked_in(ext, tmp_path, upto):
-    """A scene worked in up to ``upto``: figure and capture imported, then solved, baked, fitted."""
-    import importlib
-    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
-                                  for m in ("synth", "atm", "markerset", "c3d"))
-    fig = atm.read(ROOT / "assets" / "human16.atm")
-    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=120, seed=7)
-    c3d.write(tmp_path / "walk.c3d", cap)
-    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
-    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
-    steps = STATES.index(upto)
-    if steps >= 1:
-        bpy.ops.rotation_points.solve()
-    if steps >= 2:
-        bpy.ops.rotation_points.bake(target='FIGURE')
-    if steps >= 3:
-        bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", frame_start=1, frame_end=60)
 
 
 def _matrix_call(name, state, tmp_path):
