@@ -101,6 +101,13 @@ def _tag_collection(coll, capture, path, units_label, options):
     coll["c3d_markers"] = capture.n_markers
 
 
+def _first_text(value):
+    """A parameter's first string (C3D text parameters come as tuples), or None."""
+    if isinstance(value, tuple):
+        return value[0] if value else None
+    return value
+
+
 def takes(scene):
     """Collections of imported captures linked (at any depth) in ``scene``."""
     return [c for c in scene.collection.children_recursive if c.get(TAKE_TAG)]
@@ -162,6 +169,13 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
                 warnings.append(f"{take}: {note}")
         else:
             matrix = np.asarray(axis_matrix, dtype=np.float64)
+        problem = axes.orientation_problem(capture.positions[:, capture.marker_indices] @ matrix.T)
+        if problem:
+            screen = capture.parameters.get("POINT", {})
+            given = (f"POINT:X_SCREEN {_first_text(screen.get('X_SCREEN'))!r}, Y_SCREEN "
+                     f"{_first_text(screen.get('Y_SCREEN'))!r}" if axis_matrix is None else "the chosen axes")
+            warnings.append(f"{take}: the capture seems {problem} with {given}; import it again with "
+                            "Use Screen Axes off and the Forward/Up axes that make it stand")
         scale = global_scale
         if height > 0:
             z = (capture.positions @ matrix.T)[..., 2]

@@ -45,3 +45,32 @@ def capture_matrix(parameters):
         return screen_matrix(xs or "+X", ys or "+Z"), None
     except CoreError as exc:
         return np.eye(3), f"POINT:X_SCREEN/Y_SCREEN ignored: {exc}"
+
+
+def orientation_problem(positions):
+    """Why markers (F, M, 3) in Blender's +Z-up frame look wrongly oriented, or None.
+
+    Upside down: most samples lie below the floor (their median height is under minus
+    UPSIDE_DOWN_DEPTH metres). Sideways: in most frames the markers spread wider along a
+    horizontal axis than along Z, by more than SIDEWAYS_RATIO (people and their markers stand
+    taller than they are wide, even walking).
+    """
+    from . import tolerances as tol
+    z = positions[..., 2]
+    fin = np.isfinite(z)
+    if fin.sum() < 3:
+        return None
+    median = float(np.median(z[fin]))
+    if median < -tol.UPSIDE_DOWN_DEPTH:
+        return f"upside down: most markers lie below the floor (median height {median:.2f} m)"
+    seen = np.isfinite(positions)
+    spread = (np.where(seen, positions, -np.inf).max(axis=1)
+              - np.where(seen, positions, np.inf).min(axis=1))                       # (F, 3)
+    ok = np.isfinite(spread).all(axis=1) & (seen.all(axis=2).sum(axis=1) >= 3)
+    if ok.sum() < 3:
+        return None
+    spread = spread[ok]
+    wide = np.maximum(spread[:, 0], spread[:, 1]) > tol.SIDEWAYS_RATIO * spread[:, 2]
+    if wide.mean() > 0.5 and np.median(np.maximum(spread[:, 0], spread[:, 1])) > tol.SIDEWAYS_MIN_EXTENT:
+        return "to lie on its side: the markers spread wider across the floor than upward in most frames"
+    return None

@@ -153,3 +153,11 @@ COVARIANCE_FLOOR = 1e-4
 # twice the figure's depth, is flagged.
 IMPLAUSIBLE_LENGTH = 2.0
 IMPLAUSIBLE_DEPTH = 0.05
+
+# Orientation sanity at import: markers whose median height is under minus this (m) are well
+# below the floor, the capture upside down; markers spreading more than SIDEWAYS_RATIO times wider
+# across the floor than upward in most frames, over at least SIDEWAYS_MIN_EXTENT metres, lie on
+# their side (a standing or walking person is about three times taller than wide).
+UPSIDE_DOWN_DEPTH = 0.2
+SIDEWAYS_RATIO = 1.5
+SIDEWAYS_MIN_EXTENT = 0.5

@@ -195,3 +195,32 @@ def test_model_outputs_are_not_shown_as_markers(ext, shared_c3d):
     assert sorted(ob["c3d_label"] for ob in display._markers(bpy.context.scene)) == sorted(
         lb for lb, kind in zip(ext.core.c3d.read(path).labels, ext.core.c3d.read(path).point_kinds)
         if kind == "marker")
+
+
+def test_an_upside_down_capture_is_told(ext, tmp_path):
+    """A Z-up capture carrying Qualisys's POINT:X_SCREEN -X / Y_SCREEN -Z lands below the floor
+    through those axes: the import says so and how to override; with the axes that make it stand
+    (Use Screen Axes off) nothing is said."""
+    import importlib
+    from dataclasses import replace
+
+    from rig import ROOT
+    synth, atm, markerset = (importlib.import_module(f"{ext.__name__}.core.{m}") for m in ("synth", "atm", "markerset"))
+    fig = atm.read(ROOT / "assets" / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=60, seed=1)
+    path = tmp_path / "qualisys.c3d"
+    ext.core.c3d.write(path, replace(cap, parameters={"POINT": {"X_SCREEN": "-X", "Y_SCREEN": "-Z"}}))
+    _, warnings = ext.blender.markers.load(bpy.context, str(path))
+    problem = [w for w in warnings if "seems upside down" in w]
+    assert len(problem) == 1 and problem[0].startswith("qualisys: the capture seems upside down: most markers "
+                                                       "lie below the floor (median height -")
+    assert problem[0].endswith("with POINT:X_SCREEN '-X', Y_SCREEN '-Z'; import it again with Use Screen "
+                               "Axes off and the Forward/Up axes that make it stand")
+    _, warnings = ext.blender.markers.load(bpy.context, str(path), axis_matrix=np.eye(3))
+    assert not any("seems" in w for w in warnings)
+    sideways = replace(cap, positions=cap.positions[..., [2, 1, 0]], parameters={})   # height along X
+    ext.core.c3d.write(tmp_path / "side.c3d", sideways)
+    _, warnings = ext.blender.markers.load(bpy.context, str(tmp_path / "side.c3d"))
+    assert "side: the capture seems to lie on its side: the markers spread wider across the floor than upward " \
+           "in most frames with POINT:X_SCREEN '+X', Y_SCREEN '+Z'; import it again with Use Screen Axes off " \
+           "and the Forward/Up axes that make it stand" in warnings

@@ -33,3 +33,18 @@ def test_capture_matrix_defaults_and_bad_values():
     assert np.array_equal(axes.capture_matrix({})[0], np.eye(3))
     matrix, note = axes.capture_matrix({"POINT": {"X_SCREEN": "+Q", "Y_SCREEN": "+Z"}})
     assert np.array_equal(matrix, np.eye(3)) and "ignored" in note
+
+
+def test_orientation_problems():
+    from conftest import ROOT
+
+    from core import atm, markerset, synth
+    fig = atm.read(ROOT / "assets" / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=60, seed=2)
+    standing = cap.positions
+    assert axes.orientation_problem(standing) is None
+    below = axes.orientation_problem(standing * [1, 1, -1])
+    assert below.startswith("upside down: most markers lie below the floor (median height -")
+    assert axes.orientation_problem(standing[..., [2, 1, 0]]) == (
+        "to lie on its side: the markers spread wider across the floor than upward in most frames")
+    assert axes.orientation_problem(np.full((5, 3, 3), np.nan)) is None
