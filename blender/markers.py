@@ -139,11 +139,19 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
 
     axis_matrix: (3, 3) lab -> Blender rotation, or None to use each file's X/Y_SCREEN.
     residual_limit: metres; samples with a larger residual become gaps (0 = keep all).
-    use_scene_rate: set the scene's frame rate and range from the first capture; otherwise
-    keys land at the capture's times in the scene's frames. height: metres; > 0 scales each
+    use_scene_rate: set the scene's frame rate and range from the first capture, when the scene
+    holds no take yet; otherwise (and after the first take) keys land at each capture's own
+    times in the scene's frames, and a take at another rate says so. A file already imported
+    into the scene is refused (a take is never pooled twice). height: metres; > 0 scales each
     capture so its markers span that height (on top of global_scale).
     """
     paths = selected_paths(filepath, files, directory)
+    scene = context.scene
+    present = {str(Path(c["c3d_source"]).resolve()): c.name for c in takes(scene)}
+    for path in paths:
+        if str(Path(path).resolve()) in present:
+            raise CoreError(f"{path}: already in the scene as the take {present[str(Path(path).resolve())]!r}; "
+                            "delete that collection to import the file again")
     warnings, captures = [], []
     for path in paths:
         capture = c3d.read(path, units=UNIT_ITEMS[units], rate=rate or None, rate_scale=rate_scale)
@@ -152,17 +160,17 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
         warnings.extend(f"{Path(path).name}: {w}" for w in capture.warnings)
         captures.append((path, capture))
 
-    scene = context.scene
-    if use_scene_rate:
+    first_take = not takes(scene)
+    if use_scene_rate and first_take:
         _set_scene_rate(scene, captures[0][1].rate)
     fps = anim.scene_fps(scene)
     collections, last_frame = [], start_frame
     for path, capture in captures:
         take = Path(path).stem
         ratio = fps / capture.rate
-        if use_scene_rate and abs(ratio - 1.0) > 1e-9:
+        if abs(ratio - 1.0) > 1e-9:
             warnings.append(f"{take}: {capture.rate:g} Hz differs from the scene's {fps:g} fps; "
-                            "keys are placed at the capture's times")
+                            "its keys are placed at its own times")
         if axis_matrix is None:
             matrix, note = axes.capture_matrix(capture.parameters)
             if note:
@@ -213,7 +221,7 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
             _add_events(scene, capture, start_frame, ratio)
         collections.append(coll)
         last_frame = max(last_frame, math.ceil(frames[-1]) if len(frames) else start_frame)
-    if use_scene_rate:
+    if use_scene_rate and first_take:
         scene.frame_start = start_frame
         scene.frame_end = last_frame
     return collections, warnings

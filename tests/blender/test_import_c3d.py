@@ -216,7 +216,10 @@ def test_an_upside_down_capture_is_told(ext, tmp_path):
                                                        "lie below the floor (median height -")
     assert problem[0].endswith("with POINT:X_SCREEN '-X', Y_SCREEN '-Z'; import it again with Use Screen "
                                "Axes off and the Forward/Up axes that make it stand")
-    _, warnings = ext.blender.markers.load(bpy.context, str(path), axis_matrix=np.eye(3))
+    import shutil
+    again = tmp_path / "again.c3d"                # a file is imported into a scene once
+    shutil.copy(path, again)
+    _, warnings = ext.blender.markers.load(bpy.context, str(again), axis_matrix=np.eye(3))
     assert not any("seems" in w for w in warnings)
     sideways = replace(cap, positions=cap.positions[..., [2, 1, 0]], parameters={})   # height along X
     ext.core.c3d.write(tmp_path / "side.c3d", sideways)
@@ -224,3 +227,34 @@ def test_an_upside_down_capture_is_told(ext, tmp_path):
     assert "side: the capture seems to lie on its side: the markers spread wider across the floor than upward " \
            "in most frames with POINT:X_SCREEN '+X', Y_SCREEN '+Z'; import it again with Use Screen Axes off " \
            "and the Forward/Up axes that make it stand" in warnings
+
+
+def test_a_second_take_keeps_its_timing_and_the_scenes(ext, tmp_path):
+    """A 120 Hz take sets the scene; a 50 Hz take imported next keeps the scene's rate and range
+    and its own times (keys where its samples fall), and says so."""
+    first, cap = _write(ext, tmp_path, "fast.c3d")
+    bpy.ops.rotation_points.import_c3d(filepath=str(first))
+    scene = bpy.context.scene
+    setting = (scene.render.fps, scene.render.fps_base, scene.frame_start, scene.frame_end)
+    from dataclasses import replace
+    slow = tmp_path / "slow.c3d"
+    ext.core.c3d.write(slow, replace(cap, rate=50.0, analog=np.zeros((0, 0)), analog_labels=(), analog_units=(),
+                                     analog_rate=0.0))
+    _, warnings = ext.blender.markers.load(bpy.context, str(slow))
+    assert (scene.render.fps, scene.render.fps_base, scene.frame_start, scene.frame_end) == setting
+    assert "slow: 50 Hz differs from the scene's 120 fps; its keys are placed at its own times" in warnings
+    ob = _by_label("slow")[cap.labels[0]]
+    frames = keys(fcurve(ob, ext, "location", 0))[:, 0]
+    valid = np.flatnonzero(cap.valid[:, 0])
+    assert np.allclose(frames, 1 + valid * 120 / 50.0, atol=1e-4)
+
+
+def test_a_file_is_never_imported_twice(ext, tmp_path):
+    path, _ = _write(ext, tmp_path)
+    bpy.ops.rotation_points.import_c3d(filepath=str(path))
+    before = snapshot()
+    with pytest.raises(RuntimeError) as info:
+        bpy.ops.rotation_points.import_c3d(filepath=str(path))
+    assert str(info.value) == (f"Error: {path}: already in the scene as the take 'take'; delete that collection "
+                               "to import the file again\n")
+    assert snapshot() == before

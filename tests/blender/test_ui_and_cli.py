@@ -133,8 +133,11 @@ def test_cli_exit_codes_warnings_and_preferences(ext, tmp_path, capsys, monkeypa
     assert ext.blender.cli.main(["import", str(twice)]) == 0
     err = capsys.readouterr().err.splitlines()
     assert "rotation_points: warning: twice.c3d: labels renamed to be unique and non-empty: 'A' -> 'A#1'" in err
-    assert err[-1] == "rotation_points: 1 warning(s)"
+    assert ("rotation_points: warning: twice: 100 Hz differs from the scene's 120 fps; its keys are placed at its "
+            "own times") in err
+    assert err[-1] == "rotation_points: 2 warning(s)"
     (tmp_path / "plain").write_text("x")
+    bpy.ops.wm.read_homefile(use_empty=True)      # a new file: take.c3d can be imported again
     code = ext.blender.cli.main(["import", str(cap_path), "--out", str(tmp_path / "plain" / "b.blend")])
     err = capsys.readouterr().err
     assert code == 2 and prefs.save_version == 3
