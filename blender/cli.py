@@ -36,7 +36,9 @@ def parser():
     imp.add_argument("--keep-scene-rate", action="store_true",
                      help="keep the scene's frame rate; keys go at the capture's times")
     imp.add_argument("--residual-limit", type=float, default=0.0, help="metres; 0 keeps all")
-    imp.add_argument("--hide-invalid", action="store_true")
+    imp.add_argument("--hide-invalid", action="store_true", help="the same as --gaps HIDE")
+    imp.add_argument("--gaps", choices=("HIDE", "HOLD", "BRIDGE"), default="HIDE",
+                     help="how a marker looks while its samples are missing")
     imp.add_argument("--analog", action="store_true", help="import analog channels")
     imp.add_argument("--no-events", action="store_true")
     run = sub.add_parser("run", help="import, solve, bake, expansions and exports in one go")
@@ -90,7 +92,7 @@ def _import(args):
             directory="", units=args.units, rate=args.rate, rate_scale=args.rate_scale,
             global_scale=args.scale, start_frame=args.start_frame,
             use_scene_rate=not args.keep_scene_rate, residual_limit=args.residual_limit,
-            hide_invalid=args.hide_invalid, import_analog=args.analog,
+            hide_invalid=args.hide_invalid, gaps=args.gaps, import_analog=args.analog,
             import_events=not args.no_events)
     from . import oprun
     for w in warnings:

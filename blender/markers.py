@@ -45,23 +45,43 @@ def _set_scene_rate(scene, rate):
     scene.render.fps_base = fps / rate
 
 
-def _animate_marker(ob, take, track, frames, hide_invalid):
-    """track: (F, 3) metres in Blender axes with NaN gaps; frames: (F,) scene frames."""
+GAPS = ("HIDE", "HOLD", "BRIDGE")
+
+
+def _animate_marker(ob, take, track, frames, gaps):
+    """track: (F, 3) metres in Blender axes with NaN gaps; frames: (F,) scene frames. gaps:
+    'HIDE' (hidden in the viewport and renders while missing), 'HOLD' (stays at its last sample)
+    or 'BRIDGE' (moves straight from the last sample to the next)."""
     fcurves = anim.fcurves_for(ob, f"{take}|{ob.name}")
     valid = np.isfinite(track).all(axis=1)
     for axis in range(3):
-        anim.write_keys(fcurves, "location", axis, frames[valid], track[valid, axis])
+        fc = anim.write_keys(fcurves, "location", axis, frames[valid], track[valid, axis])
+        if gaps == "HOLD" and valid.any():
+            _hold_before_gaps(fc, valid)
     steps = anim.step_keys(valid)
     ob["valid"] = bool(valid[0]) if valid.size else False
     anim.write_keys(fcurves, '["valid"]', 0, frames[steps], valid[steps].astype(np.float32),
                     interpolation="CONSTANT")
-    if hide_invalid:
+    if gaps == "HIDE":
         for path in ("hide_viewport", "hide_render"):
             anim.write_keys(fcurves, path, 0, frames[steps], (~valid[steps]).astype(np.float32),
                             interpolation="CONSTANT")
     first = np.flatnonzero(valid)
     if first.size:
         ob.location = track[first[0]]
+
+
+def _hold_before_gaps(fc, valid):
+    """CONSTANT interpolation on the keys that a gap follows: the marker holds until it is seen."""
+    idx = np.flatnonzero(valid)
+    before_gap = np.flatnonzero(np.diff(idx) > 1)             # key positions followed by a gap
+    if not before_gap.size:
+        return
+    modes = np.empty(len(idx), np.int32)
+    fc.keyframe_points.foreach_get("interpolation", modes)
+    modes[before_gap] = anim.INTERPOLATION["CONSTANT"]
+    fc.keyframe_points.foreach_set("interpolation", modes)
+    fc.update()
 
 
 def _animate_analog(take_coll, take, capture, start, ratio):
@@ -134,7 +154,8 @@ def _read_take(coll):
 
 def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0, rate_scale=1.0,
          global_scale=1.0, axis_matrix=None, residual_limit=0.0, use_scene_rate=True,
-         start_frame=1, hide_invalid=False, import_analog=False, import_events=True, height=0.0):
+         start_frame=1, hide_invalid=False, gaps="HIDE", import_analog=False, import_events=True,
+         height=0.0):
     """Import C3D files; returns ``(collections, warnings)``.
 
     axis_matrix: (3, 3) lab -> Blender rotation, or None to use each file's X/Y_SCREEN.
@@ -143,8 +164,12 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
     holds no take yet; otherwise (and after the first take) keys land at each capture's own
     times in the scene's frames, and a take at another rate says so. A file already imported
     into the scene is refused (a take is never pooled twice). height: metres; > 0 scales each
-    capture so its markers span that height (on top of global_scale).
+    capture so its markers span that height (on top of global_scale). gaps: how a marker looks
+    while its samples are missing, 'HIDE' (default), 'HOLD' or 'BRIDGE'; hide_invalid=True is
+    'HIDE' whatever ``gaps`` says.
     """
+    if gaps not in GAPS:
+        raise CoreError(f"gaps must be one of {', '.join(GAPS)}, got {gaps!r}")
     paths = selected_paths(filepath, files, directory)
     scene = context.scene
     present = {str(Path(c["c3d_source"]).resolve()): c.name for c in takes(scene)}
@@ -214,7 +239,9 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
                 # angles, forces, moments, powers in point slots: values, not places
                 ob.hide_viewport = ob.hide_render = True
             coll.objects.link(ob)
-            _animate_marker(ob, take, positions[:, k], frames, hide_invalid)
+            shown = kind in (points.MARKER, points.MODEL)      # quantities stay hidden
+            _animate_marker(ob, take, positions[:, k], frames,
+                            ("HIDE" if hide_invalid else gaps) if shown else "BRIDGE")
         if import_analog and capture.analog.size:
             _animate_analog(coll, take, capture, start_frame, ratio)
         if import_events:

@@ -53,7 +53,11 @@ class ROTATION_POINTS_OT_import_c3d(bpy.types.Operator, ImportHelper):
     start_frame: IntProperty(name="Start Frame", default=1,
                              description="Scene frame of the capture's first frame")
     hide_invalid: BoolProperty(name="Hide Invalid Markers", default=False,
-                               description="Hide a marker while its samples are missing")
+                               description="Hide a marker while its samples are missing (as Gaps: Hide)")
+    gaps: EnumProperty(name="Gaps", default='HIDE', items=[
+        ('HIDE', "Hide", "A marker is hidden, in the viewport and in renders, while its samples are missing"),
+        ('HOLD', "Hold", "A marker stays where it was last seen until it is seen again"),
+        ('BRIDGE', "Bridge", "A marker moves straight from its last sample to its next")])
     import_analog: BoolProperty(name="Analog Channels", default=False,
                                 description="Analog channels as F-curves on an 'Analog' empty")
     import_events: BoolProperty(name="Events as Markers", default=True,

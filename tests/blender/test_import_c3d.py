@@ -187,6 +187,9 @@ def test_model_outputs_are_not_shown_as_markers(ext, shared_c3d):
     moment, angle, bone, marker = (by_label[k] for k in ("LHipMoment", "LHipAngles", "LFEP", "LASI"))
     assert (moment["c3d_kind"], angle["c3d_kind"], bone["c3d_kind"], marker["c3d_kind"]) == (
         "moment", "angle", "model", "marker")
+    cap = ext.core.c3d.read(path)
+    seen = int(np.flatnonzero(cap.valid[:, cap.labels.index("LASI")] & cap.valid[:, cap.labels.index("LFEP")])[0])
+    bpy.context.scene.frame_set(seen + 1)      # markers are hidden only during their gaps
     assert moment.hide_viewport and moment.hide_render and angle.hide_viewport
     assert not bone.hide_viewport and bone.empty_display_type == 'PLAIN_AXES'
     assert not marker.hide_viewport and marker.empty_display_type == 'SPHERE'
@@ -258,3 +261,28 @@ def test_a_file_is_never_imported_twice(ext, tmp_path):
     assert str(info.value) == (f"Error: {path}: already in the scene as the take 'take'; delete that collection "
                                "to import the file again\n")
     assert snapshot() == before
+
+
+@pytest.mark.parametrize("gaps", ["HIDE", "HOLD", "BRIDGE"])
+def test_gaps_look_like_gaps(ext, tmp_path, gaps):
+    """By default a marker is hidden during its gap (viewport and render); HOLD keeps it where it
+    was last seen; BRIDGE moves it straight across (the one choice that glides)."""
+    path, cap = _write(ext, tmp_path)
+    kwargs = {} if gaps == "HIDE" else {"gaps": gaps}
+    bpy.ops.rotation_points.import_c3d(filepath=str(path), **kwargs)
+    k = 2                                  # missing over frames 11..20 (indices 10..19)
+    ob = _by_label("take")[cap.labels[k]]
+    hide = fcurve(ob, ext, "hide_viewport")
+    render = fcurve(ob, ext, "hide_render")
+    matrix, _ = ext.core.axes.capture_matrix(cap.parameters)
+    last, after = cap.positions[9, k] @ matrix.T, cap.positions[20, k] @ matrix.T
+    x = fcurve(ob, ext, "location", 0)
+    if gaps == "HIDE":
+        assert [hide.evaluate(f) for f in (10, 11, 20, 21)] == [0.0, 1.0, 1.0, 0.0]
+        assert [render.evaluate(f) for f in (10, 15, 21)] == [0.0, 1.0, 0.0]
+    else:
+        assert hide is None and render is None
+    if gaps == "HOLD":
+        assert x.evaluate(15) == pytest.approx(last[0], abs=1e-6)
+    if gaps == "BRIDGE":
+        assert x.evaluate(15.5) == pytest.approx((last[0] + after[0]) / 2, abs=1e-6)
