@@ -1,4 +1,4 @@
-"""Articulated Tetrahedral Model figures (appendix 7.3.2, FORMATS.md).
+"""Articulated Tetrahedral Model figures (docs/FORMATS.md).
 
 Keyword text; ``//`` and ``#`` start comments. Rotations in degrees, translations in metres.
 """

@@ -1,4 +1,4 @@
-"""Marker association ("correlation") files: capture label -> marker-set label (FORMATS.md).
+"""Marker association ("correlation") files: capture label -> marker-set label (docs/FORMATS.md).
 
     41 WANDS
     MARKERSET cmu41.txt

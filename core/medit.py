@@ -1,4 +1,4 @@
-"""MEDIT meshes: ASCII ``.mesh`` and binary ``.meshb`` (appendix 7.3.3, FORMATS.md).
+"""MEDIT meshes: ASCII ``.mesh`` and binary ``.meshb`` (docs/FORMATS.md).
 
 Indices are 1-based in files and 0-based in :class:`Mesh`; a neighbour of 0 ("none") is -1.
 """

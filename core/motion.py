@@ -1,4 +1,4 @@
-"""Motion files ("Save Motion" / "Get Motion", FORMATS.md) and joint-angle tables ("Save Data")."""
+"""Motion files ("Save Motion" / "Get Motion", docs/FORMATS.md) and joint-angle tables ("Save Data")."""
 
 import re
 from pathlib import Path
