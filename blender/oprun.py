@@ -31,6 +31,30 @@ def progress(context, steps=100):
 # Warnings reported in background runs, in order (the command line prints them on stderr as they
 # come and counts them at the end).
 WARNINGS = []
+# More warnings than this from one operator are reported as one line of counts per kind, each in
+# full in the Info log.
+MAX_WARNING_LINES = 3
+
+
+def warning_kind(text):
+    """What a warning says, without the name it is about and its numbers: 'LeftAnkle: low range
+    of motion (12 degrees)' -> 'low range of motion (# degrees)'."""
+    import re
+    head, sep, rest = text.partition(": ")
+    if sep and " " not in head:
+        text = rest
+    return re.sub(r"-?\d+(\.\d+)?", "#", text)
+
+
+def collapsed(warnings):
+    """One line of counts per kind for many warnings, most frequent first."""
+    counts = {}
+    for w in warnings:
+        kind = warning_kind(w)
+        counts[kind] = counts.get(kind, 0) + 1
+    parts = [f"{n} x {kind if len(kind) <= 70 else kind[:67] + '...'}"
+             for kind, n in sorted(counts.items(), key=lambda kv: -kv[1])]
+    return f"{len(warnings)} warnings (each in the Info log): " + "; ".join(parts)
 
 
 def run(op, context, loader, keywords, done):
@@ -47,8 +71,11 @@ def run(op, context, loader, keywords, done):
     warnings = ()
     if isinstance(result, tuple) and len(result) == 2 and isinstance(result[1], list):
         result, warnings = result
+    many = len(warnings) > MAX_WARNING_LINES
+    if many:
+        op.report({'WARNING'}, collapsed(warnings))
     for warning in warnings:
-        op.report({'WARNING'}, warning)
+        op.report({'INFO'} if many else {'WARNING'}, warning)
         if bpy.app.background:
             WARNINGS.append(warning)
             say(f"warning: {warning}")

@@ -11,6 +11,22 @@ from ..core.errors import CoreError
 from . import requires
 
 
+def _unanimated(arm):
+    """A warning list for an armature with nothing baked on it (the file holds its rest pose)."""
+    anim = arm.animation_data
+    if anim is None or anim.action is None:
+        return [f"{arm.name} has no animation (bake first): the file holds its rest pose only"]
+    return []
+
+
+def _export(writer):
+    """A loader calling ``writer(context, armature, filepath)``, warning when nothing is baked."""
+    def load(context, filepath):
+        arm = _armature(context)
+        return writer(context, arm, filepath), _unanimated(arm)
+    return load
+
+
 def _armature(context):
     ob = context.active_object
     if ob is not None and ob.type == 'ARMATURE':
@@ -35,8 +51,8 @@ class ROTATION_POINTS_OT_export_bvh(bpy.types.Operator, _Export):
     filter_glob: StringProperty(default="*.bvh", options={'HIDDEN'})
 
     def execute(self, context):
-        return run(self, context, lambda c, filepath: exports.export_bvh(c, _armature(c), filepath),
-                   {"filepath": self.filepath}, lambda r: f"Wrote {self.filepath} (frames {r[0]}-{r[1]})")
+        return run(self, context, _export(exports.export_bvh), {"filepath": self.filepath},
+                   lambda r: f"Wrote {self.filepath} (frames {r[0]}-{r[1]})")
 
 
 class ROTATION_POINTS_OT_export_fbx(bpy.types.Operator, _Export):
@@ -48,8 +64,8 @@ class ROTATION_POINTS_OT_export_fbx(bpy.types.Operator, _Export):
     filter_glob: StringProperty(default="*.fbx", options={'HIDDEN'})
 
     def execute(self, context):
-        return run(self, context, lambda c, filepath: exports.export_fbx(c, _armature(c), filepath),
-                   {"filepath": self.filepath}, lambda r: f"Wrote {self.filepath}")
+        return run(self, context, _export(exports.export_fbx), {"filepath": self.filepath},
+                   lambda r: f"Wrote {self.filepath}")
 
 
 class ROTATION_POINTS_OT_export_c3d(bpy.types.Operator, _Export):

@@ -30,10 +30,17 @@ def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window)
 
 
 def _summary(reports, joint, dof):
-    """One INFO line: each window's fit residual and how well it predicts the next (degrees)."""
-    parts = [f"{r.expansion.start:.2f}-{r.expansion.end:.2f} s: fit {r.residual:.2f}"
-             + (f", next {r.prediction:.2f}" if np.isfinite(r.prediction) else "") for r in reports]
-    return f"{len(reports)} expansion(s) of {joint} freedom {dof} (RMS degrees) " + "; ".join(parts)
+    """One INFO line: how many windows, over which times, their fit residuals and how well each
+    predicts the next (RMS degrees)."""
+    if not reports:
+        return f"no expansion of {joint} freedom {dof}"
+    fits = np.array([r.residual for r in reports])
+    nexts = np.array([r.prediction for r in reports if np.isfinite(r.prediction)])
+    text = (f"{len(reports)} expansion(s) of {joint} freedom {dof}, {reports[0].expansion.start:.2f}-"
+            f"{reports[-1].expansion.end:.2f} s: fit RMS {fits.min():.2f}-{fits.max():.2f} deg")
+    if nexts.size:
+        text += f", next-window prediction median {np.median(nexts):.2f} deg"
+    return text
 
 
 class ROTATION_POINTS_OT_fit_taylor(requires.Requires, bpy.types.Operator):

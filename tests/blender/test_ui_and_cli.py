@@ -189,3 +189,29 @@ def test_solve_takes_its_inputs_as_properties(ext, tmp_path):
     solved = ext.blender.workflow.last(bpy.context)
     assert solved.solution.segment_markers["LeftThigh"] == ["LTHI"]
     assert (settings.markerset_dir, settings.markerset_file, settings.correlation_path) == before
+
+
+def test_reports_a_user_can_read(ext, tmp_path):
+    """Many warnings collapse into one line of counts per kind (each stays in the Info log); a
+    whole-take fit summary is one short line; exporting an unbaked armature warns."""
+    import importlib
+    import types
+    oprun = importlib.import_module(f"{ext.__name__}.blender.oprun")
+    warnings = ["LeftAnkle: low range of motion (12 degrees)", "RightAnkle: low range of motion (19 degrees)",
+                "LeftHip: nearly planar motion", "walk: 50 Hz differs from the scene's 120 fps"]
+    assert oprun.warning_kind(warnings[0]) == "low range of motion (# degrees)"
+    assert oprun.collapsed(warnings) == (
+        "4 warnings (each in the Info log): 2 x low range of motion (# degrees); 1 x nearly planar motion; "
+        "1 x # Hz differs from the scene's # fps")
+    taylor = importlib.import_module(f"{ext.__name__}.operators.taylor")
+    window = lambda a, b, fit, nxt: types.SimpleNamespace(  # noqa: E731
+        expansion=types.SimpleNamespace(start=a, end=b), residual=fit, prediction=nxt)
+    reports = [window(0.0, 0.5, 0.62, 7.3), window(0.5, 1.0, 0.42, 26.1), window(1.0, 1.3, 0.30, float("nan"))]
+    assert taylor._summary(reports, "LeftKnee", 0) == (
+        "3 expansion(s) of LeftKnee freedom 0, 0.00-1.30 s: fit RMS 0.30-0.62 deg, next-window prediction "
+        "median 16.70 deg")
+    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    exports = importlib.import_module(f"{ext.__name__}.operators.exports")
+    export = importlib.import_module(f"{ext.__name__}.blender.exports")
+    _, said = exports._export(export.export_bvh)(bpy.context, str(tmp_path / "rest.bvh"))
+    assert said == ["human16 has no animation (bake first): the file holds its rest pose only"]
