@@ -94,8 +94,12 @@ def fit(context, solved, arm_ob, segment, dof, frame_start, frame_end, order=3, 
         raise CoreError(f"segment {seg.name!r} has {values[seg.name].shape[1]} freedoms; asked for {dof}")
     v = values[seg.name][:, dof]
     frame0 = float(solved.frames[take_index][0])
+    skipped = []
     if whole_take:
-        reports = taylor.windows(times, v, window, order, seg.index, dof)
+        reports = taylor.windows(times, v, window, order, seg.index, dof, skipped=skipped)
+        if not reports:
+            raise CoreError(f"{seg.name} freedom {dof}: no window of {window:g} s holds the {order + 1} valid "
+                            "samples an expansion needs")
     else:
         start, end = (frame_start - frame0) / fps, (frame_end - frame0) / fps
         exp, res = taylor.fit_window(times, v, start, end, order, seg.index, dof)
@@ -104,7 +108,9 @@ def fit(context, solved, arm_ob, segment, dof, frame_start, frame_end, order=3, 
         reports = [taylor.WindowReport(exp, res, pred)]
     path, index, sign = channel(arm_ob, solved.figure, seg.index, dof)
     fc = anim.ensure_fcurve(arm_ob, path, index, f"{arm_ob.name}|motion")
-    warnings = []
+    warnings = [f"{seg.name} freedom {dof}: {len(skipped)} window(s) inside gaps skipped "
+                f"({', '.join(f'{a:.2f}-{b:.2f} s' for a, b in skipped[:5])}"
+                f"{', ...' if len(skipped) > 5 else ''})"] if skipped else []
     for r in reports:
         add_generator(fc, r.expansion, fps, frame0, sign)
         lost = generator_error(fc, r.expansion, fps, frame0, sign)

@@ -61,8 +61,11 @@ class WindowReport:
     prediction: float        # RMS degrees of this expansion over the next window (NaN for the last)
 
 
-def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=None):
-    """Cover [start, end] with consecutive windows of ``window`` seconds; a report per window."""
+def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=None, skipped=None):
+    """Cover [start, end] with consecutive windows of ``window`` seconds; a report per window.
+
+    A window holding fewer valid samples than the order needs (inside a gap) is left out; its
+    (start, end) seconds are appended to ``skipped`` when a list is given."""
     t = np.asarray(times, dtype=np.float64)
     v = np.asarray(values, dtype=np.float64)
     start = float(t[0] if start is None else start)
@@ -74,6 +77,10 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
         edges.pop(-2)
     fitted = []
     for a, b in zip(edges[:-1], edges[1:]):
+        if ((t >= a) & (t <= b) & np.isfinite(v)).sum() < order + 1:
+            if skipped is not None:
+                skipped.append((float(a), float(b)))
+            continue
         fitted.append(fit_window(t, v, a, b, order, segment, dof))
     reports = []
     for k, (exp, res) in enumerate(fitted):

@@ -319,3 +319,25 @@ def test_takes_stay_in_memory_and_a_changed_file_is_told(ext, core_mods, tmp_pat
         bpy.ops.rotation_points.bake(target='NEW')
     assert str(info.value).startswith("Operator bpy.ops.rotation_points.bake.poll() no current solve of the "
                                       "scene's takes")
+
+
+def test_a_whole_take_fit_skips_windows_inside_gaps(ext, core_mods, tmp_path):
+    """The left shin's markers missing for 1.5 s: the knee's windows there are skipped and
+    counted, the others fitted; never fatal."""
+    fig = core_mods["atm"].read(ASSETS / "human16.atm")
+    ms = core_mods["markerset"].read(ASSETS / "cmu41.txt")
+    cap, _ = core_mods["synth"].figure_capture(fig, ms, frames=600, seed=3)
+    pos = cap.positions.copy()
+    for label in ("LSHN", "LANK"):
+        pos[240:420, cap.labels.index(label)] = np.nan
+    core_mods["c3d"].write(tmp_path / "gappy.c3d", core_mods["c3d"].Capture(cap.labels, pos, rate=cap.rate))
+    import_both(tmp_path / "gappy.c3d")
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    expansions = importlib.import_module(f"{ext.__name__}.blender.expansions")
+    solved = _solved(ext)
+    reports, warnings = expansions.fit(bpy.context, solved, bpy.data.objects["human16"], "LeftShin", 0, 1, 60,
+                                       whole_take=True, window=0.5)
+    skipped = [w for w in warnings if "inside gaps skipped" in w]
+    assert len(skipped) == 1 and skipped[0].startswith("LeftShin freedom 0: ")
+    assert len(reports) >= 5 and all(not (2.0 < r.expansion.start < 3.5) for r in reports)

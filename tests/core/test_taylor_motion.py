@@ -97,3 +97,14 @@ def test_angle_csv_round_trip(tmp_path):
     tt, cols, back = motion.read_angles_csv(tmp_path / "a.csv")
     assert cols == ["Hips:0", "Hips:1"] and np.allclose(tt, t, atol=1e-6)
     assert np.allclose(back, table, equal_nan=True)
+
+
+def test_windows_inside_gaps_are_skipped_and_counted():
+    t = np.arange(0, 3, 1 / 120)
+    v = 40 * np.sin(1.3 * t)
+    v[110:250] = np.nan                         # 0.92-2.08 s: the 1.0-1.5 and 1.5-2.0 s windows are empty
+    skipped = []
+    reports = taylor.windows(t, v, 0.5, order=3, skipped=skipped)
+    assert skipped == [(1.0, 1.5), (1.5, 2.0)]
+    assert [round(r.expansion.start, 2) for r in reports] == [0.0, 0.5, 2.0, 2.5]
+    assert all(r.residual < 0.05 for r in reports)
