@@ -31,11 +31,6 @@ class Correlation:
         return {left: right for left, right, _ in self.pairs if right is not None}
 
 
-def strip_subject(label):
-    """'Jim:RTHI' -> 'RTHI'."""
-    return label.rpartition(":")[2] or label
-
-
 _SPECIAL = set(' \t"=#/\\')
 
 
