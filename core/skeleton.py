@@ -298,6 +298,11 @@ class _Solver:
         self.framed_by[seg.index] = entries
         return np.zeros(3)
 
+    def _pooled_frame(self, P):
+        """Segment P's frame over all captures: origins (F, 3) m and axes (F, 3, 3), F the
+        captures' frames end to end."""
+        return np.concatenate([o[:, P] for o in self.origins]), np.concatenate([a[:, P] for a in self.axes])
+
     def _to_own_frame(self, seg, cov):
         """(3, 3) covariance in the parent's frame re-expressed in the segment's own frame."""
         P = seg.parent
@@ -337,8 +342,8 @@ class _Solver:
                     self._frame_from_markers(seg, entries)
                 continue
             joints.append(self._joint(seg, entries))
-        joints = self._check_plausible(joints)
         takes = self._takes(joints)
+        joints = self._check_plausible(joints, takes)
         seg_markers = {fig.segments[s].name: [e.label for e in entries] for s, entries in self.tracks.items()}
         solvable = [j for j in joints if j.kind != FIXED]
         if solvable and not any(j.solved for j in solvable):
@@ -556,8 +561,7 @@ class _Solver:
         frame_tracks = self.framed_by.get(P, [])
         owner = {id(e): s for s, es in self.tracks.items() for e in es}
         world = {e.label: np.concatenate(e.filled) for es in self.tracks.values() for e in es}
-        origins = np.concatenate([o[:, P] for o in self.origins])
-        axes = np.concatenate([a[:, P] for a in self.axes])
+        origins, axes = self._pooled_frame(P)
         rule = self.markerset.prior(joint.name) if self.markerset is not None else None
         if rule is not None:
             point, sd = self._rule_point(rule, seg, P, world, origins, axes)
@@ -640,13 +644,9 @@ class _Solver:
     def _mechanical_axis(self, P, entries, center, axis):
         """The point of the hinge axis nearest the line from the parent's proximal joint (its
         frame origin) to the child's farthest marker."""
-        far = []
-        for e in entries:
-            q = np.concatenate([np.einsum("fji,fj->fi", self.axes[c][:, P], e.raw[c] - self.origins[c][:, P])
-                                for c in range(len(self.captures))])
-            q = q[np.isfinite(q).all(axis=1)]
-            if len(q):
-                far.append(np.median(q, axis=0))
+        origins, axes = self._pooled_frame(P)
+        far = [v for v in (anatomy.in_frame(np.concatenate(e.raw), origins, axes) for e in entries)
+               if np.isfinite(v).all()]
         if not far:
             return center
         b = max(far, key=lambda v: np.linalg.norm(v - center))
@@ -671,11 +671,12 @@ class _Solver:
                              covariance=np.zeros((3, 3)) if known else np.full((3, 3), np.nan),
                              method="figure" if known else "", data_share=0.0 if known else np.nan)
 
-    def _check_plausible(self, joints):
-        """Flag bones far from their figure length and centres far outside their limb."""
+    def _check_plausible(self, joints, takes):
+        """Flag bones far from their figure length and centres far outside their limb.
+
+        takes: the joints' Takes (from ``_takes``); flagging changes no centre."""
         fig = self.figure
         index = {j.segment: k for k, j in enumerate(joints)}
-        takes = self._takes(joints)
         out = []
         for k, j in enumerate(joints):
             if not j.solved or j.kind == FIXED:
