@@ -62,8 +62,7 @@ def _scene_state(scene):
         "markers": {m.as_pointer() for m in scene.timeline_markers},
         # plain custom properties by value; the registered settings group through its RNA
         # properties (assigning an IDPropertyGroup back fails on Blender 4.2-4.5)
-        "props": {k: scene[k] for k in scene.keys()
-                  if k.startswith("rotation_points") and not hasattr(scene[k], "to_dict")},
+        "props": _custom(scene),
         "settings": snapshot_group(scene.rotation_points),
     }
 
@@ -72,6 +71,14 @@ def _custom(id_data):
     """The extension's custom properties of an ID (plain values only)."""
     return {k: id_data[k] for k in id_data.keys()
             if k.startswith(("rp_", "rotation_points")) and not hasattr(id_data[k], "to_dict")}
+
+
+def _restore_custom(id_data, saved):
+    """Put back the custom properties :func:`_custom` recorded, deleting ones added since."""
+    for key in [k for k in _custom(id_data) if k not in saved]:
+        del id_data[key]
+    for key, value in saved.items():
+        id_data[key] = value
 
 
 def _objects_state(context):
@@ -111,10 +118,7 @@ def _restore_objects(context, state):
                     fc.modifiers.remove(fc.modifiers[-1])
         elif action is None and ob.animation_data is not None and ob.animation_data.action is not None:
             ob.animation_data.action = None
-        for key in [k for k in _custom(ob) if k not in saved["custom"]]:
-            del ob[key]
-        for key, value in saved["custom"].items():
-            ob[key] = value
+        _restore_custom(ob, saved["custom"])
         if ob.name in context.view_layer.objects and ob.select_get() != saved["selected"]:
             ob.select_set(saved["selected"])
     active = objects.get(state["active"]) if state["active"] is not None else None
@@ -127,11 +131,7 @@ def _restore(scene, state):
     scene.render.fps, scene.render.fps_base = state["fps"], state["fps_base"]
     scene.frame_start, scene.frame_end = state["frame_start"], state["frame_end"]
     scene.frame_current = state["frame_current"]
-    for key in [k for k in scene.keys() if k.startswith("rotation_points") and not hasattr(scene[k], "to_dict")]:
-        if key not in state["props"]:
-            del scene[key]
-    for key, value in state["props"].items():
-        scene[key] = value
+    _restore_custom(scene, state["props"])
     restore_group(scene.rotation_points, state["settings"])
 
 
