@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Benchmarks (figures printed, nothing asserted): C3D reading against ezc3d and the c3d package,
-# fits against the MLE and their speed, the real-captures table, then Blender import time on bpy 4.5.
+# fits against the MLE and their speed, the real-captures table, then Blender import time and Bake Figure against the solve on bpy 4.5.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source tools/matrix.sh
@@ -10,3 +10,4 @@ ensure_env "$DEMO_ENV"
 .venv/bench/bin/python benchmarks/fit_accuracy_speed.py
 .venv/bench/bin/python benchmarks/real_captures.py
 .venv/bpy-4.5/bin/python benchmarks/blender_bench.py "$@"
+.venv/bpy-4.5/bin/python benchmarks/retarget.py

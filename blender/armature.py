@@ -32,3 +32,25 @@ def new_armature(context, name, collection, bones):
         bpy.ops.object.mode_set(mode='OBJECT')
         view_layer.objects.active = previous
     return ob
+
+
+def set_rest(context, arm_ob, bones):
+    """Move bones of ``arm_ob``'s rest pose: {name: (head (3,), tail (3,))} in armature space.
+    A bone keeps its roll (its direction does not change when only lengths do)."""
+    view_layer = context.view_layer
+    previous = view_layer.objects.active
+    hidden = arm_ob.hide_get()
+    arm_ob.hide_set(False)
+    view_layer.objects.active = arm_ob
+    bpy.ops.object.mode_set(mode='EDIT')
+    try:
+        edit = arm_ob.data.edit_bones
+        for name, (head, tail) in bones.items():
+            eb = edit[name]
+            roll = eb.roll
+            eb.head, eb.tail = list(map(float, head)), list(map(float, tail))
+            eb.roll = roll
+    finally:
+        bpy.ops.object.mode_set(mode='OBJECT')
+        view_layer.objects.active = previous
+        arm_ob.hide_set(hidden)

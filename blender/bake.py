@@ -2,39 +2,21 @@
 imported figure's armature turned so each segment follows the data. Keys are written in bulk.
 """
 
+import json
+
 import bpy
 import numpy as np
 
-from ..core import angles, quaternions
-from ..core.kinematics import decompose
+from ..core import angles, quaternions, retarget
+from ..core.errors import CoreError
 from . import anim
-from .armature import new_armature
-
-
-def _root_head(solved, take_index):
-    """(F, 3) world position of the root segment's joint centre: the figure's rest offset in the
-    root marker frame carried by the data (the frame's origin where the rest frame is unknown)."""
-    sol = solved.solution
-    root = solved.figure.root
-    take = sol.takes[take_index]
-    o, A = take.origins[:, root.index], take.axes[:, root.index]
-    B = sol.rest_axes[root.index]
-    rest_origin = sol.rest_origins[root.index] if sol.rest_origins is not None else np.full(3, np.nan)
-    if np.isfinite(B).all() and np.isfinite(rest_origin).all() and root.joint is not None:
-        offset = B.T @ (root.joint.center - rest_origin)
-        return o + np.einsum("fij,j->fi", A, offset)
-    return o
+from .armature import new_armature, set_rest
+from .figure import reshape
 
 
 def heads(solved, take_index=0):
-    """(F, S, 3) world head of every segment's bone: its solved joint centre (root: above)."""
-    sol = solved.solution
-    take = sol.takes[take_index]
-    out = np.full(take.origins.shape, np.nan)
-    out[:, solved.figure.root.index] = _root_head(solved, take_index)
-    for k, j in enumerate(sol.joints):
-        out[:, solved.figure.segment(j.segment).index] = take.centres[:, k]
-    return out
+    """(F, S, 3) world head of every segment's bone (:func:`core.retarget.heads`)."""
+    return retarget.heads(solved.figure, solved.solution, take_index)
 
 
 def _posed_channels(rest, posed, parents, order):
@@ -147,53 +129,124 @@ def _replace_earlier(ob, name):
     ob.name = ob.data.name = name
 
 
-def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE"):
-    """Turn the figure's bones so each segment follows the data, within its freedoms.
+LIMIT_TYPES = ('LIMIT_ROTATION', 'LIMIT_LOCATION')
 
-    calibration 'REFERENCE': the figure's rest pose is the data's pose at the reference frame
-    (a constant offset per bone taken there); 'FIGURE': the data's segment frames at the
-    figure's rest pose come from the marker set's positions. The root's location follows the
-    root joint; Euler bones get their DOF angles, locked channels stay untouched.
+
+def _rest(arm_ob, fig):
+    bones = arm_ob.data.bones
+    missing = [seg.name for seg in fig.segments if seg.name not in bones]
+    if missing:
+        raise CoreError(f"the figure {arm_ob.name!r} has no bone for segment(s) {', '.join(missing)}; "
+                        "import the figure again")
+    heads = np.array([bones[seg.name].head_local[:] for seg in fig.segments])
+    tails = np.array([bones[seg.name].tail_local[:] for seg in fig.segments])
+    G = np.array([np.array(bones[seg.name].matrix_local.to_3x3()) for seg in fig.segments])
+    return retarget.Rest(heads, tails, G)
+
+
+def _limits(pb):
+    """Per local axis (lo, hi) radians of the bone's rotation limits, or None."""
+    out = [None, None, None]
+    for con in pb.constraints:
+        if con.type == 'LIMIT_ROTATION' and con.owner_space == 'LOCAL':
+            for i, a in enumerate("xyz"):
+                if getattr(con, f"use_limit_{a}"):
+                    out[i] = (getattr(con, f"min_{a}"), getattr(con, f"max_{a}"))
+    return tuple(out)
+
+
+def _locks(pb):
+    """Per local axis the value a locked Euler channel without limits is held at, or None."""
+    if pb.rotation_mode not in retarget.EULER_ORDERS:
+        return (None, None, None)
+    limits = _limits(pb)
+    return tuple(pb.rotation_euler[i] if pb.lock_rotation[i] and limits[i] is None else None for i in range(3))
+
+
+def _in_armature(solution, take_index, arm_ob):
+    W = np.array(arm_ob.matrix_world)
+    if not np.allclose(W[:3, :3].T @ W[:3, :3], np.eye(3), atol=1e-6):
+        raise CoreError(f"the figure {arm_ob.name!r} is scaled or sheared (scale "
+                        f"{tuple(round(v, 4) for v in arm_ob.matrix_world.to_scale())}); apply its scale "
+                        "(Object > Apply > Scale) before baking")
+    return retarget.moved(solution, take_index, np.linalg.inv(W))
+
+
+def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", limits="KEEP",
+                retarget_figure=True):
+    """Bake the solve onto the imported figure: scaled to the subject, each bone's head on its
+    solved joint centre, aimed at its child's, twisted by its hinge axis or its markers.
+
+    calibration: 'REFERENCE' (at the reference frame the subject stands in the figure's rest
+    pose, turned as a whole) or 'FIGURE' (the marker set's positions give the rest frames).
+    limits: 'KEEP' writes the rotations as solved and switches the figure's limit constraints
+    off; 'CLAMP' holds each rotation channel within its limit (locked channels where they
+    are), only the root moves, and the constraints stay on. retarget_figure: scale the figure's
+    segments (bones, meshes, stored joints) to the subject first. Returns ``(arm_ob, report)``:
+    report holds 'bones', 'scaled' {segment: (factor, subject metres)}, 'outside' {segment:
+    keys outside its limits} and 'frames'.
     """
-    sol = solved.solution
-    frames = solved.frames[take_index]
+    if limits not in ("KEEP", "CLAMP"):
+        raise CoreError(f"limits must be 'KEEP' or 'CLAMP', got {limits!r}")
     fig = solved.figure
-    reference = reference_of(calibration)
+    frames = solved.frames[take_index]
+    sol = _in_armature(solved.solution, take_index, arm_ob)
+    rest = _rest(arm_ob, fig)
+    H = retarget.heads(fig, sol, take_index)
+    Q = retarget.calibration_rotations(fig, sol, rest, H, take_index, calibration)
+    scale = retarget.subject_scale(fig, rest, H, retarget.measured_heads(fig, sol)) if retarget_figure else None
+    new_rest = retarget.scaled_rest(fig, rest, scale) if scale is not None else rest
+    posed = retarget.targets(fig, sol, new_rest, H, Q, take_index)
+    pbs = [arm_ob.pose.bones[seg.name] for seg in fig.segments]
+    clamp = limits == "CLAMP"
+    channels = retarget.pose_channels(
+        new_rest.homogeneous(), posed, [seg.parent for seg in fig.segments], [pb.rotation_mode for pb in pbs],
+        order=[seg.index for seg in fig.preorder()], limits=[_limits(pb) for pb in pbs], clamp=clamp,
+        locks=[_locks(pb) for pb in pbs],
+        locations=[True if seg.parent is None else (False if clamp else "stretch") for seg in fig.segments])
+    if scale is not None:
+        moved = {seg.name: (rest.heads[seg.index], new_rest.heads[seg.index], scale.maps[seg.index])
+                 for seg in fig.segments}
+        set_rest(context, arm_ob, {seg.name: (new_rest.heads[seg.index], new_rest.tails[seg.index])
+                                   for seg in fig.segments})
+        reshape(arm_ob, moved)
     arm_ob["rp_calibration"] = calibration
-    local = angles.local_rotations(sol, fig, take_index, reference)
     fcurves = anim.fcurves_for(arm_ob, f"{solved.takes[take_index]}|{arm_ob.name}")
-    H = heads(solved, take_index)
-    for seg in fig.segments:
-        pb = arm_ob.pose.bones.get(seg.name)
-        if pb is None:
-            continue
-        bone = arm_ob.data.bones[seg.name]
-        G = np.array(bone.matrix_local.to_3x3())
-        R = local[seg.index]
-        ok = np.isfinite(R).all(axis=(1, 2))
-        path = f'pose.bones["{bpy.utils.escape_identifier(seg.name)}"]'
-        if pb.rotation_mode == 'QUATERNION' or seg.joint is None or not seg.joint.rotations:
-            L = np.einsum("ji,fjk,kl->fil", G, R[ok], G)
-            q = quaternions.continuous(quaternions.from_matrices(L))
-            if pb.rotation_mode == 'QUATERNION':
-                for i in range(4):
-                    anim.write_keys(fcurves, f"{path}.rotation_quaternion", i, frames[ok], q[:, i])
-        else:
-            axes = np.stack([d.axis for d in seg.joint.rotations])
-            values = decompose(R[ok], axes)
-            for k, dof in enumerate(seg.joint.rotations):
-                local_axis = G.T @ dof.axis
-                i = int(np.argmax(np.abs(local_axis)))
-                anim.write_keys(fcurves, f"{path}.rotation_euler", i, frames[ok],
-                                np.sign(local_axis[i]) * values[:, k])
-        if seg.parent is None:
-            h = H[:, seg.index]
-            good = np.isfinite(h).all(axis=1)
-            loc = (h[good] - np.array(bone.head_local)) @ G
-            for i in range(3):
-                if not pb.lock_location[i]:
-                    anim.write_keys(fcurves, f"{path}.location", i, frames[good], loc[:, i])
-    return arm_ob
+    for pb, ch in zip(pbs, channels):
+        _write_bone(fcurves, pb, ch, frames, clamp)
+    for pb in pbs:
+        for con in pb.constraints:
+            if con.type in LIMIT_TYPES:
+                con.enabled = clamp
+    outside = {seg.name: int(ch["outside"].any(axis=1).sum()) for seg, ch in zip(fig.segments, channels)
+               if ch["outside"].any()}
+    report = {"bones": sum(1 for ch in channels if ch["valid"].any()), "frames": len(frames),
+              "outside": outside, "limits": limits,
+              "scaled": {} if scale is None else {
+                  seg.name: (float(scale.factors[seg.index]), float(scale.subject[seg.index]))
+                  for seg in fig.segments if scale.measured[seg.index]}}
+    arm_ob["rp_outside_limits"] = json.dumps(outside)
+    arm_ob["rp_subject_lengths"] = json.dumps({k: v[1] for k, v in report["scaled"].items()})
+    return arm_ob, report
+
+
+def _write_bone(fcurves, pb, ch, frames, clamp):
+    ok = ch["keyed"]
+    if not ok.any():
+        return
+    path = f'pose.bones["{bpy.utils.escape_identifier(pb.name)}"]'
+    if ch["location"] is not None:
+        for i in range(3):
+            anim.write_keys(fcurves, f"{path}.location", i, frames[ok], ch["location"][ok, i])
+    rot = ch["rotation"]
+    if pb.rotation_mode in retarget.EULER_ORDERS:
+        for i in range(3):
+            if not (clamp and pb.lock_rotation[i]):
+                anim.write_keys(fcurves, f"{path}.rotation_euler", i, frames[ok], rot[ok, i])
+    else:
+        prop = "rotation_quaternion" if pb.rotation_mode == 'QUATERNION' else "rotation_axis_angle"
+        for i in range(4):
+            anim.write_keys(fcurves, f"{path}.{prop}", i, frames[ok], rot[ok, i])
 
 
 def reference_of(calibration):
@@ -202,3 +255,42 @@ def reference_of(calibration):
         raise ValueError(f"calibration must be 'REFERENCE' or 'FIGURE', got {calibration!r}")
     return "frame" if calibration == "REFERENCE" else "figure"
 
+
+
+def keyed(ob):
+    """Whether ``ob``'s action holds any F-curve."""
+    return bool(anim.fcurve_list(ob))
+
+
+def figure_warnings(report):
+    """A Bake Figure report's warnings: nothing baked, keys outside the figure's limits."""
+    out = []
+    if not report["bones"]:
+        out.append("nothing baked: no segment has data")
+    for name, count in report["outside"].items():
+        verb = "clamped" if report["limits"] == "CLAMP" else "kept"
+        out.append(f"{name}: {count} of {report['frames']} frames' keys outside its rotation limits ({verb})")
+    return out
+
+
+def summary(result):
+    """The one INFO line of a bake."""
+    if not isinstance(result, tuple):
+        return f"Baked onto {result.name}: {len(result.pose.bones)} bones"
+    arm, report = result
+    line = f"Baked onto {arm.name}: {report['bones']} bones x {report['frames']} frames"
+    if report["scaled"]:
+        f = [v[0] for v in report["scaled"].values()]
+        line += f", scaled to the subject ({len(f)} segments, x{min(f):.2f} to x{max(f):.2f})"
+    if report["outside"]:
+        line += f", {len(report['outside'])} joints outside their limits"
+    return line
+
+
+def details(result):
+    """Info-log lines of a bake: the subject's segment lengths and scale factors."""
+    if not isinstance(result, tuple):
+        return []
+    _, report = result
+    return [f"{name}: {length * 1000:.0f} mm from its parent's joint (x{factor:.3f})"
+            for name, (factor, length) in report["scaled"].items()]

@@ -64,7 +64,11 @@ def _run_args(run):
     run.add_argument("--taylor-window", type=float, default=0.0,
                      help="seconds per expansion window (default 0.5 when --motion is given)")
     run.add_argument("--calibration", choices=("REFERENCE", "FIGURE"), default="REFERENCE",
-                     help="bake calibration: the reference frame, or the marker set's rest positions")
+                     help="bake calibration: the most rest-like frame, or the marker set's rest positions")
+    run.add_argument("--limits", choices=("KEEP", "CLAMP"), default="KEEP",
+                     help="keys outside the figure's rotation limits: kept as solved (default), or clamped")
+    run.add_argument("--keep-proportions", action="store_true",
+                     help="bake onto the figure as it is, without scaling it to the subject")
 
 
 def _save(path, backup=True):
@@ -145,7 +149,8 @@ def pipeline(args):
     for j in solved.solution.joints:
         progress(f"  {j.name:14s} {j.kind:7s} std error {j.std_error * 1000:6.2f} mm"
                   + (f"  ({'; '.join(j.warnings)})" if j.warnings else ""))
-    _op("bake", target='FIGURE', calibration=args.calibration)
+    _op("bake", target='FIGURE', calibration=args.calibration, limits=args.limits,
+        retarget=not args.keep_proportions)
     window = args.taylor_window or (0.5 if args.motion else 0.0)
     if window > 0:
         for j in solved.solution.joints:

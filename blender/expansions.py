@@ -1,8 +1,8 @@
 """Taylor expansions in Blender: Generator modifiers on the figure's bone channels, motion
 files in and out, and the joint-angle table.
 
-Angles use the bake's calibration (the pose at the reference frame), so an expansion drawn in
-the Graph Editor lies on the baked keys of the same channel.
+An expansion is fitted to the figure's baked channel where the figure holds a bake of the take
+(so it lies on the baked keys in the Graph Editor), else to the solve's joint angles.
 """
 
 import json
@@ -62,6 +62,42 @@ def series(solved, take_index=0, calibration="REFERENCE"):
     return np.arange(cap.n_frames) / cap.rate, values
 
 
+def baked_series(arm_ob, solved, take_index=0):
+    """{segment name: (F, k) degrees} of each freedom's baked channel on ``arm_ob`` at the take's
+    frames (NaN where unkeyed, and where the segment or its parent has no marker frame: the bake
+    holds a pose through a gap, the expansion must not), or None when the figure holds no bake of
+    this take."""
+    action = anim.action_of(arm_ob)
+    if action is None or not action.name.startswith(f"{solved.takes[take_index]}|"):
+        return None
+    curves = {(fc.data_path, fc.array_index): fc for fc in anim.fcurve_list(arm_ob)}
+    frames = solved.frames[take_index]
+    axes = solved.solution.takes[take_index].axes
+    out = {}
+    for seg in solved.figure.segments:
+        if seg.joint is None or not seg.joint.rotations:
+            continue
+        seen = np.isfinite(axes[:, seg.index]).all(axis=(1, 2))
+        if seg.parent is not None:
+            seen &= np.isfinite(axes[:, seg.parent]).all(axis=(1, 2))
+        values = np.full((len(frames), len(seg.joint.rotations)), np.nan)
+        for k in range(len(seg.joint.rotations)):
+            try:
+                path, index, sign = channel(arm_ob, solved.figure, seg.index, k)
+            except CoreError:
+                continue
+            fc = curves.get((path, index))
+            if fc is None or not len(fc.keyframe_points):
+                continue
+            co = np.empty(2 * len(fc.keyframe_points), np.float32)
+            fc.keyframe_points.foreach_get("co", co)
+            at = {int(round(f)): v for f, v in zip(co[0::2], co[1::2])}
+            values[:, k] = [sign * np.degrees(at[int(f)]) if int(f) in at else np.nan for f in frames]
+        values[~seen] = np.nan
+        out[seg.name] = values
+    return out
+
+
 def _stored(scene):
     return json.loads(scene.get(STORE, "[]"))
 
@@ -88,6 +124,7 @@ def fit(context, solved, arm_ob, segment, dof, frame_start, frame_end, order=3, 
     fps = anim.scene_fps(scene)
     seg = solved.figure.segment(segment)
     times, values = series(solved, take_index, arm_ob.get("rp_calibration", "REFERENCE"))
+    values = baked_series(arm_ob, solved, take_index) or values
     if seg.name not in values:
         raise CoreError(f"segment {seg.name!r} has no rotational freedoms")
     if not 0 <= dof < values[seg.name].shape[1]:

@@ -37,9 +37,7 @@ def _scaled(figure, geometries, factor):
     for geo in geometries:
         geo.vertices = geo.vertices * factor
         if geo.props is not None:
-            geo.props = type(geo.props)(geo.props.volume * factor ** 3, geo.props.mass,
-                                        geo.props.density / factor ** 3, geo.props.centre * factor,
-                                        geo.props.inertia * factor ** 2)
+            geo.props = geo.props.mapped(factor * np.eye(3), np.zeros(3), np.zeros(3))
     return atm.with_segments(figure, segments), geometries
 
 
@@ -263,7 +261,7 @@ def figure_from_armature(arm_ob, path=""):
             mesh_file = Path(mesh_file).stem + ".mesh"
         segments.append(atm.Segment(i, pb.name, mesh_file, float(data["mass"]), transforms, parent,
                                     children, joint))
-        objs = [o for o in arm_ob.children if o.type == 'MESH' and pb.name in o.vertex_groups]
+        objs = _segment_objects(arm_ob, pb.name)
         if objs:
             objects[i] = objs[0]
     name = str(arm_ob.get("rp_figure_name", arm_ob.name)).replace(" ", "_")
@@ -285,3 +283,45 @@ def export(context, filepath):
         medit.write(path.parent / file, mesh)
     atm.write(path, figure)
     return figure
+
+
+def _segment_objects(arm_ob, bone):
+    return [o for o in arm_ob.children if o.type == 'MESH' and bone in o.vertex_groups]
+
+
+def reshape(arm_ob, moves):
+    """Move each segment's meshes and stored figure data with its bone's new rest.
+
+    moves: {bone name: (old head (3,), new head (3,), map (3, 3))} in armature space; every
+    vertex v of the segment becomes ``new + map @ (v - old)``; its joint centre, float64
+    vertices and mass properties follow, so Export Figure writes the subject's figure."""
+    from ..core.geometry import MassProperties
+    for name, (old, new, M) in moves.items():
+        pb = arm_ob.pose.bones[name]
+        data = _stored_segment(pb)
+        if "joint" in data:
+            data["joint"]["center"] = (new + M @ (np.array(data["joint"]["center"], float) - old)).tolist()
+        pb[SEGMENT_STORE] = json.dumps(data)
+        T = atm.Segment(0, name, "", 0.0, tuple((k, tuple(v)) for k, v in data["transforms"]), None, (),
+                        None).mesh_matrix()
+        for ob in _segment_objects(arm_ob, name):
+            me = ob.data
+            co = np.empty(len(me.vertices) * 3, np.float32)
+            me.vertices.foreach_get("co", co)
+            co = co.reshape(-1, 3).astype(np.float64)
+            me.vertices.foreach_set("co", (new + (co - old) @ M.T).astype(np.float32).ravel())
+            me.update()
+            original = np.array(me.get("rp_vertices_f64", []), np.float64).reshape(-1, 3)
+            if len(original):
+                blender_co = original @ T[:3, :3].T + T[:3, 3]
+                moved = new + (blender_co - old) @ M.T
+                inv = np.linalg.inv(T)
+                me["rp_vertices_f64"] = (moved @ inv[:3, :3].T + inv[:3, 3]).ravel().tolist()
+            if "rp_volume" in ob:
+                props = MassProperties(float(ob["rp_volume"]), float(ob["rp_mass"]), float(ob["rp_density"]),
+                                       np.array(ob["rp_center_of_mass"], float),
+                                       np.array(ob["rp_inertia"], float).reshape(3, 3)).mapped(M, old, new)
+                ob["rp_volume"], ob["rp_density"] = props.volume, props.density
+                ob["rp_center_of_mass"] = props.centre.tolist()
+                ob["rp_inertia"] = props.inertia.ravel().tolist()
+                ob["rp_inertia_about_joint"] = props.inertia_about(new).ravel().tolist()

@@ -57,10 +57,11 @@ def collapsed(warnings):
     return f"{len(warnings)} warnings (each in the Info log): " + "; ".join(parts)
 
 
-def run(op, context, loader, keywords, done):
+def run(op, context, loader, keywords, done, details=None):
     """Call ``loader(context, **keywords)`` in a transaction; report errors and warnings.
 
-    A loader returns a result, or ``(result, warnings)``; ``done(result)`` is the INFO line.
+    A loader returns a result, or ``(result, warnings)``; ``done(result)`` is the INFO line,
+    after the lines of ``details(result)`` (for the Info log).
     """
     try:
         with rollback(context):
@@ -79,6 +80,8 @@ def run(op, context, loader, keywords, done):
         if bpy.app.background:
             WARNINGS.append(warning)
             say(f"warning: {warning}")
+    for line in details(result) if details is not None else ():
+        op.report({'INFO'}, line)
     op.report({'INFO'}, done(result))
     return {'FINISHED'}
 

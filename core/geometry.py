@@ -77,6 +77,23 @@ class MassProperties:
     def inertia_about(self, point):
         return self.inertia + self.mass * quadric(self.centre - np.asarray(point, dtype=np.float64))
 
+    def mapped(self, matrix, origin, new_origin):
+        """The properties of the solid moved by ``v -> new_origin + matrix @ (v - origin)``
+        (matrix (3, 3) invertible, points (3,) metres), its mass kept.
+
+        >>> p = MassProperties(1.0, 2.0, 2.0, np.zeros(3), np.eye(3))
+        >>> q = p.mapped(2 * np.eye(3), np.zeros(3), np.ones(3))
+        >>> round(q.volume, 12), round(q.density, 12), q.centre.tolist(), float(q.inertia[0, 0])
+        (8.0, 0.25, [1.0, 1.0, 1.0], 4.0)
+        """
+        M = np.asarray(matrix, dtype=np.float64)
+        volume = self.volume * abs(float(np.linalg.det(M)))
+        second = 0.5 * np.trace(self.inertia) * np.eye(3) - self.inertia
+        second = M @ second @ M.T
+        centre = np.asarray(new_origin, dtype=np.float64) + M @ (self.centre - np.asarray(origin, dtype=np.float64))
+        return MassProperties(volume=volume, mass=self.mass, density=self.mass / volume, centre=centre,
+                              inertia=np.trace(second) * np.eye(3) - second)
+
 
 def _solid(corners, volumes, mass, density):
     """Mass properties from tetrahedra corners (K, 4, 3) with (signed) volumes (K,)."""

@@ -56,6 +56,23 @@ AXIS_SIGN_MIN_TURN = 0.05
 # Frame construction: two markers closer than 0.1 mm cannot define a direction.
 MIN_FRAME_EDGE = 1e-4
 
+# A baked rotation key counts as outside a figure's limit when it passes it by more than this
+# (radians, 0.006 degrees): keys and limits are stored in float32 (1e-7 relative) and the Euler
+# decomposition is exact to 1e-12, so anything past it is the data, not rounding.
+LIMIT_SLACK = 1e-4
+
+# A solved hinge axis twists the bones it turns (Bake Figure) only when it lies within this many
+# degrees of square to them (median over frames): a knee or elbow axis is within 10-15 degrees of
+# square to its bones on real captures; one at 35 degrees (seen on a CMU breakdance take's knee)
+# is a poor fit whose twist would be wrong by tens of degrees, so the markers give it instead.
+HINGE_TWIST_DEGREES = 30.0
+
+# Bake Figure keys a child bone's location only where the data moves its head more than this
+# (metres) off its rest offset from the parent (the subject's median segment length): under it
+# the bone's length alone keeps the head within the 1 mm the bake promises, and fewer bones carry
+# location keys (Blender's FBX importer shifts location-keyed bones by up to 3 mm).
+STRETCH_KEY = 1e-3
+
 # Stable-frame filter: samples this many frames from a gap are dropped (interpolated or
 # ramping marker reconstructions), and samples whose distance to a segment mate departs from
 # its median by more than max(SWAP_DISTANCE, SWAP_MADS median absolute deviations) are taken

@@ -1,7 +1,7 @@
 """Bake the solve to bones: a new armature, or the imported figure."""
 
 import bpy
-from bpy.props import EnumProperty, IntProperty
+from bpy.props import BoolProperty, EnumProperty, IntProperty
 
 from ..blender import bake, workflow
 from ..blender.figure import figure_armature
@@ -10,16 +10,18 @@ from ..core.errors import CoreError
 from . import requires
 
 
-def _bake(context, target, calibration, take):
+def _bake(context, target, calibration, take, limits, retarget):
     solved = workflow.last(context)
     if not 0 <= take < len(solved.takes):
         raise CoreError(f"take {take} does not exist; the solve has {len(solved.takes)}")
     if target == 'NEW':
-        return bake.bake_new(context, solved, take)
+        ob = bake.bake_new(context, solved, take)
+        return ob, [] if bake.keyed(ob) else [f"nothing baked onto {ob.name}: no segment has data"]
     arm = figure_armature(context.scene)
     if arm is None:
         raise CoreError("no imported figure to bake onto (Add Figure first, or bake to a new armature)")
-    return bake.bake_figure(context, solved, arm, take, calibration)
+    arm, report = bake.bake_figure(context, solved, arm, take, calibration, limits, retarget)
+    return (arm, report), bake.figure_warnings(report)
 
 
 class ROTATION_POINTS_OT_bake(requires.Requires, bpy.types.Operator):
@@ -37,9 +39,14 @@ class ROTATION_POINTS_OT_bake(requires.Requires, bpy.types.Operator):
         ('REFERENCE', "Reference Frame", "The figure's rest pose is the data's pose at the reference frame"),
         ('FIGURE', "Marker Set", "The marker set's positions give the data's frames at the rest pose")])
     take: IntProperty(name="Take", default=0, min=0, description="Which solved take to bake")
+    limits: EnumProperty(name="Limits", default='KEEP', items=[
+        ('KEEP', "Keep", "Write the rotations as solved and switch the figure's limit constraints off"),
+        ('CLAMP', "Clamp", "Hold every rotation within the figure's limits and locks (only the root moves)")])
+    retarget: BoolProperty(name="Scale to Subject", default=True,
+                           description="Scale the figure's segments to the subject's solved segment lengths first")
 
     def execute(self, context):
-        return run(self, context, _bake, self.as_keywords(), lambda ob: f"Baked onto {ob.name}")
+        return run(self, context, _bake, self.as_keywords(), bake.summary, bake.details)
 
 
 classes = (ROTATION_POINTS_OT_bake,)

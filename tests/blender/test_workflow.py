@@ -1,6 +1,7 @@
 """Solve, bake, Taylor expansions, motion files, exports and the run command, in Blender."""
 
 import importlib
+import json
 import math
 
 import bpy
@@ -95,34 +96,176 @@ def test_bake_new_heads_are_the_solved_centres(ext, scene_with_capture):
     assert len(q) == cap.n_frames
 
 
-def test_bake_figure_follows_the_data(ext, scene_with_capture):
+def _evaluated(ext, arm, solved, every=7):
+    """Worst head distance (m) and bone direction error (degrees) of the evaluated figure against
+    the solve, over every ``every``-th frame."""
+    fig = solved.figure
+    H = ext.blender.bake.heads(solved)
+    frames = solved.frames[0]
+    worst_head = worst_angle = 0.0
+    for f in range(0, len(frames), every):
+        bpy.context.scene.frame_set(int(frames[f]))
+        for seg in fig.segments:
+            pb = arm.pose.bones[seg.name]
+            if not np.isfinite(H[f, seg.index]).all():
+                continue
+            worst_head = max(worst_head, np.linalg.norm(np.array((arm.matrix_world @ pb.head)[:]) - H[f, seg.index]))
+            if seg.children and np.isfinite(H[f, seg.children[0]]).all():
+                want = H[f, seg.children[0]] - H[f, seg.index]
+                got = np.array(pb.tail - pb.head)
+                c = want @ got / np.linalg.norm(want) / np.linalg.norm(got)
+                worst_angle = max(worst_angle, np.degrees(np.arccos(np.clip(c, -1, 1))))
+    return worst_head, worst_angle
+
+
+@pytest.mark.parametrize("calibration", ["REFERENCE", "FIGURE"])
+def test_bake_figure_puts_heads_on_the_solved_centres(ext, scene_with_capture, calibration):
+    fig, cap, truth, _ = scene_with_capture
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE', calibration=calibration)
+    arm = bpy.data.objects["human16"]
+    head, angle = _evaluated(ext, arm, _solved(ext))
+    assert head < 0.001 and angle < 2.0
+    assert all(not c.enabled for pb in arm.pose.bones for c in pb.constraints)   # limits: KEEP
+
+
+def test_bake_figure_follows_the_true_motion(ext, scene_with_capture):
     fig, cap, truth, _ = scene_with_capture
     bpy.ops.rotation_points.solve()
     bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE')
     arm = bpy.data.objects["human16"]
     for f in (50, 400):
         bpy.context.scene.frame_set(f)
-        for name in ("LeftThigh", "RightUpperArm", "Chest"):
+        for name in ("LeftThigh", "RightUpperArm", "Chest", "LeftShin"):
             pb = arm.pose.bones[name]
             R = np.array(pb.matrix.to_3x3()) @ np.array(pb.bone.matrix_local.to_3x3()).T
             Rt = truth["rotations"][f - 1, fig.segment(name).index]
             assert np.degrees(np.arccos(np.clip((np.trace(R.T @ Rt) - 1) / 2, -1, 1))) < 3.0, name
             head = np.array((arm.matrix_world @ pb.head)[:])
             assert np.linalg.norm(head - truth["centres"][f - 1, fig.segment(name).index]) < 0.01
-    shin = arm.pose.bones["LeftShin"]
-    assert tuple(shin.lock_rotation) == (False, True, True)
+
+
+# The hands' two freedoms follow them less closely (their markers sit near the wrist): median
+# error 5-9 degrees on this capture; the feet's second freedom 1.2; every other within 0.5.
+SIGN_TOLERANCE = {"LeftHand": 12.0, "RightHand": 12.0, "LeftFoot": 2.0, "RightFoot": 2.0}
+
+
+@pytest.mark.parametrize("calibration", ["FIGURE", "REFERENCE"])
+def test_baked_channels_and_limits_share_the_solved_angles_sign(ext, scene_with_capture, calibration):
+    """Joint by joint: each freedom's baked channel, read through its sign on the bone's axis,
+    follows the synthetic truth (positive where the figure's angle is positive), and no key of
+    a capture that stays within the figure's limits falls outside them."""
+    fig, cap, truth, _ = scene_with_capture
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE', calibration=calibration)
+    arm = bpy.data.objects["human16"]
+    solved = _solved(ext)
+    baked = ext.blender.expansions.baked_series(arm, solved)
+    checked = 0
+    for seg in fig.segments:
+        if seg.joint is None or not seg.joint.rotations or seg.parent is None:
+            continue
+        hinge = len(seg.joint.rotations) == 1
+        if calibration == "REFERENCE" and not hinge:
+            continue   # the reference frame's pose is the rest: only hinges keep absolute angles
+        for k in range(len(seg.joint.rotations)):
+            got, want = baked[seg.name][:, k], truth["angles"][seg.index][:, k]
+            ok = np.isfinite(got)
+            err = np.median(np.abs(got[ok] - want[ok]))
+            assert err < SIGN_TOLERANCE.get(seg.name, 1.0), (seg.name, k, err)
+            assert np.corrcoef(got[ok], want[ok])[0, 1] > 0.5, (seg.name, k)
+            checked += 1
+    hinges = sum(1 for seg in fig.segments if seg.parent is not None and seg.joint is not None
+                 and len(seg.joint.rotations) == 1)
+    freedoms = sum(len(seg.joint.rotations) for seg in fig.segments if seg.parent is not None and seg.joint)
+    assert checked == (freedoms if calibration == "FIGURE" else hinges)
+    if calibration == "FIGURE":
+        assert json.loads(arm["rp_outside_limits"]) == {}
+
+
+def test_bake_figure_counts_and_clamps_keys_outside_the_limits(ext, scene_with_capture):
+    fig, cap, truth, _ = scene_with_capture
+    bpy.ops.rotation_points.solve()
+    arm = bpy.data.objects["human16"]
+    limit = next(c for c in arm.pose.bones["LeftShin"].constraints if c.type == 'LIMIT_ROTATION')
+    limit.max_x = math.radians(60)
+    bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE')
+    knee = keys(fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_euler', 0))[:, 1]
+    over = int((knee > math.radians(60) + 1e-4).sum())
+    assert over > 50
+    assert json.loads(arm["rp_outside_limits"]) == {"LeftShin": over}
+    assert not limit.enabled
+    bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE', limits='CLAMP')
+    clamped = keys(fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_euler', 0))[:, 1]
+    assert clamped.max() <= math.radians(60) + 1e-6 and clamped.min() >= -1e-6
+    assert limit.enabled
     assert fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_euler', 1) is None   # locked channel
+    assert fcurve(arm, ext, 'pose.bones["LeftShin"].location', 0) is None         # only the root moves
+    assert json.loads(arm["rp_outside_limits"])["LeftShin"] == over
 
 
-def test_bake_reference_calibration_starts_at_rest(ext, scene_with_capture):
+def _scaled_figure(fig, factor, atm):
+    """``fig`` with every joint's offset from its parent's times ``factor``."""
+    centres = {fig.root.index: fig.root.joint.center}
+    for seg in fig.preorder():
+        if seg.parent is not None:
+            p = fig.segments[seg.parent]
+            centres[seg.index] = centres[p.index] + factor * (seg.joint.center - p.joint.center)
+    segments = [atm.Segment(s.index, s.name, s.mesh_file, s.mass, s.transforms, s.parent, s.children,
+                            atm.Joint(s.joint.name, centres[s.index], s.joint.dofs)) for s in fig.segments]
+    return atm.with_segments(fig, segments)
+
+
+def test_bake_figure_scales_the_figure_to_the_subject(ext, core_mods, tmp_path):
+    m = core_mods
+    fig = m["atm"].read(ASSETS / "human16.atm")
+    small = _scaled_figure(fig, 0.9, m["atm"])
+    ms = m["markerset"].read(ASSETS / "cmu41.txt")
+    cap, truth = m["synth"].figure_capture(small, ms, frames=400, seed=5)
+    m["c3d"].write(tmp_path / "small.c3d", cap)
+    import_both(tmp_path / "small.c3d")
+    arm = bpy.data.objects["human16"]
+    before = {b.name: b.length for b in arm.data.bones}
+    shin = next(o for o in arm.children if o.type == 'MESH' and "LeftShin" in o.vertex_groups)
+    z_before = np.array([v.co.z for v in shin.data.vertices])
     bpy.ops.rotation_points.solve()
     bpy.ops.rotation_points.bake(target='FIGURE')
+    lengths = json.loads(arm["rp_subject_lengths"])
+    for seg in fig.segments:
+        if seg.parent is None or seg.name not in lengths:
+            continue
+        want = np.linalg.norm(small.segments[seg.index].joint.center - small.segments[seg.parent].joint.center)
+        # solved centres lie within 2-3 mm of the truth, the ankles up to 1 cm along the shin on
+        # this short capture
+        assert lengths[seg.name] == pytest.approx(want, abs=0.012), seg.name
+    for name in ("LeftThigh", "LeftShin", "RightUpperArm", "RightForearm"):
+        assert arm.data.bones[name].length / before[name] == pytest.approx(0.9, abs=0.01), name
+    z_after = np.array([v.co.z for v in shin.data.vertices])
+    assert np.ptp(z_after) / np.ptp(z_before) == pytest.approx(0.9, abs=0.01)   # the mesh follows
+    stored = json.loads(arm.pose.bones["LeftShin"]["rotation_points_segment"])
+    assert np.allclose(stored["joint"]["center"], arm.data.bones["LeftShin"].head_local, atol=1e-6)
+    head, angle = _evaluated(ext, arm, _solved(ext))
+    assert head < 0.001 and angle < 2.0
+    # baking again finds nothing left to scale
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    again = {b.name: b.length for b in arm.data.bones}
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    assert all(abs(arm.data.bones[n].length - again[n]) < 1e-5 for n in again)
+
+
+def test_bake_figure_refuses_a_scaled_armature(ext, scene_with_capture):
+    bpy.ops.rotation_points.solve()
     arm = bpy.data.objects["human16"]
-    t0 = _solved(ext).solution.reference_frame
-    bpy.context.scene.frame_set(int(_solved(ext).frames[0][t0]))
-    for pb in arm.pose.bones:
-        if pb.parent is not None:
-            assert np.allclose(np.array(pb.matrix_basis.to_3x3()), np.eye(3), atol=1e-5), pb.name
+    arm.scale = (2.0, 2.0, 2.0)
+    bpy.context.view_layer.update()
+    before = snapshot()
+    lengths = {b.name: b.length for b in arm.data.bones}
+    with pytest.raises(RuntimeError) as err:
+        bpy.ops.rotation_points.bake(target='FIGURE')
+    assert str(err.value) == ("Error: the figure 'human16' is scaled or sheared (scale (2.0, 2.0, 2.0)); "
+                              "apply its scale (Object > Apply > Scale) before baking\n")
+    assert snapshot() == before and {b.name: b.length for b in arm.data.bones} == lengths
+    assert arm.animation_data is None or arm.animation_data.action is None
 
 
 def test_taylor_generator_lies_on_the_baked_keys(ext, scene_with_capture):
@@ -174,10 +317,11 @@ def test_whole_take_motion_round_trip_and_data(ext, scene_with_capture, core_mod
     assert fc.evaluate(f) == pytest.approx(sign * math.radians(e(np.array([e.origin]))[0]), abs=1e-3)
 
 
-def test_exports(ext, scene_with_capture, core_mods, tmp_path):
+@pytest.mark.parametrize("limits", ["KEEP", "CLAMP"])
+def test_exports(ext, scene_with_capture, core_mods, tmp_path, limits):
     fig, cap, truth, _ = scene_with_capture
     bpy.ops.rotation_points.solve()
-    bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE')
+    bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE', limits=limits)
     arm = bpy.data.objects["human16"]
     bpy.context.view_layer.objects.active = arm
     bpy.ops.rotation_points.export_bvh(filepath=str(tmp_path / "f.bvh"))
@@ -203,12 +347,15 @@ def test_exports(ext, scene_with_capture, core_mods, tmp_path):
     bpy.ops.import_scene.fbx(filepath=str(tmp_path / "f.fbx"), automatic_bone_orientation=False,
                              anim_offset=0.0)
     fbx = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE'][0]
+    # Known: Blender's FBX importer moves bones whose location is keyed (the KEEP bake's stretching
+    # children) by up to 3 mm; BVH and the CLAMP bake (no child locations) come back exact.
+    tolerance = {bvh: 1e-4, fbx: 1e-4 if limits == "CLAMP" else 5e-3}
     for f in frames:
         bpy.context.scene.frame_set(f)
         for other in (bvh, fbx):
             for pb in other.pose.bones:
                 got = np.array((other.matrix_world @ pb.head)[:])
-                assert np.linalg.norm(got - want[f][pb.name]) < 1e-4, (other.name, f, pb.name)
+                assert np.linalg.norm(got - want[f][pb.name]) < tolerance[other], (other.name, f, pb.name)
 
 
 def test_run_command(ext, core_mods, tmp_path):

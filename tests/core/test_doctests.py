@@ -5,7 +5,8 @@ import importlib
 
 import pytest
 
-MODULES = ["core.points", "core.markerset", "core.frames", "core.anatomy", "core.fit"]
+MODULES = ["core.points", "core.markerset", "core.frames", "core.anatomy", "core.fit", "core.geometry",
+           "core.retarget"]
 
 
 @pytest.mark.parametrize("name", MODULES)
