@@ -52,6 +52,15 @@ def figure_armature(scene):
     return found[0] if found else None
 
 
+def target_armature(context, figure_only=False):
+    """The armature an operator works on: the active object when it is an armature (an imported
+    figure, with ``figure_only``), else the scene's first imported figure; None if neither."""
+    ob = context.active_object
+    if ob is not None and ob.type == 'ARMATURE' and (ob.get(FIGURE_TAG) or not figure_only):
+        return ob
+    return figure_armature(context.scene)
+
+
 def _remove_figures(scene):
     for ob in figure_armatures(scene):
         for child in list(ob.children):
@@ -199,10 +208,7 @@ def load(context, filepath, *, replace=False, height=0.0, collection=""):
 
 
 def _figure_armature(context):
-    ob = context.active_object
-    if ob is not None and ob.type == 'ARMATURE' and ob.get(FIGURE_TAG):
-        return ob
-    found = figure_armature(context.scene)
+    found = target_armature(context, figure_only=True)
     if found is None:
         raise CoreError("no imported figure in the scene (import one with Import Figure)")
     return found

@@ -5,7 +5,7 @@ from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
 from ..blender import exports, workflow
-from ..blender.figure import figure_armature
+from ..blender.figure import target_armature
 from ..blender.oprun import run
 from ..core.errors import CoreError
 from . import requires
@@ -28,10 +28,7 @@ def _export(writer):
 
 
 def _armature(context):
-    ob = context.active_object
-    if ob is not None and ob.type == 'ARMATURE':
-        return ob
-    arm = figure_armature(context.scene)
+    arm = target_armature(context)
     if arm is None:
         raise CoreError("no armature to export: bake first")
     return arm

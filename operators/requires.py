@@ -2,7 +2,7 @@
 (``poll_message_set``), and a script's call fails with the same words."""
 
 from ..blender import state
-from ..blender.figure import figure_armature
+from ..blender.figure import figure_armature, target_armature
 from ..blender.markers import takes
 
 NO_TAKE = "no capture in the scene: import a C3D file first"
@@ -28,10 +28,7 @@ def figure(context):
 
 
 def armature(context):
-    ob = context.active_object
-    if ob is not None and ob.type == 'ARMATURE':
-        return None
-    return None if figure_armature(context.scene) is not None else NO_ARMATURE
+    return None if target_armature(context) is not None else NO_ARMATURE
 
 
 class Requires:
