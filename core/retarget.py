@@ -149,10 +149,15 @@ def scaled_rest(figure, rest, scale):
     return Rest(heads, tails, rest.matrices.copy())
 
 
+def _edge_pairs(figure, use):
+    """(parent index, child index) of every joint whose two heads ``use`` (S,) bools marks."""
+    return [(seg.parent, seg.index) for seg in figure.segments
+            if seg.parent is not None and use[seg.index] and use[seg.parent]]
+
+
 def _edges_at(figure, rest, H, use, t):
     """(data (E, 3), figure (E, 3)) unit joint-to-child directions at frame t, both present."""
-    pairs = [(seg.parent, seg.index) for seg in figure.segments
-             if seg.parent is not None and use[seg.index] and use[seg.parent]]
+    pairs = _edge_pairs(figure, use)
     if not pairs:
         return np.zeros((0, 3)), np.zeros((0, 3))
     D = _unit(np.stack([H[t, c] - H[t, p] for p, c in pairs]))
@@ -198,9 +203,7 @@ def rest_like_frame(figure, rest, H, use=None):
     Compared: the directions from each joint to its children's, turned as a whole (Kabsch) onto
     the figure's, among the frames that have at least 80% of the most joints seen. use: (S,)
     bools, the heads to compare (default all)."""
-    use = np.ones(len(figure.segments), bool) if use is None else use
-    edges = [(seg.parent, seg.index) for seg in figure.segments
-             if seg.parent is not None and use[seg.index] and use[seg.parent]]
+    edges = _edge_pairs(figure, np.ones(len(figure.segments), bool) if use is None else use)
     if not edges:
         return 0, np.eye(3)
     P = _unit(np.stack([rest.heads[c] - rest.heads[p] for p, c in edges]))
