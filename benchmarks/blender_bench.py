@@ -69,11 +69,37 @@ def bake_timings(tmp_dir):
         t = time.perf_counter()
         bpy.ops.rotation_points.solve()
         print(f"solve (16 segments x 5000 frames, with data skeleton): {(time.perf_counter() - t) * 1e3:.0f} ms")
-        for target in ("FIGURE", "NEW"):
+        for target in ("NEW", "FIGURE"):
             t = time.perf_counter()
             bpy.ops.rotation_points.bake(target=target)
             print(f"bake to {target.lower()} (16 bones x 5000 frames): {(time.perf_counter() - t) * 1e3:.0f} ms "
                   "(goal 1000 ms)")
+        t = time.perf_counter()
+        bpy.ops.rotation_points.fit_taylor(freedoms='ALL', whole_take=True, window=0.5)
+        print(f"whole-take fit of every freedom (5000 frames, 0.5 s windows): {(time.perf_counter() - t) * 1e3:.0f} ms "
+              "(goal 1000 ms)")
+        expansion_precision(ext.blender.workflow.last(bpy.context))
+
+
+def expansion_precision(solved):
+    """Blender's evaluated expansion curves against the expansions, every frame and a third
+    between frames."""
+    from importlib import import_module
+    taylor = import_module(f"{ext.__name__}.core.taylor")
+    expansions = ext.blender.expansions
+    arm = ext.blender.figure.figure_armature(bpy.context.scene)
+    curves = {(fc.data_path, fc.array_index): fc for fc in ext.blender.anim.fcurve_list(arm)}
+    exps = expansions.stored_expansions(bpy.context.scene)
+    worst = 0.0
+    for key in sorted({(e.segment, e.dof) for e in exps}):
+        mine = [e for e in exps if (e.segment, e.dof) == key]
+        path, index, sign = expansions.channel(arm, solved.figure, *key)
+        fc = curves[(path, index)]
+        for i, frames in taylor.owned_frames(mine, 120.0, 1.0).items():
+            f = np.concatenate([frames, frames[:-1] + 1 / 3])
+            got = sign * np.degrees([fc.evaluate(float(x)) for x in f])
+            worst = max(worst, float(np.abs(got - mine[i]((f - 1) / 120.0)).max()))
+    print(f"expansions drawn: {len(exps)} windows; Blender's curves within {worst:.5f} deg of them (goal 0.01)")
 
 
 main()

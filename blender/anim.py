@@ -37,6 +37,27 @@ def fcurves_for(id_data, action_name):
     return strip.channelbag(slot, ensure=True).fcurves
 
 
+def assign(id_data, action):
+    """Show ``action`` on ``id_data`` (in its slot for this ID on 4.4+, made where missing)."""
+    anim = id_data.animation_data or id_data.animation_data_create()
+    anim.action = action
+    if hasattr(action, "slots") and anim.action_slot is None:
+        slot = next((s for s in action.slots if s.target_id_type == id_data.id_type), None)
+        anim.action_slot = slot or action.slots.new(id_type=id_data.id_type, name=id_data.name)
+
+
+def action_fcurves(action, id_data):
+    """The F-curves ``action`` holds for ``id_data`` whether or not it is assigned (4.4+: the
+    channel bags of the slot for the ID, or of its first slot)."""
+    if not hasattr(action, "slots"):
+        return list(action.fcurves)
+    anim = id_data.animation_data
+    ident = anim.action_slot.identifier if anim is not None and anim.action_slot is not None else None
+    slots = [s for s in action.slots if s.identifier == ident] or list(action.slots[:1])
+    bags = (strip.channelbag(slot) for slot in slots for layer in action.layers for strip in layer.strips)
+    return [fc for bag in bags if bag is not None for fc in bag.fcurves]
+
+
 def action_of(id_data):
     anim = id_data.animation_data
     return anim.action if anim else None
@@ -84,6 +105,17 @@ def ensure_fcurve(id_data, data_path, index, action_name):
     found = _collections(id_data)
     curves = found[0] if found else fcurves_for(id_data, action_name)
     return curves.new(data_path, index=index)
+
+
+def fresh_fcurve(id_data, data_path, index, action_name):
+    """An empty F-curve ``data_path[index]`` on ``id_data``'s action in place of any it had (keys
+    are rewritten in bulk; there is no way to clear a curve's keys short of removing them)."""
+    for curves in _collections(id_data):
+        old = curves.find(data_path, index=index)
+        if old is not None:
+            curves.remove(old)
+            return curves.new(data_path, index=index)
+    return ensure_fcurve(id_data, data_path, index, action_name)
 
 
 def step_keys(mask):

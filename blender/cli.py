@@ -153,12 +153,7 @@ def pipeline(args):
         retarget=not args.keep_proportions)
     window = args.taylor_window or (0.5 if args.motion else 0.0)
     if window > 0:
-        for j in solved.solution.joints:
-            seg = solved.figure.segment(j.segment)
-            if not j.solved or seg.joint is None or not seg.joint.rotations:
-                continue
-            for dof in range(len(seg.joint.rotations)):
-                _op("fit_taylor", joint=j.name, dof=dof, whole_take=True, window=window)
+        _op("fit_taylor", freedoms='ALL', whole_take=True, window=window)
         progress(f"Taylor expansions over {window:g} s windows")
     for flag, name in (("bvh", "export_bvh"), ("fbx", "export_fbx"), ("c3d", "export_c3d"),
                        ("motion", "save_motion"), ("data", "save_data")):

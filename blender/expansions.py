@@ -1,12 +1,14 @@
-"""Taylor expansions in Blender: Generator modifiers on the figure's bone channels, motion
-files in and out, and the joint-angle table.
+"""Taylor expansions in Blender: Bezier keys on the figure's bone channels, motion files in and
+out, and the joint-angle table.
 
-An expansion is fitted to the figure's baked channel where the figure holds a bake of the take
-(so it lies on the baked keys in the Graph Editor), else to the solve's joint angles.
+An expansion is fitted to the figure's baked channel where the figure holds a bake of the take,
+else to the solve's joint angles. Expansions are drawn on their own action, a copy of the bake
+named "<bake> Taylor" (the bake itself is kept with a fake user; Show Motion switches between
+them). A cubic window is one Bezier segment with its handles at the thirds, exact at any time;
+higher orders put a key on every frame with the expansion's value and slope.
 """
 
 import json
-from math import pi
 
 import bpy
 import numpy as np
@@ -17,9 +19,9 @@ from . import anim
 from .bake import reference_of
 
 STORE = "rotation_points_expansions"
-# Generator coefficients are single precision and expanded about frame 0, so their rounding grows
-# with the window's frame number cubed; past this many degrees a fit warns.
-GENERATOR_TOLERANCE_DEG = 0.1
+# An action holding expansions names the action they were drawn over ("" when none).
+TAYLOR_OF = "rotation_points_taylor_of"
+HANDLE_FREE = 0
 
 
 def channel(arm_ob, figure, segment_index, dof):
@@ -38,20 +40,96 @@ def channel(arm_ob, figure, segment_index, dof):
     return f'pose.bones["{bpy.utils.escape_identifier(seg.name)}"].rotation_euler', i, float(np.sign(local[i]))
 
 
-def add_generator(fc, expansion, fps, frame_at_zero, sign):
-    """A Generator modifier holding ``expansion`` (degrees) as radians on scene frames, restricted
-    to its window."""
-    coeffs = taylor.frame_polynomial(expansion, fps, frame_at_zero) * sign * pi / 180.0
-    mod = fc.modifiers.new('GENERATOR')
-    mod.mode = 'POLYNOMIAL'
-    mod.poly_order = expansion.order
-    mod.use_additive = False
-    for k, c in enumerate(coeffs):
-        mod.coefficients[k] = float(c)
-    mod.use_restricted_range = True
-    mod.frame_start = frame_at_zero + expansion.start * fps
-    mod.frame_end = frame_at_zero + expansion.end * fps
-    return mod
+KEY_FIELDS = (("co", 2, np.float32), ("handle_left", 2, np.float32), ("handle_right", 2, np.float32),
+              ("interpolation", 1, np.int32), ("handle_left_type", 1, np.int32),
+              ("handle_right_type", 1, np.int32))
+
+
+def _keys(fc):
+    """All key data of an F-curve (or None): {field: (K, 2) or (K,)} for KEY_FIELDS."""
+    n = len(fc.keyframe_points) if fc is not None else 0
+    out = {}
+    for name, width, dtype in KEY_FIELDS:
+        a = np.empty(n * width, dtype)
+        if n:
+            fc.keyframe_points.foreach_get(name, a)
+        out[name] = a.reshape(n, width) if width > 1 else a
+    return out
+
+
+def draw(arm_ob, path, index, pieces, fps, frame_at_zero, sign):
+    """Rewrite the channel ``path[index]`` with the Bezier keys of each (expansion, frames) in
+    ``pieces`` on the frames it covers (degrees drawn as radians times ``sign``); the keys
+    outside them stay. Returns the F-curve."""
+    old = _keys(next((fc for fc in anim.fcurve_list(arm_ob) if fc.data_path == path and fc.array_index == index),
+                     None))
+    keep = np.ones(len(old["co"]), bool)
+    parts = [old]
+    scale = sign * np.pi / 180.0
+    for expansion, frames in pieces:
+        keep &= (old["co"][:, 0] < frames[0] - 1e-3) | (old["co"][:, 0] > frames[-1] + 1e-3)
+        co, left, right = taylor.bezier_keys(expansion, frames, fps, frame_at_zero)
+        parts.append({"co": co * [1, scale], "handle_left": left * [1, scale], "handle_right": right * [1, scale],
+                      "interpolation": np.full(len(co), anim.INTERPOLATION["BEZIER"]),
+                      "handle_left_type": np.full(len(co), HANDLE_FREE),
+                      "handle_right_type": np.full(len(co), HANDLE_FREE)})
+    parts[0] = {k: v[keep] for k, v in old.items()}
+    merged = {name: np.concatenate([p[name] for p in parts]).astype(dtype) for name, _, dtype in KEY_FIELDS}
+    order = np.argsort(merged["co"][:, 0], kind="stable")
+    fc = anim.fresh_fcurve(arm_ob, path, index, f"{arm_ob.name} Taylor")
+    fc.keyframe_points.add(len(order))
+    for name, values in merged.items():
+        fc.keyframe_points.foreach_set(name, np.ascontiguousarray(values[order]).ravel())
+    fc.update()
+    return fc
+
+
+def _taylor_curves(arm_ob):
+    """The figure's expansions action, made where missing: a copy of the action it shows, or an
+    empty action when it shows none (both kept with a fake user, so Show Motion can switch)."""
+    shown = anim.action_of(arm_ob)
+    if shown is not None and shown.get(TAYLOR_OF) is not None:
+        return shown
+    if shown is None:
+        anim.fcurves_for(arm_ob, f"{arm_ob.name} Taylor")
+        action = anim.action_of(arm_ob)
+        action[TAYLOR_OF] = ""
+        action.use_fake_user = True
+        return action
+    action = shown.copy()
+    action.name = f"{shown.name} Taylor"
+    action[TAYLOR_OF] = shown.name
+    shown.use_fake_user = action.use_fake_user = True
+    anim.assign(arm_ob, action)
+    return action
+
+
+def show(arm_ob, source):
+    """Show the bake ('BAKE') or its expansions ('TAYLOR') on the figure; returns the action.
+
+    Raises
+    ------
+    CoreError
+        When the figure has no such action.
+    """
+    shown = anim.action_of(arm_ob)
+    if shown is None:
+        raise CoreError(f"the figure {arm_ob.name!r} shows no motion: bake or fit first")
+    base = shown.get(TAYLOR_OF)
+    if source == 'BAKE':
+        if base is None:
+            return shown
+        target = bpy.data.actions.get(base)
+        if target is None:
+            raise CoreError(f"the expansions on {arm_ob.name!r} were not drawn over a bake")
+    else:
+        if base is not None:
+            return shown
+        target = next((a for a in bpy.data.actions if a.get(TAYLOR_OF) == shown.name), None)
+        if target is None:
+            raise CoreError(f"no expansions fitted over {shown.name!r}: Fit Taylor first")
+    anim.assign(arm_ob, target)
+    return target
 
 
 def series(solved, take_index=0, calibration="REFERENCE"):
@@ -68,9 +146,11 @@ def baked_series(arm_ob, solved, take_index=0):
     holds a pose through a gap, the expansion must not), or None when the figure holds no bake of
     this take."""
     action = anim.action_of(arm_ob)
+    if action is not None and action.get(TAYLOR_OF):
+        action = bpy.data.actions.get(action[TAYLOR_OF])
     if action is None or not action.name.startswith(f"{solved.takes[take_index]}|"):
         return None
-    curves = {(fc.data_path, fc.array_index): fc for fc in anim.fcurve_list(arm_ob)}
+    curves = {(fc.data_path, fc.array_index): fc for fc in anim.action_fcurves(action, arm_ob)}
     frames = solved.frames[take_index]
     axes = solved.solution.takes[take_index].axes
     out = {}
@@ -91,8 +171,9 @@ def baked_series(arm_ob, solved, take_index=0):
                 continue
             co = np.empty(2 * len(fc.keyframe_points), np.float32)
             fc.keyframe_points.foreach_get("co", co)
-            at = {int(round(f)): v for f, v in zip(co[0::2], co[1::2])}
-            values[:, k] = [sign * np.degrees(at[int(f)]) if int(f) in at else np.nan for f in frames]
+            keyed, at = np.rint(co[0::2]).astype(np.int64), np.asarray(frames).astype(np.int64)
+            i = np.clip(np.searchsorted(keyed, at), 0, len(keyed) - 1)
+            values[:, k] = np.where(keyed[i] == at, sign * np.degrees(co[1::2][i].astype(np.float64)), np.nan)
         values[~seen] = np.nan
         out[seg.name] = values
     return out
@@ -103,12 +184,18 @@ def _stored(scene):
 
 
 def _store(scene, expansions):
-    data = _stored(scene)
+    """Keep ``expansions`` with the stored ones, dropping stored windows of the same freedom that
+    overlap a new one."""
+    new = {}
     for e in expansions:
-        data = [d for d in data if not (d["segment"] == e.segment and d["dof"] == e.dof
-                                        and d["start"] < e.end and e.start < d["end"])]
-        data.append({"segment": e.segment, "dof": e.dof, "origin": e.origin, "start": e.start,
-                     "end": e.end, "order": e.order, "coefficients": e.coefficients.tolist()})
+        new.setdefault((e.segment, e.dof), []).append((e.start, e.end))
+
+    def replaced(d):
+        return any(a < d["end"] and d["start"] < b for a, b in new.get((d["segment"], d["dof"]), ()))
+
+    data = [d for d in _stored(scene) if not replaced(d)]
+    data += [{"segment": e.segment, "dof": e.dof, "origin": e.origin, "start": e.start, "end": e.end,
+              "order": e.order, "coefficients": e.coefficients.tolist()} for e in expansions]
     scene[STORE] = json.dumps(sorted(data, key=lambda d: (d["segment"], d["dof"], d["start"])))
 
 
@@ -117,56 +204,52 @@ def stored_expansions(scene):
                              np.array(d["coefficients"])) for d in _stored(scene)]
 
 
-def fit(context, solved, arm_ob, segment, dof, frame_start, frame_end, order=3, whole_take=False,
-        window=0.5, take_index=0):
-    """Fit expansions of one freedom and draw them on its bone channel; returns the reports."""
+def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole_take=False, window=0.5,
+        take_index=0):
+    """Fit expansions of each (segment name, freedom) in ``targets`` and draw them on their bone
+    channels. Returns ``(reports, warnings)``."""
     scene = context.scene
     fps = anim.scene_fps(scene)
-    seg = solved.figure.segment(segment)
     times, values = series(solved, take_index, arm_ob.get("rp_calibration", "REFERENCE"))
     values = baked_series(arm_ob, solved, take_index) or values
-    if seg.name not in values:
-        raise CoreError(f"segment {seg.name!r} has no rotational freedoms")
-    if not 0 <= dof < values[seg.name].shape[1]:
-        raise CoreError(f"segment {seg.name!r} has {values[seg.name].shape[1]} freedoms; asked for {dof}")
-    v = values[seg.name][:, dof]
     frame0 = float(solved.frames[take_index][0])
+    reports, warnings = [], []
+    for segment, dof in targets:
+        seg = solved.figure.segment(segment)
+        if seg.name not in values:
+            raise CoreError(f"segment {seg.name!r} has no rotational freedoms")
+        if not 0 <= dof < values[seg.name].shape[1]:
+            raise CoreError(f"segment {seg.name!r} has {values[seg.name].shape[1]} freedoms; asked for {dof}")
+        mine, skipped = _fit_one(times, values[seg.name][:, dof], seg, dof, frame_start, frame_end, order,
+                                 whole_take, window, fps, frame0)
+        path, index, sign = channel(arm_ob, solved.figure, seg.index, dof)
+        _taylor_curves(arm_ob)
+        if skipped:
+            warnings.append(f"{seg.name} freedom {dof}: {len(skipped)} window(s) inside gaps skipped "
+                            f"({', '.join(f'{a:.2f}-{b:.2f} s' for a, b in skipped[:5])}"
+                            f"{', ...' if len(skipped) > 5 else ''})")
+        exps = [r.expansion for r in mine]
+        owned = taylor.owned_frames(exps, fps, frame0)
+        draw(arm_ob, path, index, [(exps[i], frames) for i, frames in owned.items()], fps, frame0, sign)
+        reports += mine
+    _store(scene, [r.expansion for r in reports])
+    return reports, warnings
+
+
+def _fit_one(times, v, seg, dof, frame_start, frame_end, order, whole_take, window, fps, frame0):
+    """(reports, skipped windows) of one freedom's angles v (F,) degrees."""
     skipped = []
     if whole_take:
         reports = taylor.windows(times, v, window, order, seg.index, dof, skipped=skipped)
         if not reports:
             raise CoreError(f"{seg.name} freedom {dof}: no window of {window:g} s holds the {order + 1} valid "
                             "samples an expansion needs")
-    else:
-        start, end = (frame_start - frame0) / fps, (frame_end - frame0) / fps
-        exp, res = taylor.fit_window(times, v, start, end, order, seg.index, dof)
-        inside = (times > end) & (times <= end + (end - start)) & np.isfinite(v)
-        pred = float(np.sqrt(np.mean((exp(times[inside]) - v[inside]) ** 2))) if inside.any() else float("nan")
-        reports = [taylor.WindowReport(exp, res, pred)]
-    path, index, sign = channel(arm_ob, solved.figure, seg.index, dof)
-    fc = anim.ensure_fcurve(arm_ob, path, index, f"{arm_ob.name}|motion")
-    warnings = [f"{seg.name} freedom {dof}: {len(skipped)} window(s) inside gaps skipped "
-                f"({', '.join(f'{a:.2f}-{b:.2f} s' for a, b in skipped[:5])}"
-                f"{', ...' if len(skipped) > 5 else ''})"] if skipped else []
-    for r in reports:
-        add_generator(fc, r.expansion, fps, frame0, sign)
-        lost = generator_error(fc, r.expansion, fps, frame0, sign)
-        if lost > GENERATOR_TOLERANCE_DEG:
-            warnings.append(f"{seg.name} freedom {dof}, {r.expansion.start:.2f}-{r.expansion.end:.2f} s: Blender's "
-                            f"single-precision Generator coefficients are off by {lost:.2f} deg this far into "
-                            "the take; the motion file keeps full precision")
-    _store(scene, [r.expansion for r in reports])
-    return reports, warnings
-
-
-def generator_error(fc, expansion, fps, frame_at_zero, sign):
-    """Largest |Blender's evaluation - the expansion| in degrees over the window's frames."""
-    first = frame_at_zero + expansion.start * fps
-    last = frame_at_zero + expansion.end * fps
-    frames = np.linspace(first, last, 9)[1:-1]
-    want = sign * expansion((frames - frame_at_zero) / fps)
-    got = np.degrees([fc.evaluate(float(f)) for f in frames])
-    return float(np.abs(got - want).max())
+        return reports, skipped
+    start, end = (frame_start - frame0) / fps, (frame_end - frame0) / fps
+    exp, res = taylor.fit_window(times, v, start, end, order, seg.index, dof)
+    inside = (times > end) & (times <= end + (end - start)) & np.isfinite(v)
+    pred = float(np.sqrt(np.mean((exp(times[inside]) - v[inside]) ** 2))) if inside.any() else float("nan")
+    return [taylor.WindowReport(exp, res, pred)], skipped
 
 
 def save_motion(context, filepath, figure, name="motion"):
@@ -178,18 +261,18 @@ def save_motion(context, filepath, figure, name="motion"):
 
 
 def load_motion(context, filepath, figure, arm_ob):
-    """Animate the figure from a motion file's expansions alone (a new action of Generators)."""
+    """Animate the figure from a motion file's expansions alone (a new action of their keys)."""
     name, fig_name, exps = motion.read(filepath)
     motion.check_against(exps, figure, filepath)
-    fcurves = anim.fcurves_for(arm_ob, f"{name}|{arm_ob.name}")
+    anim.fcurves_for(arm_ob, f"{name}|{arm_ob.name} Taylor")
+    anim.action_of(arm_ob)[TAYLOR_OF] = ""
     fps = anim.scene_fps(context.scene)
     frame0 = float(context.scene.frame_start)
-    curves = {}
-    for e in exps:
-        path, index, sign = channel(arm_ob, figure, e.segment, e.dof)
-        fc = curves.get((path, index)) or fcurves.new(path, index=index)
-        curves[(path, index)] = fc
-        add_generator(fc, e, fps, frame0, sign)
+    for (segment, dof) in sorted({(e.segment, e.dof) for e in exps}):
+        path, index, sign = channel(arm_ob, figure, segment, dof)
+        mine = [e for e in exps if (e.segment, e.dof) == (segment, dof)]
+        owned = taylor.owned_frames(mine, fps, frame0)
+        draw(arm_ob, path, index, [(mine[i], frames) for i, frames in owned.items()], fps, frame0, sign)
     context.scene[STORE] = json.dumps([])
     _store(context.scene, exps)
     return exps

@@ -6,7 +6,7 @@ coefficients are the derivatives theta^(k)(t0) = k! a_k / h^k (degrees, degrees/
 """
 
 from dataclasses import dataclass
-from math import comb, factorial
+from math import factorial
 
 import numpy as np
 
@@ -28,8 +28,13 @@ class Expansion:
 
     def __call__(self, t):
         """(N,) degrees at times t (N,) seconds."""
+        return self.derivative(t, 0)
+
+    def derivative(self, t, k=1):
+        """(N,) the k-th time derivative, degrees/s^k, at times t (N,) seconds."""
         dt = np.asarray(t, dtype=np.float64) - self.origin
-        return sum(c / factorial(k) * dt ** k for k, c in enumerate(self.coefficients))
+        return sum(c / factorial(j - k) * dt ** (j - k) for j, c in enumerate(self.coefficients) if j >= k) \
+            + np.zeros_like(dt)
 
 
 def fit_window(times, values, start, end, order=3, segment=0, dof=0):
@@ -93,13 +98,60 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
     return reports
 
 
-def frame_polynomial(expansion, fps, frame_at_zero):
-    """Coefficients c_j (order + 1,) of sum c_j f^j in scene frames f, where time t (s) is
-    (f - frame_at_zero) / fps. Expanded in float64; Blender stores them as float32."""
-    f0 = frame_at_zero + expansion.origin * fps
-    c = np.zeros(expansion.order + 1)
-    for k, d in enumerate(expansion.coefficients):
-        scale = d / factorial(k) / fps ** k
-        for j in range(k + 1):
-            c[j] += scale * comb(k, j) * (-f0) ** (k - j)
-    return c
+def bezier_keys(expansion, frames, fps, frame_at_zero):
+    """Bezier keys on which an F-curve through ``frames`` evaluates to the expansion.
+
+    frames: (K,) ascending contiguous integer scene frames the expansion covers; time t (s) is
+    (f - frame_at_zero) / fps. Order 3 or less: one segment from the first frame to the last, its
+    handles at the thirds (a cubic in time is exactly one Bezier segment whose handle times are
+    at the thirds); higher orders: a key on every frame, each segment the cubic with the
+    expansion's values and slopes at both ends. The outer handles follow the end slopes, so
+    segments to neighbouring keys join smoothly. Returns ``(co, left, right)``, each (N, 2)
+    (frame, degrees).
+
+    >>> e = Expansion(0, 0, 0.0, 0.0, 1.0, 3, np.array([1.0, 2.0, 6.0, 12.0]))
+    >>> co, left, right = bezier_keys(e, np.arange(1, 5), fps=3.0, frame_at_zero=1.0)
+    >>> co.tolist(), right[0].round(4).tolist(), left[1].round(4).tolist()
+    ([[1.0, 1.0], [4.0, 8.0]], [2.0, 1.6667], [3.0, 3.3333])
+    """
+    f = np.asarray(frames, dtype=np.float64)
+    t = (f - frame_at_zero) / fps
+    if len(f) == 1 or expansion.order <= 3:
+        ends = [0, len(f) - 1] if len(f) > 1 else [0]
+    else:
+        ends = list(range(len(f)))
+    knots, times = f[ends], t[ends]
+    value = expansion(times)
+    slope = expansion.derivative(times, 1) / fps          # degrees per frame
+    co = np.column_stack([knots, value])
+    left = np.column_stack([knots - 1 / 3, value - slope / 3])
+    right = np.column_stack([knots + 1 / 3, value + slope / 3])
+    if expansion.order <= 3 and len(ends) == 2:
+        span = knots[1] - knots[0]
+        T = span / fps
+        d1, d2 = slope[0] * fps * T, expansion.derivative(times[:1], 2)[0] * T * T / 2
+        right[0] = [knots[0] + span / 3, value[0] + d1 / 3]
+        left[1] = [knots[1] - span / 3, value[0] + 2 * d1 / 3 + d2 / 3]
+    elif len(ends) > 1:
+        step = np.diff(knots)
+        right[:-1, 0] = knots[:-1] + step / 3
+        left[1:, 0] = knots[1:] - step / 3
+        right[:-1, 1] = value[:-1] + slope[:-1] * step / 3
+        left[1:, 1] = value[1:] - slope[1:] * step / 3
+    return co, left, right
+
+
+def owned_frames(expansions, fps, frame_at_zero):
+    """{index into ``expansions``: (K,) integer frames it alone covers}: the frames from its
+    start to its end, less those from the start of a later expansion of the same freedom on
+    (consecutive windows share their edge; the later one owns it)."""
+    out = {}
+    for i, e in enumerate(expansions):
+        first = int(np.ceil(frame_at_zero + e.start * fps - 1e-9))
+        last = int(np.floor(frame_at_zero + e.end * fps + 1e-9))
+        for other in expansions:
+            if other is not e and (other.segment, other.dof) == (e.segment, e.dof) and e.start < other.start <= e.end:
+                last = min(last, int(np.ceil(frame_at_zero + other.start * fps - 1e-9)) - 1)
+        if last >= first:
+            out[i] = np.arange(first, last + 1)
+    return out

@@ -2,7 +2,7 @@
 
 import bpy
 import numpy as np
-from bpy.props import BoolProperty, FloatProperty, IntProperty, StringProperty
+from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..blender import defaults, expansions, workflow
@@ -19,32 +19,47 @@ def _figure(context):
     return arm
 
 
-def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window):
+def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window, freedoms):
     solved = workflow.last(context)
     arm = _figure(context)
-    segment = solved.solution.joint(joint).segment if joint else None
-    if segment is None:
-        raise CoreError("name the joint to expand")
-    return expansions.fit(context, solved, arm, segment, dof, frame_start, frame_end, order, whole_take,
-                          window)
+    if freedoms == 'ALL':
+        targets = [(j.segment, k) for j in solved.solution.joints if j.solved
+                   for k in range(len(solved.figure.segment(j.segment).joint.rotations))]
+    else:
+        segment = solved.solution.joint(joint).segment if joint else None
+        if segment is None:
+            raise CoreError("name the joint to expand")
+        count = len(solved.figure.segment(segment).joint.rotations)
+        targets = [(segment, k) for k in range(count)] if freedoms == 'JOINT' else [(segment, dof)]
+    if not targets:
+        raise CoreError("no solved joint with rotational freedoms to expand")
+    reports, warnings = expansions.fit(context, solved, arm, targets, frame_start, frame_end, order, whole_take,
+                                       window)
+    return (reports, len(targets)), warnings
 
 
-def _summary(reports, joint, dof):
-    """One INFO line: how many windows, over which times, their fit residuals and how well each
-    predicts the next (RMS degrees)."""
+def _summary(result, joint, dof, freedoms):
+    """One INFO line: how many windows of which freedoms, over which times, their fit residuals
+    and how well each predicts the next (RMS degrees)."""
+    reports, count = result
+    what = {"ONE": f"{joint} freedom {dof}", "JOINT": f"{joint}'s {count} freedom(s)",
+            "ALL": f"{count} freedom(s) of every solved joint"}[freedoms]
     if not reports:
-        return f"no expansion of {joint} freedom {dof}"
+        return f"no expansion of {what}"
     fits = np.array([r.residual for r in reports])
     nexts = np.array([r.prediction for r in reports if np.isfinite(r.prediction)])
-    text = (f"{len(reports)} expansion(s) of {joint} freedom {dof}, {reports[0].expansion.start:.2f}-"
-            f"{reports[-1].expansion.end:.2f} s: fit RMS {fits.min():.2f}-{fits.max():.2f} deg")
+    start = min(r.expansion.start for r in reports)
+    end = max(r.expansion.end for r in reports)
+    text = (f"{len(reports)} expansion(s) of {what}, {start:.2f}-{end:.2f} s: fit RMS "
+            f"{fits.min():.2f}-{fits.max():.2f} deg")
     if nexts.size:
         text += f", next-window prediction median {np.median(nexts):.2f} deg"
     return text
 
 
 class ROTATION_POINTS_OT_fit_taylor(requires.Requires, bpy.types.Operator):
-    """Fit a Taylor expansion to a joint angle over a time window and draw it as a Generator F-curve"""
+    """Fit Taylor expansions to joint angles over time windows and draw them as exact Bezier keys on
+    their own action (the bake is kept)"""
 
     bl_idname = "rotation_points.fit_taylor"
     bl_label = "Fit Taylor"
@@ -59,9 +74,33 @@ class ROTATION_POINTS_OT_fit_taylor(requires.Requires, bpy.types.Operator):
     whole_take: BoolProperty(name="Whole Take", default=False,
                              description="Cover the take with consecutive windows")
     window: FloatProperty(name="Window", default=defaults.TAYLOR_WINDOW, min=0.01, description="Seconds per window")
+    freedoms: EnumProperty(name="Freedoms", default='ONE', items=[
+        ('ONE', "One", "The joint's freedom 'dof'"),
+        ('JOINT', "Joint", "Every freedom of the joint"),
+        ('ALL', "All Joints", "Every freedom of every solved joint")])
 
     def execute(self, context):
-        return run(self, context, _fit, self.as_keywords(), lambda r: _summary(r, self.joint, self.dof))
+        return run(self, context, _fit, self.as_keywords(),
+                   lambda r: _summary(r, self.joint, self.dof, self.freedoms))
+
+
+def _show(context, source):
+    return expansions.show(_figure(context), source)
+
+
+class ROTATION_POINTS_OT_show_motion(requires.Requires, bpy.types.Operator):
+    """Show the baked keys or the Taylor expansions on the figure (both are kept)"""
+
+    bl_idname = "rotation_points.show_motion"
+    bl_label = "Show Motion"
+    bl_options = {'REGISTER', 'UNDO'}
+    requires = (requires.figure,)
+
+    source: EnumProperty(name="Source", default='TAYLOR', items=[
+        ('BAKE', "Bake", "The baked keys"), ('TAYLOR', "Taylor", "The Taylor expansions drawn over them")])
+
+    def execute(self, context):
+        return run(self, context, _show, self.as_keywords(), lambda action: f"Showing {action.name}")
 
 
 class ROTATION_POINTS_OT_save_motion(requires.Requires, bpy.types.Operator, ExportHelper):
@@ -121,5 +160,6 @@ class ROTATION_POINTS_OT_save_data(requires.Requires, bpy.types.Operator, Export
                    lambda cols: f"Wrote {len(cols)} angle columns to {self.filepath}")
 
 
-classes = (ROTATION_POINTS_OT_fit_taylor, ROTATION_POINTS_OT_save_motion, ROTATION_POINTS_OT_load_motion,
+classes = (ROTATION_POINTS_OT_fit_taylor, ROTATION_POINTS_OT_show_motion, ROTATION_POINTS_OT_save_motion,
+           ROTATION_POINTS_OT_load_motion,
            ROTATION_POINTS_OT_save_data)

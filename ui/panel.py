@@ -84,16 +84,24 @@ def _analysis(layout, settings, scene):
             warn.alert = True
             warn.label(text=j.warnings, icon='ERROR')
         row = box.row(align=True)
+        row.prop(settings, "taylor_freedoms", expand=True)
+        if settings.taylor_freedoms == 'ONE':
+            row.prop(settings, "taylor_dof")
+        row = box.row(align=True)
         row.prop(settings, "taylor_start")
         row.prop(settings, "taylor_end")
         row.prop(settings, "taylor_order")
         op = box.operator("rotation_points.fit_taylor", text="Fit Taylor", icon='FCURVE')
         op.joint, op.frame_start, op.frame_end = j.name, settings.taylor_start, settings.taylor_end
-        op.order = settings.taylor_order
+        op.order, op.dof, op.freedoms = settings.taylor_order, settings.taylor_dof, settings.taylor_freedoms
         row = box.row(align=True)
         row.prop(settings, "taylor_window")
         op = row.operator("rotation_points.fit_taylor", text="Whole Take")
         op.joint, op.order, op.whole_take, op.window = j.name, settings.taylor_order, True, settings.taylor_window
+        op.dof, op.freedoms = settings.taylor_dof, settings.taylor_freedoms
+        row = box.row(align=True)
+        row.operator("rotation_points.show_motion", text="Show Bake").source = 'BAKE'
+        row.operator("rotation_points.show_motion", text="Show Taylor").source = 'TAYLOR'
     row = box.row(align=True)
     row.operator("rotation_points.bake", text="Bake Figure").target = 'FIGURE'
     row.operator("rotation_points.bake", text="Bake New").target = 'NEW'

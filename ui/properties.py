@@ -4,6 +4,7 @@ import bpy
 from bpy.props import (
     BoolProperty,
     CollectionProperty,
+    EnumProperty,
     FloatProperty,
     FloatVectorProperty,
     IntProperty,
@@ -70,6 +71,10 @@ class RotationPointsSettings(bpy.types.PropertyGroup):
     taylor_start: IntProperty(name="Start", default=defaults.TAYLOR_START,
                               description="First scene frame of the window")
     taylor_end: IntProperty(name="End", default=defaults.TAYLOR_END, description="Last scene frame of the window")
+    taylor_dof: IntProperty(name="Freedom", default=0, min=0, description="The joint's freedom to expand")
+    taylor_freedoms: EnumProperty(name="Freedoms", default='ONE', items=[
+        ('ONE', "One", "The joint's chosen freedom"), ('JOINT', "Joint", "Every freedom of the joint"),
+        ('ALL', "All Joints", "Every freedom of every solved joint")])
     taylor_order: IntProperty(name="Order", default=defaults.TAYLOR_ORDER, min=0, max=defaults.TAYLOR_MAX_ORDER)
     taylor_window: FloatProperty(name="Window", default=defaults.TAYLOR_WINDOW, min=0.01, unit='TIME_ABSOLUTE',
                                  description="Seconds per window for the whole take")

@@ -30,6 +30,7 @@ CALLS = [
      "/nonexistent/c.txt: cannot read: No such file or directory", False),
     ("bake", {"target": 'NEW'}, NO_TAKE, True),
     ("fit_taylor", {"joint": "LeftKnee"}, NO_TAKE, True),
+    ("show_motion", {"source": 'BAKE'}, NO_FIGURE, True),
     ("save_motion", {"filepath": "/tmp/rp_fail/m.txt"}, NO_FIGURE, True),
     ("load_motion", {"filepath": "/nonexistent/m.txt"}, NO_FIGURE, True),
     ("save_data", {"filepath": "/tmp/rp_fail/a.csv"}, NO_TAKE, True),
@@ -204,6 +205,9 @@ def _matrix_call(name, state, tmp_path):
         "load_correlation": ({"filepath": str(missing)}, cannot_read),
         "bake": ({"take": 7}, "Error: take 7 does not exist; the solve has 1\n" if solved else no_solve),
         "fit_taylor": ({"joint": "Nope"}, "Error: no joint 'Nope' in the solution\n" if solved else no_solve),
+        "show_motion": ({"source": 'TAYLOR'}, "Error: no expansions fitted over 'walk|human16': Fit Taylor first\n")
+        if state == "bake" else ({"source": 'BAKE'}, "Error: the figure 'human16' shows no motion: bake or fit first\n")
+        if state in ("import", "solve") else None,
         "save_motion": ({"filepath": str(below)}, cannot_write if state == "fit" else
                         "Error: no Taylor expansions to save: fit some first\n"),
         "load_motion": ({"filepath": str(missing)}, cannot_read),
@@ -215,8 +219,11 @@ def _matrix_call(name, state, tmp_path):
     return table[name]
 
 
-@pytest.mark.parametrize("state", STATES)
-@pytest.mark.parametrize("name", [c[0] for c in CALLS])
+# (operator, state) with no failing call: after a fit, Show Motion switches either way.
+NO_FAILURE = {("show_motion", "fit")}
+
+
+@pytest.mark.parametrize("state,name", [(s, c[0]) for c in CALLS for s in STATES if (c[0], s) not in NO_FAILURE])
 def test_failures_in_a_worked_in_scene(ext, tmp_path, state, name):
     """After an import, a solve, a bake and a fit, every operator's failing call says exactly why
     and leaves the scene, its settings, the figure's animation and the selection as they were."""
@@ -242,7 +249,7 @@ def test_every_operator_is_in_the_worked_in_matrix(tmp_path):
     assert sorted(c[0] for c in CALLS) == sorted(dir(bpy.ops.rotation_points))
     for name in dir(bpy.ops.rotation_points):
         for state in STATES:
-            assert _matrix_call(name, state, tmp_path)
+            assert (_matrix_call(name, state, tmp_path) is None) == ((name, state) in NO_FAILURE)
 
 
 def test_a_successful_export_keeps_the_selection(ext, tmp_path):

@@ -207,9 +207,13 @@ def test_reports_a_user_can_read(ext, tmp_path):
     window = lambda a, b, fit, nxt: types.SimpleNamespace(  # noqa: E731
         expansion=types.SimpleNamespace(start=a, end=b), residual=fit, prediction=nxt)
     reports = [window(0.0, 0.5, 0.62, 7.3), window(0.5, 1.0, 0.42, 26.1), window(1.0, 1.3, 0.30, float("nan"))]
-    assert taylor._summary(reports, "LeftKnee", 0) == (
+    assert taylor._summary((reports, 1), "LeftKnee", 0, "ONE") == (
         "3 expansion(s) of LeftKnee freedom 0, 0.00-1.30 s: fit RMS 0.30-0.62 deg, next-window prediction "
         "median 16.70 deg")
+    assert taylor._summary((reports, 28), "", 0, "ALL") == (
+        "3 expansion(s) of 28 freedom(s) of every solved joint, 0.00-1.30 s: fit RMS 0.30-0.62 deg, "
+        "next-window prediction median 16.70 deg")
+    assert taylor._summary(([], 3), "LeftHip", 0, "JOINT") == "no expansion of LeftHip's 3 freedom(s)"
     bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
     exports = importlib.import_module(f"{ext.__name__}.operators.exports")
     export = importlib.import_module(f"{ext.__name__}.blender.exports")

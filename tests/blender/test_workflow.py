@@ -268,25 +268,44 @@ def test_bake_figure_refuses_a_scaled_armature(ext, scene_with_capture):
     assert arm.animation_data is None or arm.animation_data.action is None
 
 
-def test_taylor_generator_lies_on_the_baked_keys(ext, scene_with_capture):
+def _curve_keys(fc):
+    co = np.empty(2 * len(fc.keyframe_points), np.float32)
+    fc.keyframe_points.foreach_get("co", co)
+    return co.reshape(-1, 2)
+
+
+def test_taylor_expansion_lies_on_the_baked_keys_in_its_own_action(ext, scene_with_capture):
     bpy.ops.rotation_points.solve()
     bpy.ops.rotation_points.bake(target='FIGURE')
-    bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, frame_start=101, frame_end=161, order=3)
     arm = bpy.data.objects["human16"]
-    fc = fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_euler', 0)
-    (mod,) = [m for m in fc.modifiers if m.type == 'GENERATOR']
-    assert mod.use_restricted_range and (mod.frame_start, mod.frame_end) == (101, 161) and mod.poly_order == 3
-    exp = ext.blender.expansions.stored_expansions(bpy.context.scene)[0]
-    diffs = []
-    for f in range(102, 161, 5):
-        with_gen = fc.evaluate(f)
-        mod.mute = True
-        baked = fc.evaluate(f)
-        mod.mute = False
-        t = (f - 1) / 120.0
-        assert with_gen == pytest.approx(math.radians(exp(np.array([t]))[0]), abs=1e-4)
-        diffs.append(abs(with_gen - baked))
-    assert max(diffs) < math.radians(3.0)
+    bake = arm.animation_data.action
+    path = 'pose.bones["LeftShin"].rotation_euler'
+    baked = _curve_keys(fcurve(arm, ext, path, 0)).copy()
+    bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, frame_start=101, frame_end=161, order=3)
+    taylor_action = arm.animation_data.action
+    assert taylor_action.name == "walk|human16 Taylor" and bake.use_fake_user
+    fc = fcurve(arm, ext, path, 0)
+    assert not fc.modifiers
+    (exp,) = ext.blender.expansions.stored_expansions(bpy.context.scene)
+    sign = ext.blender.expansions.channel(arm, _solved(ext).figure, exp.segment, 0)[2]
+    for f in np.linspace(101, 161, 47):
+        want = sign * math.radians(exp(np.array([(f - 1) / 120.0]))[0])
+        assert fc.evaluate(f) == pytest.approx(want, abs=math.radians(0.001)), f
+        assert abs(fc.evaluate(f) - np.interp(f, baked[:, 0], baked[:, 1])) < math.radians(3.0)
+    keys = _curve_keys(fc)
+    assert len(keys) == len(baked) - 61 + 2 and np.array_equal(keys[keys[:, 0] < 101], baked[baked[:, 0] < 101])
+    # the bake itself is untouched, and Show Motion switches between the two
+    bpy.ops.rotation_points.show_motion(source='BAKE')
+    assert arm.animation_data.action == bake
+    assert np.array_equal(_curve_keys(fcurve(arm, ext, path, 0)), baked)
+    bpy.ops.rotation_points.show_motion(source='TAYLOR')
+    assert arm.animation_data.action == taylor_action
+    # refitting the window replaces it
+    bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, frame_start=101, frame_end=161, order=5)
+    keys = _curve_keys(fcurve(arm, ext, path, 0))
+    stored = ext.blender.expansions.stored_expansions(bpy.context.scene)
+    assert len(keys) == len(baked) and [e.order for e in stored] == [5]
+    assert arm.animation_data.action == taylor_action and len([a for a in bpy.data.actions if "Taylor" in a.name]) == 1
 
 
 def test_whole_take_motion_round_trip_and_data(ext, scene_with_capture, core_mods, tmp_path):
@@ -304,17 +323,19 @@ def test_whole_take_motion_round_trip_and_data(ext, scene_with_capture, core_mod
     assert table.shape == (cap.n_frames, len(core_mods["angles"].columns(fig)))
     k = cols.index("RightForearm:0")
     assert np.nanstd(table[:, k]) > 5
-    # Get Motion on a fresh figure: the expansions alone animate it
+    # Get Motion on a fresh figure: the expansions alone animate it, two keys per cubic window
     bpy.ops.wm.read_homefile(use_empty=True)
     bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
     bpy.ops.rotation_points.load_motion(filepath=str(tmp_path / "m.txt"))
     arm = bpy.data.objects["human16"]
     fc = fcurve(arm, ext, 'pose.bones["RightForearm"].rotation_euler', 0)
-    assert len(fc.keyframe_points) == 0 and len(fc.modifiers) == 10
-    e = back[3]
-    f = 1 + e.origin * 24.0 / (bpy.context.scene.render.fps_base or 1)
-    sign = ext.blender.expansions.channel(arm, fig, e.segment, e.dof)[2]
-    assert fc.evaluate(f) == pytest.approx(sign * math.radians(e(np.array([e.origin]))[0]), abs=1e-3)
+    assert len(fc.keyframe_points) == 20 and not fc.modifiers
+    fps = bpy.context.scene.render.fps / bpy.context.scene.render.fps_base
+    sign = ext.blender.expansions.channel(arm, fig, back[3].segment, back[3].dof)[2]
+    for e in back:
+        for t in np.linspace(e.start, e.end - 1.0 / fps, 5):
+            f = 1 + t * fps
+            assert fc.evaluate(f) == pytest.approx(sign * math.radians(e(np.array([t]))[0]), abs=1e-5)
 
 
 @pytest.mark.parametrize("limits", ["KEEP", "CLAMP"])
@@ -410,21 +431,74 @@ def test_every_operator_declares_undo():
         assert op is not None and 'UNDO' in op.bl_options, name
 
 
-def test_generator_precision_is_checked_far_into_long_takes(ext, core_mods, tmp_path):
+def test_expansions_are_exact_far_into_long_takes(ext, core_mods, tmp_path):
+    """On a 6000-frame take, Blender's evaluated curve of every window lies within 0.01 degree
+    of its expansion at every frame and between frames, cubic and order 5 alike."""
     fig, _, _ = synthetic_take(core_mods, tmp_path / "long.c3d", 6000, 0)
     import_both(tmp_path / "long.c3d")
     bpy.ops.rotation_points.solve()
     bpy.ops.rotation_points.bake()
-    solved, arm = _solved(ext), bpy.data.objects["human16"]
-    first, early = ext.blender.expansions.fit(bpy.context, solved, arm, "LeftShin", 0, 101, 161, 3)
-    last, late = ext.blender.expansions.fit(bpy.context, solved, arm, "LeftShin", 0, 5501, 5561, 3)
-    fc = fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_euler', 0)
+    arm = bpy.data.objects["human16"]
+    bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, whole_take=True, window=0.5)
     sign = ext.blender.expansions.channel(arm, fig, fig.segment("LeftShin").index, 0)[2]
-    lost = [ext.blender.expansions.generator_error(fc, r[0].expansion, 120.0, 1.0, sign) for r in (first, last)]
-    assert lost[0] < 0.01 < lost[1] and lost[1] > 20 * lost[0]      # rounding grows with the frame number
-    tol = ext.blender.expansions.GENERATOR_TOLERANCE_DEG
-    assert early == [] and (len(late) == 1) == (lost[1] > tol)
-    assert all("single-precision" in w for w in late)
+
+    def worst(exps, owned):
+        fc = fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_euler', 0)   # a refit rebuilds the curve
+        out = 0.0
+        for i, frames in owned.items():
+            f = np.concatenate([frames, frames[:-1] + 0.37])
+            got = np.degrees([fc.evaluate(float(x)) for x in f]) * sign
+            out = max(out, float(np.abs(got - exps[i]((f - 1) / 120.0)).max()))
+        return out
+
+    exps = ext.blender.expansions.stored_expansions(bpy.context.scene)
+    owned = ext.core.taylor.owned_frames(exps, 120.0, 1.0)
+    assert len(exps) == 100 and sum(len(v) for v in owned.values()) == 6000
+    assert worst(exps, owned) < 0.01
+    # an order-5 window far into the take replaces the two cubic windows it overlaps
+    bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, frame_start=5501, frame_end=5561, order=5)
+    exps = ext.blender.expansions.stored_expansions(bpy.context.scene)
+    (five,) = [e for e in exps if e.order == 5]
+    assert len(exps) == 99
+    assert worst([five], ext.core.taylor.owned_frames([five], 120.0, 1.0)) < 0.01
+
+
+def test_exports_of_the_expansions_reimport_within_a_twentieth_of_a_degree(ext, scene_with_capture, tmp_path):
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE', limits='CLAMP')
+    bpy.ops.rotation_points.fit_taylor(freedoms='ALL', whole_take=True, window=0.5)
+    arm = bpy.data.objects["human16"]
+    assert arm.animation_data.action.name.endswith(" Taylor")
+    bpy.context.view_layer.objects.active = arm
+    bpy.ops.rotation_points.export_bvh(filepath=str(tmp_path / "t.bvh"))
+    bpy.ops.rotation_points.export_fbx(filepath=str(tmp_path / "t.fbx"))
+    frames = [1, 137, 301, 599]
+
+    def turns(ob):
+        """{frame: {bone: rotation (3, 3) of the bone from frame 1}}: the same whatever the rest."""
+        out = {}
+        for f in frames:
+            bpy.context.scene.frame_set(f)
+            out[f] = {pb.name: np.array(pb.matrix.to_3x3().normalized()) for pb in ob.pose.bones}
+        return {f: {n: M @ out[1][n].T for n, M in out[f].items()} for f in frames}
+
+    want = turns(arm)
+    before = set(bpy.data.objects)
+    bpy.ops.import_anim.bvh(filepath=str(tmp_path / "t.bvh"), frame_start=1, use_fps_scale=False,
+                            rotate_mode='NATIVE', axis_forward='Y', axis_up='Z')
+    bvh = next(o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE')
+    before = set(bpy.data.objects)
+    bpy.ops.import_scene.fbx(filepath=str(tmp_path / "t.fbx"), automatic_bone_orientation=False, anim_offset=0.0)
+    fbx = next(o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE')
+    worst = 0.0
+    for other in (bvh, fbx):
+        got = turns(other)
+        for f in frames:
+            for name, R in got[f].items():
+                # the angle of R^T W from |R^T W - I| = 2 sqrt(2) sin(angle / 2), well conditioned near 0
+                gap = np.linalg.norm(R.T @ want[f][name] - np.eye(3))
+                worst = max(worst, np.degrees(2 * np.arcsin(min(gap / np.sqrt(8), 1.0))))
+    assert worst < 0.05
 
 
 def test_a_solve_belongs_to_its_file_and_takes(ext, core_mods, tmp_path):
@@ -483,7 +557,7 @@ def test_a_whole_take_fit_skips_windows_inside_gaps(ext, core_mods, tmp_path):
     bpy.ops.rotation_points.bake(target='FIGURE')
     expansions = importlib.import_module(f"{ext.__name__}.blender.expansions")
     solved = _solved(ext)
-    reports, warnings = expansions.fit(bpy.context, solved, bpy.data.objects["human16"], "LeftShin", 0, 1, 60,
+    reports, warnings = expansions.fit(bpy.context, solved, bpy.data.objects["human16"], [("LeftShin", 0)], 1, 60,
                                        whole_take=True, window=0.5)
     skipped = [w for w in warnings if "inside gaps skipped" in w]
     assert len(skipped) == 1 and skipped[0].startswith("LeftShin freedom 0: ")

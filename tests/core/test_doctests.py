@@ -6,7 +6,7 @@ import importlib
 import pytest
 
 MODULES = ["core.points", "core.markerset", "core.frames", "core.anatomy", "core.fit", "core.geometry",
-           "core.retarget"]
+           "core.retarget", "core.taylor"]
 
 
 @pytest.mark.parametrize("name", MODULES)

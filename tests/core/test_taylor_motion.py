@@ -27,15 +27,6 @@ def test_windows_cover_the_take_and_predict():
     assert np.mean([r.residual for r in low]) > np.mean([r.residual for r in reports])
 
 
-def test_frame_polynomial_matches_the_expansion():
-    t = np.arange(0, 2, 1 / 120)
-    exp, _ = taylor.fit_window(t, 10 * np.cos(3 * t), 1.0, 1.5)
-    c = taylor.frame_polynomial(exp, fps=24.0, frame_at_zero=11.0)
-    f = 11.0 + t * 24.0
-    inside = (t >= 1.0) & (t <= 1.5)
-    assert np.allclose(np.polyval(c[::-1], f[inside]), exp(t[inside]))
-
-
 def test_taylor_errors():
     t = np.arange(10) / 10
     with pytest.raises(CoreError, match="holds 2 valid samples"):
@@ -108,3 +99,41 @@ def test_windows_inside_gaps_are_skipped_and_counted():
     assert skipped == [(1.0, 1.5), (1.5, 2.0)]
     assert [round(r.expansion.start, 2) for r in reports] == [0.0, 0.5, 2.0, 2.5]
     assert all(r.residual < 0.05 for r in reports)
+
+
+def _bezier(p0, p1, p2, p3, s):
+    """Points (N, 2) of the cubic Bezier with control points (2,) at parameters s (N,)."""
+    s = s[:, None]
+    return (1 - s) ** 3 * p0 + 3 * (1 - s) ** 2 * s * p1 + 3 * (1 - s) * s ** 2 * p2 + s ** 3 * p3
+
+
+@pytest.mark.parametrize("order", [0, 1, 2, 3])
+def test_a_cubic_window_is_one_exact_bezier_segment(order):
+    rng = np.random.default_rng(order)
+    exp = taylor.Expansion(2, 1, 3.1, 3.0, 3.5, order, rng.normal(scale=[10, 50, 300, 2000][:order + 1]))
+    frames = np.arange(361, 421)                 # t = (f - 1) / 120 from 3.0 s
+    co, left, right = taylor.bezier_keys(exp, frames, fps=120.0, frame_at_zero=1.0)
+    assert co[:, 0].tolist() == [361.0, 420.0]
+    points = _bezier(co[0], right[0], left[1], co[1], np.linspace(0, 1, 101))
+    assert np.allclose(np.diff(points[:, 0]), 59 / 100)        # time is linear in the parameter
+    assert np.abs(points[:, 1] - exp((points[:, 0] - 1) / 120.0)).max() < 1e-9
+
+
+def test_a_higher_order_window_keys_every_frame_with_value_and_slope():
+    exp = taylor.Expansion(0, 0, 1.0, 0.9, 1.1, 5, np.array([5.0, -20.0, 300.0, 1e3, -4e4, 2e5]))
+    frames = np.arange(109, 133)
+    co, left, right = taylor.bezier_keys(exp, frames, fps=120.0, frame_at_zero=1.0)
+    assert np.array_equal(co[:, 0], frames) and np.allclose(co[:, 1], exp((frames - 1) / 120.0))
+    slope = exp.derivative((frames - 1) / 120.0, 1) / 120.0
+    assert np.allclose((right[:, 1] - co[:, 1]) * 3, slope) and np.allclose((co[:, 1] - left[:, 1]) * 3, slope)
+    mid = _bezier(co[3], right[3], left[4], co[4], np.array([0.5]))[0]
+    assert abs(mid[1] - exp(np.array([(mid[0] - 1) / 120.0]))[0]) < 1e-6
+
+
+def test_consecutive_windows_share_their_edge_and_the_later_owns_it():
+    a = taylor.Expansion(0, 0, 0.25, 0.0, 0.5, 3, np.zeros(4))
+    b = taylor.Expansion(0, 0, 0.75, 0.5, 1.0, 3, np.zeros(4))
+    other = taylor.Expansion(0, 1, 0.25, 0.0, 0.5, 3, np.zeros(4))
+    owned = taylor.owned_frames([a, b, other], fps=120.0, frame_at_zero=1.0)
+    assert (owned[0][0], owned[0][-1]) == (1, 60) and (owned[1][0], owned[1][-1]) == (61, 121)
+    assert (owned[2][0], owned[2][-1]) == (1, 61)
