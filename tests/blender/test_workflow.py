@@ -345,9 +345,14 @@ def test_exports(ext, scene_with_capture, core_mods, tmp_path, limits):
     bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE', limits=limits)
     arm = bpy.data.objects["human16"]
     bpy.context.view_layer.objects.active = arm
+    scene = bpy.context.scene
+    kept = [_curve_keys(fc).copy() for fc in ext.blender.anim.fcurve_list(arm)], scene.frame_start, scene.frame_end
     bpy.ops.rotation_points.export_bvh(filepath=str(tmp_path / "f.bvh"))
     bpy.ops.rotation_points.export_fbx(filepath=str(tmp_path / "f.fbx"))
     bpy.ops.rotation_points.export_c3d(filepath=str(tmp_path / "f.c3d"))
+    after = [_curve_keys(fc) for fc in ext.blender.anim.fcurve_list(arm)]
+    assert all(np.array_equal(a, b) for a, b in zip(kept[0], after)) and len(after) == len(kept[0])
+    assert (scene.frame_start, scene.frame_end) == kept[1:]
     assert (tmp_path / "f.fbx").stat().st_size > 10000
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.bvh", "f.c3d", "f.fbx", "walk.c3d"]
     out = core_mods["c3d"].read(tmp_path / "f.c3d")
@@ -364,12 +369,14 @@ def test_exports(ext, scene_with_capture, core_mods, tmp_path, limits):
                             rotate_mode='NATIVE', axis_forward='Y', axis_up='Z')  # the exporter writes Z-up
     bvh = [o for o in bpy.data.objects if o.type == 'ARMATURE' and o is not arm][0]
     before = set(bpy.data.objects)
-    # The importer's anim_offset defaults to 1 frame; 0 maps the file's time 0 back to frame 1.
-    bpy.ops.import_scene.fbx(filepath=str(tmp_path / "f.fbx"), automatic_bone_orientation=False,
-                             anim_offset=0.0)
+    # the importer's defaults: the file's time 0 lands on frame 1
+    bpy.ops.import_scene.fbx(filepath=str(tmp_path / "f.fbx"), automatic_bone_orientation=False)
     fbx = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE'][0]
-    # Known: Blender's FBX importer moves bones whose location is keyed (the KEEP bake's stretching
-    # children) by up to 3 mm; BVH and the CLAMP bake (no child locations) come back exact.
+    assert tuple(fbx.animation_data.action.frame_range) == (1.0, float(cap.n_frames))
+    assert tuple(bvh.animation_data.action.frame_range) == (1.0, float(cap.n_frames))
+    # Known: Blender's FBX importer connects a child lying on its parent's axis to the parent's
+    # tail, and a connected bone ignores its location keys, so the KEEP bake's stretching children
+    # come back up to 3 mm off; BVH and the CLAMP bake (no child locations) come back exact.
     tolerance = {bvh: 1e-4, fbx: 1e-4 if limits == "CLAMP" else 5e-3}
     for f in frames:
         bpy.context.scene.frame_set(f)
@@ -488,7 +495,7 @@ def test_exports_of_the_expansions_reimport_within_a_twentieth_of_a_degree(ext, 
                             rotate_mode='NATIVE', axis_forward='Y', axis_up='Z')
     bvh = next(o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE')
     before = set(bpy.data.objects)
-    bpy.ops.import_scene.fbx(filepath=str(tmp_path / "t.fbx"), automatic_bone_orientation=False, anim_offset=0.0)
+    bpy.ops.import_scene.fbx(filepath=str(tmp_path / "t.fbx"), automatic_bone_orientation=False)
     fbx = next(o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE')
     worst = 0.0
     for other in (bvh, fbx):
