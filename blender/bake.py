@@ -7,7 +7,7 @@ import json
 import bpy
 import numpy as np
 
-from ..core import angles, quaternions, retarget
+from ..core import angles, retarget, rotations
 from ..core.errors import CoreError
 from . import anim
 from .armature import new_armature, set_rest
@@ -34,11 +34,11 @@ def _posed_channels(rest, posed, parents, order):
         ref = np.broadcast_to(rest[s], posed[:, s].shape) if p is None else actual[:, p] @ (inv(rest[p]) @ rest[s])
         basis = inv(ref) @ posed[:, s]
         loc = basis[:, :3, 3].astype(np.float32).astype(np.float64)
-        q = quaternions.continuous(quaternions.from_matrices(basis[:, :3, :3]))
+        q = rotations.continuous_quaternions(rotations.quaternions_from_matrices(basis[:, :3, :3]))
         q = q.astype(np.float32).astype(np.float64)
         m = np.zeros((frames, 4, 4))
         ok = np.isfinite(q).all(axis=1) & np.isfinite(loc).all(axis=1)
-        m[ok, :3, :3] = quaternions.to_matrices(q[ok])
+        m[ok, :3, :3] = rotations.quaternions_to_matrices(q[ok])
         m[:, :3, 3] = loc
         m[:, 3, 3] = 1.0
         m[~ok] = np.nan
@@ -157,7 +157,7 @@ def _limits(pb):
 
 def _locks(pb):
     """Per local axis the value a locked Euler channel without limits is held at, or None."""
-    if pb.rotation_mode not in retarget.EULER_ORDERS:
+    if pb.rotation_mode not in rotations.EULER_ORDERS:
         return (None, None, None)
     limits = _limits(pb)
     return tuple(pb.rotation_euler[i] if pb.lock_rotation[i] and limits[i] is None else None for i in range(3))
@@ -239,7 +239,7 @@ def _write_bone(fcurves, pb, ch, frames, clamp):
         for i in range(3):
             anim.write_keys(fcurves, f"{path}.location", i, frames[ok], ch["location"][ok, i])
     rot = ch["rotation"]
-    if pb.rotation_mode in retarget.EULER_ORDERS:
+    if pb.rotation_mode in rotations.EULER_ORDERS:
         for i in range(3):
             if not (clamp and pb.lock_rotation[i]):
                 anim.write_keys(fcurves, f"{path}.rotation_euler", i, frames[ok], rot[ok, i])

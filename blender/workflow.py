@@ -9,7 +9,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import atm, quaternions, skeleton
+from ..core import atm, rotations, skeleton
 from ..core import correlation as correlation_file
 from ..core import markerset as markerset_file
 from ..core.errors import CoreError
@@ -189,7 +189,7 @@ def build_data_skeleton(context, solved):
             coll.objects.link(arrow)
             q = np.full((len(axis), 4), np.nan)
             ok = np.isfinite(axis).all(axis=1)
-            q[ok] = quaternions.turning_z_to(axis[ok])
+            q[ok] = rotations.quaternions_turning_z_to(axis[ok])
             animate_object(arrow, f"{solved.takes[0]}|{arrow.name}", frames, location=take.centres[:, k],
                            quaternion=q)
     return coll

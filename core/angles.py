@@ -7,7 +7,7 @@ rotation ``Q_parent^T Q_s`` is split into the figure's rotational DOFs (core.kin
 
 import numpy as np
 
-from .kinematics import decompose
+from .rotations import decompose
 
 
 def segment_rotations(solution, take=0, reference="figure"):

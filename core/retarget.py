@@ -17,13 +17,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import quaternions
+from . import rotations
 from .errors import CoreError
-from .kinematics import decompose
+from .rotations import euler, euler_matrices
 from .solution import FIXED, HINGE
 from .tolerances import HINGE_TWIST_DEGREES, LIMIT_SLACK, MIN_FRAME_EDGE, STRETCH_KEY
-
-EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 
 
 @dataclass(frozen=True, eq=False)
@@ -383,24 +381,6 @@ def _frame(y, r):
     return np.stack([x, y, np.cross(x, y)], axis=-1)
 
 
-def euler(R, order):
-    """(F, 3) Euler angles, radians, per local axis X, Y, Z, of rotations (F, 3, 3) in one of
-    Blender's orders (``order[0]`` is applied first: 'XYZ' means R = Rz Ry Rx).
-
-    Raises
-    ------
-    CoreError
-        For an order that is not one of :data:`EULER_ORDERS`.
-    """
-    if order not in EULER_ORDERS:
-        raise CoreError(f"rotation order must be one of {', '.join(EULER_ORDERS)}, got {order!r}")
-    index = ["XYZ".index(c) for c in reversed(order)]
-    values = decompose(R, np.eye(3)[index])
-    out = np.empty_like(values)
-    out[:, index] = values
-    return out
-
-
 def _continuous(values, limits):
     """Unwrap each Euler channel (F, 3) and move it by whole turns so its median lies nearest its
     limit range's middle (0 where it has none)."""
@@ -504,9 +484,9 @@ def _rotation(R, valid, mode, limits, clamp, locks):
     give (F, 3, 3) and the counts of valid samples outside the limits."""
     if mode in ("QUATERNION", "AXIS_ANGLE"):
         q = np.tile([1.0, 0.0, 0.0, 0.0], (len(R), 1))
-        q[valid] = quaternions.continuous(quaternions.from_matrices(R[valid]))
+        q[valid] = rotations.continuous_quaternions(rotations.quaternions_from_matrices(R[valid]))
         q = q.astype(np.float32).astype(np.float64)
-        back = quaternions.to_matrices(q)
+        back = rotations.quaternions_to_matrices(q)
         if mode == "AXIS_ANGLE":
             w = np.clip(q[:, 0], -1.0, 1.0)
             half = np.sqrt(np.maximum(1.0 - w * w, 0.0))
@@ -526,16 +506,6 @@ def _rotation(R, valid, mode, limits, clamp, locks):
                 values[:, i] = locks[i]
     values = values.astype(np.float32).astype(np.float64)
     return values, euler_matrices(values, mode), count
-
-
-def euler_matrices(values, order):
-    """(F, 3, 3) rotations of Euler angles (F, 3) radians per local axis X, Y, Z in ``order``."""
-    from .kinematics import axis_rotation
-    out = np.broadcast_to(np.eye(3), (len(values), 3, 3)).copy()
-    for c in order:
-        i = "XYZ".index(c)
-        out = axis_rotation(np.eye(3)[i], values[:, i]) @ out
-    return out
 
 
 def moved(solution, take, matrix):

@@ -237,7 +237,7 @@ def test_euler_channels_follow_the_dof_convention(ext):
     values = np.radians([[25.0, -15.0, 30.0]])
     import importlib
     kinematics = importlib.import_module(ext.__name__ + ".core.kinematics")
-    want = kinematics.local_rotations(seg.joint, values)[0]
+    want = kinematics.dof_rotations(seg.joint, values)[0]
     spec = ext.core.figures.bone_layout(fig, [ext.core.figures.segment_geometry(fig, i)
                                               for i in range(len(fig.segments))])[seg.index]
     ch = ext.core.figures.channels(seg, spec)

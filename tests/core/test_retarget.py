@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from core import atm, geometry, retarget
+from core import atm, geometry, retarget, rotations
 from core.errors import CoreError
 from core.files import ASSETS
 from core.kinematics import forward
@@ -22,19 +22,19 @@ def _rest(figure, factor=1.0):
     return retarget.Rest(heads, tails, np.broadcast_to(np.eye(3), (len(heads), 3, 3)).copy())
 
 
-@pytest.mark.parametrize("order", retarget.EULER_ORDERS)
+@pytest.mark.parametrize("order", rotations.EULER_ORDERS)
 def test_euler_angles_rebuild_their_rotations(order):
     R = rotvec_to_matrix(np.random.default_rng(1).normal(size=(200, 3)))
-    values = retarget.euler(R, order)
-    assert np.abs(retarget.euler_matrices(values, order) - R).max() < 1e-12
+    values = rotations.euler(R, order)
+    assert np.abs(rotations.euler_matrices(values, order) - R).max() < 1e-12
     # one axis alone: the angle lands on its own channel
-    x = retarget.euler(rotvec_to_matrix(np.array([[0.3, 0, 0]])), order)
+    x = rotations.euler(rotvec_to_matrix(np.array([[0.3, 0, 0]])), order)
     assert np.allclose(x, [[0.3, 0, 0]])
 
 
 def test_euler_order_must_be_blenders():
     with pytest.raises(CoreError) as err:
-        retarget.euler(np.eye(3)[None], "XXY")
+        rotations.euler(np.eye(3)[None], "XXY")
     assert str(err.value) == "rotation order must be one of XYZ, XZY, YXZ, YZX, ZXY, ZYX, got 'XXY'"
 
 
@@ -83,13 +83,12 @@ def test_pose_channels_rebuild_the_wanted_pose(figure):
             ch = out[s]
             basis = np.zeros((frames, 4, 4))
             if modes[s] == "YZX":
-                basis[:, :3, :3] = retarget.euler_matrices(ch["rotation"], "YZX")
+                basis[:, :3, :3] = rotations.euler_matrices(ch["rotation"], "YZX")
             else:
                 q = ch["rotation"]
                 if modes[s] == "AXIS_ANGLE":
                     q = np.column_stack([np.cos(q[:, 0] / 2), np.sin(q[:, 0] / 2)[:, None] * q[:, 1:]])
-                from core import quaternions
-                basis[:, :3, :3] = quaternions.to_matrices(q)
+                basis[:, :3, :3] = rotations.quaternions_to_matrices(q)
             basis[:, :3, 3] = ch["location"]
             basis[:, 3, 3] = 1
             p = parents[s]

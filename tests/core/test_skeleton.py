@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from conftest import ROOT, shared_or_skip
 
-from core import angles, atm, c3d, cli, correlation, kinematics, markerset, skeleton, synth
+from core import angles, atm, c3d, cli, correlation, markerset, rotations, skeleton, synth
 from core.errors import CoreError
 
 ASSETS = ROOT / "assets"
@@ -67,11 +67,11 @@ def test_decompose_inverts_the_forward_convention():
     axes = np.eye(3)[[0, 2, 1]] * np.array([[1], [-1], [1]])
     values = rng.uniform(-1.2, 1.2, (50, 3))
     R = np.eye(3)
-    R = np.stack([kinematics.axis_rotation(axes[0], values[:, 0])[i] @ kinematics.axis_rotation(
-        axes[1], values[:, 1])[i] @ kinematics.axis_rotation(axes[2], values[:, 2])[i] for i in range(50)])
-    assert np.allclose(kinematics.decompose(R, axes), values)
-    hinge = kinematics.axis_rotation(axes[1], values[:, 0])
-    assert np.allclose(kinematics.decompose(hinge, axes[1:2])[:, 0], values[:, 0])
+    R = np.stack([rotations.axis_rotation(axes[0], values[:, 0])[i] @ rotations.axis_rotation(
+        axes[1], values[:, 1])[i] @ rotations.axis_rotation(axes[2], values[:, 2])[i] for i in range(50)])
+    assert np.allclose(rotations.decompose(R, axes), values)
+    hinge = rotations.axis_rotation(axes[1], values[:, 0])
+    assert np.allclose(rotations.decompose(hinge, axes[1:2])[:, 0], values[:, 0])
     del R
 
 
