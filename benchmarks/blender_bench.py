@@ -39,7 +39,7 @@ def main():
         rss1 = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
         print(f"cmu_85_12.c3d (41 x 4499): import {t * 1e3:.1f} ms (goal 150 ms); "
               f"max RSS grew {(rss1 - rss0) / 1e3:.1f} MB")
-    c3d = ext.core.c3d
+    c3d = ext.core.formats.c3d
     rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory() as tmp:
         print("frames x markers   import ms   us per sample")
@@ -56,7 +56,8 @@ def main():
 
 def bake_timings(tmp_dir):
     import importlib
-    m = {n: importlib.import_module(f"{ext.__name__}.core.{n}") for n in ("synth", "atm", "markerset", "c3d")}
+    m = {n.rpartition(".")[2]: importlib.import_module(f"{ext.__name__}.core.{n}")
+         for n in ("synthetic.synth", "formats.atm", "formats.markerset", "formats.c3d")}
     fig = m["atm"].read(ROOT / "assets" / "human16.atm")
     ms = m["markerset"].read(ROOT / "assets" / "cmu41.txt")
     cap, _ = m["synth"].figure_capture(fig, ms, frames=5000, seed=0)
@@ -85,7 +86,7 @@ def expansion_precision(solved):
     """Blender's evaluated expansion curves against the expansions, every frame and a third
     between frames."""
     from importlib import import_module
-    taylor = import_module(f"{ext.__name__}.core.taylor")
+    taylor = import_module(f"{ext.__name__}.core.maths.taylor")
     expansions = ext.blender.expansions
     arm = ext.blender.figure.figure_armature(bpy.context.scene)
     curves = {(fc.data_path, fc.array_index): fc for fc in ext.blender.anim.fcurve_list(arm)}

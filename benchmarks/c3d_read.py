@@ -11,7 +11,7 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from core import c3d  # noqa: E402
+from core.formats import c3d  # noqa: E402
 
 
 def median_time(fn, runs):

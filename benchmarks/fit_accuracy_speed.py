@@ -18,7 +18,9 @@ from scipy.optimize import least_squares
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
-from core import atm, c3d, fit, markerset, skeleton, synth  # noqa: E402
+from core.formats import atm, c3d, markerset  # noqa: E402
+from core.maths import fit, skeleton  # noqa: E402
+from core.synthetic import synth  # noqa: E402
 
 cap_points = synth.sphere_cap
 

@@ -21,8 +21,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from core import atm, c3d, markerset, points, skeleton  # noqa: E402
 from core.files import ASSETS  # noqa: E402
+from core.formats import atm, c3d, markerset  # noqa: E402
+from core.maths import skeleton  # noqa: E402
+from core.model import points  # noqa: E402
 
 JOINTS = ("Hip", "Knee", "Ankle")
 LATERAL = {"Knee": "KNE", "Ankle": "ANK"}

@@ -7,15 +7,15 @@ import json
 import bpy
 import numpy as np
 
-from ..core import angles, retarget, rotations
 from ..core.errors import CoreError
+from ..core.maths import angles, retarget, rotations
 from . import anim
 from .armature import new_armature, set_rest
 from .figure import reshape
 
 
 def heads(solved, take_index=0):
-    """(F, S, 3) world head of every segment's bone (:func:`core.retarget.heads`)."""
+    """(F, S, 3) world head of every segment's bone (:func:`core.maths.retarget.heads`)."""
     return retarget.heads(solved.figure, solved.solution, take_index)
 
 

@@ -10,11 +10,12 @@ from pathlib import Path
 
 import bpy
 
-from ..core import c3d, synth
-from ..core.atomic import prepare
 from ..core.cli import Parser, progress
 from ..core.errors import CoreError
 from ..core.files import ASSETS
+from ..core.formats import c3d
+from ..core.formats.atomic import prepare
+from ..core.synthetic import synth
 from . import markers
 from .transaction import rollback
 
@@ -177,7 +178,7 @@ def _demo(args):
 
     import numpy as np
 
-    from ..core import atm, markerset
+    from ..core.formats import atm, markerset
     from . import render
     out = Path(args.out).resolve()
     out.mkdir(parents=True, exist_ok=True)
@@ -197,8 +198,8 @@ def _demo(args):
               "joints": [{"name": j.name, "kind": j.kind, "solved": j.solved, "error_rms_m": errors.get(j.name),
                           "std_error_m": j.std_error} for j in solved.solution.joints],
               "mean_error_m": float(np.mean(list(errors.values()))), "worst_error_m": max(errors.values())}
-    from ..core.atomic import write_text
-    from ..core.solution import plain
+    from ..core.formats.atomic import write_text
+    from ..core.model.solution import plain
     write_text(out / "demo_report.json", json.dumps(plain(report), indent=1, allow_nan=False) + "\n")
     progress(f"solved vs true: mean {report['mean_error_m'] * 1000:.2f} mm, worst "
               f"{report['worst_error_m'] * 1000:.2f} mm -> {out / 'demo_report.json'}")

@@ -2,8 +2,8 @@
 
 import bpy
 
-from ..core import markerset
 from ..core.errors import CoreError
+from ..core.formats import markerset
 from .figure import figure_armatures
 from .markers import takes
 

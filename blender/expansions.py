@@ -13,8 +13,9 @@ import json
 import bpy
 import numpy as np
 
-from ..core import angles, motion, taylor
 from ..core.errors import CoreError
+from ..core.formats import motion
+from ..core.maths import angles, taylor
 from . import anim
 from .bake import reference_of
 

@@ -1,6 +1,6 @@
 """Exports to other tools: BVH and FBX through Blender's exporters with lossless settings, and
 C3D with the solved joint centres as virtual markers. Every file goes through the one atomic
-writer (core.atomic), so a failure leaves an old file intact; the user's selection is kept."""
+writer (core.formats.atomic), so a failure leaves an old file intact; the user's selection is kept."""
 
 import contextlib
 from dataclasses import replace
@@ -8,8 +8,8 @@ from dataclasses import replace
 import bpy
 import numpy as np
 
-from ..core import c3d
-from ..core.atomic import atomic_path
+from ..core.formats import c3d
+from ..core.formats.atomic import atomic_path
 from . import anim
 
 

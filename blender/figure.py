@@ -10,9 +10,10 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import atm, figures, medit
-from ..core.atomic import prepare
+from ..core import figures
 from ..core.errors import CoreError
+from ..core.formats import atm, medit
+from ..core.formats.atomic import prepare
 from .armature import new_armature
 
 FIGURE_TAG = "rotation_points_figure"
@@ -245,7 +246,7 @@ def _mesh_from_object(ob, transform):
 
 
 def figure_from_armature(arm_ob, path=""):
-    """The :class:`core.atm.Figure` an imported armature carries (as it is now), and the
+    """The :class:`core.formats.atm.Figure` an imported armature carries (as it is now), and the
     segment objects by segment index."""
     stored = {pb.name: _stored_segment(pb) for pb in arm_ob.pose.bones}
     bones = sorted(arm_ob.pose.bones, key=lambda pb: stored[pb.name]["index"])
@@ -301,7 +302,7 @@ def reshape(arm_ob, moves):
     moves: {bone name: (old head (3,), new head (3,), map (3, 3))} in armature space; every
     vertex v of the segment becomes ``new + map @ (v - old)``; its joint centre, float64
     vertices and mass properties follow, so Export Figure writes the subject's figure."""
-    from ..core.geometry import MassProperties
+    from ..core.maths.geometry import MassProperties
     for name, (old, new, M) in moves.items():
         pb = arm_ob.pose.bones[name]
         data = _stored_segment(pb)

@@ -13,8 +13,9 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import axes, c3d, points
 from ..core.errors import CoreError
+from ..core.formats import axes, c3d
+from ..core.model import points
 from . import anim, state
 
 UNIT_ITEMS = {"AUTO": None, "MM": "mm", "CM": "cm", "M": "m", "IN": "in", "FT": "ft"}

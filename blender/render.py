@@ -5,7 +5,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core.atomic import atomic_path
+from ..core.formats.atomic import atomic_path
 from .workflow import SKELETON_TAG, figure_armature
 
 SPHERE_RADIUS = 0.025   # metres: rendered joint markers

@@ -9,11 +9,12 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import atm, rotations, skeleton
-from ..core import correlation as correlation_file
-from ..core import markerset as markerset_file
 from ..core.errors import CoreError
 from ..core.files import ASSETS
+from ..core.formats import atm
+from ..core.formats import correlation as correlation_file
+from ..core.formats import markerset as markerset_file
+from ..core.maths import rotations, skeleton
 from . import anim, state
 from .figure import figure_armature, figure_from_armature
 from .markers import scene_capture, takes

@@ -63,7 +63,7 @@ def _frames(text):
 
 
 def _load(args):
-    from . import atm, c3d, markerset
+    from .formats import atm, c3d, markerset
     fig = atm.read(args.figure)
     ms = markerset.read(args.markerset) if args.markerset else None
     if ms is not None:
@@ -80,7 +80,7 @@ def _write_outputs(solution, figure, args):
 
     import numpy as np
 
-    from .atomic import atomic_open, write_text
+    from .formats.atomic import atomic_open, write_text
     if args.json:
         write_text(args.json, json.dumps(solution.as_dict(), indent=1, allow_nan=False) + "\n")
         progress(f"wrote {args.json}")
@@ -104,7 +104,8 @@ def _print_joints(solution):
 
 
 def _solve(args):
-    from . import correlation, markerset, skeleton
+    from .formats import correlation, markerset
+    from .maths import skeleton
     fig, ms, caps = _load(args)
     corr = correlation.read(args.correlation) if args.correlation else None
     if corr is not None and ms is None:
@@ -130,7 +131,9 @@ def _status(solution):
 def _demo(args):
     import numpy as np
 
-    from . import atm, c3d, markerset, skeleton, synth
+    from .formats import atm, c3d, markerset
+    from .maths import skeleton
+    from .synthetic import synth
     fig = atm.read(ASSETS / "human16.atm")
     ms = markerset.read(ASSETS / "cmu41.txt")
     progress(f"synthetic capture: {args.frames} frames of {fig.name} with {ms.name}, 1 mm noise")
@@ -138,7 +141,7 @@ def _demo(args):
     if args.out:
         Path(args.out).mkdir(parents=True, exist_ok=True)
         c3d.write(Path(args.out) / "demo_capture.c3d", cap)
-        from .atomic import atomic_open
+        from .formats.atomic import atomic_open
         with atomic_open(Path(args.out) / "demo_truth.npz", "wb") as fh:
             np.savez(fh, segment_names=np.array([s.name for s in fig.segments]), centres=truth["centres"],
                      rotations=truth["rotations"], root_translation=truth["root_translation"])
@@ -156,7 +159,7 @@ def _demo(args):
 
 
 def _correlate(args):
-    from . import c3d, correlation, markerset
+    from .formats import c3d, correlation, markerset
     cap = c3d.read(args.capture)
     ms = markerset.read(args.markerset) if args.markerset else markerset.detect(
         cap.labels, cap.point_kinds, source=args.capture).markerset
@@ -167,7 +170,7 @@ def _correlate(args):
 
 
 def _build_assets(args):
-    from . import humanoid
+    from .synthetic import humanoid
     fig = humanoid.write_assets(args.out)
     print(f"wrote {fig.path} and {len(fig.segments)} meshes", file=sys.stderr)
 

@@ -6,9 +6,9 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..blender import workflow
 from ..blender.oprun import progress, run
-from ..core import correlation
 from ..core.errors import CoreError
 from ..core.files import ASSETS
+from ..core.formats import correlation
 from . import requires
 
 
@@ -42,7 +42,7 @@ class ROTATION_POINTS_OT_solve(requires.Requires, bpy.types.Operator):
 
 def _save_correlation(context, filepath, markerset=""):
     from ..blender.markers import scene_capture
-    from ..core import markerset as markerset_file
+    from ..core.formats import markerset as markerset_file
     colls = workflow.takes(context.scene)
     if not colls:
         raise CoreError("no capture in the scene to correlate")

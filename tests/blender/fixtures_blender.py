@@ -4,7 +4,7 @@ import numpy as np
 
 
 def sample_capture(ext, frames=40, markers=5, seed=0):
-    c3d = ext.core.c3d
+    c3d = ext.core.formats.c3d
     rng = np.random.default_rng(seed)
     pos = rng.normal(scale=0.5, size=(frames, markers, 3)) + np.array([0.0, 0.0, 1.0])
     pos[3, 1] = np.nan

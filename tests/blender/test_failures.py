@@ -96,7 +96,7 @@ def _worked_in(ext, tmp_path, upto):
     """A scene worked in up to ``upto``: figure and capture imported, then solved, baked, fitted."""
     import importlib
     synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
-                                  for m in ("synth", "atm", "markerset", "c3d"))
+                                  for m in ("synthetic.synth", "formats.atm", "formats.markerset", "formats.c3d"))
     fig = atm.read(ROOT / "assets" / "human16.atm")
     cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=120, seed=7)
     c3d.write(tmp_path / "walk.c3d", cap)

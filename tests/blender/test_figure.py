@@ -22,7 +22,7 @@ def _vec(v):
 
 def test_default_figure_bones(ext):
     arm = _import()
-    fig = ext.core.atm.read(ASSETS / "human16.atm")
+    fig = ext.core.formats.atm.read(ASSETS / "human16.atm")
     assert len(arm.data.bones) == 16
     for seg in fig.segments:
         bone = arm.data.bones[seg.name]
@@ -40,7 +40,7 @@ def test_default_figure_bones(ext):
 
 def test_hinge_axis_is_a_bone_axis_and_turns_the_right_way(ext):
     arm = _import()
-    fig = ext.core.atm.read(ASSETS / "human16.atm")
+    fig = ext.core.formats.atm.read(ASSETS / "human16.atm")
     for name in ("LeftForearm", "RightShin"):
         seg = fig.segment(name)
         dof = seg.joint.dofs[0]
@@ -80,23 +80,23 @@ def test_ball_joints_and_root(ext):
 
 def test_segment_meshes_are_skinned_and_keep_tetrahedra(ext):
     arm = _import()
-    fig = ext.core.atm.read(ASSETS / "human16.atm")
+    fig = ext.core.formats.atm.read(ASSETS / "human16.atm")
     meshes = [o for o in bpy.data.objects if o.type == 'MESH']
     assert len(meshes) == 16
     for ob in meshes:
         assert ob.parent == arm and ob.modifiers["Armature"].object == arm
         assert list(ob.vertex_groups.keys()) == [ob.name]
         seg = fig.segment(ob.name)
-        mesh = ext.core.medit.read(fig.mesh_path(seg.index))
+        mesh = ext.core.formats.medit.read(fig.mesh_path(seg.index))
         assert len(ob.data.vertices) == len(mesh.vertices)
         store = ob.data["rotation_points_medit"]
         assert list(store["tetrahedra"]) == mesh.tetrahedra.ravel().tolist()
-        props = ext.core.geometry.tet_mass_properties(mesh.vertices, mesh.tetrahedra, mass=seg.mass)
+        props = ext.core.maths.geometry.tet_mass_properties(mesh.vertices, mesh.tetrahedra, mass=seg.mass)
         assert ob["rp_mass"] == pytest.approx(seg.mass) and ob["rp_volume"] == pytest.approx(props.volume)
         assert np.allclose(ob["rp_inertia"], props.inertia.ravel())
         about = props.inertia_about(seg.joint.center)
         assert np.allclose(ob["rp_inertia_about_joint"], about.ravel())
-        tri, _ = ext.core.geometry.surface(mesh.vertices, mesh.tetrahedra)
+        tri, _ = ext.core.maths.geometry.surface(mesh.vertices, mesh.tetrahedra)
         assert len(ob.data.polygons) == len(tri)
 
 
@@ -117,8 +117,8 @@ def test_pose_moves_the_mesh_rigidly(ext):
 
 
 def test_initial_values_become_the_pose(ext, tmp_path):
-    fig = ext.core.atm.read(ASSETS / "human16.atm")
-    text = ext.core.atm.dumps(fig)
+    fig = ext.core.formats.atm.read(ASSETS / "human16.atm")
+    text = ext.core.formats.atm.dumps(fig)
     text = text.replace("JOINT LeftKnee\n  3 0.09 0 0.5\nDEGREES_OF_FREEDOM 1 0\n  VALUE 0",
                         "JOINT LeftKnee\n  3 0.09 0 0.5\nDEGREES_OF_FREEDOM 1 0\n  VALUE 30")
     assert "VALUE 30" in text
@@ -137,11 +137,11 @@ def test_options_replace_height_collection(ext):
     z = np.concatenate([[(o.matrix_world @ v.co).z for v in o.data.vertices]
                         for o in bpy.data.objects if o.type == 'MESH'])
     assert z.max() - z.min() == pytest.approx(3.5, rel=1e-6)
-    fig = ext.core.atm.read(ASSETS / "human16.atm")
+    fig = ext.core.formats.atm.read(ASSETS / "human16.atm")
     scale = 3.5 / arm["rp_height"] * arm["rp_height"] / 3.5
     assert scale == pytest.approx(1.0)
     knee = np.array(arm.data.bones["LeftShin"].head_local[:])
-    zs = np.concatenate([ext.core.medit.read(fig.mesh_path(s.index)).vertices[:, 2] for s in fig.segments])
+    zs = np.concatenate([ext.core.formats.medit.read(fig.mesh_path(s.index)).vertices[:, 2] for s in fig.segments])
     assert np.allclose(knee, fig.segment("LeftShin").joint.center * 3.5 / np.ptp(zs), atol=1e-6)
     assert len([o for o in bpy.data.objects if o.type == 'ARMATURE']) == 1
     _import()
@@ -161,14 +161,14 @@ def test_real_meshes_as_one_segment_figures(ext, shared_mesh, tmp_path):
                  "mmg_mmg3d_io_generic_cube.mesh"):
         bpy.ops.wm.read_homefile(use_empty=True)
         arm = _import(path=shared_mesh / name)
-        mesh = ext.core.medit.read(shared_mesh / name)
+        mesh = ext.core.formats.medit.read(shared_mesh / name)
         ob = arm.children[0]
         assert len(ob.data.vertices) == len(mesh.vertices)
-        assert ob["rp_volume"] == pytest.approx(np.abs(ext.core.geometry.tet_volumes(
+        assert ob["rp_volume"] == pytest.approx(np.abs(ext.core.maths.geometry.tet_volumes(
             mesh.vertices, mesh.tetrahedra)).sum())
         bpy.ops.rotation_points.export_figure(filepath=str(tmp_path / "out.atm"))
-        back = ext.core.medit.read(tmp_path / name)
-        for attr in ext.core.medit.ARRAY_FIELDS:
+        back = ext.core.formats.medit.read(tmp_path / name)
+        for attr in ext.core.formats.medit.ARRAY_FIELDS:
             assert np.array_equal(getattr(back, attr), getattr(mesh, attr)), (name, attr)
 
 
@@ -194,11 +194,11 @@ def test_ply(ext):
 
 def test_colours_from_color_at_vertices(ext, tmp_path):
     import importlib
-    humanoid = importlib.import_module(ext.__name__ + ".core.humanoid")
+    humanoid = importlib.import_module(ext.__name__ + ".core.synthetic.humanoid")
     mesh = humanoid.box_mesh((0, 0, 0), (0, 0, 1), (0.1, 0.1), (0.1, 0.1), cells=(1, 1, 1))
     mesh.colors = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0]])
     mesh.color_at_vertices = np.array([[0, 0], [1, 1]])
-    ext.core.medit.write(tmp_path / "c.mesh", mesh)
+    ext.core.formats.medit.write(tmp_path / "c.mesh", mesh)
     arm = _import(path=tmp_path / "c.mesh")
     attr = arm.children[0].data.color_attributes["Col"]
     assert tuple(attr.data[0].color) == (1.0, 0.0, 0.0, 1.0)
@@ -232,11 +232,11 @@ def test_menus_and_handler(ext):
 def test_euler_channels_follow_the_dof_convention(ext):
     """Posing a ball joint's Euler channels with DOF angles reproduces R(a1) R(a2) R(a3)."""
     arm = _import()
-    fig = ext.core.atm.read(ASSETS / "human16.atm")
+    fig = ext.core.formats.atm.read(ASSETS / "human16.atm")
     seg = fig.segment("LeftThigh")
     values = np.radians([[25.0, -15.0, 30.0]])
     import importlib
-    kinematics = importlib.import_module(ext.__name__ + ".core.kinematics")
+    kinematics = importlib.import_module(ext.__name__ + ".core.maths.kinematics")
     want = kinematics.dof_rotations(seg.joint, values)[0]
     spec = ext.core.figures.bone_layout(fig, [ext.core.figures.segment_geometry(fig, i)
                                               for i in range(len(fig.segments))])[seg.index]

@@ -10,8 +10,8 @@ def _write(ext, tmp_path, name="take.c3d", **kw):
     from fixtures_blender import sample_capture
     cap = sample_capture(ext, **kw)
     path = tmp_path / name
-    ext.core.c3d.write(path, cap)
-    return path, ext.core.c3d.read(path)
+    ext.core.formats.c3d.write(path, cap)
+    return path, ext.core.formats.c3d.read(path)
 
 
 def _by_label(coll_name):
@@ -21,7 +21,7 @@ def _by_label(coll_name):
 def test_cmu_capture_matches_core(ext, shared_c3d):
     path = shared_c3d / "cmu_85_12.c3d"
     bpy.ops.rotation_points.import_c3d(filepath=str(path))
-    cap = ext.core.c3d.read(path)
+    cap = ext.core.formats.c3d.read(path)
     coll = bpy.data.collections["cmu_85_12"]
     assert len(coll.objects) == cap.n_markers == 41
     assert coll["c3d_rate"] == 120.0 and coll["c3d_frames"] == 4499 and coll["c3d_units"] == "mm"
@@ -34,7 +34,7 @@ def test_cmu_capture_matches_core(ext, shared_c3d):
     for k, ob in enumerate(obs):
         assert ob.name == cap.labels[k].split(":")[-1]
         assert len(fcurve(ob, ext, "location", 0).keyframe_points) == int(cap.valid[:, k].sum())
-    matrix, _ = ext.core.axes.capture_matrix(cap.parameters)
+    matrix, _ = ext.core.formats.axes.capture_matrix(cap.parameters)
     frames = [1, 2, 1000, 2250, 4499]
     got = world_locations(obs, frames)
     want = cap.positions[[f - 1 for f in frames]] @ matrix.T
@@ -187,7 +187,7 @@ def test_model_outputs_are_not_shown_as_markers(ext, shared_c3d):
     moment, angle, bone, marker = (by_label[k] for k in ("LHipMoment", "LHipAngles", "LFEP", "LASI"))
     assert (moment["c3d_kind"], angle["c3d_kind"], bone["c3d_kind"], marker["c3d_kind"]) == (
         "moment", "angle", "model", "marker")
-    cap = ext.core.c3d.read(path)
+    cap = ext.core.formats.c3d.read(path)
     seen = int(np.flatnonzero(cap.valid[:, cap.labels.index("LASI")] & cap.valid[:, cap.labels.index("LFEP")])[0])
     bpy.context.scene.frame_set(seen + 1)      # markers are hidden only during their gaps
     assert moment.hide_viewport and moment.hide_render and angle.hide_viewport
@@ -196,7 +196,7 @@ def test_model_outputs_are_not_shown_as_markers(ext, shared_c3d):
     import importlib
     display = importlib.import_module(f"{ext.__name__}.blender.display")
     assert sorted(ob["c3d_label"] for ob in display._markers(bpy.context.scene)) == sorted(
-        lb for lb, kind in zip(ext.core.c3d.read(path).labels, ext.core.c3d.read(path).point_kinds)
+        lb for lb, kind in zip(ext.core.formats.c3d.read(path).labels, ext.core.formats.c3d.read(path).point_kinds)
         if kind == "marker")
 
 
@@ -208,11 +208,12 @@ def test_an_upside_down_capture_is_told(ext, tmp_path):
     from dataclasses import replace
 
     from rig import ROOT
-    synth, atm, markerset = (importlib.import_module(f"{ext.__name__}.core.{m}") for m in ("synth", "atm", "markerset"))
+    synth, atm, markerset = (importlib.import_module(f"{ext.__name__}.core.{m}")
+                             for m in ("synthetic.synth", "formats.atm", "formats.markerset"))
     fig = atm.read(ROOT / "assets" / "human16.atm")
     cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=60, seed=1)
     path = tmp_path / "qualisys.c3d"
-    ext.core.c3d.write(path, replace(cap, parameters={"POINT": {"X_SCREEN": "-X", "Y_SCREEN": "-Z"}}))
+    ext.core.formats.c3d.write(path, replace(cap, parameters={"POINT": {"X_SCREEN": "-X", "Y_SCREEN": "-Z"}}))
     _, warnings = ext.blender.markers.load(bpy.context, str(path))
     problem = [w for w in warnings if "seems upside down" in w]
     assert len(problem) == 1 and problem[0].startswith("qualisys: the capture seems upside down: most markers "
@@ -225,7 +226,7 @@ def test_an_upside_down_capture_is_told(ext, tmp_path):
     _, warnings = ext.blender.markers.load(bpy.context, str(again), axis_matrix=np.eye(3))
     assert not any("seems" in w for w in warnings)
     sideways = replace(cap, positions=cap.positions[..., [2, 1, 0]], parameters={})   # height along X
-    ext.core.c3d.write(tmp_path / "side.c3d", sideways)
+    ext.core.formats.c3d.write(tmp_path / "side.c3d", sideways)
     _, warnings = ext.blender.markers.load(bpy.context, str(tmp_path / "side.c3d"))
     assert "side: the capture seems to lie on its side: the markers spread wider across the floor than upward " \
            "in most frames with POINT:X_SCREEN '+X', Y_SCREEN '+Z'; import it again with Use Screen Axes off " \
@@ -241,7 +242,7 @@ def test_a_second_take_keeps_its_timing_and_the_scenes(ext, tmp_path):
     setting = (scene.render.fps, scene.render.fps_base, scene.frame_start, scene.frame_end)
     from dataclasses import replace
     slow = tmp_path / "slow.c3d"
-    ext.core.c3d.write(slow, replace(cap, rate=50.0, analog=np.zeros((0, 0)), analog_labels=(), analog_units=(),
+    ext.core.formats.c3d.write(slow, replace(cap, rate=50.0, analog=np.zeros((0, 0)), analog_labels=(), analog_units=(),
                                      analog_rate=0.0))
     _, warnings = ext.blender.markers.load(bpy.context, str(slow))
     assert (scene.render.fps, scene.render.fps_base, scene.frame_start, scene.frame_end) == setting
@@ -274,7 +275,7 @@ def test_gaps_look_like_gaps(ext, tmp_path, gaps):
     ob = _by_label("take")[cap.labels[k]]
     hide = fcurve(ob, ext, "hide_viewport")
     render = fcurve(ob, ext, "hide_render")
-    matrix, _ = ext.core.axes.capture_matrix(cap.parameters)
+    matrix, _ = ext.core.formats.axes.capture_matrix(cap.parameters)
     last, after = cap.positions[9, k] @ matrix.T, cap.positions[20, k] @ matrix.T
     x = fcurve(ob, ext, "location", 0)
     if gaps == "HIDE":

@@ -24,7 +24,7 @@ def test_panel_draws_import_button_and_takes(ext, tmp_path):
     assert "rotation_points.import_c3d" in ops
     assert any("No capture imported" in str(c) for c in calls)
     from fixtures_blender import sample_capture
-    ext.core.c3d.write(tmp_path / "walk.c3d", sample_capture(ext))
+    ext.core.formats.c3d.write(tmp_path / "walk.c3d", sample_capture(ext))
     bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
     calls = _draw(bpy.types.VIEW3D_PT_rotation_points, RecordingLayout())
     texts = [c[2].get("text", "") for c in calls if c[0] == "label"]
@@ -59,7 +59,7 @@ def test_file_handler_registered():
 def test_cli_import_and_errors(ext, tmp_path, capsys):
     from fixtures_blender import sample_capture
     cap_path = tmp_path / "take.c3d"
-    ext.core.c3d.write(cap_path, sample_capture(ext))
+    ext.core.formats.c3d.write(cap_path, sample_capture(ext))
     out = tmp_path / "scene.blend"
     assert ext.blender.cli.main(["import", str(cap_path), "--out", str(out), "--hide-invalid"]) == 0
     assert out.is_file() and "take" in bpy.data.collections
@@ -124,12 +124,12 @@ def test_cli_exit_codes_warnings_and_preferences(ext, tmp_path, capsys, monkeypa
     prefs = bpy.context.preferences.filepaths
     prefs.save_version = 3
     cap_path = tmp_path / "take.c3d"
-    ext.core.c3d.write(cap_path, sample_capture(ext))
+    ext.core.formats.c3d.write(cap_path, sample_capture(ext))
     assert ext.blender.cli.main(["import", str(cap_path), "--out", str(tmp_path / "a.blend")]) == 0
     assert prefs.save_version == 3
     capsys.readouterr()
     twice = tmp_path / "twice.c3d"
-    ext.core.c3d.write(twice, ext.core.c3d.Capture(labels=["A", "A"], positions=np.ones((5, 2, 3))))
+    ext.core.formats.c3d.write(twice, ext.core.formats.c3d.Capture(labels=["A", "A"], positions=np.ones((5, 2, 3))))
     assert ext.blender.cli.main(["import", str(twice)]) == 0
     err = capsys.readouterr().err.splitlines()
     assert "rotation_points: warning: twice.c3d: labels renamed to be unique and non-empty: 'A' -> 'A#1'" in err
@@ -170,7 +170,8 @@ def test_solve_takes_its_inputs_as_properties(ext, tmp_path):
     do) are used, and the user's panel settings are not touched."""
     import importlib
     synth, atm, markerset, c3d, correlation = (importlib.import_module(f"{ext.__name__}.core.{m}")
-                                               for m in ("synth", "atm", "markerset", "c3d", "correlation"))
+                                               for m in ("synthetic.synth", "formats.atm", "formats.markerset",
+                                                         "formats.c3d", "formats.correlation"))
     fig = atm.read(ROOT / "assets" / "human16.atm")
     ms = markerset.read(ROOT / "assets" / "cmu41.txt")
     cap, _ = synth.figure_capture(fig, ms, frames=200, seed=1)

@@ -15,8 +15,9 @@ ASSETS = ROOT / "assets"
 
 @pytest.fixture
 def core_mods(ext):
-    return {name: importlib.import_module(f"{ext.__name__}.core.{name}")
-            for name in ("synth", "atm", "markerset", "c3d", "motion", "angles")}
+    return {name.rpartition(".")[2]: importlib.import_module(f"{ext.__name__}.core.{name}")
+            for name in ("synthetic.synth", "formats.atm", "formats.markerset", "formats.c3d", "formats.motion",
+                         "maths.angles")}
 
 
 def synthetic_take(m, path, frames, seed, subject=""):
@@ -459,7 +460,7 @@ def test_expansions_are_exact_far_into_long_takes(ext, core_mods, tmp_path):
         return out
 
     exps = ext.blender.expansions.stored_expansions(bpy.context.scene)
-    owned = ext.core.taylor.owned_frames(exps, 120.0, 1.0)
+    owned = ext.core.maths.taylor.owned_frames(exps, 120.0, 1.0)
     assert len(exps) == 100 and sum(len(v) for v in owned.values()) == 6000
     assert worst(exps, owned) < 0.01
     # an order-5 window far into the take replaces the two cubic windows it overlaps
@@ -467,7 +468,7 @@ def test_expansions_are_exact_far_into_long_takes(ext, core_mods, tmp_path):
     exps = ext.blender.expansions.stored_expansions(bpy.context.scene)
     (five,) = [e for e in exps if e.order == 5]
     assert len(exps) == 99
-    assert worst([five], ext.core.taylor.owned_frames([five], 120.0, 1.0)) < 0.01
+    assert worst([five], ext.core.maths.taylor.owned_frames([five], 120.0, 1.0)) < 0.01
 
 
 def test_exports_of_the_expansions_reimport_within_a_twentieth_of_a_degree(ext, scene_with_capture, tmp_path):

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from core import c3d
+from core.formats import c3d
 
 
 def sample_capture(frames=40, markers=5, channels=3, per_frame=4, seed=0, events=True):

@@ -18,7 +18,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 SHARED = ROOT.parent / "shared" / "data"
 
-from core import atm, c3d, correlation, figures, markerset, medit, motion  # noqa: E402
+from core.formats import atm, c3d, correlation, markerset, medit, motion, ply  # noqa: E402
 
 try:  # imported up front so that its import is not counted as a reader's memory
     import trimesh.exchange.ply  # noqa: F401
@@ -33,7 +33,7 @@ TIME_SLACK = 0.25           # seconds: interpreter noise on tiny inputs
 
 
 def _c3d_seed(tmp):
-    from core import synth
+    from core.synthetic import synth
     cap, _ = synth.rotating_segment(frames=60, n_markers=5)
     out = []
     for proc, storage in (("intel", "float"), ("dec", "integer"), ("mips", "float")):
@@ -45,7 +45,7 @@ def _c3d_seed(tmp):
 
 def seeds(tmp):
     """{reader name: [seed file paths]}: the shared data where present, plus our own fixtures."""
-    from core import humanoid
+    from core.synthetic import humanoid
     humanoid.write_assets(tmp / "assets")
     shared = {
         "c3d": sorted((SHARED / "c3d").glob("*.c3d"))[:12] if (SHARED / "c3d").is_dir() else [],
@@ -76,7 +76,7 @@ READERS = {
     "markerset": markerset.read,
     "correlation": correlation.read,
     "motion": motion.read,
-    "ply": figures.read_ply,
+    "ply": ply.read,
 }
 
 NUMBER = re.compile(rb"-?\d+(\.\d+)?")

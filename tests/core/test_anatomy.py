@@ -4,7 +4,8 @@ import numpy as np
 import pytest
 from conftest import shared_or_skip
 
-from core import anatomy, c3d, markerset
+from core.formats import c3d, markerset
+from core.maths import anatomy
 
 
 def _lab(cap, label):

@@ -4,8 +4,10 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from core import atm, geometry, humanoid, markerset, medit
 from core.errors import CoreError, FormatError
+from core.formats import atm, markerset, medit
+from core.maths import geometry
+from core.synthetic import humanoid
 
 ASSETS = ROOT / "assets"
 

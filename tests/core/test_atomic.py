@@ -4,7 +4,7 @@ import os
 
 import pytest
 
-from core import atomic, correlation
+from core.formats import atomic, correlation
 
 
 def test_write_errors_name_the_path(tmp_path):

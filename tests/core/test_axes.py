@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from core import axes
 from core.errors import CoreError
+from core.formats import axes
 
 
 def test_z_up_lab_is_identity():
@@ -38,7 +38,8 @@ def test_capture_matrix_defaults_and_bad_values():
 def test_orientation_problems():
     from conftest import ROOT
 
-    from core import atm, markerset, synth
+    from core.formats import atm, markerset
+    from core.synthetic import synth
     fig = atm.read(ROOT / "assets" / "human16.atm")
     cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=60, seed=2)
     standing = cap.positions

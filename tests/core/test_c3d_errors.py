@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from fixtures import sample_capture
 
-from core import c3d
 from core.errors import CoreError, FormatError
+from core.formats import c3d
 
 
 @pytest.fixture

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 from conftest import SHARED, shared_or_skip
 
-from core import c3d, points, units
+from core import units
+from core.formats import c3d
+from core.model import points
 
 C3D_DIR = SHARED / "c3d"
 FILES = sorted(p.name for p in C3D_DIR.glob("*.c3d")) if C3D_DIR.is_dir() else []

@@ -1,4 +1,4 @@
-"""Round trips through core.c3d.write in every layout the reader handles."""
+"""Round trips through core.formats.c3d.write in every layout the reader handles."""
 
 import os
 
@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from fixtures import sample_capture
 
-from core import c3d, c3d_params
 from core.errors import CoreError
+from core.formats import c3d, c3d_params
 
 LAYOUTS = [(p, s) for p in ("intel", "dec", "mips") for s in ("float", "integer")]
 
@@ -181,7 +181,7 @@ def test_capture_validates_shapes():
 
 
 def test_parameter_encoding_round_trip():
-    from core.binary import Processor
+    from core.formats.binary import Processor
     params = {"G": {"S": "text", "T": ("ab", "c"), "I": 7, "F": 2.5,
                     "A": np.arange(6, dtype=np.int64).reshape(2, 3), "B": np.array([1.5, -2.0])}}
     for name in ("intel", "dec", "mips"):

@@ -5,8 +5,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from core import fit, synth
 from core.errors import FitError
+from core.maths import fit
+from core.synthetic import synth
 
 cap_points = synth.sphere_cap
 

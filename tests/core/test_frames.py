@@ -2,8 +2,9 @@
 
 import numpy as np
 
-from core import frames, synth
-from core.rotations import rotvec_to_matrix
+from core.maths import frames
+from core.maths.rotations import rotvec_to_matrix
+from core.synthetic import synth
 
 
 def _rigid(frames_=200, seed=0):

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 from fuzzing import check_one, run
 
-from core import c3d, medit
 from core.errors import FormatError
+from core.formats import c3d, medit
 
 
 @pytest.mark.parametrize("seed", [0, 1])

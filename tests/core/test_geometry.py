@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from core import geometry, humanoid
 from core.errors import CoreError
+from core.maths import geometry
+from core.synthetic import humanoid
 
 
 @pytest.fixture
@@ -40,7 +41,7 @@ def test_trimesh_agrees_on_a_real_mesh():
     trimesh = pytest.importorskip("trimesh")
     from conftest import shared_or_skip
 
-    from core import medit
+    from core.formats import medit
     mesh = medit.read(shared_or_skip("mesh", "mmg_mmg3d_tinyBoxt.mesh"))
     tri, _ = geometry.surface(mesh.vertices, mesh.tetrahedra)
     props = geometry.tet_mass_properties(mesh.vertices, mesh.tetrahedra, mass=5.0)

@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from core import atm, markerset, points
 from core.errors import FormatError
+from core.formats import atm, markerset
+from core.model import points
 
 ASSETS = ROOT / "assets"
 PIG_LOWER = "LASI RASI LPSI RPSI LTHI LKNE LTIB LANK LHEE LTOE RTHI RKNE RTIB RANK RHEE RTOE".split()
@@ -110,7 +111,7 @@ def test_prior_errors(tmp_path, line, expected):
 def test_correlation_labels_round_trip(tmp_path, bundled):
     """Labels with '#' (the C3D reader's duplicates), spaces, '=', '//', quotes, backslashes,
     non-ASCII letters or nothing at all are quoted, and read back as they were."""
-    from core import correlation
+    from core.formats import correlation
     labels = ["Jim:RKNE", "RKNE#25", "r asis", "a=b", "x//y", 'say "hi"', "back\\slash", "Ωmega", ""]
     corr = correlation.template(labels, bundled["cmu41"])
     correlation.write(tmp_path / "c.txt", corr)

@@ -6,8 +6,9 @@ import numpy as np
 import pytest
 from conftest import SHARED, shared_or_skip
 
-from core import geometry, medit
 from core.errors import CoreError, FormatError
+from core.formats import medit
+from core.maths import geometry
 
 MESH_DIR = SHARED / "mesh"
 FILES = sorted(p.name for p in MESH_DIR.glob("*.mesh*")) if MESH_DIR.is_dir() else []

@@ -1,6 +1,6 @@
 import numpy as np
 
-from core import rotations
+from core.maths import rotations
 
 
 def test_matrix_round_trip_and_sign_continuity():

@@ -10,7 +10,9 @@ import numpy as np
 import pytest
 from conftest import ROOT, shared_or_skip
 
-from core import atm, c3d, markerset, points, skeleton
+from core.formats import atm, c3d, markerset
+from core.maths import skeleton
+from core.model import points
 
 PLUG_IN_GAIT = ["ioanim_sample00_Vicon_pyCGM2_CGM24_Walking01", "c3dio_Sample03_gait-pig-nz",
                 "c3dio_Sample23_Vicon_analysis", "tsal_FMC_MH0222_BP06", "tsal_MH_MH_Dynamic_BF08"]

@@ -3,11 +3,12 @@
 import numpy as np
 import pytest
 
-from core import atm, geometry, retarget, rotations
 from core.errors import CoreError
 from core.files import ASSETS
-from core.kinematics import forward
-from core.rotations import rotvec_to_matrix
+from core.formats import atm
+from core.maths import geometry, retarget, rotations
+from core.maths.kinematics import forward
+from core.maths.rotations import rotvec_to_matrix
 
 
 @pytest.fixture(scope="module")

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from core import score, synth
 from core.errors import FitError
-from core.rotations import rotvec_to_matrix
+from core.maths import score
+from core.maths.rotations import rotvec_to_matrix
+from core.synthetic import synth
 
 
 def _pair(frames=1500, hinge=False, noise=0.0, seed=0):

@@ -6,8 +6,11 @@ import numpy as np
 import pytest
 from conftest import ROOT, shared_or_skip
 
-from core import angles, atm, c3d, cli, correlation, markerset, rotations, skeleton, synth
+from core import cli
 from core.errors import CoreError
+from core.formats import atm, c3d, correlation, markerset
+from core.maths import angles, rotations, skeleton
+from core.synthetic import synth
 
 ASSETS = ROOT / "assets"
 

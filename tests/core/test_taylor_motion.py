@@ -3,8 +3,9 @@
 import numpy as np
 import pytest
 
-from core import motion, taylor
 from core.errors import CoreError, FormatError
+from core.formats import motion
+from core.maths import taylor
 
 
 def test_polynomials_are_recovered_exactly():

@@ -1,0 +1,76 @@
+"""Lab axes of a capture (POINT:X_SCREEN / Y_SCREEN) to Blender's +Z-up frame."""
+
+import numpy as np
+
+from ..errors import CoreError
+
+_AXES = {"X": 0, "Y": 1, "Z": 2}
+
+
+def axis_vector(text):
+    """'+X', '-Z', 'y' ... -> (3,) unit vector."""
+    text = str(text).strip().upper()
+    sign = -1.0 if text.startswith("-") else 1.0
+    letter = text.lstrip("+-")
+    if letter not in _AXES:
+        raise CoreError(f"an axis is '+X', '-X', '+Y', '-Y', '+Z' or '-Z', got {text!r}")
+    vec = np.zeros(3)
+    vec[_AXES[letter]] = sign
+    return vec
+
+
+def screen_matrix(x_screen="+X", y_screen="+Z"):
+    """(3, 3) rotation R with ``blender = R @ lab``.
+
+    The lab axis drawn to the right on screen (X_SCREEN) becomes Blender +X, the one drawn
+    upward (Y_SCREEN) becomes +Z, and +Y completes a right-handed frame.
+    """
+    right, up = axis_vector(x_screen), axis_vector(y_screen)
+    if abs(right @ up) > 0:
+        raise CoreError(f"X_SCREEN {x_screen!r} and Y_SCREEN {y_screen!r} name the same axis")
+    return np.stack([right, np.cross(up, right), up])
+
+
+def capture_matrix(parameters):
+    """(3, 3) matrix from a capture's POINT:X_SCREEN/Y_SCREEN, identity where they are absent.
+
+    Returns ``(matrix, warning or None)``.
+    """
+    point = parameters.get("POINT", {})
+    xs, ys = (v[0] if isinstance(v, tuple) and v else v
+              for v in (point.get("X_SCREEN"), point.get("Y_SCREEN")))
+    if xs is None and ys is None:
+        return np.eye(3), None
+    try:
+        return screen_matrix(xs or "+X", ys or "+Z"), None
+    except CoreError as exc:
+        return np.eye(3), f"POINT:X_SCREEN/Y_SCREEN ignored: {exc}"
+
+
+def orientation_problem(positions):
+    """Why markers (F, M, 3) in Blender's +Z-up frame look wrongly oriented, or None.
+
+    Upside down: most samples lie below the floor (their median height is under minus
+    UPSIDE_DOWN_DEPTH metres). Sideways: in most frames the markers spread wider along a
+    horizontal axis than along Z, by more than SIDEWAYS_RATIO (people and their markers stand
+    taller than they are wide, even walking).
+    """
+    from .. import tolerances as tol
+    z = positions[..., 2]
+    fin = np.isfinite(z)
+    if fin.sum() < 3:
+        return None
+    median = float(np.median(z[fin]))
+    if median < -tol.UPSIDE_DOWN_DEPTH:
+        return f"upside down: most markers lie below the floor (median height {median:.2f} m)"
+    seen = np.isfinite(positions)
+    spread = (np.where(seen, positions, -np.inf).max(axis=1)
+              - np.where(seen, positions, np.inf).min(axis=1))                       # (F, 3)
+    ok = np.isfinite(spread).all(axis=1) & (seen.all(axis=2).sum(axis=1) >= 3)
+    if ok.sum() < 3:
+        return None
+    spread = spread[ok]
+    wide = np.maximum(spread[:, 0], spread[:, 1]) > tol.SIDEWAYS_RATIO * spread[:, 2]
+    if wide.mean() > 0.5 and np.median(np.maximum(spread[:, 0], spread[:, 1])) > tol.SIDEWAYS_MIN_EXTENT:
+        return "to lie on its side: the markers spread wider across the floor than upward in most frames"
+    return None

@@ -1,0 +1,187 @@
+"""Marker association ("correlation") files: capture label -> marker-set label (docs/FORMATS.md).
+
+    41 WANDS
+    MARKERSET cmu41.txt
+    Jim:RTHI = RTHI Right thigh
+    Jim:Root = unknown
+    "RKNE#25" = unknown              # labels with spaces, '=', '#', '/' or quotes are quoted
+"""
+
+from pathlib import Path
+
+from ..errors import CoreError, FormatError
+from ..files import read_text
+from ..model.correlation import Correlation as Correlation  # read and written here, re-exported
+from .atomic import write_text
+
+UNKNOWN = "unknown"
+
+
+_SPECIAL = set(' \t"=#/\\')
+
+
+def quote(label):
+    """A label as a correlation file writes it: as it is, or in double quotes (with ``\\"`` and
+    ``\\\\`` escaped) when it holds a space, ``=``, ``#``, ``/``, a quote or a backslash, or
+    is empty.
+
+    >>> quote("Jim:RKNE"), quote("RKNE#25"), quote('r "asis"')
+    ('Jim:RKNE', '"RKNE#25"', '"r \\\\"asis\\\\""')
+    """
+    if label and not (set(label) & _SPECIAL):
+        return label
+    return '"' + label.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _words(line):
+    """Tokens of a line: quoted labels unquoted, ``=`` on its own; a ``#`` or ``//`` outside
+    quotes ends the line. Returns (tokens, the text after the second word's end) or raises
+    ValueError for an unclosed quote."""
+    tokens, i, n = [], 0, len(line)
+    while i < n:
+        ch = line[i]
+        if ch in " \t":
+            i += 1
+        elif ch == "#" or line.startswith("//", i):
+            break
+        elif ch == "=":
+            tokens.append(("=", i + 1))
+            i += 1
+        elif ch == '"':
+            j, text = i + 1, []
+            while j < n and line[j] != '"':
+                if line[j] == "\\" and j + 1 < n:
+                    j += 1
+                text.append(line[j])
+                j += 1
+            if j >= n:
+                raise ValueError("an unclosed quote")
+            tokens.append(("".join(text), j + 1))
+            i = j + 1
+        else:
+            j = i
+            while j < n and line[j] not in ' \t="' and line[j] != "#" and not line.startswith("//", j):
+                j += 1
+            tokens.append((line[i:j], j))
+            i = j
+    return tokens
+
+
+def _strip_comment(line):
+    """The line up to a ``#`` or ``//`` outside quotes."""
+    inside, i = False, 0
+    while i < len(line):
+        ch = line[i]
+        if ch == "\\" and inside:
+            i += 2
+            continue
+        if ch == '"':
+            inside = not inside
+        elif not inside and (ch == "#" or line.startswith("//", i)):
+            return line[:i]
+        i += 1
+    return line
+
+
+def read(path):
+    """Read a correlation file; labels may be quoted (:func:`quote`).
+
+    Raises
+    ------
+    FormatError
+        Naming the file and line: a missing header, a line that is not
+        ``capture_label = markerset_label [description]``, a label given twice.
+    """
+    path = Path(path)
+    lines = read_text(path).splitlines()
+    body = [(n, _strip_comment(line).strip()) for n, line in enumerate(lines, start=1)]
+    body = [(n, line) for n, line in body if line]
+    if len(body) < 2:
+        raise FormatError(path, "line 1", "'N WANDS' and 'MARKERSET file' on the first two lines")
+    (n1, first), (n2, second) = body[0], body[1]
+    words = first.split()
+    if len(words) != 2 or words[1].upper() != "WANDS" or not words[0].isdigit():
+        raise FormatError(path, f"line {n1}", f"'N WANDS' (the capture's marker count), got {first!r}")
+    words = second.split(maxsplit=1)
+    if len(words) != 2 or words[0].upper() != "MARKERSET":
+        raise FormatError(path, f"line {n2}", f"'MARKERSET file', got {second!r}")
+    pairs, seen = [], {}
+    expected = "'capture_label = markerset_label [description]'"
+    for n, line in body[2:]:
+        try:
+            tokens = _words(line)
+        except ValueError as exc:
+            raise FormatError(path, f"line {n}", f"{expected}, got {line!r} ({exc})") from None
+        if len(tokens) < 3 or tokens[1][0] != "=" or tokens[0][0] == "=" or tokens[2][0] == "=":
+            raise FormatError(path, f"line {n}", f"{expected}, got {line!r}")
+        left, right = tokens[0][0], tokens[2][0]
+        if left in seen:
+            raise FormatError(path, f"line {n}", f"each capture label once; {left!r} is on line {seen[left]}")
+        seen[left] = n
+        description = line[tokens[2][1]:].strip()
+        pairs.append((left, None if right.lower() == UNKNOWN else right, description))
+    return Correlation(int(first.split()[0]), words[1].strip(), tuple(pairs), str(path))
+
+
+def dumps(corr):
+    out = [f"{corr.count} WANDS", f"MARKERSET {corr.markerset}"]
+    for left, right, desc in corr.pairs:
+        out.append(f"{quote(left)} = {quote(right) if right else UNKNOWN} {desc}".rstrip())
+    return "\n".join(out) + "\n"
+
+
+def write(path, corr):
+    write_text(path, dumps(corr))
+
+
+def template(labels, markerset, markerset_file=None, kinds=None):
+    """"Save Temp Correlation": each capture label matched to the marker set as the solver
+    matches it (:func:`core.formats.markerset.match`: subject prefix, case and separators ignored);
+    unmatched labels and points that are not markers (``kinds``) are 'unknown'."""
+    from .markerset import match
+    mapping = match(labels, markerset, kinds).mapping
+    pairs = []
+    for i, label in enumerate(labels):
+        m = mapping.get(i)
+        pairs.append((label, m.label if m else None, m.description if m else ""))
+    name = markerset_file or (Path(markerset.path).name if markerset.path else f"{markerset.name}.txt")
+    return Correlation(len(labels), name, tuple(pairs))
+
+
+def resolve(corr, labels, markerset):
+    """{capture marker index: marker-set Marker} and warnings.
+
+    Capture labels the file names but the capture lacks, or marker-set labels it does not know,
+    are warnings; two capture labels on one marker-set label is an error.
+    """
+    known = markerset.by_label()
+    index = {label: i for i, label in enumerate(labels)}
+    out, warnings, used = {}, [], {}
+    for left, right, _ in corr.pairs:
+        if right is None:
+            continue
+        if left not in index:
+            warnings.append(f"correlation names {left!r}, which the capture lacks")
+            continue
+        if right not in known:
+            warnings.append(f"correlation maps {left!r} to {right!r}, which marker set "
+                            f"{markerset.name!r} does not know; left out")
+            continue
+        if right in used:
+            raise CoreError(f"{corr.path or 'correlation'}: {left!r} and {used[right]!r} both map to "
+                            f"{right!r}; each marker-set label takes one capture marker")
+        used[right] = left
+        out[index[left]] = known[right]
+    if corr.count != len(labels):
+        warnings.append(f"correlation is for {corr.count} markers; the capture has {len(labels)}")
+    return out, warnings
+
+
+def markerset_path(corr, directory, allow_outside=False):
+    """The marker-set file a correlation names, inside ``directory`` unless ``allow_outside``."""
+    folder = Path(directory).resolve()
+    target = (folder / corr.markerset).resolve()
+    if not allow_outside and folder not in target.parents:
+        raise CoreError(f"{corr.path or 'correlation'}: MARKERSET {corr.markerset!r} points outside "
+                        f"the marker-set directory {folder}")
+    return target

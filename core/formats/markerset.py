@@ -1,0 +1,233 @@
+"""Marker sets: which segment each marker label sits on, and where; matching a capture's
+labels to a set, and choosing the bundled set that fits a capture.
+
+    MARKERSET cmu41
+    FIGURE human16                  # optional
+    DESCRIPTION CMU 41-marker set   # optional
+    PRIOR LeftHip DAVIS             # optional: an anatomical rule for a joint's prior
+    PRIOR LeftKnee CHORD LTHI LKNE LKNEEWIDTH LTHIGHROTATION
+    LFWT  Hips  0.12 -0.08 0.05  Left front waist
+
+Positions are metres in the segment's rest frame: origin at the segment's joint centre, axes
+those of the figure at rest. Capture labels match marker-set labels after :func:`normalise`
+(subject prefix, case, ``_``, ``-``, spaces and dots ignored).
+"""
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import CoreError, FormatError
+from ..files import ASSETS, read_text
+from ..model import points
+
+# the marker-set types this format reads and writes (core.model.markerset), re-exported
+from ..model.markerset import PRIOR_RULES
+from ..model.markerset import Marker as Marker
+from ..model.markerset import MarkerSet as MarkerSet
+from ..model.markerset import Prior as Prior
+from ..model.markerset import normalise as normalise
+from .atomic import write_text
+
+BUNDLED = ("cmu41", "pig_lowerbody", "pig_fullbody")
+# A set is taken for a capture only when this many of its labels are found: fewer cannot frame
+# a root segment and one limb.
+MIN_DETECTED = 4
+
+
+def _strip(line):
+    return re.split(r"//|#", line, maxsplit=1)[0].rstrip()
+
+
+def _float(tok):
+    try:
+        value = float(tok)
+    except ValueError:
+        return None
+    return value if np.isfinite(value) else None
+
+
+def read(path):
+    """Read a marker set; duplicate labels are an error naming both lines."""
+    path = Path(path)
+    lines = read_text(path).splitlines()
+    name, figure, description, markers, seen, priors = None, "", "", [], {}, []
+    for number, raw in enumerate(lines, start=1):
+        line = _strip(raw)
+        words = line.split()
+        if not words:
+            continue
+        if name is None:
+            if words[0].upper() != "MARKERSET" or len(words) != 2:
+                raise FormatError(path, f"line {number}", f"'MARKERSET name' first, got {line.strip()!r}")
+            name = words[1]
+            continue
+        if words[0].upper() == "FIGURE" and not markers and len(words) == 2:
+            figure = words[1]
+            continue
+        if words[0].upper() == "DESCRIPTION" and not markers:
+            description = line.split(maxsplit=1)[1] if len(words) > 1 else ""
+            continue
+        if words[0].upper() == "PRIOR":
+            priors.append(_prior(path, number, words, priors))
+            continue
+        if len(words) < 2:
+            raise FormatError(path, f"line {number}", f"'label segment [x y z] [description]', got {line!r}")
+        label, segment = words[0], words[1]
+        coords = [_float(t) for t in words[2:5]]
+        position, rest = None, words[2:]
+        if len(coords) == 3 and all(c is not None for c in coords):
+            position, rest = np.array(coords), words[5:]
+        elif any(c is not None for c in coords[:1]):
+            raise FormatError(path, f"line {number}", f"three coordinates for {label}, got {words[2:5]}")
+        if label in seen:
+            raise FormatError(path, f"line {number}",
+                              f"a new label; {label!r} is already on line {seen[label]}")
+        seen[label] = number
+        markers.append(Marker(label, segment, position, " ".join(rest)))
+    if name is None:
+        raise FormatError(path, "line 1", "a MARKERSET line")
+    return MarkerSet(name=name, markers=tuple(markers), figure=figure, path=str(path), description=description,
+                     priors=tuple(priors))
+
+
+def _prior(path, number, words, priors):
+    rules = ", ".join(PRIOR_RULES)
+    if len(words) < 3 or words[2].upper() not in PRIOR_RULES:
+        raise FormatError(path, f"line {number}", f"'PRIOR joint RULE [args]' with RULE one of {rules}, "
+                                                  f"got {' '.join(words)!r}")
+    joint, rule, args = words[1], words[2].upper(), tuple(words[3:])
+    low, high = PRIOR_RULES[rule]
+    if not low <= len(args) <= high:
+        raise FormatError(path, f"line {number}", f"PRIOR {rule} takes {low} to {high} words after it, "
+                                                  f"got {len(args)}")
+    if any(p.joint == joint for p in priors):
+        raise FormatError(path, f"line {number}", f"one PRIOR per joint; {joint!r} has one already")
+    return Prior(joint, rule, args)
+
+
+def dumps(markerset):
+    out = [f"MARKERSET {markerset.name}"]
+    if markerset.figure:
+        out.append(f"FIGURE {markerset.figure}")
+    if markerset.description:
+        out.append(f"DESCRIPTION {markerset.description}")
+    for p in markerset.priors:
+        out.append(" ".join(["PRIOR", p.joint, p.rule, *p.args]))
+    out.append("# label  segment  x  y  z  description (metres, segment rest frame)")
+    for m in markerset.markers:
+        pos = "" if m.position is None else " " + " ".join(f"{v:.6g}" for v in m.position)
+        out.append(f"{m.label} {m.segment}{pos} {m.description}".rstrip())
+    return "\n".join(out) + "\n"
+
+
+def write(path, markerset):
+    write_text(path, dumps(markerset))
+
+
+def check_against(markerset, figure):
+    """Raise CoreError for markers on segments the figure lacks (by name or index)."""
+    names = {s.name for s in figure.segments} | {str(s.index) for s in figure.segments}
+    missing = sorted({m.segment for m in markerset.markers} - names)
+    if missing:
+        raise CoreError(f"marker set {markerset.name!r} names segments that figure {figure.name!r} "
+                        f"lacks: {', '.join(missing)}")
+
+
+def _common_prefix(labels):
+    """A prefix ending in ``_`` that at least 80% of the labels share (``251112_KUO_LASI``), or ''."""
+    bare = [lbl.rpartition(":")[2] for lbl in labels]
+    counts = {}
+    for lbl in bare:
+        for k, ch in enumerate(lbl[:-1]):
+            if ch == "_":
+                counts[lbl[:k + 1]] = counts.get(lbl[:k + 1], 0) + 1
+    best = max((p for p, n in counts.items() if n >= 0.8 * len(bare) and len(bare) >= 4),
+               key=len, default="")
+    return best
+
+
+@dataclass(frozen=True, eq=False)
+class Match:
+    """How a capture's labels meet a marker set.
+
+    mapping: {capture point index: :class:`Marker`}; ignored: markers of the capture the set does
+    not name (labels); outputs: points that are not markers (model outputs, angles, forces ...).
+    """
+
+    markerset: MarkerSet
+    mapping: dict
+    ignored: tuple
+    outputs: tuple
+
+    def summary(self):
+        """One line for a report: the set, how many labels it matched, what it ignored."""
+        text = f"marker set {self.markerset.name!r}: {len(self.mapping)} markers matched"
+        if self.ignored:
+            text += f"; ignored {len(self.ignored)} unknown marker(s): {', '.join(self.ignored)}"
+        if self.outputs:
+            text += f"; {len(self.outputs)} model output(s) not used as markers"
+        return text
+
+
+def match(labels, markerset, kinds=None):
+    """Match capture ``labels`` to ``markerset`` by :func:`normalise`; non-markers are left out.
+
+    kinds: the points' kinds (:func:`core.model.points.kinds`), guessed from the labels when None.
+    Returns a :class:`Match`. Two capture labels on one marker-set label keep the first.
+    """
+    kinds = points.kinds(labels) if kinds is None else kinds
+    prefix = _common_prefix([lbl for lbl, k in zip(labels, kinds) if k == points.MARKER])
+    known = {normalise(m.label): m for m in markerset.markers}
+    mapping, ignored, outputs, taken = {}, [], [], set()
+    for i, (label, kind) in enumerate(zip(labels, kinds)):
+        if kind != points.MARKER:
+            outputs.append(label)
+            continue
+        bare = label.rpartition(":")[2]
+        key = normalise(bare[len(prefix):] if prefix and bare.startswith(prefix) else bare)
+        marker = known.get(key)
+        if marker is None or marker.label in taken:
+            ignored.append(label)
+            continue
+        taken.add(marker.label)
+        mapping[i] = marker
+    return Match(markerset, mapping, tuple(ignored), tuple(outputs))
+
+
+class NoMarkerSet(CoreError):
+    """No bundled marker set names enough of a capture's labels."""
+
+
+def bundled(folder=ASSETS):
+    """The bundled marker sets (:data:`BUNDLED`) read from ``folder``."""
+    return tuple(read(Path(folder) / f"{name}.txt") for name in BUNDLED)
+
+
+def detect(labels, kinds=None, candidates=None, source="the capture"):
+    """The marker set among ``candidates`` (default: :func:`bundled`) naming most of ``labels``.
+
+    Ties go to the smaller set. Returns a :class:`Match`.
+
+    Raises
+    ------
+    NoMarkerSet
+        When no set names at least :data:`MIN_DETECTED` of the labels; the message lists the
+        capture's marker labels and how to map them.
+    """
+    kinds = points.kinds(labels) if kinds is None else kinds
+    candidates = bundled() if candidates is None else candidates
+    matches = [match(labels, ms, kinds) for ms in candidates]
+    best = max(matches, key=lambda m: (len(m.mapping), -len(m.markerset.markers)), default=None)
+    if best is None or len(best.mapping) < MIN_DETECTED:
+        markers = [lbl for lbl, k in zip(labels, kinds) if k == points.MARKER]
+        shown = ", ".join(markers[:40]) + (f" and {len(markers) - 40} more" if len(markers) > 40 else "")
+        names = ", ".join(ms.name for ms in candidates)
+        raise NoMarkerSet(
+            f"{source}: no marker set names its markers (found {len(markers)}: {shown or 'none'}); "
+            f"the bundled sets are {names}. Map the labels in a correlation file: "
+            f"python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, "
+            f"then solve with --correlation corr.txt (or give --markerset)")
+    return best

@@ -1,0 +1,1 @@
+"""The mathematics: fits, frames, the skeleton solve, rotations, retargeting."""

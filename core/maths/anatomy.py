@@ -1,0 +1,209 @@
+"""Anatomical priors for joint centres, and their closed-form combination with the data.
+
+Where the motion does not decide a direction (along a hinge axis, across a shallow cap) the centre
+follows anatomy. A prior is a point c0 in the parent segment's marker frame with covariance
+P = PRIOR_SD^2 I, from (best first):
+
+1. the marker set's rule for the joint (its PRIOR lines): DAVIS, the Davis et al. (1991)
+   regression of Plug-in Gait for a hip below a pelvis carrying LASI, RASI and SACR (or LPSI
+   and RPSI), with the subject's inter-ASIS distance, leg length, ASIS-trochanter distance and
+   marker diameter from the C3D's PROCESSING group or measured; CHORD, Plug-in Gait's knee and
+   ankle: half the measured width plus a marker radius from the lateral marker, perpendicular
+   to the line from the proximal joint, in the plane of that joint, the wand and the marker;
+2. an anchor: the midpoint of two markers that straddle the joint (lateral and medial
+   epicondyles or malleoli, the two wrist markers), else the marker nearest the joint (the
+   lateral knee, ankle or elbow marker), plus the figure's offset from it at rest; for a knee or
+   ankle with a measured width (PROCESSING ?KneeWidth, ?AnkleWidth) the offset is half the width
+   plus a marker radius, as in Plug-in Gait;
+3. the centroid of the parent's markers plus the figure's offset from it, scaled by the ratio of
+   the subject's marker distances to the figure's.
+
+:func:`combine` merges an estimate with covariance C (information H = C^+, possibly singular) and
+the prior: c = (H + P^-1)^-1 (H c_d + P^-1 c0), Cov = (H + P^-1)^-1; the data's share
+tr(H Cov) / 3 says how much of the position was measured rather than assumed.
+"""
+
+import numpy as np
+
+from .. import tolerances as tol
+
+# joint -> (PROCESSING width, lateral marker it is measured from)
+WIDTHS = {"LeftKnee": ("LKNEEWIDTH", "LKNE"), "RightKnee": ("RKNEEWIDTH", "RKNE"),
+          "LeftAnkle": ("LANKLEWIDTH", "LANK"), "RightAnkle": ("RANKLEWIDTH", "RANK")}
+DEFAULT_MARKER_DIAMETER = 0.014   # metres: the usual 14 mm marker
+
+
+def processing(parameters, name):
+    """A PROCESSING value in metres, or None where absent or not positive.
+
+    Vicon writes these lengths in millimetres; a value under PROCESSING_METRES_BELOW is taken
+    to be metres already."""
+    value = (parameters or {}).get("PROCESSING", {}).get(name.upper())
+    try:
+        v = float(np.ravel(value)[0])
+    except (TypeError, ValueError, IndexError):
+        return None
+    if not np.isfinite(v) or v <= 0:
+        return None
+    return v if v < tol.PROCESSING_METRES_BELOW else v / 1000.0
+
+
+def _unit(v):
+    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+
+
+def davis_hip(markers, side, parameters):
+    """(F, 3) world hip centre of Plug-in Gait's Davis regression, or None.
+
+    markers: {marker-set label: (F, 3) world positions} with LASI, RASI and SACR or LPSI+RPSI;
+    side 'L' or 'R'. Leg length (ASIS to medial malleolus) is PROCESSING ?LegLength or the 95th
+    percentile of the ASIS-ankle distance; inter-ASIS distance and ASIS-trochanter distance come
+    from PROCESSING or are measured / regressed as Plug-in Gait does.
+    """
+    if "LASI" not in markers or "RASI" not in markers:
+        return None
+    if "SACR" in markers:
+        sacrum = markers["SACR"]
+    elif "LPSI" in markers and "RPSI" in markers:
+        sacrum = (markers["LPSI"] + markers["RPSI"]) / 2
+    else:
+        return None
+    lasi, rasi = markers["LASI"], markers["RASI"]
+    origin = (lasi + rasi) / 2
+    y = _unit(lasi - rasi)
+    back = origin - sacrum
+    x = _unit(back - np.sum(back * y, axis=1, keepdims=True) * y)
+    z = np.cross(x, y)
+    legs = []
+    for s in "LR":
+        length = processing(parameters, f"{s}LEGLENGTH")
+        if length is None and f"{s}ANK" in markers:
+            d = np.linalg.norm(markers[f"{s}ASI"] - markers[f"{s}ANK"], axis=1)
+            length = float(np.nanpercentile(d, 95)) if np.isfinite(d).any() else None
+        if length is not None:
+            legs.append(length)
+    if not legs:
+        return None
+    leg = float(np.mean(legs)) * 1000                       # the regression is in millimetres
+    asis = processing(parameters, "INTERASISDISTANCE")
+    if asis is None:
+        asis = float(np.nanmedian(np.linalg.norm(lasi - rasi, axis=1)))
+    trochanter = processing(parameters, f"{side}ASISTROCANTERDISTANCE")
+    trochanter = trochanter * 1000 if trochanter is not None else 0.1288 * leg - 48.56
+    diameter = processing(parameters, "MARKERDIAMETER") or DEFAULT_MARKER_DIAMETER
+    C = leg * 0.115 - 15.3
+    theta, beta = 0.5, 0.314
+    radius = diameter * 1000 / 2
+    xh = (-trochanter - radius) * np.cos(beta) + C * np.cos(theta) * np.sin(beta)
+    yh = (asis * 1000 / 2 - C * np.sin(theta)) * (1 if side == "L" else -1)
+    zh = (-trochanter - radius) * np.sin(beta) - C * np.cos(theta) * np.cos(beta)
+    return origin + (xh * x + yh * y + zh * z) / 1000
+
+
+def chord(proximal, wand, lateral, delta):
+    """(F, 3) Plug-in Gait's chord point: at ``delta`` metres from ``lateral``, with the line to
+    ``proximal`` perpendicular to the line to ``lateral``, in the plane of the three points and
+    on the side away from ``wand``. All points (F, 3) world metres.
+
+    >>> hip, wand, knee = np.array([[0.0, 0, 0.4]]), np.array([[0.08, 0, 0.2]]), np.array([[0.05, 0, 0]])
+    >>> p = chord(hip, wand, knee, 0.05)
+    >>> round(float(np.linalg.norm(p - knee)), 6), bool(abs(((hip - p) @ (knee - p).T)[0, 0]) < 1e-12)
+    (0.05, True)
+    """
+    u = lateral - proximal
+    length = np.linalg.norm(u, axis=1, keepdims=True)
+    u = u / length
+    w = wand - proximal
+    n = w - np.sum(w * u, axis=1, keepdims=True) * u
+    n = n / np.linalg.norm(n, axis=1, keepdims=True)
+    t = delta ** 2 / length
+    side = np.sqrt(np.maximum(delta ** 2 - t ** 2, 0.0))
+    return lateral - t * u - side * n
+
+
+def turn_about(points, a, b, angle):
+    """(F, 3) ``points`` turned by ``angle`` radians (right-handed) about the lines from ``a`` to
+    ``b`` (F, 3)."""
+    from .rotations import rotvec_to_matrix
+    u = b - a
+    u = u / np.linalg.norm(u, axis=1, keepdims=True)
+    return a + np.einsum("fij,fj->fi", rotvec_to_matrix(u * angle), points - a)
+
+
+def rotation_parameter(parameters, name):
+    """A PROCESSING angle (radians, as Vicon writes them) or 0 where absent."""
+    value = (parameters or {}).get("PROCESSING", {}).get(name.upper())
+    try:
+        v = float(np.ravel(value)[0])
+    except (TypeError, ValueError, IndexError):
+        return 0.0
+    return v if np.isfinite(v) else 0.0
+
+
+def in_frame(world, origins, axes):
+    """Median (3,) of (F, 3) world points expressed in frames (F, 3), (F, 3, 3); NaN if never seen."""
+    q = np.einsum("fji,fj->fi", axes, world - origins)
+    q = q[np.isfinite(q).all(axis=1)]
+    return np.median(q, axis=0) if len(q) else np.full(3, np.nan)
+
+
+def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None):
+    """The anchor rule's (anchor labels, offset (3,) in the parent's frame), or None.
+
+    rest: {label: (3,) world rest position} of the markers that frame the parent; B: (3, 3) the
+    parent's rest axes; axis: (3,) a measured hinge axis in the parent's frame, along which a
+    single anchor's offset is then taken (on the side the figure puts the joint).
+    """
+    labels = list(rest)
+    best = None
+    for a in range(len(labels)):
+        for b in range(a + 1, len(labels)):
+            mid = (rest[labels[a]] + rest[labels[b]]) / 2
+            d = np.linalg.norm(mid - joint_rest)
+            if d < tol.ANCHOR_PAIR and (best is None or d < best[0]):
+                best = (d, (labels[a], labels[b]), mid)
+    if best is None:
+        near = min(labels, key=lambda lbl: np.linalg.norm(rest[lbl] - joint_rest), default=None)
+        if near is None or np.linalg.norm(rest[near] - joint_rest) > tol.ANCHOR_MAX:
+            return None
+        best = (None, (near,), rest[near])
+    anchors, point = best[1], best[2]
+    offset = B.T @ (joint_rest - point)
+    if axis is not None and len(anchors) == 1 and np.linalg.norm(offset) > 0:
+        offset = np.linalg.norm(offset) * (axis if axis @ offset >= 0 else -axis)
+    width = WIDTHS.get(joint_name)
+    if width is not None and anchors == (width[1],):
+        measured = processing(parameters, width[0])
+        if measured is not None and np.linalg.norm(offset) > 0:
+            diameter = processing(parameters, "MARKERDIAMETER") or DEFAULT_MARKER_DIAMETER
+            offset = offset / np.linalg.norm(offset) * (measured / 2 + diameter / 2)
+    return anchors, offset
+
+
+def combine(center, cov, prior, prior_sd=None):
+    """Closed-form merge of an estimate and a prior; returns (centre (3,), covariance (3, 3),
+    data share in [0, 1]).
+
+    center: (3,) the data's estimate, metres; cov: (3, 3) its covariance (m^2; singular where
+    the data say nothing); prior: (3,) c0 or None (then the estimate is returned as it is);
+    prior_sd: the prior's standard deviation per axis, metres (default PRIOR_SD).
+
+    >>> c, cov, share = combine(np.zeros(3), np.diag([1e-6, 1e-6, 0.0]), np.array([0, 0, 0.05]))
+    >>> np.round(c, 4), round(share, 2)
+    (array([0.  , 0.  , 0.05]), 0.66)
+    """
+    sd = tol.PRIOR_SD if prior_sd is None else prior_sd
+    if prior is None or not np.isfinite(prior).all():
+        return center, cov, 1.0
+    H = np.linalg.pinv(cov + tol.COVARIANCE_FLOOR ** 2 * support(cov), hermitian=True)
+    Pi = np.eye(3) / sd ** 2
+    out = np.linalg.inv(H + Pi)
+    c = out @ (H @ center + Pi @ prior)
+    return c, out, float(np.trace(H @ out) / 3)
+
+
+def support(cov):
+    """Projector onto the directions in which ``cov`` carries information (its range)."""
+    values, vectors = np.linalg.eigh((cov + cov.T) / 2)
+    keep = values > 1e-12 * max(values.max(), 1e-300)
+    return vectors[:, keep] @ vectors[:, keep].T

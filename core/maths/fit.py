@@ -1,0 +1,513 @@
+"""Closed-form rotation points (docs/METHOD.md sections 1-6): GDK, UGDK, IGDK moments, the
+multiple-radii joint fit and hinges, with Cramer-Rao standard errors.
+
+Points are (N, 3) metres; sigma is the per-coordinate noise, metres (scalar) or a (3, 3)
+covariance in m^2.
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..errors import FitError
+
+
+def _sigma_matrix(sigma):
+    if sigma is None:
+        return None
+    s = np.asarray(sigma, dtype=np.float64)
+    if s.ndim == 0:
+        if not np.isfinite(s) or s < 0:
+            raise FitError(f"sigma must be a finite noise level of 0 m or more, got {sigma}")
+        return np.eye(3) * float(s) ** 2
+    if s.shape != (3, 3) or not np.isfinite(s).all():
+        raise FitError(f"sigma must be a scalar (m) or a finite (3, 3) covariance (m^2), got shape {s.shape}")
+    return (s + s.T) / 2
+
+
+def _central(d):
+    """Mean (3,), M2 (3, 3) and M3 (3,) about the mean, from raw sums of (N, 3) samples."""
+    n = len(d)
+    M = d.T @ d
+    q = np.einsum("ij,ij->i", d, d)
+    m = (np.ones(n) @ d) / n
+    S3 = d.T @ q
+    M2 = M - n * np.outer(m, m)
+    M3 = S3 - 2 * M @ m - m * np.trace(M) + 2 * n * (m @ m) * m
+    return m, M2, M3
+
+
+@dataclass
+class Moments:
+    """IGDK state of one point set: n, mean (3,), M2 = sum d d^T (3, 3), M3 = sum d |d|^2 (3,),
+    about the mean. ``add`` a chunk, ``merge`` another set, then fit (docs/METHOD.md section 4)."""
+
+    n: int = 0
+    mean: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    M2: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    M3: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    @classmethod
+    def of(cls, points):
+        """Moments of (N, 3) points; rows with a non-finite value are skipped.
+
+        One pass of raw sums (three BLAS products), then the central moments follow
+        algebraically; when the data sit far from the origin against their spread (the sums
+        would cancel), the pass is redone about the first sample.
+        """
+        p = np.asarray(points, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 3:
+            raise FitError(f"points must have shape (N, 3), got {p.shape}")
+        if not np.isfinite(p.sum()):
+            p = p[np.isfinite(p).all(axis=1)]
+        n = len(p)
+        if n == 0:
+            return cls()
+        shift, (m, M2, M3) = np.zeros(3), _central(p)
+        if n > 1 and m @ m > tol.RAW_MOMENT_CANCELLATION * max(np.trace(M2) / n, 1e-300):
+            shift = p[0].copy()
+            m, M2, M3 = _central(p - shift)
+        return cls(n, shift + m, M2, M3)
+
+    def merge(self, other):
+        """Moments of the union of two sets (exact, docs/METHOD.md section 4)."""
+        if other.n == 0:
+            return Moments(self.n, self.mean.copy(), self.M2.copy(), self.M3.copy())
+        if self.n == 0:
+            return Moments(other.n, other.mean.copy(), other.M2.copy(), other.M3.copy())
+        na, nb = self.n, other.n
+        n = na + nb
+        delta = other.mean - self.mean
+        dd = delta @ delta
+        m2 = self.M2 + other.M2 + (na * nb / n) * np.outer(delta, delta)
+        m3 = (self.M3 + other.M3 + (na * nb * (na - nb) / n ** 2) * dd * delta
+              + (na / n) * (2 * other.M2 + np.trace(other.M2) * np.eye(3)) @ delta
+              - (nb / n) * (2 * self.M2 + np.trace(self.M2) * np.eye(3)) @ delta)
+        return Moments(n, self.mean + delta * nb / n, m2, m3)
+
+    def add(self, points):
+        """These moments with the (N, 3) chunk ``points`` added."""
+        return self.merge(Moments.of(points))
+
+    def solve(self, sigma=None):
+        """The sphere centre (3,) of these moments: UGDK with ``sigma`` (metres or (3, 3)), else GDK."""
+        return fit_moments(self, sigma)
+
+
+@dataclass(frozen=True, eq=False)
+class SphereFit:
+    center: np.ndarray
+    radius: float
+    rms: float
+    std_error: float
+    covariance: np.ndarray
+    n: int
+    condition: float
+    sigma: float
+    warnings: tuple = ()
+
+
+@dataclass(frozen=True, eq=False)
+class JointFit:
+    center: np.ndarray
+    radii: np.ndarray
+    kind: str
+    axis: np.ndarray
+    rms: float
+    std_error: float
+    covariance: np.ndarray
+    n: int
+    sigma: float = 0.0
+    condition: float = 0.0
+    warnings: tuple = ()
+
+
+def _clean(tracks):
+    out = []
+    for k, t in enumerate(tracks):
+        p = np.asarray(t, dtype=np.float64)
+        if p.ndim != 2 or p.shape[1] != 3:
+            raise FitError(f"track {k} must have shape (N, 3), got {p.shape}")
+        out.append(p if np.isfinite(p.sum()) else p[np.isfinite(p).all(axis=1)])
+    return out
+
+
+def _normal_equations(moments, Sigma):
+    A = np.zeros((3, 3))
+    b = np.zeros(3)
+    for m in moments:
+        if m.n < 2:
+            continue
+        M2 = m.M2 - (m.n - 1) * Sigma if Sigma is not None else m.M2
+        A += M2
+        b += M2 @ m.mean + 0.5 * m.M3
+    return A, b
+
+
+def _radii(moments, center, Sigma):
+    radii = []
+    for m in moments:
+        trace = np.trace(m.M2) - (m.n - 1) * (np.trace(Sigma) if Sigma is not None else 0.0)
+        r2 = trace / m.n + (center - m.mean) @ (center - m.mean)
+        radii.append(np.sqrt(max(r2, 0.0)))
+    return np.array(radii)
+
+
+def _geometric(tracks, center, radii):
+    """Residuals |x - c| - r_k (all tracks, concatenated), unit normals (N, 3) and owners (N,)."""
+    res, normals, owner = [], [], []
+    for k, (p, r) in enumerate(zip(tracks, radii)):
+        d = p - center
+        dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+        res.append(dist - r)
+        d /= np.where(dist > 0, dist, 1.0)[:, None]
+        normals.append(d)
+        owner.append(np.full(len(p), k))
+    return np.concatenate(res), np.concatenate(normals), np.concatenate(owner)
+
+
+def _stats(tracks, center, radii):
+    """Per track: (sum of squared residuals, normal sum (3,), normal scatter (3, 3), count),
+    in one pass without keeping per-sample arrays across tracks."""
+    out = []
+    for p, r in zip(tracks, radii):
+        d = p - center
+        dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+        sq = float(dist @ dist) - 2 * r * float(dist.sum()) + len(p) * r * r
+        d /= np.where(dist > 0, dist, 1.0)[:, None]
+        out.append((max(sq, 0.0), np.ones(len(d)) @ d, d.T @ d, len(p)))
+    return out
+
+
+def _information(stats):
+    """sum_k sum_i (n_i - nbar_k)(n_i - nbar_k)^T: the centre's Fisher information / sigma^2."""
+    info = np.zeros((3, 3))
+    for _, s, outer, count in stats:
+        info += outer - np.outer(s, s) / max(count, 1)
+    return info
+
+
+def _gauss_newton(tracks, center, radii, steps):
+    """Damped Gauss-Newton on sum (|x - c| - r_k)^2 over (c, r_1..r_K), from the closed form.
+
+    ``steps`` full steps at least; then on until the step is under GAUSS_NEWTON_TOLERANCE of the
+    radius (at most GAUSS_NEWTON_MAX_STEPS); a step that raises the error is halved, so a poor
+    start (a shallow cap) cannot run away.
+    """
+    K = len(tracks)
+
+    def cost(c, r):
+        res, _, _ = _geometric(tracks, c, r)
+        return float(res @ res)
+
+    current = cost(center, radii)
+    for it in range(tol.GAUSS_NEWTON_MAX_STEPS):
+        res, normals, owner = _geometric(tracks, center, radii)
+        J = np.zeros((len(res), 3 + K))
+        J[:, :3] = -normals
+        J[np.arange(len(res)), 3 + owner] = -1.0
+        step, *_ = np.linalg.lstsq(J, -res, rcond=None)
+        for _ in range(tol.GAUSS_NEWTON_HALVINGS):
+            trial_c, trial_r = center + step[:3], radii + step[3:]
+            trial = cost(trial_c, trial_r)
+            if trial <= current:
+                break
+            step = step / 2
+        else:
+            break
+        center, radii, current = trial_c, trial_r, trial
+        if it + 1 >= steps and np.linalg.norm(step[:3]) < tol.GAUSS_NEWTON_TOLERANCE * max(radii.max(), 1e-9):
+            break
+    return center, radii
+
+
+def _axis_sign(tracks, axis):
+    """Right-hand rule with the net sense of motion; largest component positive if none."""
+    turn, travel = 0.0, 0.0
+    for p in tracks:
+        if len(p) > 2:
+            d = p - p.mean(axis=0)
+            cross = np.cross(d[:-1], d[1:]) @ axis
+            turn += float(cross.sum())
+            travel += float(np.abs(cross).sum())
+    if travel > 0 and abs(turn) > tol.AXIS_SIGN_MIN_TURN * travel:
+        return axis if turn > 0 else -axis
+    return axis if axis[np.argmax(np.abs(axis))] > 0 else -axis
+
+
+def _check_spread(moments, what):
+    n = sum(m.n for m in moments)
+    if n < 4:
+        raise FitError(f"{what}: {n} valid samples; a rotation point needs at least 4")
+    scale = sum(np.trace(m.M2) for m in moments) / max(n - 1, 1)
+    if not np.isfinite(scale):
+        raise FitError(f"{what}: non-finite sample values")
+    if scale < tol.STATIONARY_VARIANCE:
+        raise FitError(f"{what}: the markers do not move (position variance {scale:.3g} m^2)")
+    return n, scale
+
+
+def fit_joint(tracks, sigma=None, *, refine="auto", kind=None):
+    """Rotation point of a segment from its markers' tracks in the parent's frame.
+
+    Parameters
+    ----------
+    tracks : list of (N_k, 3) arrays
+        One per marker, metres (NaN rows ignored); each marker keeps its own radius about one
+        common centre.
+    sigma : float, (3, 3) array or None
+        Marker noise, metres (or m^2 covariance); estimated from the residuals when None.
+    refine : {'auto', 'never', 'always'}
+        Gauss-Newton steps on the geometric error ('auto': where the closed form loses to it).
+    kind : {None, 'ball', 'hinge'}
+        None detects a hinge from the data; 'hinge' solves in-plane whatever the data.
+
+    Returns
+    -------
+    JointFit
+        centre (3,), radii (K,), kind, axis (3,) (the sign follows the motion's right-hand
+        rule), rms (m), std_error (m), Cramer-Rao covariance (3, 3) m^2, n, sigma (m).
+
+    Raises
+    ------
+    FitError
+        Fewer than 4 samples, markers that do not move, collinear samples.
+
+    Examples
+    --------
+    >>> from core.synthetic.synth import sphere_cap
+    >>> pts, centre = sphere_cap(np.random.default_rng(0), 500, 0.2, 60, 0.001)
+    >>> fit = fit_joint([pts])
+    >>> fit.kind, bool(np.linalg.norm(fit.center - centre) < 0.002)
+    ('ball', True)
+    """
+    if kind not in (None, "ball", "hinge"):
+        raise FitError(f"kind must be None, 'ball' or 'hinge', got {kind!r}")
+    fit, tracks = _fit(tracks, sigma, refine, detect_hinges=kind is None, force_hinge=kind == "hinge")
+    return _finish_axis(fit, tracks)
+
+
+def _capped(moments, s2, index):
+    """s2 (m^2) limited so that the noise correction keeps eigenvalue ``index`` of the pooled
+    scatter (0: smallest, for spheres; 1: second, for joints that may be hinges) positive.
+    Returns (s2, capped?)."""
+    A = sum(m.M2 for m in moments)
+    dof = sum(max(m.n - 1, 0) for m in moments)
+    limit = tol.NOISE_CORRECTION_CAP * float(np.linalg.eigvalsh(A)[index]) / max(dof, 1)
+    return (limit, True) if s2 > limit else (s2, False)
+
+
+def _fit(tracks, sigma=None, refine="auto", detect_hinges=True, force_hinge=False, allow_hinge=True):
+    """Rotation point of a segment from the tracks of its markers in the parent's frame.
+
+    tracks: list of (N_k, 3) arrays, one per marker (NaN rows ignored); each marker keeps its
+    own radius about one common centre (docs/METHOD.md section 5). A hinge (docs/METHOD.md section 6) is
+    detected from the corrected scatter and solved in-plane. sigma: noise in metres (scalar or
+    (3, 3) covariance), estimated from the residuals when None. refine: 'auto' (Gauss-Newton
+    only on small caps), 'never' or 'always'.
+    """
+    if refine not in ("auto", "never", "always"):
+        raise FitError(f"refine must be 'auto', 'never' or 'always', got {refine!r}")
+    tracks = _clean(tracks)
+    if not tracks:
+        raise FitError("no marker tracks given")
+    moments = [Moments.of(p) for p in tracks]
+    n, scale = _check_spread(moments, "joint fit")
+    used = [k for k, m in enumerate(moments) if m.n >= 2]
+    tracks = [tracks[k] for k in used]
+    moments = [moments[k] for k in used]
+    warnings = []
+    Sigma = _sigma_matrix(sigma)
+    estimate = Sigma is None
+    index = 1 if allow_hinge else 0
+    if estimate:
+        Sigma = np.zeros((3, 3))
+    else:
+        s2, capped = _capped(moments, float(np.max(np.linalg.eigvalsh(Sigma))), index)
+        if capped:
+            Sigma = np.eye(3) * s2
+            warnings.append("the noise exceeds the spread of the samples across the cap: its correction "
+                            "is limited and the centre is poorly determined")
+    dof = n - 3 - len(tracks)
+    capped = False
+    for _ in range(3 if estimate else 1):
+        center, kind, axis, cond = _solve(moments, Sigma, scale, force_hinge, allow_hinge)
+        radii = _radii(moments, center, Sigma)
+        if not estimate:
+            break
+        s2 = sum(st[0] for st in _stats(tracks, center, radii)) / max(dof, 1)
+        s2, capped = _capped(moments, s2, index)
+        Sigma = np.eye(3) * s2
+    if capped:
+        warnings.append("the estimated noise exceeds the spread across the cap: its correction is limited")
+    if kind == "ball" and allow_hinge and detect_hinges and _far(moments, center, scale):
+        center, kind, axis, cond = _solve(moments, Sigma, scale, force_hinge=True)
+        warnings.append("the samples lie nearly on a plane: solved in-plane, the centre's position "
+                        "across the plane is not determined by the motion")
+    sig2 = float(np.trace(Sigma)) / 3.0
+    if detect_hinges and kind == "ball" and _circles_fit(tracks, moments, Sigma, center, radii):
+        center, kind, axis, cond = _solve(moments, Sigma, scale, force_hinge=True)
+        radii = _radii(moments, center, Sigma)
+    stats = _stats(tracks, center, radii)
+    if refine != "never" and kind == "ball":
+        if refine == "always" or _inefficient(stats, radii, np.sqrt(sig2)):
+            center, radii = _gauss_newton(tracks, center, radii, tol.GAUSS_NEWTON_STEPS)
+            stats = _stats(tracks, center, radii)
+    info = _information(stats)
+    if kind == "hinge":
+        basis = _plane_basis(axis)
+        sub = basis.T @ info @ basis
+        cov = basis @ np.linalg.pinv(sub) @ basis.T * sig2
+    else:
+        cov = np.linalg.pinv(info) * sig2
+        if np.linalg.cond(info) > tol.HINGE_RATIO:
+            warnings.append("the centre is poorly determined (little range of motion)")
+    rms = float(np.sqrt(sum(st[0] for st in stats) / n))
+    return JointFit(center=center, radii=radii, kind=kind, axis=axis, rms=rms,
+                    std_error=float(np.sqrt(max(np.trace(cov), 0.0))), covariance=cov, n=n,
+                    sigma=float(np.sqrt(sig2)), condition=cond, warnings=tuple(warnings)), tracks
+
+
+def _far(moments, center, scale):
+    """True when the centre lies more than FAR_CENTRE times the samples' RMS spread from their
+    mean: a sphere that flat is a plane, and its centre is not determined."""
+    ref = sum(m.n * m.mean for m in moments) / sum(m.n for m in moments)
+    return float(np.linalg.norm(center - ref)) > tol.FAR_CENTRE * np.sqrt(scale)
+
+
+def _inefficient(stats, radii, sigma):
+    """True when the closed form is predicted to lose to the MLE: a small cap, or noise that is
+    large against a marker's cap depth (tolerances SMALL_CAP_DEGREES, CAP_DEPTH_NOISE)."""
+    for (_, normal_sum, _, count), r in zip(stats, radii):
+        if not count:
+            continue
+        nbar = np.linalg.norm(normal_sum) / count
+        cap = np.arccos(np.clip(2 * nbar - 1, -1, 1))   # uniform cap: |mean normal| = (1 + cos)/2
+        depth = r * (1 - np.cos(cap))
+        if np.degrees(cap) < tol.SMALL_CAP_DEGREES or sigma > tol.CAP_DEPTH_NOISE * depth:
+            return True
+    return False
+
+
+def _plane_basis(axis):
+    u = np.cross(axis, [1.0, 0, 0])
+    if np.linalg.norm(u) < 0.5:
+        u = np.cross(axis, [0, 1.0, 0])
+    u /= np.linalg.norm(u)
+    return np.column_stack([u, np.cross(axis, u)])
+
+
+def _circles_fit(tracks, moments, Sigma, ball_center, ball_radii):
+    """True when in-plane circles explain the samples about as well as spheres (a hinge)."""
+    hinge_center, _, axis, _ = _solve(moments, Sigma, 0.0, force_hinge=True)
+    ball_res, _, _ = _geometric(tracks, ball_center, ball_radii)
+    inplane = []
+    for p in tracks:
+        d = p - hinge_center
+        d = d - np.outer(d @ axis, axis)
+        rho = np.linalg.norm(d, axis=1)
+        inplane.append(rho - rho.mean())
+    inplane = np.concatenate(inplane)
+    return float(inplane @ inplane) < tol.HINGE_RESIDUAL_RATIO * float(ball_res @ ball_res)
+
+
+def _solve(moments, Sigma, scale, force_hinge=False, allow_hinge=True):
+    """Centre, kind, axis and condition number of the corrected pooled scatter."""
+    A, b = _normal_equations(moments, Sigma)
+    if not np.isfinite(A).all():
+        raise FitError("non-finite sample values")
+    values, vectors = np.linalg.eigh(A)
+    lmin, lmax = values[0], values[-1]
+    if lmax <= 0 or values[1] < tol.COLLINEAR_RATIO * lmax:
+        raise FitError("the samples are collinear (or stationary): no rotation point is defined")
+    cond = float(lmax / abs(lmin)) if lmin != 0 else np.inf
+    ref = sum(m.n * m.mean for m in moments) / sum(m.n for m in moments)
+    if not allow_hinge and lmin <= tol.COLLINEAR_RATIO * lmax:
+        raise FitError("the points lie on a circle (coplanar): a sphere centre is not defined; "
+                       "use fit_joint for hinges")
+    if force_hinge or (allow_hinge and (lmin <= 0 or cond > tol.HINGE_RATIO)):
+        axis = vectors[:, 0]
+        U = vectors[:, 1:]
+        center = ref + U @ np.linalg.solve(U.T @ A @ U, U.T @ (b - A @ ref))
+        return center, "hinge", axis, cond
+    center = np.linalg.solve(A, b)
+    return center, "ball", vectors[:, 0], cond
+
+
+def _finish_axis(fit, tracks):
+    axis = _axis_sign(tracks, fit.axis)
+    return JointFit(center=fit.center, radii=fit.radii, kind=fit.kind, axis=axis, rms=fit.rms,
+                    std_error=fit.std_error, covariance=fit.covariance, n=fit.n, sigma=fit.sigma,
+                    condition=fit.condition, warnings=fit.warnings)
+
+
+def fit_sphere(points, sigma=None, *, refine="auto"):
+    """Sphere through (N, 3) points: GDK, or UGDK with sigma (estimated when None).
+
+    Returns :class:`SphereFit` with the centre, radius, geometric RMS residual and the
+    Cramer-Rao standard error (RMS of the 3-D centre error, metres) and covariance.
+    """
+    p = np.asarray(points, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 3:
+        raise FitError(f"points must have shape (N, 3), got {p.shape}")
+    warnings = ()
+    if not np.isfinite(p.sum()):
+        keep = np.isfinite(p).all(axis=1)
+        warnings = (f"{int((~keep).sum())} non-finite samples ignored",)
+        p = p[keep]
+    fit, _ = _fit([p], sigma, refine, detect_hinges=False, allow_hinge=False)
+    return SphereFit(center=fit.center, radius=float(fit.radii[0]), rms=fit.rms,
+                     std_error=fit.std_error, covariance=fit.covariance, n=fit.n,
+                     condition=fit.condition, sigma=fit.sigma, warnings=warnings + fit.warnings)
+
+
+def fit_moments(moments, sigma):
+    """Centre (3,) from accumulated :class:`Moments` (one per marker) with known sigma."""
+    moments = [moments] if isinstance(moments, Moments) else list(moments)
+    _, scale = _check_spread(moments, "moment fit")
+    center, _, _, _ = _solve(moments, _sigma_matrix(sigma) if sigma is not None else np.zeros((3, 3)),
+                             scale)
+    return center
+
+
+def jackknife(tracks, blocks, fit, K):
+    """Leave-one-block-out jackknife covariance (3, 3) m^2 of a :func:`fit_joint` centre.
+
+    tracks: list of (N_k, 3) samples per marker (as given to :func:`fit_joint`); blocks: list of
+    (N_k,) int time-block indices in [0, K). Each block's moments are subtracted by merging the
+    others (prefix and suffix merges, docs/METHOD.md section 4), so each refit is one 3x3 solve with the
+    fit's noise correction. For a hinge the covariance is restricted to the plane normal to the
+    axis, the direction the motion does not determine.
+    """
+    Sigma = np.eye(3) * fit.sigma ** 2
+    per = []
+    for p, b in zip(tracks, blocks):
+        p, b = np.asarray(p, np.float64), np.asarray(b)
+        keep = np.isfinite(p).all(axis=1)
+        p, b = p[keep], b[keep]
+        per.append([Moments.of(p[b == k]) for k in range(K)])
+    prefix = [[Moments()] for _ in per]
+    suffix = [[Moments()] for _ in per]
+    for m, row in enumerate(per):
+        for k in range(K):
+            prefix[m].append(prefix[m][-1].merge(row[k]))
+            suffix[m].append(suffix[m][-1].merge(row[K - 1 - k]))
+    centres = []
+    for k in range(K):
+        if not any(row[k].n for row in per):
+            continue
+        moments = [prefix[m][k].merge(suffix[m][K - 1 - k]) for m in range(len(per))]
+        try:
+            c, _, _, _ = _solve(moments, Sigma, 0.0, force_hinge=fit.kind == "hinge")
+        except FitError:
+            continue
+        centres.append(c)
+    if len(centres) < 2:
+        return np.zeros((3, 3))
+    d = np.array(centres) - np.mean(centres, axis=0)
+    cov = (len(centres) - 1) / len(centres) * d.T @ d
+    if fit.kind == "hinge":
+        P = np.eye(3) - np.outer(fit.axis, fit.axis)
+        cov = P @ cov @ P
+    return cov

@@ -1,0 +1,524 @@
+"""A figure's bones onto a solved skeleton (docs/METHOD.md, "Retargeting").
+
+Every array is in the figure's armature space, metres. A bone's rest is its head (3,), tail
+(3,) and matrix (3, 3) whose columns are its local X, Y (head to tail) and Z. Retargeting:
+
+1. :func:`subject_scale` measures the subject's segment lengths from the solved centres and
+   gives each segment a factor and a linear map for its mesh;
+2. :func:`scaled_rest` moves every joint so the figure has the subject's proportions (bones keep
+   their directions and rolls);
+3. :func:`targets` gives each bone per frame a head on its solved joint centre, its Y axis aimed
+   at its first child's solved centre and its twist from the hinge axis it turns about (or the
+   segment's markers);
+4. :func:`pose_channels` turns those into the bones' location and rotation channels.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import CoreError
+from ..model.solution import FIXED, HINGE
+from ..tolerances import HINGE_TWIST_DEGREES, LIMIT_SLACK, MIN_FRAME_EDGE, STRETCH_KEY
+from . import rotations
+from .rotations import euler, euler_matrices
+
+
+@dataclass(frozen=True, eq=False)
+class Rest:
+    """A figure's rest pose: heads (S, 3), tails (S, 3), matrices (S, 3, 3) in segment order."""
+
+    heads: np.ndarray
+    tails: np.ndarray
+    matrices: np.ndarray
+
+    def homogeneous(self):
+        """(S, 4, 4) bone rest matrices (Blender's ``Bone.matrix_local``)."""
+        out = np.zeros((len(self.heads), 4, 4))
+        out[:, :3, :3] = self.matrices
+        out[:, :3, 3] = self.heads
+        out[:, 3, 3] = 1.0
+        return out
+
+
+@dataclass(frozen=True, eq=False)
+class Scale:
+    """The subject's proportions against the figure's.
+
+    subject, figure: (S,) metres from each segment's joint to its parent's (NaN for the root and
+    where not measured); factors: (S,) subject / figure per joint offset (1 where not measured);
+    measured: (S,) bool; maps: (S, 3, 3) the linear map of each segment's mesh about its head;
+    lengths: (S,) factor of each bone's length (its first child's factor, a leaf's parent's).
+    """
+
+    subject: np.ndarray
+    figure: np.ndarray
+    factors: np.ndarray
+    measured: np.ndarray
+    maps: np.ndarray
+    lengths: np.ndarray
+
+
+def root_head(figure, solution, take=0):
+    """(F, 3) world position of the root's joint: the figure's rest offset in the root's marker
+    frame carried by the data (the frame's origin where the rest frame is unknown)."""
+    root = figure.root
+    t = solution.takes[take]
+    o, A = t.origins[:, root.index], t.axes[:, root.index]
+    B = solution.rest_axes[root.index]
+    rest_origin = solution.rest_origins[root.index] if solution.rest_origins is not None else np.full(3, np.nan)
+    if np.isfinite(B).all() and np.isfinite(rest_origin).all() and root.joint is not None:
+        return o + np.einsum("fij,j->fi", A, B.T @ (root.joint.center - rest_origin))
+    return o
+
+
+def heads(figure, solution, take=0):
+    """(F, S, 3) world head of every segment's bone: its solved joint centre (the root: above),
+    NaN where there is none."""
+    t = solution.takes[take]
+    out = np.full(t.origins.shape, np.nan)
+    out[:, figure.root.index] = root_head(figure, solution, take)
+    for k, j in enumerate(solution.joints):
+        out[:, figure.segment(j.segment).index] = t.centres[:, k]
+    return out
+
+
+def measured_heads(figure, solution):
+    """(S,) bools: segments whose head the data places (the root, and joints solved from the
+    motion; a fixed joint's centre comes from the figure)."""
+    out = np.zeros(len(figure.segments), bool)
+    out[figure.root.index] = True
+    for j in solution.joints:
+        out[figure.segment(j.segment).index] = j.solved and j.kind != FIXED
+    return out
+
+
+def _median_length(a, b):
+    d = np.linalg.norm(a - b, axis=1)
+    d = d[np.isfinite(d)]
+    return float(np.median(d)) if d.size else np.nan
+
+
+def subject_scale(figure, rest, H, measured_heads=None):
+    """:class:`Scale` of the subject whose bone heads over time are ``H`` (F, S, 3) against the
+    figure's ``rest`` (:class:`Rest`); only segments whose heads ``measured_heads`` (S,) bools
+    marks (default all) are measured. A segment's mesh map stretches it along the offsets to
+    its children (the least change that gives each its factor); a leaf takes its parent's
+    length factor in every direction."""
+    S = len(figure.segments)
+    subject, length = np.full(S, np.nan), np.full(S, np.nan)
+    for seg in figure.segments:
+        if seg.parent is not None:
+            length[seg.index] = np.linalg.norm(rest.heads[seg.index] - rest.heads[seg.parent])
+            subject[seg.index] = _median_length(H[:, seg.index], H[:, seg.parent])
+    use = np.ones(S, bool) if measured_heads is None else np.asarray(measured_heads, bool)
+    for seg in figure.segments:
+        if seg.parent is not None and not (use[seg.index] and use[seg.parent]):
+            subject[seg.index] = np.nan
+    measured = np.isfinite(subject) & (length > MIN_FRAME_EDGE)
+    factors = np.where(measured, subject / np.where(measured, length, 1.0), 1.0)
+    maps = np.broadcast_to(np.eye(3), (S, 3, 3)).copy()
+    lengths = np.ones(S)
+    for seg in figure.preorder():
+        kids = [c for c in seg.children if measured[c]]
+        if seg.children:
+            lengths[seg.index] = factors[seg.children[0]]
+        elif seg.parent is not None:
+            lengths[seg.index] = lengths[seg.parent]
+        if kids:
+            D = np.stack([rest.heads[c] - rest.heads[seg.index] for c in kids])
+            T = (factors[kids] - 1.0)[:, None] * D
+            X = np.linalg.lstsq(D, T, rcond=None)[0].T
+            maps[seg.index] += X
+        elif not seg.children:
+            maps[seg.index] *= lengths[seg.index]
+    return Scale(subject, length, factors, measured, maps, lengths)
+
+
+def scaled_rest(figure, rest, scale):
+    """The :class:`Rest` with the subject's proportions: the root's head stays, every other
+    joint moves so its offset from its parent's is ``scale.factors`` times the figure's."""
+    heads = rest.heads.copy()
+    for seg in figure.preorder():
+        if seg.parent is not None:
+            p = seg.parent
+            heads[seg.index] = heads[p] + scale.factors[seg.index] * (rest.heads[seg.index] - rest.heads[p])
+    tails = heads + scale.lengths[:, None] * (rest.tails - rest.heads)
+    return Rest(heads, tails, rest.matrices.copy())
+
+
+def _edge_pairs(figure, use):
+    """(parent index, child index) of every joint whose two heads ``use`` (S,) bools marks."""
+    return [(seg.parent, seg.index) for seg in figure.segments
+            if seg.parent is not None and use[seg.index] and use[seg.parent]]
+
+
+def _edges_at(figure, rest, H, use, t):
+    """(data (E, 3), figure (E, 3)) unit joint-to-child directions at frame t, both present."""
+    pairs = _edge_pairs(figure, use)
+    if not pairs:
+        return np.zeros((0, 3)), np.zeros((0, 3))
+    D = _unit(np.stack([H[t, c] - H[t, p] for p, c in pairs]))
+    P = _unit(np.stack([rest.heads[c] - rest.heads[p] for p, c in pairs]))
+    ok = np.isfinite(D).all(axis=1) & np.isfinite(P).all(axis=1)
+    return D[ok], P[ok]
+
+
+def _kabsch(P, Q):
+    """(3, 3) rotation R minimising sum |R p - q|^2 over rows of P, Q (N, 3); identity where the
+    points cannot fix one (fewer than two non-collinear)."""
+    if len(P) < 2 or np.linalg.matrix_rank(P, tol=MIN_FRAME_EDGE) < 2:
+        return np.eye(3)
+    U, _, Vt = np.linalg.svd(Q.T @ P)
+    d = np.sign(np.linalg.det(U @ Vt))
+    return U @ np.diag([1.0, 1.0, d]) @ Vt
+
+
+def _swing(a, b):
+    """(3, 3) the least rotation taking unit a (3,) onto unit b (3,) (identity if either is
+    missing or they are opposite)."""
+    v, c = np.cross(a, b), float(a @ b)
+    if not (np.isfinite(v).all() and np.isfinite(c)) or c < -1 + 1e-9:
+        return np.eye(3)
+    K = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
+    return np.eye(3) + K + K @ K / (1 + c)
+
+
+def _aim_in_frame(A, head, child):
+    """(3,) unit direction from a bone's head to its child's, in the segment's marker frame
+    (A (F, 3, 3)): the median over the frames that have both; NaN if none do."""
+    d = _unit(np.einsum("fji,fj->fi", A, child - head))
+    ok = np.isfinite(d).all(axis=1)
+    if not ok.any():
+        return np.full(3, np.nan)
+    m = np.median(d[ok], axis=0)
+    return m / np.linalg.norm(m)
+
+
+def rest_like_frame(figure, rest, H, use=None):
+    """``(frame, turn)``: the frame (index into H (F, S, 3)) where the solved skeleton looks most
+    like the figure's rest pose, and the rotation (3, 3) that best turns it onto the figure there.
+    Compared: the directions from each joint to its children's, turned as a whole (Kabsch) onto
+    the figure's, among the frames that have at least 80% of the most joints seen. use: (S,)
+    bools, the heads to compare (default all)."""
+    edges = _edge_pairs(figure, np.ones(len(figure.segments), bool) if use is None else use)
+    if not edges:
+        return 0, np.eye(3)
+    P = _unit(np.stack([rest.heads[c] - rest.heads[p] for p, c in edges]))
+    D = _unit(np.stack([H[:, c] - H[:, p] for p, c in edges], axis=1))
+    have = np.isfinite(D).all(axis=2) & np.isfinite(P).all(axis=1)
+    counts = have.sum(axis=1)
+    if counts.max() < 2:
+        return 0, np.eye(3)
+    D = np.where(have[..., None], D, 0.0)
+    M = np.einsum("fei,fej->fij", np.where(np.isfinite(P), P, 0.0)[None] * have[..., None], D)
+    U, sv, Vt = np.linalg.svd(M)
+    d = np.sign(np.linalg.det(U @ Vt))
+    sv[:, -1] *= d
+    residual = np.where(counts >= 0.8 * counts.max(), counts - sv.sum(axis=1), np.inf)
+    t0 = int(np.argmin(residual))
+    turn = U[t0] @ np.diag([1.0, 1.0, d[t0]]) @ Vt[t0]
+    return t0, turn
+
+
+def calibration_rotations(figure, solution, rest, H, take=0, calibration="REFERENCE", t0=None):
+    """(F, S, 3, 3) rotations taking each segment from the figure's rest to the data, NaN where
+    its marker frame is missing.
+
+    calibration 'REFERENCE': at frame ``t0`` (default: :func:`rest_like_frame`) the subject stands in the
+    figure's rest pose turned as a whole (the turn that best carries the figure's joints onto
+    the solved ones there), each bone swung the least way onto its solved direction there;
+    'FIGURE': the marker set's positions on the figure give each segment's frame at rest (the
+    reference frame where they do not).
+
+    Raises
+    ------
+    CoreError
+        For another calibration name.
+    """
+    if calibration not in ("REFERENCE", "FIGURE"):
+        raise CoreError(f"calibration must be 'REFERENCE' or 'FIGURE', got {calibration!r}")
+    A = solution.takes[take].axes
+    use = measured_heads(figure, solution)
+    best, turn = rest_like_frame(figure, rest, H, use)
+    if t0 is not None and int(t0) != best:
+        t0 = int(t0)
+        turn = _kabsch(*_edges_at(figure, rest, H, use, t0))
+    else:
+        t0 = best
+    B = np.einsum("ij,sjk->sik", turn, A[t0])
+    for seg in figure.segments:
+        if seg.children and np.isfinite(A[t0, seg.index]).all():
+            aim = A[t0, seg.index] @ _aim_in_frame(A[:, seg.index], H[:, seg.index], H[:, seg.children[0]])
+            swing = _swing(turn.T @ rest.matrices[seg.index][:, 1], aim)
+            B[seg.index] = turn @ swing.T @ A[t0, seg.index]
+    if calibration == "FIGURE":
+        B = np.where(np.isfinite(solution.rest_axes), solution.rest_axes, B)
+    return np.einsum("fsij,skj->fsik", A, B)
+
+
+def _unit(v):
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return v / np.where(n > MIN_FRAME_EDGE, n, np.nan)
+
+
+def _hinges(figure, solution, take, H):
+    """{segment index: (rest axis (3,), world axis (F, 3), limits (lo, hi) degrees or None)} of
+    the solved hinges each segment turns about: its own joint's (with its limits), else its first
+    child's. Only joints the figure gives one rotational freedom, the solve found a hinge, and
+    whose axis lies within HINGE_TWIST_DEGREES of square to the bones it turns."""
+    A = solution.takes[take].axes
+    own = {}
+    for j in solution.joints:
+        seg = figure.segment(j.segment)
+        if (j.kind != HINGE or not j.solved or not np.isfinite(j.axis_in_parent).all()
+                or len(seg.joint.rotations) != 1):
+            continue
+        world = np.einsum("fij,j->fi", A[:, seg.parent], j.axis_in_parent)
+        square = True
+        for s in (seg.index, seg.parent):
+            bone = figure.segments[s]
+            if bone.children:
+                y = _unit(H[:, bone.children[0]] - H[:, s])
+                c = np.abs(np.einsum("fi,fi->f", y, world))
+                limit = np.sin(np.radians(HINGE_TWIST_DEGREES))
+                square &= bool(np.isfinite(c).any() and np.nanmedian(c) < limit)
+        if square:
+            dof = seg.joint.rotations[0]
+            own[seg.index] = (dof.axis, world, (dof.lower, dof.upper))
+    out = dict(own)
+    for seg in figure.segments:
+        if seg.index not in out and seg.children and seg.children[0] in own:
+            r0, world, _ = own[seg.children[0]]
+            out[seg.index] = (r0, world, None)
+    return out
+
+
+def _hinge_sign(figure, seg, rest, H, axis, limits):
+    """+1 or -1: the sign of a hinge's solved axis (F, 3) that puts its flexion (the turn from the
+    parent's bone to this one about the axis, against the figure's rest) inside the figure's
+    limits (lo, hi) degrees most often; None when both signs do equally well."""
+    if limits is None or seg.parent is None or not seg.children or not figure.segments[seg.parent].children:
+        return None
+    p = seg.parent
+    parent_y = _unit(H[:, figure.segments[p].children[0]] - H[:, p])
+    child_y = _unit(H[:, seg.children[0]] - H[:, seg.index])
+    rest_p, rest_c = rest.matrices[p][:, 1], rest.matrices[seg.index][:, 1]
+    scores = []
+    for sign in (1.0, -1.0):
+        a = sign * axis
+        turn = np.arctan2(np.einsum("fi,fi->f", np.cross(parent_y, child_y), a),
+                          np.einsum("fi,fi->f", parent_y, child_y))
+        r0 = figure.segments[seg.index].joint.rotations[0].axis
+        at_rest = np.arctan2(np.cross(rest_p, rest_c) @ r0, rest_p @ rest_c)
+        deg = np.degrees(turn - at_rest)
+        deg = deg[np.isfinite(deg)]
+        scores.append(int(((deg >= limits[0] - 5) & (deg <= limits[1] + 5)).sum()))
+    if scores[0] == scores[1]:
+        return None
+    return 1.0 if scores[0] > scores[1] else -1.0
+
+
+def targets(figure, solution, rest, H, Q, take=0):
+    """(F, S, 4, 4) armature-space bone matrices that follow the data, NaN where a bone has no
+    data (its marker frame is missing).
+
+    The head is the solved joint centre (where missing: carried by the segment's rotation from
+    its parent's head); Y aims at the first child's solved centre (where missing: the rest Y
+    turned by ``Q``); the twist about Y keeps the bone's hinge axis on the solved axis (its own
+    joint's, else its first child's), or for a joint the figure gives one rotational freedom, on
+    that axis as the parent carries it; else the rest X turned by ``Q`` (F, S, 3, 3).
+    """
+    frames, S = H.shape[:2]
+    out = np.full((frames, S, 4, 4), np.nan)
+    hinges = _hinges(figure, solution, take, H)
+    signs = {}
+    for seg in figure.preorder():
+        s = seg.index
+        G = rest.matrices[s]
+        q = Q[:, s]
+        head = H[:, s].copy()
+        if seg.parent is not None:
+            p = seg.parent
+            carried = out[:, p, :3, 3] + np.einsum("fij,jk,k->fi", out[:, p, :3, :3], rest.matrices[p].T,
+                                                   rest.heads[s] - rest.heads[p])
+            head = np.where(np.isfinite(head), head, carried)
+        y = q @ G[:, 1]
+        if seg.children:
+            aim = _unit(H[:, seg.children[0]] - head)
+            y = np.where(np.isfinite(aim), aim, y)
+        if s in hinges:
+            r0, r, lim = hinges[s]
+            owner = s if lim is not None else seg.children[0]
+            if owner not in signs:
+                sign = _hinge_sign(figure, figure.segments[owner], rest, H, r, hinges[owner][2])
+                if sign is None:
+                    agree = np.einsum("fi,fi->f", r, q @ r0)
+                    sign = np.sign(np.nanmedian(agree)) if np.isfinite(agree).any() else 1.0
+                signs[owner] = sign
+            r = r * signs[owner]
+        elif seg.parent is not None and seg.joint is not None and len(seg.joint.rotations) == 1:
+            r0 = seg.joint.rotations[0].axis
+            r = np.einsum("fij,jk,k->fi", out[:, seg.parent, :3, :3], rest.matrices[seg.parent].T, r0)
+        else:
+            r0, r = G[:, 0], q @ G[:, 0]
+        rest_frame = _frame(G[:, 1][None], np.asarray(r0, float)[None])[0]
+        frame = _frame(y, r)
+        fallback = q @ rest_frame
+        frame = np.where(np.isfinite(frame).all(axis=(1, 2))[:, None, None], frame, fallback)
+        out[:, s, :3, :3] = np.einsum("fij,kj,kl->fil", frame, rest_frame, G)
+        out[:, s, :3, 3] = head
+        out[:, s, 3] = [0.0, 0.0, 0.0, 1.0]
+    bad = ~np.isfinite(out).all(axis=(2, 3))
+    out[bad] = np.nan
+    return out
+
+
+def _frame(y, r):
+    """(F, 3, 3) orthonormal frames, columns (x, y, z): y (F, 3) unit, x the part of r (F, 3)
+    across y."""
+    x = _unit(r - np.einsum("fi,fi->f", r, y)[:, None] * y)
+    return np.stack([x, y, np.cross(x, y)], axis=-1)
+
+
+def _continuous(values, limits):
+    """Unwrap each Euler channel (F, 3) and move it by whole turns so its median lies nearest its
+    limit range's middle (0 where it has none)."""
+    out = values.copy()
+    for i in range(3):
+        ok = np.isfinite(out[:, i])
+        if not ok.any():
+            continue
+        v = np.unwrap(out[ok, i])
+        middle = 0.0 if limits[i] is None else 0.5 * (limits[i][0] + limits[i][1])
+        v -= 2 * np.pi * np.round((np.median(v) - middle) / (2 * np.pi))
+        out[ok, i] = v
+    return out
+
+
+def outside(values, limits):
+    """(F, 3) bools: finite samples of ``values`` (F, 3) radians outside each (lo, hi) of
+    ``limits`` (or None; a range of a full turn or more limits nothing)."""
+    out = np.zeros(values.shape, bool)
+    for i, lim in enumerate(limits):
+        if lim is None or lim[1] - lim[0] >= 2 * np.pi - LIMIT_SLACK:
+            continue
+        v = values[:, i]
+        out[:, i] = (v < lim[0] - LIMIT_SLACK) | (v > lim[1] + LIMIT_SLACK)
+    return out
+
+
+def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=False, locations=None,
+                  locks=None):
+    """Per bone, the channels of Blender's ``matrix_basis`` that give ``posed``.
+
+    rest: (S, 4, 4) bone rest matrices; posed: (F, S, 4, 4) wanted bone matrices, NaN rows where
+    a bone has no data (it then follows its parent); parents: (S,) parent index or None, a
+    parent before its children; a bone with data in some frames holds its nearest earlier pose
+    (else the next) in the others, so its children's keys are computed against what Blender
+    shows; modes: (S,) 'QUATERNION', 'AXIS_ANGLE' or an Euler order;
+    order: bone indices, every parent before its children (default 0..S-1);
+    limits: (S,) per local axis (lo, hi) radians or None; clamp: keep Euler channels within
+    their limits and hold each locked channel (``locks``: (S,) per local axis a value in radians
+    or None) at its value; locations: (S,) per bone True (location channels), False (none) or 'stretch'
+    (channels only where the data moves the bone's head off its rest offset by more than
+    STRETCH_KEY somewhere); all True by default.
+
+    Each bone's channels are rounded to float32 (what an F-curve stores) and its matrix rebuilt
+    from the rounded values before its children's, so rounding does not accumulate down a
+    chain. Returns a list of dicts: 'location' (F, 3) or None, 'rotation' (F, 3) radians or
+    (F, 4), 'outside' (F, 3) bools, samples outside the limits (before any clamping), 'valid'
+    (F,) bools, frames with data, 'keyed' (F,) bools, frames to key (all, or none for a bone
+    without data: it keeps its rest against its parent).
+    """
+    frames, S = posed.shape[:2]
+    limits = limits if limits is not None else [(None, None, None)] * S
+    locations = locations if locations is not None else [True] * S
+    locks = locks if locks is not None else [(None, None, None)] * S
+    inv = np.linalg.inv
+    actual = np.empty_like(posed)
+    out = [None] * S
+    for s in (range(S) if order is None else order):
+        p = parents[s]
+        if p is not None and out[p] is None:
+            raise CoreError(f"bone {s}'s parent {p} comes after it in the order")
+        ref = np.broadcast_to(rest[s], (frames, 4, 4)) if p is None else actual[:, p] @ (inv(rest[p]) @ rest[s])
+        valid = np.isfinite(posed[:, s]).all(axis=(1, 2))
+        keyed = np.full(frames, valid.any())
+        basis = np.broadcast_to(np.eye(4), (frames, 4, 4)).copy()
+        if valid.any():
+            held = held_frames(valid)
+            basis = inv(ref) @ posed[held, s]
+        loc = basis[:, :3, 3] if locations[s] else np.zeros((frames, 3))
+        keep = bool(locations[s])
+        if locations[s] == "stretch" and not (np.abs(loc[keyed]) > STRETCH_KEY).any():
+            loc, keep = np.zeros((frames, 3)), False
+        loc = loc.astype(np.float32).astype(np.float64)
+        rot, R, count = _rotation(basis[:, :3, :3], keyed, modes[s], limits[s], clamp, locks[s])
+        count &= valid[:, None]
+        m = np.zeros((frames, 4, 4))
+        m[:, :3, :3] = R
+        m[:, :3, 3] = loc
+        m[:, 3, 3] = 1.0
+        actual[:, s] = ref @ m
+        out[s] = {"location": loc if keep else None, "rotation": rot, "outside": count,
+                  "valid": valid, "keyed": keyed}
+    return out
+
+
+def held_frames(valid):
+    """(F,) index of the frame each frame takes its value from: itself where ``valid`` (F,)
+    bools, else the nearest valid frame before it (after it, before the first).
+
+    >>> held_frames(np.array([False, True, False, False, True])).tolist()
+    [1, 1, 1, 1, 4]
+    """
+    index = np.where(valid, np.arange(len(valid)), -1)
+    index = np.maximum.accumulate(index)
+    index[index < 0] = int(np.argmax(valid))
+    return index
+
+
+def _rotation(R, valid, mode, limits, clamp, locks):
+    """Channel values (float32-rounded; the rest's where not ``valid`` (F,)), the rotation they
+    give (F, 3, 3) and the counts of valid samples outside the limits."""
+    if mode in ("QUATERNION", "AXIS_ANGLE"):
+        q = np.tile([1.0, 0.0, 0.0, 0.0], (len(R), 1))
+        q[valid] = rotations.continuous_quaternions(rotations.quaternions_from_matrices(R[valid]))
+        q = q.astype(np.float32).astype(np.float64)
+        back = rotations.quaternions_to_matrices(q)
+        if mode == "AXIS_ANGLE":
+            w = np.clip(q[:, 0], -1.0, 1.0)
+            half = np.sqrt(np.maximum(1.0 - w * w, 0.0))
+            axis = np.where(half[:, None] > 1e-9, q[:, 1:] / np.where(half > 1e-9, half, 1.0)[:, None], [0, 1, 0])
+            q = np.column_stack([2 * np.arccos(w), axis]).astype(np.float32).astype(np.float64)
+        return q, back, np.zeros((len(R), 3), bool)
+    values = np.full((len(R), 3), np.nan)
+    values[valid] = euler(R[valid], mode)
+    values = _continuous(values, limits)
+    count = outside(values, limits)
+    values[~valid] = 0.0
+    if clamp:
+        for i, lim in enumerate(limits):
+            if lim is not None and lim[1] - lim[0] < 2 * np.pi - LIMIT_SLACK:
+                values[:, i] = np.clip(values[:, i], lim[0], lim[1])
+            if locks[i] is not None:
+                values[:, i] = locks[i]
+    values = values.astype(np.float32).astype(np.float64)
+    return values, euler_matrices(values, mode), count
+
+
+def moved(solution, take, matrix):
+    """The solution with take ``take``'s origins, axes and centres carried by ``matrix`` (4, 4),
+    a rigid transform (world to an armature's space, say); the other takes as they are."""
+    from dataclasses import replace
+    M = np.asarray(matrix, dtype=np.float64)
+    if np.allclose(M, np.eye(4)):
+        return solution
+    R, t = M[:3, :3], M[:3, 3]
+    old = solution.takes[take]
+    new = replace(old, origins=old.origins @ R.T + t, axes=np.einsum("ij,fsjk->fsik", R, old.axes),
+                  centres=old.centres @ R.T + t)
+    takes = list(solution.takes)
+    takes[take] = new
+    return replace(solution, takes=tuple(takes))

@@ -1,0 +1,134 @@
+"""Taylor expansions of joint-angle paths over time windows (docs/METHOD.md section 8).
+
+In a window [start, end] (seconds) with centre t0 and half-width h, theta(t) ~ sum a_k u^k with
+u = (t - t0) / h, fitted by least squares (scaled time keeps it well conditioned); the stored
+coefficients are the derivatives theta^(k)(t0) = k! a_k / h^k (degrees, degrees/s^k).
+"""
+
+from dataclasses import dataclass
+from math import factorial
+
+import numpy as np
+
+from ..errors import CoreError
+from ..model.expansion import Expansion as Expansion  # what a fit returns, re-exported
+
+
+def fit_window(times, values, start, end, order=3, segment=0, dof=0):
+    """Fit one window; returns ``(Expansion, rms residual degrees)``. NaN samples are skipped."""
+    t = np.asarray(times, dtype=np.float64)
+    v = np.asarray(values, dtype=np.float64)
+    if not 0 <= order <= 10:
+        raise CoreError(f"an expansion order from 0 to 10, got {order}")
+    if not end > start:
+        raise CoreError(f"a window with end after start, got {start} to {end} s")
+    inside = (t >= start) & (t <= end) & np.isfinite(v)
+    if inside.sum() < order + 1:
+        raise CoreError(f"the window {start:g}-{end:g} s holds {int(inside.sum())} valid samples; "
+                        f"order {order} needs {order + 1}")
+    t0, h = (start + end) / 2, (end - start) / 2
+    u = (t[inside] - t0) / h
+    V = np.vander(u, order + 1, increasing=True)
+    a, *_ = np.linalg.lstsq(V, v[inside], rcond=None)
+    coeffs = np.array([factorial(k) * a[k] / h ** k for k in range(order + 1)])
+    exp = Expansion(segment, dof, t0, float(start), float(end), order, coeffs)
+    resid = v[inside] - V @ a
+    return exp, float(np.sqrt(np.mean(resid ** 2)))
+
+
+@dataclass(frozen=True, eq=False)
+class WindowReport:
+    expansion: Expansion
+    residual: float          # RMS degrees inside the window
+    prediction: float        # RMS degrees of this expansion over the next window (NaN for the last)
+
+
+def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=None, skipped=None):
+    """Cover [start, end] with consecutive windows of ``window`` seconds; a report per window.
+
+    A window holding fewer valid samples than the order needs (inside a gap) is left out; its
+    (start, end) seconds are appended to ``skipped`` when a list is given."""
+    t = np.asarray(times, dtype=np.float64)
+    v = np.asarray(values, dtype=np.float64)
+    start = float(t[0] if start is None else start)
+    end = float(t[-1] if end is None else end)
+    if window <= 0:
+        raise CoreError(f"a window of more than 0 s, got {window}")
+    edges = list(np.arange(start, end, window)) + [end]
+    if len(edges) > 2 and edges[-1] - edges[-2] < window / 2:
+        edges.pop(-2)
+    fitted = []
+    for a, b in zip(edges[:-1], edges[1:]):
+        if ((t >= a) & (t <= b) & np.isfinite(v)).sum() < order + 1:
+            if skipped is not None:
+                skipped.append((float(a), float(b)))
+            continue
+        fitted.append(fit_window(t, v, a, b, order, segment, dof))
+    reports = []
+    for k, (exp, res) in enumerate(fitted):
+        prediction = float("nan")
+        if k + 1 < len(fitted):
+            nxt = fitted[k + 1][0]
+            inside = (t >= nxt.start) & (t <= nxt.end) & np.isfinite(v)
+            prediction = float(np.sqrt(np.mean((exp(t[inside]) - v[inside]) ** 2)))
+        reports.append(WindowReport(exp, res, prediction))
+    return reports
+
+
+def bezier_keys(expansion, frames, fps, frame_at_zero):
+    """Bezier keys on which an F-curve through ``frames`` evaluates to the expansion.
+
+    frames: (K,) ascending contiguous integer scene frames the expansion covers; time t (s) is
+    (f - frame_at_zero) / fps. Order 3 or less: one segment from the first frame to the last, its
+    handles at the thirds (a cubic in time is exactly one Bezier segment whose handle times are
+    at the thirds); higher orders: a key on every frame, each segment the cubic with the
+    expansion's values and slopes at both ends. The outer handles follow the end slopes, so
+    segments to neighbouring keys join smoothly. Returns ``(co, left, right)``, each (N, 2)
+    (frame, degrees).
+
+    >>> e = Expansion(0, 0, 0.0, 0.0, 1.0, 3, np.array([1.0, 2.0, 6.0, 12.0]))
+    >>> co, left, right = bezier_keys(e, np.arange(1, 5), fps=3.0, frame_at_zero=1.0)
+    >>> co.tolist(), right[0].round(4).tolist(), left[1].round(4).tolist()
+    ([[1.0, 1.0], [4.0, 8.0]], [2.0, 1.6667], [3.0, 3.3333])
+    """
+    f = np.asarray(frames, dtype=np.float64)
+    t = (f - frame_at_zero) / fps
+    if len(f) == 1 or expansion.order <= 3:
+        ends = [0, len(f) - 1] if len(f) > 1 else [0]
+    else:
+        ends = list(range(len(f)))
+    knots, times = f[ends], t[ends]
+    value = expansion(times)
+    slope = expansion.derivative(times, 1) / fps          # degrees per frame
+    co = np.column_stack([knots, value])
+    left = np.column_stack([knots - 1 / 3, value - slope / 3])
+    right = np.column_stack([knots + 1 / 3, value + slope / 3])
+    if expansion.order <= 3 and len(ends) == 2:
+        span = knots[1] - knots[0]
+        T = span / fps
+        d1, d2 = slope[0] * fps * T, expansion.derivative(times[:1], 2)[0] * T * T / 2
+        right[0] = [knots[0] + span / 3, value[0] + d1 / 3]
+        left[1] = [knots[1] - span / 3, value[0] + 2 * d1 / 3 + d2 / 3]
+    elif len(ends) > 1:
+        step = np.diff(knots)
+        right[:-1, 0] = knots[:-1] + step / 3
+        left[1:, 0] = knots[1:] - step / 3
+        right[:-1, 1] = value[:-1] + slope[:-1] * step / 3
+        left[1:, 1] = value[1:] - slope[1:] * step / 3
+    return co, left, right
+
+
+def owned_frames(expansions, fps, frame_at_zero):
+    """{index into ``expansions``: (K,) integer frames it alone covers}: the frames from its
+    start to its end, less those from the start of a later expansion of the same freedom on
+    (consecutive windows share their edge; the later one owns it)."""
+    out = {}
+    for i, e in enumerate(expansions):
+        first = int(np.ceil(frame_at_zero + e.start * fps - 1e-9))
+        last = int(np.floor(frame_at_zero + e.end * fps + 1e-9))
+        for other in expansions:
+            if other is not e and (other.segment, other.dof) == (e.segment, e.dof) and e.start < other.start <= e.end:
+                last = min(last, int(np.ceil(frame_at_zero + other.start * fps - 1e-9)) - 1)
+        if last >= first:
+            out[i] = np.arange(first, last + 1)
+    return out

@@ -1,0 +1,1 @@
+"""The data every part shares: captures, figures, marker sets, solutions."""

@@ -1,0 +1,128 @@
+"""The solved skeleton: joints, per-take frames and centres, and their JSON form.
+
+Kinds of joint: BALL, HINGE (one rotational freedom, or planar motion), FIXED (no freedoms: its
+centre comes from the figure), UNSOLVED (with the reason as its warning).
+"""
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import CoreError
+
+BALL, HINGE, FIXED, UNSOLVED = "ball", "hinge", "fixed", "unsolved"
+_NAN3 = np.full(3, np.nan)
+
+
+def plain(value):
+    """JSON-ready: arrays to lists, NaN and infinities to None (strict parsers reject NaN)."""
+    if isinstance(value, np.ndarray):
+        return plain(value.tolist())
+    if isinstance(value, (list, tuple)):
+        return [plain(v) for v in value]
+    if isinstance(value, dict):
+        return {k: plain(v) for k, v in value.items()}
+    if isinstance(value, (float, np.floating)):
+        return float(value) if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+@dataclass(frozen=True, eq=False)
+class JointSolution:
+    """One joint.
+
+    center_in_parent, center_in_child: (3,) metres in the parent's and the segment's marker
+    frames; axis_in_parent: (3,) unit hinge axis (least-determined direction for a ball);
+    covariance: (3, 3) m^2 of center_in_parent, combined with the anatomical prior; std_error:
+    sqrt(trace(covariance)), metres; method: 'sphere' (one-sided closed form), 'score'
+    (symmetric), 'figure' (a fixed joint) or ''; data_share: 0-1, how much of the position the
+    motion determined (the rest came from the prior); prior_in_parent: (3,) the prior or NaN;
+    implausible: reasons the result is anatomically implausible (empty when it is not).
+    """
+
+    name: str
+    segment: str
+    parent: str
+    kind: str
+    solved: bool
+    center_in_parent: np.ndarray
+    center_in_child: np.ndarray
+    axis_in_parent: np.ndarray
+    rms: float = float("nan")
+    std_error: float = float("nan")
+    n: int = 0
+    frames_used: tuple = ()
+    radii: tuple = ()
+    warnings: tuple = ()
+    covariance: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
+    method: str = ""
+    data_share: float = float("nan")
+    prior_in_parent: np.ndarray = field(default_factory=lambda: _NAN3.copy())
+    implausible: tuple = ()
+
+    @classmethod
+    def unsolved(cls, name, segment, parent, reason, frames_used=()):
+        """A joint that could not be solved, with the reason as its one warning."""
+        return cls(name, segment, parent, UNSOLVED, False, _NAN3.copy(), _NAN3.copy(), _NAN3.copy(),
+                   frames_used=tuple(frames_used), warnings=(reason,))
+
+    def as_dict(self):
+        return plain({"name": self.name, "segment": self.segment, "parent": self.parent, "kind": self.kind,
+                       "solved": self.solved, "center_in_parent": self.center_in_parent,
+                       "center_in_child": self.center_in_child, "axis_in_parent": self.axis_in_parent,
+                       "rms": self.rms, "std_error": self.std_error, "n": self.n,
+                       "frames_used": list(self.frames_used), "radii": list(self.radii),
+                       "warnings": list(self.warnings), "covariance": self.covariance,
+                       "method": self.method, "data_share": self.data_share,
+                       "prior_in_parent": self.prior_in_parent, "implausible": list(self.implausible)})
+
+
+@dataclass(frozen=True, eq=False)
+class Take:
+    """Per-frame results of one capture: origins (F, S, 3), axes (F, S, 3, 3), joint centres
+    (F, J, 3) in world metres, NaN where unavailable."""
+
+    origins: np.ndarray
+    axes: np.ndarray
+    centres: np.ndarray
+    rate: float
+    first_frame: int = 1
+
+
+@dataclass(frozen=True, eq=False)
+class Solution:
+    """The solved skeleton: joints in figure pre-order (root excluded), per-take frames and
+    centres, the figure's rest frames (S, 3, 3) and origins (S, 3) (NaN where unknown),
+    {segment: marker labels}, the marker set used, the capture labels it left out, warnings."""
+
+    joints: tuple
+    segment_names: tuple
+    takes: tuple
+    reference_frame: int
+    rest_axes: np.ndarray
+    segment_markers: dict = field(default_factory=dict)
+    rest_origins: np.ndarray = None
+    warnings: tuple = ()
+    markerset: str = ""
+    ignored_labels: tuple = ()
+    matched: str = ""
+
+    @property
+    def joint_names(self):
+        return tuple(j.name for j in self.joints)
+
+    def joint(self, name):
+        for j in self.joints:
+            if j.name == name or j.segment == name:
+                return j
+        raise CoreError(f"no joint {name!r} in the solution")
+
+    def as_dict(self):
+        return plain({"segments": list(self.segment_names), "reference_frame": self.reference_frame,
+                       "markerset": self.markerset, "matched": self.matched,
+                       "ignored_labels": list(self.ignored_labels),
+                       "joints": [j.as_dict() for j in self.joints], "warnings": list(self.warnings),
+                       "takes": [{"frames": len(t.origins), "rate": t.rate, "first_frame": t.first_frame}
+                                 for t in self.takes]})

@@ -1,0 +1,1 @@
+"""Synthetic figures and captures with known answers."""

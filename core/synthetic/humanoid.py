@@ -1,0 +1,250 @@
+"""The bundled default: a 16-segment human figure (metres, +Z up, facing -Y, left = +X) built
+from tapered tetrahedral boxes, and the CMU 41-marker set placed on it.
+
+``python -m core build-assets`` regenerates ``assets/`` from this module.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+from ..formats import atm, markerset, medit
+
+# name, parent, joint name, joint centre, DOFs, mass kg, box (start, end, half-widths start, end)
+# DOFs: (kind, axis, lower, upper); rotations in degrees, translations in metres.
+X, Y, Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
+NX = (-1.0, 0.0, 0.0)
+ROOT_DOFS = [("rotation", X, -180, 180), ("rotation", Y, -180, 180), ("rotation", Z, -180, 180),
+             ("translation", X, -10, 10), ("translation", Y, -10, 10), ("translation", Z, -10, 10)]
+BALL = lambda lx, ly, lz: [("rotation", X, *lx), ("rotation", Y, *ly), ("rotation", Z, *lz)]  # noqa: E731
+
+
+def _side(sign, prefix):
+    s = sign
+    arm = [
+        (f"{prefix}UpperArm", "Chest", f"{prefix}Shoulder", (0.19 * s, 0.0, 1.42),
+         BALL((-60, 170), (-90, 90), (-90, 90)), 2.1,
+         ((0.19 * s, 0, 1.42), (0.19 * s, 0, 1.12), (0.045, 0.045), (0.035, 0.035))),
+        (f"{prefix}Forearm", f"{prefix}UpperArm", f"{prefix}Elbow", (0.19 * s, 0.0, 1.12),
+         [("rotation", NX, 0, 145)], 1.2,
+         ((0.19 * s, 0, 1.12), (0.19 * s, 0, 0.86), (0.035, 0.035), (0.025, 0.03))),
+        (f"{prefix}Hand", f"{prefix}Forearm", f"{prefix}Wrist", (0.19 * s, 0.0, 0.86),
+         [("rotation", X, -70, 80), ("rotation", Y, -20, 30)], 0.45,
+         ((0.19 * s, 0, 0.86), (0.19 * s, 0, 0.68), (0.015, 0.04), (0.012, 0.035))),
+    ]
+    leg = [
+        (f"{prefix}Thigh", "Hips", f"{prefix}Hip", (0.09 * s, 0.0, 0.92),
+         BALL((-120, 30), (-30, 45), (-40, 40)), 7.5,
+         ((0.09 * s, 0, 0.92), (0.09 * s, 0, 0.50), (0.075, 0.075), (0.05, 0.05))),
+        (f"{prefix}Shin", f"{prefix}Thigh", f"{prefix}Knee", (0.09 * s, 0.0, 0.50),
+         [("rotation", X, 0, 140)], 3.5,
+         ((0.09 * s, 0, 0.50), (0.09 * s, 0, 0.08), (0.05, 0.05), (0.035, 0.035))),
+        (f"{prefix}Foot", f"{prefix}Shin", f"{prefix}Ankle", (0.09 * s, 0.0, 0.08),
+         [("rotation", X, -30, 50), ("rotation", Y, -25, 25)], 1.1,
+         ((0.09 * s, 0.05, 0.03), (0.09 * s, -0.17, 0.03), (0.045, 0.03), (0.04, 0.02))),
+    ]
+    return arm, leg
+
+
+def _segments():
+    left_arm, left_leg = _side(1.0, "Left")
+    right_arm, right_leg = _side(-1.0, "Right")
+    trunk = [
+        ("Hips", None, "Root", (0.0, 0.0, 0.95), ROOT_DOFS, 15.6,
+         ((0, 0, 0.86), (0, 0, 1.05), (0.16, 0.1), (0.15, 0.09))),
+        ("Chest", "Hips", "Waist", (0.0, 0.0, 1.05), BALL((-30, 60), (-30, 30), (-40, 40)), 21.6,
+         ((0, 0, 1.05), (0, 0, 1.46), (0.14, 0.09), (0.18, 0.1))),
+        ("Neck", "Chest", "LowerNeck", (0.0, 0.0, 1.46), [], 1.0,
+         ((0, 0, 1.46), (0, 0, 1.55), (0.05, 0.05), (0.045, 0.045))),
+        ("Head", "Neck", "UpperNeck", (0.0, 0.0, 1.55), BALL((-50, 60), (-40, 40), (-70, 70)), 5.1,
+         ((0, 0, 1.55), (0, 0, 1.76), (0.07, 0.09), (0.075, 0.095))),
+    ]
+    return trunk + left_arm + right_arm + left_leg + right_leg
+
+
+def box_mesh(start, end, half0, half1, cells=(2, 2, 4)):
+    """Tetrahedral tapered box from ``start`` to ``end`` (3,) with half-widths (2,) at each end.
+
+    Kuhn split: six positively oriented tetrahedra per cell, conforming across cells.
+    """
+    start, end = np.asarray(start, float), np.asarray(end, float)
+    axis = end - start
+    length = np.linalg.norm(axis)
+    w = axis / length
+    ref = np.array([1.0, 0, 0]) if abs(w[0]) < 0.9 else np.array([0, 0, 1.0])
+    ex = ref - (ref @ w) * w
+    ex /= np.linalg.norm(ex)
+    ey = np.cross(w, ex)
+    nx, ny, nz = cells
+    u, v, t = np.meshgrid(np.linspace(-1, 1, nx + 1), np.linspace(-1, 1, ny + 1),
+                          np.linspace(0, 1, nz + 1), indexing="ij")
+    hx = half0[0] + (half1[0] - half0[0]) * t
+    hy = half0[1] + (half1[1] - half0[1]) * t
+    pts = start + t[..., None] * axis + (u * hx)[..., None] * ex + (v * hy)[..., None] * ey
+    vid = np.arange(pts[..., 0].size).reshape(nx + 1, ny + 1, nz + 1)
+    tets = []
+    perms = [(0, 1, 2), (0, 2, 1), (1, 0, 2), (1, 2, 0), (2, 0, 1), (2, 1, 0)]
+    for i in range(nx):
+        for j in range(ny):
+            for k in range(nz):
+                for p in perms:
+                    corner = np.array([i, j, k])
+                    path = [corner.copy()]
+                    for a in p:
+                        corner = corner.copy()
+                        corner[a] += 1
+                        path.append(corner)
+                    tets.append([vid[tuple(c)] for c in path])
+    vertices = pts.reshape(-1, 3)
+    tets = np.array(tets, dtype=np.int64)
+    from ..maths.geometry import tet_volumes
+    neg = tet_volumes(vertices, tets) < 0
+    tets[neg] = tets[neg][:, [0, 2, 1, 3]]
+    return medit.Mesh(vertices=vertices, vertex_refs=np.zeros(len(vertices), np.int64),
+                      tetrahedra=tets, tetrahedra_refs=np.ones(len(tets), np.int64), version=2)
+
+
+# label, segment, world position at rest (metres).
+CMU41 = [
+    ("LFWT", "Hips", (0.12, -0.08, 1.00), "Left front waist"),
+    ("RFWT", "Hips", (-0.12, -0.08, 1.00), "Right front waist"),
+    ("LBWT", "Hips", (0.08, 0.10, 1.00), "Left back waist"),
+    ("RBWT", "Hips", (-0.08, 0.10, 1.00), "Right back waist"),
+    ("C7", "Chest", (0.0, 0.08, 1.48), "7th cervical vertebra"),
+    ("T10", "Chest", (0.0, 0.11, 1.22), "10th thoracic vertebra"),
+    ("CLAV", "Chest", (0.0, -0.07, 1.43), "Clavicle notch"),
+    ("STRN", "Chest", (0.0, -0.10, 1.28), "Sternum"),
+    ("RBAC", "Chest", (-0.07, 0.11, 1.32), "Right back (scapula)"),
+    ("LSHO", "Chest", (0.17, 0.01, 1.47), "Left shoulder"),
+    ("RSHO", "Chest", (-0.17, 0.01, 1.47), "Right shoulder"),
+    ("LFHD", "Head", (0.06, -0.09, 1.68), "Left front head"),
+    ("RFHD", "Head", (-0.06, -0.09, 1.68), "Right front head"),
+    ("LBHD", "Head", (0.06, 0.08, 1.70), "Left back head"),
+    ("RBHD", "Head", (-0.06, 0.08, 1.70), "Right back head"),
+]
+_LIMB = [
+    ("UPA", "UpperArm", (0.05, 0.08, 1.28), "upper arm, posterior"),
+    ("ELB", "UpperArm", (0.04, 0.0, 1.12), "elbow, lateral"),
+    ("FRM", "Forearm", (0.045, 0.02, 0.98), "forearm"),
+    ("WRA", "Forearm", (0.005, -0.035, 0.87), "wrist, thumb side"),
+    ("WRB", "Forearm", (0.01, 0.035, 0.87), "wrist, little-finger side"),
+    ("FIN", "Hand", (0.01, 0.0, 0.72), "hand, middle finger"),
+    ("THI", "Thigh", (0.06, -0.10, 0.72), "thigh, anterior"),
+    ("KNE", "Thigh", (0.05, 0.0, 0.50), "knee, lateral"),
+    ("SHN", "Shin", (0.03, -0.09, 0.30), "shin, anterior"),
+    ("ANK", "Shin", (0.04, 0.0, 0.08), "ankle, lateral"),
+    ("HEE", "Foot", (0.0, 0.06, 0.03), "heel"),
+    ("TOE", "Foot", (0.0, -0.15, 0.02), "toe"),
+    ("MT5", "Foot", (0.045, -0.10, 0.02), "fifth metatarsal head"),
+]
+for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
+    for _lbl, _seg, (_x, _y, _z), _d in _LIMB:
+        _base = 0.19 if _seg in ("UpperArm", "Forearm", "Hand") else 0.09
+        CMU41.append((_p + _lbl, _side_name + _seg, (_s * (_base + _x), _y, _z), f"{_side_name} {_d}"))
+
+
+# Plug-in Gait (Vicon) on the same figure, world rest positions: the pelvis (PSI or SACR), the
+# legs with their wand/cluster, medial and foot variants, and the upper body. Markers whose
+# place varies between labs (the knee alignment device) carry no position. The lateral knee and
+# ankle markers sit half a typical adult's knee (100 mm) and ankle (70 mm) width plus a 7 mm
+# marker radius from the joint: Plug-in Gait's depth where the subject was not measured.
+PIG_LOWER = [
+    ("LASI", "Hips", (0.12, -0.09, 1.00), "Left anterior superior iliac spine"),
+    ("RASI", "Hips", (-0.12, -0.09, 1.00), "Right anterior superior iliac spine"),
+    ("LPSI", "Hips", (0.045, 0.10, 1.03), "Left posterior superior iliac spine"),
+    ("RPSI", "Hips", (-0.045, 0.10, 1.03), "Right posterior superior iliac spine"),
+    ("SACR", "Hips", (0.0, 0.11, 1.02), "Sacrum"),
+]
+_PIG_LEG = [
+    ("THI", "Thigh", (0.07, -0.01, 0.70), "thigh, lateral"),
+    ("THAP", "Thigh", (0.065, -0.05, 0.76), "thigh wand or cluster, proximal"),
+    ("THAD", "Thigh", (0.06, -0.05, 0.62), "thigh wand or cluster, distal"),
+    ("KNE", "Thigh", (0.057, 0.0, 0.50), "knee, lateral epicondyle"),
+    ("MKN", "Thigh", (-0.057, 0.0, 0.50), "knee, medial epicondyle"),
+    ("MFE", "Thigh", (-0.057, 0.0, 0.50), "knee, medial epicondyle"),
+    ("KAX", "Thigh", None, "knee alignment device, axis"),
+    ("KD1", "Thigh", None, "knee alignment device, arm 1"),
+    ("KD2", "Thigh", None, "knee alignment device, arm 2"),
+    ("TIB", "Shin", (0.05, 0.0, 0.28), "tibia, lateral"),
+    ("TIAP", "Shin", (0.045, -0.04, 0.38), "tibia wand or cluster, proximal"),
+    ("TIAD", "Shin", (0.04, -0.04, 0.20), "tibia wand or cluster, distal"),
+    ("ANK", "Shin", (0.042, 0.0, 0.08), "ankle, lateral malleolus"),
+    ("MED", "Shin", (-0.042, 0.0, 0.08), "ankle, medial malleolus"),
+    ("MMA", "Shin", (-0.042, 0.0, 0.08), "ankle, medial malleolus"),
+    ("HEE", "Foot", (0.0, 0.06, 0.03), "heel"),
+    ("TOE", "Foot", (0.0, -0.15, 0.02), "toe, second metatarsal head"),
+    ("MT5", "Foot", (0.045, -0.10, 0.02), "fifth metatarsal head"),
+    ("FMH", "Foot", (-0.04, -0.10, 0.02), "first metatarsal head"),
+    ("VMH", "Foot", (0.045, -0.10, 0.02), "fifth metatarsal head"),
+]
+PIG_UPPER = [(lbl if lbl != "RBAC" else "RBAK", seg, pos, desc) for lbl, seg, pos, desc in CMU41
+             if seg in ("Chest", "Head")]
+_PIG_ARM = [("UPA", "UpperArm"), ("ELB", "UpperArm"), ("FRM", "Forearm"), ("FRA", "Forearm"),
+            ("WRA", "Forearm"), ("WRB", "Forearm"), ("FIN", "Hand")]
+for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
+    for _lbl, _seg, _pos, _d in _PIG_LEG:
+        _where = None if _pos is None else (_s * (0.09 + _pos[0]), _pos[1], _pos[2])
+        PIG_LOWER.append((_p + _lbl, _side_name + _seg, _where, f"{_side_name} {_d}"))
+    _cmu = {lbl: (seg, pos, desc) for lbl, seg, pos, desc in CMU41}
+    for _lbl, _seg in _PIG_ARM:
+        _seg_name, _pos, _d = _cmu[_p + ("FRM" if _lbl == "FRA" else _lbl)]
+        PIG_UPPER.append((_p + _lbl, _seg_name, _pos, _d))
+# Plug-in Gait's own rules for the hips (Davis regression), knees and ankles (chord from the
+# lateral wand and marker, with the PROCESSING widths and the static trial's thigh and shank
+# rotation offsets).
+PIG_PRIORS = tuple(p for side, s in (("Left", "L"), ("Right", "R")) for p in (
+    markerset.Prior(f"{side}Hip", "DAVIS"),
+    markerset.Prior(f"{side}Knee", "CHORD", (f"{s}THI", f"{s}KNE", f"{s}KNEEWIDTH", f"{s}THIGHROTATION")),
+    markerset.Prior(f"{side}Ankle", "CHORD", (f"{s}TIB", f"{s}ANK", f"{s}ANKLEWIDTH", f"{s}SHANKROTATION"))))
+# name, description, markers, priors
+MARKER_SETS = (
+    ("cmu41", "CMU 41-marker Vicon set (also HDM05's labels)", CMU41, ()),
+    ("pig_lowerbody", "Plug-in Gait lower body: PSI or SACR pelvis, wands, clusters, KAD, medial markers",
+     PIG_LOWER, PIG_PRIORS),
+    ("pig_fullbody", "Plug-in Gait full body", PIG_LOWER + PIG_UPPER, PIG_PRIORS),
+)
+
+
+def figure_and_meshes(folder="."):
+    """The human16 :class:`core.formats.atm.Figure` (path ``folder/human16.atm``) and its meshes by file."""
+    specs = _segments()
+    index = {spec[0]: i for i, spec in enumerate(specs)}
+    segments, meshes = [], {}
+    for i, (name, parent, joint, centre, dofs, mass, box) in enumerate(specs):
+        children = tuple(j for j, s in enumerate(specs) if s[1] == name)
+        file = f"{name.lower()}.mesh"
+        meshes[file] = box_mesh(*box)
+        joint_dofs = tuple(atm.Dof(kind, 0.0, np.array(axis), float(lo), float(hi))
+                           for kind, axis, lo, hi in dofs)
+        segments.append(atm.Segment(index=i, name=name, mesh_file=file, mass=mass, transforms=(),
+                                    parent=None if parent is None else index[parent],
+                                    children=children,
+                                    joint=atm.Joint(joint, np.array(centre, float), joint_dofs)))
+    fig = atm.Figure(name="human16", segments=tuple(segments), path=str(Path(folder) / "human16.atm"))
+    return fig, meshes
+
+
+def marker_set(figure, name="cmu41"):
+    """A bundled marker set (:data:`MARKER_SETS`) with positions relative to each segment's
+    joint centre, metres."""
+    centres = {s.name: s.joint.center for s in figure.segments}
+    entries = {n: (desc, m, p) for n, desc, m, p in MARKER_SETS}
+    if name not in entries:
+        raise KeyError(f"no bundled marker set {name!r}; there are {', '.join(entries)}")
+    desc, table, priors = entries[name]
+    markers = tuple(markerset.Marker(lbl, seg, None if pos is None else np.round(np.array(pos) - centres[seg], 6), d)
+                    for lbl, seg, pos, d in table)
+    return markerset.MarkerSet(name=name, markers=markers, figure=figure.name, description=desc, priors=priors)
+
+
+def write_assets(folder):
+    """Write human16.atm, its meshes and the bundled marker sets into ``folder``."""
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    fig, meshes = figure_and_meshes(folder)
+    for file, mesh in meshes.items():
+        medit.write(folder / file, mesh)
+    atm.write(folder / "human16.atm", fig)
+    for name, _, _, _ in MARKER_SETS:
+        markerset.write(folder / f"{name}.txt", marker_set(fig, name))
+    return fig
