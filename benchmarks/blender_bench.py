@@ -58,14 +58,14 @@ def bake_timings(tmp_dir):
     import importlib
     m = {n.rpartition(".")[2]: importlib.import_module(f"{ext.__name__}.core.{n}")
          for n in ("synthetic.synth", "formats.atm", "formats.markerset", "formats.c3d")}
-    fig = m["atm"].read(ROOT / "assets" / "human16.atm")
-    ms = m["markerset"].read(ROOT / "assets" / "cmu41.txt")
+    fig = m["atm"].read(rig.ASSETS / "human16.atm")
+    ms = m["markerset"].read(rig.ASSETS / "cmu41.txt")
     cap, _ = m["synth"].figure_capture(fig, ms, frames=5000, seed=0)
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bake5000.c3d"
         m["c3d"].write(path, cap)
         bpy.ops.wm.read_homefile(use_empty=True)
-        bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+        bpy.ops.rotation_points.import_figure(filepath=str(rig.ASSETS / "human16.atm"))
         bpy.ops.rotation_points.import_c3d(filepath=str(path))
         t = time.perf_counter()
         bpy.ops.rotation_points.solve()

@@ -67,7 +67,7 @@ def main():
             print(f"{name:52s} absent")
             continue
         bpy.ops.wm.read_homefile(use_empty=True)
-        bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+        bpy.ops.rotation_points.import_figure(filepath=str(rig.ASSETS / "human16.atm"))
         bpy.ops.rotation_points.import_c3d(filepath=str(path))
         if bpy.ops.rotation_points.solve() != {'FINISHED'}:
             print(f"{name:52s} solve failed")

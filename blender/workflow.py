@@ -62,17 +62,21 @@ def markerset_path(markerset="", markerset_dir="", corr=None):
     """The marker set: the correlation's MARKERSET (inside ``markerset_dir``, default the
     bundled sets), the file ``markerset``, or None: the bundled set that names most labels."""
     if corr is not None:
-        folder = bpy.path.abspath(markerset_dir) if markerset_dir else str(ASSETS)
-        return correlation_file.markerset_path(corr, folder)
+        return correlation_file.markerset_path(corr, markerset_folder(markerset_dir))
     return Path(bpy.path.abspath(markerset)) if markerset else None
+
+
+def markerset_folder(markerset_dir):
+    """The marker-set folder of a (Blender-relative) directory setting; the bundled sets when
+    it is empty (:func:`core.formats.correlation.markerset_folder`)."""
+    return correlation_file.markerset_folder(bpy.path.abspath(markerset_dir) if markerset_dir else "")
 
 
 def panel_markerset(settings):
     """The marker-set file the panel's folder and file settings name, or ''."""
     if not settings.markerset_file:
         return ""
-    folder = bpy.path.abspath(settings.markerset_dir) if settings.markerset_dir else str(ASSETS)
-    return str(Path(folder) / settings.markerset_file)
+    return str(markerset_folder(settings.markerset_dir) / settings.markerset_file)
 
 
 def solve(context, progress=None, figure="", markerset="", markerset_dir="", correlation=""):

@@ -109,9 +109,8 @@ def _solve(args):
     fig, ms, caps = _load(args)
     corr = correlation.read(args.correlation) if args.correlation else None
     if corr is not None and ms is None:
-        bundled = ASSETS / corr.markerset
-        ms = markerset.read(bundled if bundled.is_file() else
-                            correlation.markerset_path(corr, Path(args.correlation).parent))
+        own = "" if (ASSETS / corr.markerset).is_file() else Path(args.correlation).parent   # bundled first
+        ms = markerset.read(correlation.markerset_path(corr, own))
     solution = skeleton.solve(caps, fig, ms, corr, frames=_frames(args.frames), progress=progress)
     _print_joints(solution)
     _write_outputs(solution, fig, args)

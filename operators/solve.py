@@ -7,7 +7,6 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 from ..blender import workflow
 from ..blender.oprun import progress, run
 from ..core.errors import CoreError
-from ..core.files import ASSETS
 from ..core.formats import correlation
 from . import requires
 
@@ -60,7 +59,7 @@ def _save_correlation(context, filepath, markerset=""):
 def _load_correlation(context, filepath, markerset_dir=""):
     corr = correlation.read(filepath)
     settings = context.scene.rotation_points
-    folder = bpy.path.abspath(markerset_dir) if markerset_dir else str(ASSETS)
+    folder = workflow.markerset_folder(markerset_dir)
     path = correlation.markerset_path(corr, folder)
     if not path.is_file():
         raise CoreError(f"{filepath}: MARKERSET {corr.markerset!r} not found in {folder}")

@@ -153,9 +153,26 @@ def _segment(cur, count):
 
 
 def read(path, *, check_meshes=True, allow_outside=False):
-    """Read an ATM figure; validates indices, the tree, DOF limits and mesh files.
+    """Read an ATM figure.
 
-    Mesh files must lie in the ATM file's folder (or below it) unless ``allow_outside``.
+    Parameters
+    ----------
+    path : str or Path
+    check_meshes : bool
+        Each segment's mesh file must exist.
+    allow_outside : bool
+        Mesh files may lie outside the ATM file's folder (by default they must lie in it or below).
+
+    Returns
+    -------
+    Figure
+        Joint centres in metres, rotation limits in degrees.
+
+    Raises
+    ------
+    FormatError
+        Naming the file and line: unknown keys, indices, a parent/child tree that does not close,
+        limits out of order, missing or outside mesh files.
     """
     path = Path(path)
     text = read_text(path)
@@ -267,6 +284,12 @@ def dumps(figure):
 
 
 def write(path, figure):
-    """Write ``figure`` as ATM text, atomically."""
+    """Write ``figure`` as ATM text, atomically.
+
+    Raises
+    ------
+    WriteError
+        When the file cannot be written (an old file of that name is kept).
+    """
     with atomic_open(path, "w", encoding="utf-8") as fh:
         fh.write(dumps(figure))

@@ -163,7 +163,37 @@ def _decode_block(block, proc, integer, words, unsigned=False):
 
 
 def read(path, *, units=None, rate=None, rate_scale=1.0, zero_gaps=True):
-    """Read a C3D file (see :func:`_read`); garbage numbers in a file become NaN quietly."""
+    """Read a C3D file: Intel, DEC or MIPS, float or scaled-integer storage.
+
+    Parameters
+    ----------
+    path : str or Path
+    units : {None, 'mm', 'cm', 'm', 'in', 'ft'}
+        Overrides POINT:UNITS, for files that state it wrongly.
+    rate : float or None
+        Overrides the point rate, Hz.
+    rate_scale : float
+        Multiplies the rate (2.0 for the "x2" fix).
+    zero_gaps : bool
+        A marker sample stored as exactly (0, 0, 0) is a gap (some writers store gaps so, with a
+        valid residual); read as invalid, with a warning. Model outputs and quantities keep
+        their zeros.
+
+    Returns
+    -------
+    Capture
+        Positions (F, M, 3) metres with NaN for invalid samples; garbage numbers in a file
+        become NaN too.
+
+    Raises
+    ------
+    FormatError
+        Naming the file and byte offset (or parameter) and what was expected, for malformed
+        input; nothing is allocated by an untrusted count before it is checked against the
+        file's size.
+    CoreError
+        When the file cannot be read.
+    """
     with np.errstate(invalid="ignore", over="ignore"):
         return _read(path, units=units, rate=rate, rate_scale=rate_scale, zero_gaps=zero_gaps)
 
@@ -377,10 +407,29 @@ def write(path, capture, *, processor="intel", storage="float", units="mm",
           extra_parameters=None):
     """Write ``capture`` to ``path`` as C3D, atomically (a temporary file renamed into place).
 
-    processor: 'intel' (default), 'dec' or 'mips'. storage: 'float' (default) or 'integer'
-    (scaled 16-bit). units: the file's length unit. Events go to the EVENT group and, up to 18,
-    to the header table. analog_format: 'signed' or 'unsigned' 16-bit analog words (integer
-    storage). extra_parameters: ``{GROUP: {NAME: value}}`` added to (or replacing) what is written.
+    Parameters
+    ----------
+    path : str or Path
+    capture : Capture
+    processor : {'intel', 'dec', 'mips'}
+    storage : {'float', 'integer'}
+        'integer' is scaled 16-bit.
+    units : {'mm', 'cm', 'm', 'in', 'ft'}
+        The file's length unit.
+    header_events, parameter_events : bool
+        Events go to the EVENT group and, up to 18, to the header table.
+    analog_format : {'signed', 'unsigned'}
+        16-bit analog words (integer storage).
+    extra_parameters : dict or None
+        ``{GROUP: {NAME: value}}`` added to (or replacing) what is written.
+
+    Raises
+    ------
+    CoreError
+        For an option outside its choices, labels or texts C3D cannot hold, or values integer
+        storage cannot scale.
+    WriteError
+        When the file cannot be written (an old file of that name is kept).
     """
     if processor not in PROCESSOR_BYTES:
         raise CoreError(f"processor must be one of {sorted(PROCESSOR_BYTES)}, got {processor!r}")

@@ -10,7 +10,7 @@
 from pathlib import Path
 
 from ..errors import CoreError, FormatError
-from ..files import read_text
+from ..files import ASSETS, read_text
 from ..model.correlation import Correlation as Correlation  # read and written here, re-exported
 from .atomic import write_text
 
@@ -85,6 +85,14 @@ def _strip_comment(line):
 
 def read(path):
     """Read a correlation file; labels may be quoted (:func:`quote`).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Correlation
 
     Raises
     ------
@@ -177,9 +185,21 @@ def resolve(corr, labels, markerset):
     return out, warnings
 
 
-def markerset_path(corr, directory, allow_outside=False):
-    """The marker-set file a correlation names, inside ``directory`` unless ``allow_outside``."""
-    folder = Path(directory).resolve()
+def markerset_folder(directory=""):
+    """The folder marker sets are looked up in: ``directory``, or the bundled sets when it is ''."""
+    return Path(directory) if directory else ASSETS
+
+
+def markerset_path(corr, directory="", allow_outside=False):
+    """The marker-set file a correlation names, inside :func:`markerset_folder` of ``directory``
+    unless ``allow_outside``.
+
+    Raises
+    ------
+    CoreError
+        When the name points outside that folder.
+    """
+    folder = markerset_folder(directory).resolve()
     target = (folder / corr.markerset).resolve()
     if not allow_outside and folder not in target.parents:
         raise CoreError(f"{corr.path or 'correlation'}: MARKERSET {corr.markerset!r} points outside "

@@ -50,7 +50,23 @@ def _float(tok):
 
 
 def read(path):
-    """Read a marker set; duplicate labels are an error naming both lines."""
+    """Read a marker set file.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    MarkerSet
+        Positions on the figure in metres (None where the file gives none).
+
+    Raises
+    ------
+    FormatError
+        Naming the file and line: a missing ``MARKERSET name`` header, a line that is not
+        ``label segment [x y z] [description]``, a bad PRIOR rule, a label given twice (both lines).
+    """
     path = Path(path)
     lines = read_text(path).splitlines()
     name, figure, description, markers, seen, priors = None, "", "", [], {}, []

@@ -65,7 +65,22 @@ def _is_keyword(tok):
 
 
 def read(path):
-    """Read a MEDIT mesh (``.mesh`` text or ``.meshb`` binary) into a :class:`Mesh`."""
+    """Read a MEDIT mesh (``.mesh`` text or ``.meshb`` binary).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Mesh
+        Indices 0-based; what was renumbered or skipped in ``Mesh.warnings``.
+
+    Raises
+    ------
+    FormatError
+        Naming the file and keyword or byte: unknown layouts, counts the file cannot hold,
+        indices out of range."""
     path = Path(path)
     data = read_bytes(path)
     with np.errstate(invalid="ignore", over="ignore"):

@@ -20,7 +20,18 @@ def _tokens(path, text):
 
 
 def read(path):
-    """``(motion name, figure name, [Expansion])`` from a motion file."""
+    """Read a motion file.
+
+    Returns
+    -------
+    (str, str, list of Expansion)
+        The motion's name, the figure's name and the expansions.
+
+    Raises
+    ------
+    FormatError
+        Naming the file and token: a missing keyword, a count or number that is not one.
+    """
     path = Path(path)
     toks = _tokens(path, read_text(path))
     pos = 0
@@ -98,6 +109,14 @@ def dumps(name, figure, expansions):
 
 
 def write(path, name, figure, expansions):
+    """Write ``expansions`` (list of Expansion) of the motion ``name`` for the figure named
+    ``figure`` as a motion file, atomically.
+
+    Raises
+    ------
+    WriteError
+        When the file cannot be written (an old file of that name is kept).
+    """
     write_text(path, dumps(name, figure, expansions))
 
 

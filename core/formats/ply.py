@@ -10,9 +10,21 @@ from ..files import read_bytes
 
 
 def read(path):
-    """(vertices (V, 3), triangles (T, 3), watertight) of a PLY surface, through trimesh.
+    """Read a PLY surface through trimesh (textures are not loaded: they would need Pillow and add
+    nothing to a segment's shape).
 
-    Textures are not loaded (they would need Pillow and add nothing to a segment's shape).
+    Returns
+    -------
+    (ndarray, ndarray, bool)
+        vertices (V, 3), triangles (T, 3) int64 and whether the surface is watertight.
+
+    Raises
+    ------
+    FormatError
+        Naming the file: a header whose counts the file cannot hold, no triangle faces, face
+        indices out of range, anything trimesh cannot parse.
+    CoreError
+        When the file cannot be read.
     """
     import trimesh
     from trimesh.exchange.ply import load_ply

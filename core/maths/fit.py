@@ -97,6 +97,30 @@ class Moments:
 
 @dataclass(frozen=True, eq=False)
 class SphereFit:
+    """A sphere fitted to points (:func:`fit_sphere`).
+
+    Attributes
+    ----------
+    center : (3,) ndarray
+        Metres.
+    radius : float
+        Metres.
+    rms : float
+        Geometric RMS residual (distance of the points from the sphere), metres.
+    std_error : float
+        Cramer-Rao standard error of the centre, sqrt(trace(covariance)), metres.
+    covariance : (3, 3) ndarray
+        Of the centre, m^2.
+    n : int
+        Points used.
+    condition : float
+        Largest over smallest eigenvalue of the corrected scatter (large: a shallow cap).
+    sigma : float
+        Marker noise used (given or estimated), metres.
+    warnings : tuple of str
+        What was ignored or limited.
+    """
+
     center: np.ndarray
     radius: float
     rms: float
@@ -110,6 +134,34 @@ class SphereFit:
 
 @dataclass(frozen=True, eq=False)
 class JointFit:
+    """A rotation point fitted to several markers of one segment (:func:`fit_joint`).
+
+    Attributes
+    ----------
+    center : (3,) ndarray
+        Metres, in the frame the tracks were given in (the parent's).
+    radii : (K,) ndarray
+        Each marker's distance from the centre, metres.
+    kind : {'ball', 'hinge'}
+        'hinge' when the motion is planar: the centre is then the point on the axis nearest
+        the markers' mean.
+    axis : (3,) ndarray
+        Unit hinge axis (for a ball, the least-determined direction).
+    rms : float
+        Geometric RMS residual, metres.
+    std_error : float
+        sqrt(trace(covariance)), metres.
+    covariance : (3, 3) ndarray
+        Of the centre, m^2 (along a hinge's axis, the spread of the markers along it).
+    n : int
+        Samples used over all markers.
+    sigma : float
+        Marker noise used, metres.
+    condition : float
+        Largest over smallest eigenvalue of the corrected scatter.
+    warnings : tuple of str
+    """
+
     center: np.ndarray
     radii: np.ndarray
     kind: str
@@ -443,10 +495,36 @@ def _finish_axis(fit, tracks):
 
 
 def fit_sphere(points, sigma=None, *, refine="auto"):
-    """Sphere through (N, 3) points: GDK, or UGDK with sigma (estimated when None).
+    """Sphere through points: the closed form (GDK), corrected for noise (UGDK).
 
-    Returns :class:`SphereFit` with the centre, radius, geometric RMS residual and the
-    Cramer-Rao standard error (RMS of the 3-D centre error, metres) and covariance.
+    Parameters
+    ----------
+    points : (N, 3) array_like
+        Metres; rows with NaN are ignored (and said so in the warnings).
+    sigma : float, (3, 3) array or None
+        Noise per coordinate, metres (or a covariance, m^2); estimated from the residuals when
+        None.
+    refine : {'auto', 'never', 'always'}
+        Gauss-Newton steps on the geometric error ('auto': on caps under SMALL_CAP_DEGREES).
+
+    Returns
+    -------
+    SphereFit
+
+    Raises
+    ------
+    FitError
+        For points not (N, 3), fewer than 4 valid points, points that do not spread, or a
+        sigma that is not a finite noise level.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> t = np.linspace(0, 1.2, 40)
+    >>> pts = np.c_[np.cos(t) * np.sin(t + 0.3), np.sin(t) * np.sin(t + 0.3), np.cos(t + 0.3)] * 0.4
+    >>> fit = fit_sphere(pts + [0.1, 0.2, 0.9], sigma=0.0)
+    >>> np.round(fit.center, 6).tolist(), round(fit.radius, 6)
+    ([0.1, 0.2, 0.9], 0.4)
     """
     p = np.asarray(points, dtype=np.float64)
     if p.ndim != 2 or p.shape[1] != 3:

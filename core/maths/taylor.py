@@ -15,7 +15,36 @@ from ..model.expansion import Expansion as Expansion  # what a fit returns, re-e
 
 
 def fit_window(times, values, start, end, order=3, segment=0, dof=0):
-    """Fit one window; returns ``(Expansion, rms residual degrees)``. NaN samples are skipped."""
+    """Fit one window of an angle path by a polynomial in scaled time.
+
+    Parameters
+    ----------
+    times, values : (F,) array_like
+        Seconds and degrees; NaN values are skipped.
+    start, end : float
+        The window, seconds (``end > start``).
+    order : int
+        Polynomial order, 0 to 10.
+    segment, dof : int
+        Stored in the expansion: which freedom it is.
+
+    Returns
+    -------
+    (Expansion, float)
+        The expansion (derivatives at the window's centre) and its RMS residual, degrees.
+
+    Raises
+    ------
+    CoreError
+        For an order outside 0-10, ``end <= start``, or fewer valid samples than order + 1.
+
+    Examples
+    --------
+    >>> t = np.arange(0, 1, 0.01)
+    >>> exp, rms = fit_window(t, 5 + 2 * t - 3 * t ** 2, 0.2, 0.6, order=2)
+    >>> [round(float(c), 9) for c in exp.coefficients], round(rms, 9)
+    ([5.32, -0.4, -6.0], 0.0)
+    """
     t = np.asarray(times, dtype=np.float64)
     v = np.asarray(values, dtype=np.float64)
     if not 0 <= order <= 10:
@@ -38,16 +67,48 @@ def fit_window(times, values, start, end, order=3, segment=0, dof=0):
 
 @dataclass(frozen=True, eq=False)
 class WindowReport:
+    """One window of :func:`windows`.
+
+    Attributes
+    ----------
+    expansion : Expansion
+    residual : float
+        RMS degrees inside the window.
+    prediction : float
+        RMS degrees of this expansion over the next window (NaN for the last).
+    """
+
     expansion: Expansion
-    residual: float          # RMS degrees inside the window
-    prediction: float        # RMS degrees of this expansion over the next window (NaN for the last)
+    residual: float
+    prediction: float
 
 
 def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=None, skipped=None):
-    """Cover [start, end] with consecutive windows of ``window`` seconds; a report per window.
+    """Cover [start, end] with consecutive windows of ``window`` seconds.
 
-    A window holding fewer valid samples than the order needs (inside a gap) is left out; its
-    (start, end) seconds are appended to ``skipped`` when a list is given."""
+    Parameters
+    ----------
+    times, values : (F,) array_like
+        Seconds and degrees (NaN in gaps).
+    window : float
+        Seconds per window; a last window under half of it joins the one before.
+    order, segment, dof : int
+        As for :func:`fit_window`.
+    start, end : float or None
+        Seconds (default: the first and last time).
+    skipped : list or None
+        Receives (start, end) seconds of each window left out because it holds fewer valid
+        samples than the order needs (inside a gap).
+
+    Returns
+    -------
+    list of WindowReport
+
+    Raises
+    ------
+    CoreError
+        For ``window <= 0`` (and as :func:`fit_window` for a bad order).
+    """
     t = np.asarray(times, dtype=np.float64)
     v = np.asarray(values, dtype=np.float64)
     start = float(t[0] if start is None else start)

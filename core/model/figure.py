@@ -39,11 +39,31 @@ class Joint:
 
 @dataclass(frozen=True, eq=False)
 class Segment:
+    """One rigid segment of a figure.
+
+    Attributes
+    ----------
+    index : int
+        Its position in ``Figure.segments``.
+    name : str
+    mesh_file : str
+        Its mesh, relative to the figure's file.
+    mass : float
+        Kilograms (0: from the mesh's volume and a density).
+    transforms : tuple of (str, tuple)
+        (keyword, values) in file order, placing the mesh in the figure (:meth:`mesh_matrix`).
+    parent : int or None
+        The parent's index; None for the root.
+    children : tuple of int
+    joint : Joint or None
+        The joint to its parent (the root's: its freedoms relative to the world).
+    """
+
     index: int
     name: str
     mesh_file: str
     mass: float = 0.0
-    transforms: tuple = ()        # (keyword, values tuple) in file order
+    transforms: tuple = ()
     parent: int = None
     children: tuple = ()
     joint: Joint = None
@@ -68,6 +88,25 @@ class Segment:
 
 @dataclass(frozen=True, eq=False)
 class Figure:
+    """An articulated figure in its rest pose, in metres.
+
+    Attributes
+    ----------
+    name : str
+    segments : tuple of Segment
+        In file order; ``segments[i].index == i``.
+    path : str
+        The file it came from (mesh files are relative to its folder).
+    warnings : tuple of str
+
+    Examples
+    --------
+    >>> root = Segment(0, "Hips", "hips.mesh", children=(1,))
+    >>> fig = Figure("two", (root, Segment(1, "Chest", "chest.mesh", parent=0)))
+    >>> fig.root.name, [s.name for s in fig.preorder()], fig.segment("Chest").index
+    ('Hips', ['Hips', 'Chest'], 1)
+    """
+
     name: str
     segments: tuple
     path: str = ""

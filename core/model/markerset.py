@@ -10,9 +10,21 @@ import numpy as np
 
 @dataclass(frozen=True, eq=False)
 class Marker:
+    """One labelled marker on a segment.
+
+    Attributes
+    ----------
+    label : str
+    segment : str
+        The figure segment it sits on.
+    position : (3,) ndarray or None
+        Where on the figure, metres, in its rest pose (None: not given).
+    description : str
+    """
+
     label: str
     segment: str
-    position: np.ndarray = None     # (3,) metres or None
+    position: np.ndarray = None
     description: str = ""
 
 
@@ -40,6 +52,20 @@ class Prior:
 
 @dataclass(frozen=True, eq=False)
 class MarkerSet:
+    """Which marker sits on which segment, and the anatomical rules for joints' priors.
+
+    Attributes
+    ----------
+    name : str
+    markers : tuple of Marker
+    figure : str
+        The figure it is made for ('' for any).
+    path : str
+        The file it came from.
+    description : str
+    priors : tuple of Prior
+    """
+
     name: str
     markers: tuple
     figure: str = ""

@@ -10,6 +10,7 @@ import tempfile
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[2]
+ASSETS = ROOT / "assets"       # the bundled figure and marker sets (core.files.ASSETS in the extension)
 EXT_ID = "rotation_points"
 REPO_MODULE = "tests_repo"
 MODULE = f"bl_ext.{REPO_MODULE}.{EXT_ID}"

@@ -3,7 +3,7 @@
 import bpy
 import pytest
 from helpers import snapshot
-from rig import ROOT
+from rig import ASSETS
 
 
 def _full_snapshot():
@@ -74,7 +74,7 @@ def test_failing_export_keeps_the_old_file(ext, tmp_path, monkeypatch):
     import types
     target = tmp_path / "keep.bvh"
     target.write_text("old")
-    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
     bpy.context.view_layer.objects.active = bpy.data.objects["human16"]
 
     def boom(**kwargs):
@@ -97,10 +97,10 @@ def _worked_in(ext, tmp_path, upto):
     import importlib
     synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
                                   for m in ("synthetic.synth", "formats.atm", "formats.markerset", "formats.c3d"))
-    fig = atm.read(ROOT / "assets" / "human16.atm")
-    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=120, seed=7)
+    fig = atm.read(ASSETS / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ASSETS / "cmu41.txt"), frames=120, seed=7)
     c3d.write(tmp_path / "walk.c3d", cap)
-    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
     bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
     steps = STATES.index(upto)
     if steps >= 1:

@@ -6,9 +6,7 @@ import bpy
 import numpy as np
 import pytest
 from helpers import snapshot
-from rig import ROOT
-
-ASSETS = ROOT / "assets"
+from rig import ASSETS
 
 
 def _import(**kw):

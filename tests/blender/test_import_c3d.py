@@ -4,6 +4,7 @@ import bpy
 import numpy as np
 import pytest
 from helpers import fcurve, keys, snapshot, world_locations
+from rig import ASSETS
 
 
 def _write(ext, tmp_path, name="take.c3d", **kw):
@@ -207,11 +208,10 @@ def test_an_upside_down_capture_is_told(ext, tmp_path):
     import importlib
     from dataclasses import replace
 
-    from rig import ROOT
     synth, atm, markerset = (importlib.import_module(f"{ext.__name__}.core.{m}")
                              for m in ("synthetic.synth", "formats.atm", "formats.markerset"))
-    fig = atm.read(ROOT / "assets" / "human16.atm")
-    cap, _ = synth.figure_capture(fig, markerset.read(ROOT / "assets" / "cmu41.txt"), frames=60, seed=1)
+    fig = atm.read(ASSETS / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ASSETS / "cmu41.txt"), frames=60, seed=1)
     path = tmp_path / "qualisys.c3d"
     ext.core.formats.c3d.write(path, replace(cap, parameters={"POINT": {"X_SCREEN": "-X", "Y_SCREEN": "-Z"}}))
     _, warnings = ext.blender.markers.load(bpy.context, str(path))

@@ -9,7 +9,7 @@ import bpy
 import numpy as np
 import pytest
 from helpers import RecordingLayout
-from rig import ROOT
+from rig import ASSETS, ROOT
 
 
 def _draw(panel_cls, layout):
@@ -31,7 +31,7 @@ def test_panel_draws_import_button_and_takes(ext, tmp_path):
     assert "walk" in texts
     assert any("5 markers, 40 frames at 120 Hz (mm)" in t for t in texts)
     assert "rotation_points.import_figure" in [c[1][0] for c in calls if c[0] == "operator"]
-    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
     calls = _draw(bpy.types.VIEW3D_PT_rotation_points, RecordingLayout())
     assert "human16: 16 segments" in [c[2].get("text", "") for c in calls if c[0] == "label"]
 
@@ -172,14 +172,14 @@ def test_solve_takes_its_inputs_as_properties(ext, tmp_path):
     synth, atm, markerset, c3d, correlation = (importlib.import_module(f"{ext.__name__}.core.{m}")
                                                for m in ("synthetic.synth", "formats.atm", "formats.markerset",
                                                          "formats.c3d", "formats.correlation"))
-    fig = atm.read(ROOT / "assets" / "human16.atm")
-    ms = markerset.read(ROOT / "assets" / "cmu41.txt")
+    fig = atm.read(ASSETS / "human16.atm")
+    ms = markerset.read(ASSETS / "cmu41.txt")
     cap, _ = synth.figure_capture(fig, ms, frames=200, seed=1)
     c3d.write(tmp_path / "walk.c3d", cap)
     bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
     settings = bpy.context.scene.rotation_points
     before = (settings.markerset_dir, settings.markerset_file, settings.correlation_path)
-    bpy.ops.rotation_points.solve(markerset=str(ROOT / "assets" / "cmu41.txt"))
+    bpy.ops.rotation_points.solve(markerset=str(ASSETS / "cmu41.txt"))
     assert bpy.context.scene["rotation_points_solution"].count('"markerset": "cmu41"') == 1
     keep = [lb for lb in cap.labels if lb != "LKNE"]          # the knee marker left out by the file
     corr = correlation.Correlation(len(cap.labels), "cmu41.txt", tuple((lb, lb, "") for lb in keep))
@@ -215,7 +215,7 @@ def test_reports_a_user_can_read(ext, tmp_path):
         "3 expansion(s) of 28 freedom(s) of every solved joint, 0.00-1.30 s: fit RMS 0.30-0.62 deg, "
         "next-window prediction median 16.70 deg")
     assert taylor._summary(([], 3), "LeftHip", 0, "JOINT") == "no expansion of LeftHip's 3 freedom(s)"
-    bpy.ops.rotation_points.import_figure(filepath=str(ROOT / "assets" / "human16.atm"))
+    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
     exports = importlib.import_module(f"{ext.__name__}.operators.exports")
     export = importlib.import_module(f"{ext.__name__}.blender.exports")
     _, said = exports._export(export.export_bvh)(bpy.context, str(tmp_path / "rest.bvh"))

@@ -8,9 +8,7 @@ import bpy
 import numpy as np
 import pytest
 from helpers import fcurve, keys, snapshot, world_locations
-from rig import ROOT
-
-ASSETS = ROOT / "assets"
+from rig import ASSETS
 
 
 @pytest.fixture

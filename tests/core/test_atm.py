@@ -2,14 +2,12 @@
 
 import numpy as np
 import pytest
-from conftest import ROOT
 
 from core.errors import CoreError, FormatError
+from core.files import ASSETS
 from core.formats import atm, markerset, medit
 from core.maths import geometry
 from core.synthetic import humanoid
-
-ASSETS = ROOT / "assets"
 
 APPENDIX = """FIGURE myFigure   // the appendix example, completed
 SEGMENTS 2

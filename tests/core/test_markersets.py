@@ -2,13 +2,12 @@
 
 import numpy as np
 import pytest
-from conftest import ROOT
 
 from core.errors import FormatError
+from core.files import ASSETS
 from core.formats import atm, markerset
 from core.model import points
 
-ASSETS = ROOT / "assets"
 PIG_LOWER = "LASI RASI LPSI RPSI LTHI LKNE LTIB LANK LHEE LTOE RTHI RKNE RTIB RANK RHEE RTOE".split()
 PIG_UPPER = "LFHD RFHD LBHD RBHD C7 T10 CLAV STRN RBAK LSHO LUPA LELB LFRM LWRA LWRB LFIN".split()
 

@@ -4,15 +4,14 @@ import json
 
 import numpy as np
 import pytest
-from conftest import ROOT, shared_or_skip
+from conftest import shared_or_skip
 
 from core import cli
 from core.errors import CoreError
+from core.files import ASSETS
 from core.formats import atm, c3d, correlation, markerset
 from core.maths import angles, rotations, skeleton
 from core.synthetic import synth
-
-ASSETS = ROOT / "assets"
 
 
 @pytest.fixture(scope="module")

@@ -1,0 +1,48 @@
+"""The public API's docstrings carry numpydoc sections: what goes in (shapes, units), what comes
+out, what is raised; result types list their attributes."""
+
+import inspect
+
+import pytest
+
+from core.formats import atm, c3d, correlation, markerset, medit, motion, ply
+from core.maths import fit, retarget, skeleton, taylor
+from core.model import figure
+from core.model import markerset as markers
+
+FUNCTIONS = {
+    fit.fit_joint: ("Parameters", "Returns", "Raises", "Examples"),
+    fit.fit_sphere: ("Parameters", "Returns", "Raises", "Examples"),
+    skeleton.solve: ("Parameters", "Returns", "Raises"),
+    taylor.fit_window: ("Parameters", "Returns", "Raises", "Examples"),
+    taylor.windows: ("Parameters", "Returns", "Raises"),
+    c3d.read: ("Parameters", "Returns", "Raises"),
+    c3d.write: ("Parameters", "Raises"),
+    atm.read: ("Parameters", "Returns", "Raises"),
+    atm.write: ("Raises",),
+    markerset.read: ("Parameters", "Returns", "Raises"),
+    markerset.detect: ("Raises",),
+    medit.read: ("Parameters", "Returns", "Raises"),
+    motion.read: ("Returns", "Raises"),
+    motion.write: ("Raises",),
+    correlation.read: ("Parameters", "Returns", "Raises"),
+    ply.read: ("Returns", "Raises"),
+    retarget.calibration_rotations: ("Raises",),
+}
+TYPES = [fit.SphereFit, fit.JointFit, taylor.WindowReport, figure.Figure, figure.Segment, markers.Marker,
+         markers.MarkerSet]
+
+
+@pytest.mark.parametrize("function", FUNCTIONS, ids=lambda f: f"{f.__module__}.{f.__name__}")
+def test_public_functions_say_what_goes_in_and_out(function):
+    doc = inspect.getdoc(function)
+    missing = [s for s in FUNCTIONS[function] if f"{s}\n{'-' * len(s)}" not in doc]
+    assert missing == []
+
+
+@pytest.mark.parametrize("kind", TYPES, ids=lambda t: t.__name__)
+def test_result_types_list_every_field(kind):
+    doc = inspect.getdoc(kind)
+    assert "Attributes\n----------" in doc
+    fields = [f for f in kind.__dataclass_fields__]
+    assert [f for f in fields if f"\n{f} :" not in doc and f"\n{f}," not in doc and f", {f} :" not in doc] == []
