@@ -11,10 +11,25 @@ from .rotations import decompose
 
 
 def segment_rotations(solution, take=0, reference="figure"):
-    """(F, S, 3, 3) rotations of every segment, NaN where its frame is missing.
+    """Every segment's rotation from rest over one take.
 
-    reference 'figure': from the figure's rest pose (where the marker set gives positions);
-    'frame': from the pose at the solution's reference frame t0 (the bake's calibration).
+    Parameters
+    ----------
+    solution : Solution
+    take : int
+    reference : {'figure', 'frame'}
+        'figure': from the figure's rest pose (where the marker set gives positions); 'frame':
+        from the pose at the solution's reference frame.
+
+    Returns
+    -------
+    (F, S, 3, 3) ndarray
+        NaN where a segment's marker frame is missing.
+
+    Raises
+    ------
+    ValueError
+        For another reference.
     """
     A = solution.takes[take].axes
     t0 = min(solution.reference_frame, len(A) - 1)
@@ -28,7 +43,21 @@ def segment_rotations(solution, take=0, reference="figure"):
 
 
 def local_rotations(solution, figure, take=0, reference="figure"):
-    """{segment index: (F, 3, 3) rotation relative to the parent (the root: to the world)}."""
+    """Every segment's rotation relative to its parent (the root's: to the world).
+
+    Parameters
+    ----------
+    solution : Solution
+    figure : Figure
+    take : int
+    reference : {'figure', 'frame'}
+        As for :func:`segment_rotations`.
+
+    Returns
+    -------
+    dict
+        {segment index: (F, 3, 3) ndarray}.
+    """
     Q = segment_rotations(solution, take, reference)
     out = {}
     for seg in figure.segments:
@@ -38,7 +67,22 @@ def local_rotations(solution, figure, take=0, reference="figure"):
 
 
 def joint_angles(solution, figure, take=0, reference="figure"):
-    """{segment name: (F, k) degrees about its k rotational DOF axes, in file order}."""
+    """Joint angles about the figure's rotational freedoms.
+
+    Parameters
+    ----------
+    solution : Solution
+    figure : Figure
+    take : int
+    reference : {'figure', 'frame'}
+        As for :func:`segment_rotations`.
+
+    Returns
+    -------
+    dict
+        {segment name: (F, k) ndarray of degrees about its k freedoms, in file order}, NaN where
+        a frame is missing.
+    """
     local = local_rotations(solution, figure, take, reference)
     angles = {}
     for seg in figure.segments:
@@ -55,13 +99,35 @@ def joint_angles(solution, figure, take=0, reference="figure"):
 
 
 def columns(figure):
-    """Column names of a joint-angle table: 'Segment:k' per rotational freedom."""
+    """Column names of a joint-angle table.
+
+    Parameters
+    ----------
+    figure : Figure
+
+    Returns
+    -------
+    list of str
+        'Segment:k' per rotational freedom, in figure order.
+    """
     return [f"{seg.name}:{k}" for seg in figure.segments if seg.joint is not None
             for k in range(len(seg.joint.rotations))]
 
 
 def table(angles, figure):
-    """(F, C) degrees in :func:`columns` order from :func:`joint_angles`' dict."""
+    """A joint-angle table.
+
+    Parameters
+    ----------
+    angles : dict
+        From :func:`joint_angles`.
+    figure : Figure
+
+    Returns
+    -------
+    (F, C) ndarray
+        Degrees, in :func:`columns` order.
+    """
     cols = [angles[seg.name][:, k] for seg in figure.segments if seg.joint is not None
             for k in range(len(seg.joint.rotations))]
     return np.stack(cols, axis=1) if cols else np.zeros((0, 0))

@@ -12,10 +12,21 @@ from .. import tolerances as tol
 
 
 def frame_axes(a, b, c):
-    """Axes(a, b, c) by Gram-Schmidt for (F, 3) points -> (F, 3, 3); NaN where collinear.
+    """A frame per sample by Gram-Schmidt: e1 = (b - a)/|b - a|, e2 the unit part of (c - a)
+    across e1, e3 = e1 x e2.
 
-    e1 = (b - a)/|b - a|, e2 = the unit part of (c - a) orthogonal to e1, e3 = e1 x e2.
+    Parameters
+    ----------
+    a, b, c : (F, 3) array_like
+        Points, metres.
 
+    Returns
+    -------
+    (F, 3, 3) ndarray
+        Columns e1, e2, e3; NaN where the points are collinear.
+
+    Examples
+    --------
     >>> frame_axes(np.zeros((1, 3)), np.array([[2.0, 0, 0]]), np.array([[1.0, 3, 0]]))[0]
     array([[1., 0., 0.],
            [0., 1., 0.],
@@ -32,9 +43,20 @@ def frame_axes(a, b, c):
 
 
 def best_triple(tracks, prefer=None):
-    """Indices (i, j, k) of the three of (K, F, 3) ``tracks`` spanning the largest median triangle.
+    """The three tracks that span the largest median triangle: the markers a segment's frame is
+    built from.
 
-    prefer: (K,) bool; when three or more are True, the triple is chosen among those only.
+    Parameters
+    ----------
+    tracks : (K, F, 3) array_like
+        Metres, NaN in gaps; K >= 3.
+    prefer : (K,) array_like of bool or None
+        When three or more are True, the triple is chosen among those only.
+
+    Returns
+    -------
+    tuple of int
+        (i, j, k).
     """
     n = len(tracks)
     pool = [i for i in range(n) if prefer is None or prefer[i]]
@@ -53,14 +75,23 @@ def best_triple(tracks, prefer=None):
 
 
 def cluster_frames(tracks, triple, shape=None):
-    """Rigid least-squares frames of one segment's markers.
+    """Rigid least-squares frames of one segment's markers: the markers' shape in the frame of
+    ``triple`` is fitted to every frame with three or more visible markers (Kabsch).
 
-    tracks: (K, F, 3) marker positions, NaN where missing; triple: the three markers whose
-    Gram-Schmidt frame (:func:`frame_axes`) defines the axes. The markers' shape in that frame
-    (median over frames, or ``shape`` (K, 3) when given) is fitted to every frame with three or
-    more visible markers (Kabsch).
-    Returns origins (F, 3), axes (F, 3, 3) and the shape (K, 3) in the frame, metres; NaN where
-    fewer than three markers are seen or they are collinear.
+    Parameters
+    ----------
+    tracks : (K, F, 3) array_like
+        Marker positions, metres, NaN where missing.
+    triple : tuple of int
+        The three markers whose Gram-Schmidt frame (:func:`frame_axes`) defines the axes.
+    shape : (K, 3) array_like or None
+        The markers in that frame, metres (default: their median over the frames).
+
+    Returns
+    -------
+    (origins, axes, shape)
+        (F, 3), (F, 3, 3) and (K, 3) ndarrays, metres; NaN where fewer than three markers are
+        seen or they are collinear.
     """
     tracks = np.asarray(tracks, dtype=np.float64)
     if shape is None:
@@ -96,14 +127,43 @@ def cluster_frames(tracks, triple, shape=None):
 
 
 def rigid_fill(tracks, origins, axes, shape):
-    """(K, F, 3) tracks with every missing sample put at its shape position in the frame."""
+    """Tracks with every missing sample put where the segment's shape places it in its frame.
+
+    Parameters
+    ----------
+    tracks : (K, F, 3) array_like
+        Metres, NaN in gaps.
+    origins : (F, 3) array_like
+    axes : (F, 3, 3) array_like
+        The segment's frame per frame.
+    shape : (K, 3) array_like
+        Each marker in the segment's frame, metres.
+
+    Returns
+    -------
+    (K, F, 3) ndarray
+    """
     filled = np.einsum("fij,kj->kfi", axes, np.where(np.isfinite(shape), shape, np.nan)) + origins[None]
     return np.where(np.isfinite(tracks), tracks, filled)
 
 
 def fill_gaps(track, rate, max_seconds=None):
-    """(F, 3) ``track`` with gaps of up to ``max_seconds`` filled by cubic Hermite interpolation
-    (tangents from the two samples either side); longer gaps and the ends stay NaN."""
+    """A track with short gaps filled by cubic Hermite interpolation (tangents from the two
+    samples either side); longer gaps and the ends stay NaN.
+
+    Parameters
+    ----------
+    track : (F, 3) array_like
+        Metres, NaN in gaps.
+    rate : float
+        Frames per second.
+    max_seconds : float
+        The longest gap filled.
+
+    Returns
+    -------
+    (F, 3) ndarray
+    """
     max_seconds = tol.MAX_FILL_SECONDS if max_seconds is None else max_seconds
     ok = np.isfinite(track).all(axis=1)
     out = track.copy()
@@ -149,8 +209,19 @@ def _slope(track, ok, end, direction, default):
 
 
 def rigidity_residual(tracks):
-    """(F,) RMS change (metres) of a segment's inter-marker distances from their medians, over
-    the pairs seen in each frame; NaN where no pair is seen. tracks: (K, F, 3), K >= 2."""
+    """How far a segment's markers depart from rigid: the RMS change of their inter-marker
+    distances from their medians, over the pairs seen in each frame.
+
+    Parameters
+    ----------
+    tracks : (K, F, 3) array_like
+        Metres, K >= 2.
+
+    Returns
+    -------
+    (F,) ndarray
+        Metres; NaN where no pair is seen.
+    """
     K = len(tracks)
     total = np.zeros(tracks.shape[1])
     count = np.zeros(tracks.shape[1])

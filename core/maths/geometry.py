@@ -12,7 +12,25 @@ TET_FACES = np.array([[1, 2, 3], [0, 3, 2], [0, 1, 3], [0, 2, 1]])
 
 
 def tet_volumes(vertices, tetrahedra):
-    """Signed volumes (K,) of tetrahedra (K, 4) over vertices (V, 3); positive = right-handed."""
+    """Signed volumes of tetrahedra.
+
+    Parameters
+    ----------
+    vertices : (V, 3) array_like
+        Metres.
+    tetrahedra : (K, 4) array_like
+        0-based vertex indices.
+
+    Returns
+    -------
+    (K,) ndarray
+        m^3, positive for right-handed tetrahedra.
+
+    Examples
+    --------
+    >>> tet_volumes(np.eye(4)[:, 1:], [[0, 1, 2, 3]]).round(6).tolist()
+    [0.166667]
+    """
     v = np.asarray(vertices, dtype=np.float64)
     t = np.asarray(tetrahedra)
     a, b, c, d = (v[t[:, i]] for i in range(4))
@@ -20,11 +38,21 @@ def tet_volumes(vertices, tetrahedra):
 
 
 def surface(vertices, tetrahedra, neighbors=None):
-    """Outward-wound boundary triangles (T, 3) of a tetrahedral mesh, and warnings.
+    """The outward-wound boundary of a tetrahedral mesh: faces used by exactly one tetrahedron.
 
-    A face used by exactly one tetrahedron is on the surface. ``neighbors`` (the mesh's
-    NeighborAtTetrahedronFaces, (n, 3) 0-based ``tet, face, neighbour or -1``) is used when it
-    lists all four faces of every tetrahedron.
+    Parameters
+    ----------
+    vertices : (V, 3) array_like
+    tetrahedra : (K, 4) array_like
+        0-based.
+    neighbors : (n, 3) array_like or None
+        The mesh's NeighborAtTetrahedronFaces (0-based ``tet, face, neighbour or -1``), used when
+        it lists all four faces of every tetrahedron.
+
+    Returns
+    -------
+    (ndarray, list of str)
+        Triangles (T, 3) and warnings (faces shared by more than two tetrahedra, say).
     """
     tets = np.asarray(tetrahedra, dtype=np.int64)
     warnings = []
@@ -57,7 +85,16 @@ def surface(vertices, tetrahedra, neighbors=None):
 
 
 def quadric(rho):
-    """Q(rho) = |rho|^2 I - rho rho^T for rho (..., 3) -> (..., 3, 3) (appendix eq. 376)."""
+    """Q(rho) = |rho|^2 I - rho rho^T, the inertia kernel (appendix eq. 376).
+
+    Parameters
+    ----------
+    rho : (..., 3) array_like
+
+    Returns
+    -------
+    (..., 3, 3) ndarray
+    """
     rho = np.asarray(rho, dtype=np.float64)
     eye = np.eye(3) * np.einsum("...i,...i->...", rho, rho)[..., None, None]
     return eye - rho[..., :, None] * rho[..., None, :]
@@ -115,8 +152,25 @@ def _solid(corners, volumes, mass, density):
 def tet_mass_properties(vertices, tetrahedra, mass=None, density=None):
     """Mass properties of a uniform tetrahedral solid (appendix 7.2, eqs. 373-376).
 
-    Give ``mass`` (kg, density follows from the volume) or ``density`` (kg/m^3); with neither,
-    density is 1. Inverted tetrahedra count with their absolute volume.
+    Parameters
+    ----------
+    vertices : (V, 3) array_like
+        Metres.
+    tetrahedra : (K, 4) array_like
+        0-based; inverted tetrahedra count with their absolute volume.
+    mass : float or None
+        Kilograms (the density follows from the volume).
+    density : float or None
+        kg/m^3; with neither mass nor density, 1.
+
+    Returns
+    -------
+    MassProperties
+
+    Raises
+    ------
+    CoreError
+        For no tetrahedra, no volume, or both mass and density.
     """
     v = np.asarray(vertices, dtype=np.float64)
     t = np.asarray(tetrahedra, dtype=np.int64)
@@ -126,9 +180,26 @@ def tet_mass_properties(vertices, tetrahedra, mass=None, density=None):
 
 
 def surface_mass_properties(vertices, triangles, mass=None, density=None):
-    """Mass properties of the solid a closed, outward-wound triangle surface bounds.
+    """Mass properties of the solid a closed, outward-wound triangle surface bounds (each triangle
+    with the origin forms a signed tetrahedron).
 
-    Each triangle with the origin forms a signed tetrahedron; the signed sums give the solid.
+    Parameters
+    ----------
+    vertices : (V, 3) array_like
+        Metres.
+    triangles : (T, 3) array_like
+        0-based.
+    mass, density : float or None
+        As for :func:`tet_mass_properties`.
+
+    Returns
+    -------
+    MassProperties
+
+    Raises
+    ------
+    CoreError
+        For a surface that encloses no volume (open, empty or wound inward).
     """
     v = np.asarray(vertices, dtype=np.float64)
     tri = np.asarray(triangles, dtype=np.int64)

@@ -11,7 +11,22 @@ EULER_ORDERS = ("XYZ", "XZY", "YXZ", "YZX", "ZXY", "ZYX")
 
 
 def rotvec_to_matrix(rotvec):
-    """Axis-angle vectors (..., 3), radians -> rotation matrices (..., 3, 3) (Rodrigues)."""
+    """Rotation matrices of axis-angle vectors (Rodrigues).
+
+    Parameters
+    ----------
+    rotvec : (..., 3) array_like
+        Axis times angle, radians.
+
+    Returns
+    -------
+    (..., 3, 3) ndarray
+
+    Examples
+    --------
+    >>> np.round(rotvec_to_matrix([0, 0, np.pi / 2]), 12).tolist()
+    [[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]
+    """
     rotvec = np.asarray(rotvec, dtype=np.float64)
     angle = np.linalg.norm(rotvec, axis=-1)[..., None, None]
     safe = np.where(angle > 0, angle, 1.0)
@@ -26,18 +41,51 @@ def rotvec_to_matrix(rotvec):
 
 
 def axis_rotation(axis, angles):
-    """Rotations (F, 3, 3) about unit ``axis`` (3,) by ``angles`` (F,) radians."""
+    """Rotations about one axis.
+
+    Parameters
+    ----------
+    axis : (3,) array_like
+        Unit axis.
+    angles : (F,) array_like
+        Radians.
+
+    Returns
+    -------
+    (F, 3, 3) ndarray
+    """
     return rotvec_to_matrix(np.asarray(angles)[:, None] * np.asarray(axis)[None, :])
 
 
 def vee(M):
-    """(..., 3, 3) skew part -> (..., 3) axial vector of (M - M^T) / 2."""
+    """The axial vector of a matrix's skew part, (M - M^T) / 2.
+
+    Parameters
+    ----------
+    M : (..., 3, 3) array_like
+
+    Returns
+    -------
+    (..., 3) ndarray
+    """
     return 0.5 * np.stack([M[..., 2, 1] - M[..., 1, 2], M[..., 0, 2] - M[..., 2, 0],
                            M[..., 1, 0] - M[..., 0, 1]], axis=-1)
 
 
 def angle_about(R, axis):
-    """(F,) radians of rotations (F, 3, 3) about unit ``axis`` (exact for pure rotations about it)."""
+    """The angle of rotations about an axis (exact for pure rotations about it).
+
+    Parameters
+    ----------
+    R : (F, 3, 3) array_like
+    axis : (3,) array_like
+        Unit axis.
+
+    Returns
+    -------
+    (F,) ndarray
+        Radians in (-pi, pi].
+    """
     a = np.asarray(axis, dtype=np.float64)
     s = vee(R) @ a
     c = 0.5 * (np.trace(R, axis1=-2, axis2=-1) - np.einsum("i,...ij,j->...", a, R, a))
@@ -45,10 +93,26 @@ def angle_about(R, axis):
 
 
 def decompose(R, axes):
-    """Sequential angles (F, k) radians with ``R = R(a1, t1) R(a2, t2) [R(a3, t3)]``.
+    """Sequential angles with ``R = R(a1, t1) R(a2, t2) [R(a3, t3)]``: a rotation split into a
+    figure's freedoms.
 
-    axes: (k, 3) unit DOF axes, k = 1, 2 or 3, mutually orthogonal for k > 1. For k = 2 the
-    third angle (about a1 x a2) is what the two freedoms cannot express; it is dropped.
+    Parameters
+    ----------
+    R : (F, 3, 3) array_like
+    axes : (k, 3) array_like
+        Unit freedom axes in order, k = 1, 2 or 3, mutually orthogonal for k > 1. For k = 2 the
+        third angle (about a1 x a2), which the two freedoms cannot express, is dropped.
+
+    Returns
+    -------
+    (F, k) ndarray
+        Radians.
+
+    Examples
+    --------
+    >>> R = axis_rotation([1, 0, 0], [0.3]) @ axis_rotation([0, 1, 0], [-0.2])
+    >>> np.round(decompose(R, np.eye(3)[:2]), 12).tolist()
+    [[0.3, -0.2]]
     """
     axes = np.asarray(axes, dtype=np.float64)
     k = len(axes)
@@ -71,8 +135,18 @@ def decompose(R, axes):
 
 
 def euler(R, order):
-    """(F, 3) Euler angles, radians, per local axis X, Y, Z, of rotations (F, 3, 3) in one of
-    Blender's orders (``order[0]`` is applied first: 'XYZ' means R = Rz Ry Rx).
+    """Euler angles of rotations in one of Blender's orders.
+
+    Parameters
+    ----------
+    R : (F, 3, 3) array_like
+    order : str
+        One of :data:`EULER_ORDERS`; ``order[0]`` is applied first ('XYZ' means R = Rz Ry Rx).
+
+    Returns
+    -------
+    (F, 3) ndarray
+        Radians per local axis X, Y, Z.
 
     Raises
     ------
@@ -89,7 +163,19 @@ def euler(R, order):
 
 
 def euler_matrices(values, order):
-    """(F, 3, 3) rotations of Euler angles (F, 3) radians per local axis X, Y, Z in ``order``."""
+    """Rotations of Euler angles (the inverse of :func:`euler`).
+
+    Parameters
+    ----------
+    values : (F, 3) array_like
+        Radians per local axis X, Y, Z.
+    order : str
+        One of :data:`EULER_ORDERS`.
+
+    Returns
+    -------
+    (F, 3, 3) ndarray
+    """
     out = np.broadcast_to(np.eye(3), (len(values), 3, 3)).copy()
     for c in order:
         i = "XYZ".index(c)
@@ -98,7 +184,17 @@ def euler_matrices(values, order):
 
 
 def quaternions_from_matrices(R):
-    """(F, 3, 3) rotations -> (F, 4) unit quaternions w, x, y, z (Shepperd's method)."""
+    """Unit quaternions of rotation matrices (Shepperd's method).
+
+    Parameters
+    ----------
+    R : (F, 3, 3) array_like
+
+    Returns
+    -------
+    (F, 4) ndarray
+        w, x, y, z.
+    """
     R = np.asarray(R, dtype=np.float64)
     tr = np.trace(R, axis1=1, axis2=2)
     q = np.empty((len(R), 4))
@@ -127,7 +223,17 @@ def quaternions_from_matrices(R):
 
 
 def quaternions_to_matrices(q):
-    """(F, 4) w, x, y, z quaternions, normalised here as Blender does -> (F, 3, 3) rotations."""
+    """Rotation matrices of quaternions, normalised here as Blender does.
+
+    Parameters
+    ----------
+    q : (F, 4) array_like
+        w, x, y, z, any length.
+
+    Returns
+    -------
+    (F, 3, 3) ndarray
+    """
     q = np.asarray(q, dtype=np.float64)
     q = q / np.linalg.norm(q, axis=1, keepdims=True)
     w, x, y, z = q.T
@@ -137,7 +243,18 @@ def quaternions_to_matrices(q):
 
 
 def quaternions_turning_z_to(v):
-    """(F, 4) w, x, y, z quaternions of the shortest rotation taking +Z onto unit vectors v (F, 3)."""
+    """Quaternions of the shortest rotations taking +Z onto unit vectors.
+
+    Parameters
+    ----------
+    v : (F, 3) array_like
+        Unit vectors.
+
+    Returns
+    -------
+    (F, 4) ndarray
+        w, x, y, z (a half turn about X for v = -Z).
+    """
     v = np.asarray(v, dtype=np.float64)
     q = np.column_stack([1.0 + v[:, 2], -v[:, 1], v[:, 0], np.zeros(len(v))])   # w, (z x v)
     q[q[:, 0] < 1e-9] = [0.0, 1.0, 0.0, 0.0]                                      # v = -Z: half turn
@@ -145,7 +262,17 @@ def quaternions_turning_z_to(v):
 
 
 def continuous_quaternions(q):
-    """Flip signs so consecutive quaternions (F, 4) stay on one hemisphere (NaN rows kept)."""
+    """Quaternions with signs flipped so consecutive ones stay on one hemisphere.
+
+    Parameters
+    ----------
+    q : (F, 4) array_like
+        w, x, y, z; NaN rows are kept and skipped.
+
+    Returns
+    -------
+    (F, 4) ndarray
+    """
     q = np.array(q, dtype=np.float64)
     ok = np.isfinite(q).all(axis=1)
     qf = q[ok]

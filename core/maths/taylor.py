@@ -139,14 +139,29 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
 def bezier_keys(expansion, frames, fps, frame_at_zero):
     """Bezier keys on which an F-curve through ``frames`` evaluates to the expansion.
 
-    frames: (K,) ascending contiguous integer scene frames the expansion covers; time t (s) is
-    (f - frame_at_zero) / fps. Order 3 or less: one segment from the first frame to the last, its
-    handles at the thirds (a cubic in time is exactly one Bezier segment whose handle times are
-    at the thirds); higher orders: a key on every frame, each segment the cubic with the
-    expansion's values and slopes at both ends. The outer handles follow the end slopes, so
-    segments to neighbouring keys join smoothly. Returns ``(co, left, right)``, each (N, 2)
-    (frame, degrees).
+    Order 3 or less: one segment from the first frame to the last, its handles at the thirds (a
+    cubic in time is exactly one Bezier segment whose handle times are at the thirds); higher
+    orders: a key on every frame, each segment the cubic with the expansion's values and slopes at
+    both ends. The outer handles follow the end slopes, so segments to neighbouring keys join
+    smoothly.
 
+    Parameters
+    ----------
+    expansion : Expansion
+    frames : (K,) array_like
+        Ascending contiguous integer scene frames the expansion covers.
+    fps : float
+        Scene frames per second.
+    frame_at_zero : float
+        The scene frame of time 0: t = (f - frame_at_zero) / fps seconds.
+
+    Returns
+    -------
+    (co, left, right) : three (N, 2) ndarrays
+        Keys and their left and right handles, (frame, degrees).
+
+    Examples
+    --------
     >>> e = Expansion(0, 0, 0.0, 0.0, 1.0, 3, np.array([1.0, 2.0, 6.0, 12.0]))
     >>> co, left, right = bezier_keys(e, np.arange(1, 5), fps=3.0, frame_at_zero=1.0)
     >>> co.tolist(), right[0].round(4).tolist(), left[1].round(4).tolist()
@@ -180,9 +195,24 @@ def bezier_keys(expansion, frames, fps, frame_at_zero):
 
 
 def owned_frames(expansions, fps, frame_at_zero):
-    """{index into ``expansions``: (K,) integer frames it alone covers}: the frames from its
-    start to its end, less those from the start of a later expansion of the same freedom on
-    (consecutive windows share their edge; the later one owns it)."""
+    """The frames each expansion alone covers: from its start to its end, less those from the start
+    of a later expansion of the same freedom on (consecutive windows share their edge; the later
+    one owns it).
+
+    Parameters
+    ----------
+    expansions : list of Expansion
+    fps : float
+        Scene frames per second.
+    frame_at_zero : float
+        The scene frame of time 0.
+
+    Returns
+    -------
+    dict
+        {index into ``expansions``: (K,) int ndarray of scene frames}; an expansion that covers
+        no whole frame is left out.
+    """
     out = {}
     for i, e in enumerate(expansions):
         first = int(np.ceil(frame_at_zero + e.start * fps - 1e-9))

@@ -46,3 +46,18 @@ def test_result_types_list_every_field(kind):
     assert "Attributes\n----------" in doc
     fields = [f for f in kind.__dataclass_fields__]
     assert [f for f in fields if f"\n{f} :" not in doc and f"\n{f}," not in doc and f", {f} :" not in doc] == []
+
+
+COMPLETE = ("core.maths.rotations", "core.maths.angles", "core.maths.geometry", "core.maths.frames",
+            "core.maths.taylor")
+
+
+@pytest.mark.parametrize("name", COMPLETE)
+def test_every_public_function_of_these_modules_is_documented(name):
+    import importlib
+    module = importlib.import_module(name)
+    public = [f for n, f in vars(module).items() if inspect.isfunction(f) and not n.startswith("_")
+              and f.__module__ == name]
+    undocumented = [f.__name__ for f in public
+                    if not all(f"{s}\n{'-' * len(s)}" in (inspect.getdoc(f) or "") for s in ("Parameters", "Returns"))]
+    assert public and undocumented == []
