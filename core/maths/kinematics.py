@@ -13,7 +13,18 @@ from .rotations import axis_rotation
 
 
 def dof_rotations(joint, values):
-    """(F, 3, 3) R_local from ``values`` (F, n_rot) radians of the joint's rotational DOFs."""
+    """A joint's local rotations from its rotational freedoms' values, in file order.
+
+    Parameters
+    ----------
+    joint : Joint
+    values : (F, n_rot) array_like
+        Radians.
+
+    Returns
+    -------
+    (F, 3, 3) ndarray
+    """
     frames = len(values)
     R = np.broadcast_to(np.eye(3), (frames, 3, 3)).copy()
     for k, dof in enumerate(joint.rotations):
@@ -22,10 +33,20 @@ def dof_rotations(joint, values):
 
 
 def forward(figure, rotations, root_translation):
-    """World pose of every segment.
+    """World pose of every segment (forward kinematics).
 
-    rotations: {segment index: (F, n_rot) radians}; root_translation: (F, 3) metres added to
-    the root's joint centre. Returns joint origins (F, S, 3) and rotations (F, S, 3, 3).
+    Parameters
+    ----------
+    figure : Figure
+    rotations : dict
+        {segment index: (F, n_rot) radians}.
+    root_translation : (F, 3) array_like
+        Metres added to the root's joint centre.
+
+    Returns
+    -------
+    (origins, rotations) : ((F, S, 3), (F, S, 3, 3)) ndarrays
+        Joint centres in metres and segment rotations from rest.
     """
     frames = len(root_translation)
     S = len(figure.segments)

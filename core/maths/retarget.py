@@ -26,7 +26,17 @@ from .rotations import euler, euler_matrices
 
 @dataclass(frozen=True, eq=False)
 class Rest:
-    """A figure's rest pose: heads (S, 3), tails (S, 3), matrices (S, 3, 3) in segment order."""
+    """A figure's rest pose in armature space, in segment order.
+
+    Attributes
+    ----------
+    heads : (S, 3) ndarray
+        Metres.
+    tails : (S, 3) ndarray
+        Metres.
+    matrices : (S, 3, 3) ndarray
+        Columns: each bone's local X, Y (head to tail) and Z.
+    """
 
     heads: np.ndarray
     tails: np.ndarray
@@ -43,12 +53,22 @@ class Rest:
 
 @dataclass(frozen=True, eq=False)
 class Scale:
-    """The subject's proportions against the figure's.
+    """The subject's proportions against the figure's (:func:`subject_scale`).
 
-    subject, figure: (S,) metres from each segment's joint to its parent's (NaN for the root and
-    where not measured); factors: (S,) subject / figure per joint offset (1 where not measured);
-    measured: (S,) bool; maps: (S, 3, 3) the linear map of each segment's mesh about its head;
-    lengths: (S,) factor of each bone's length (its first child's factor, a leaf's parent's).
+    Attributes
+    ----------
+    subject : (S,) ndarray
+        Metres from each segment's joint to its parent's, median over the take (NaN for the root
+        and where not measured).
+    figure : (S,) ndarray
+        The same distances in the figure, metres.
+    factors : (S,) ndarray
+        subject / figure per joint offset (1 where not measured).
+    measured : (S,) ndarray of bool
+    maps : (S, 3, 3) ndarray
+        The linear map of each segment's mesh about its head.
+    lengths : (S,) ndarray
+        Factor of each bone's length (its first child's factor, a leaf's parent's).
     """
 
     subject: np.ndarray
@@ -60,8 +80,20 @@ class Scale:
 
 
 def root_head(figure, solution, take=0):
-    """(F, 3) world position of the root's joint: the figure's rest offset in the root's marker
-    frame carried by the data (the frame's origin where the rest frame is unknown)."""
+    """The root's joint over a take: the figure's rest offset carried by the root's marker frame
+    (the frame's origin where the rest frame is unknown).
+
+    Parameters
+    ----------
+    figure : Figure
+    solution : Solution
+    take : int
+
+    Returns
+    -------
+    (F, 3) ndarray
+        World metres, NaN where the root's frame is missing.
+    """
     root = figure.root
     t = solution.takes[take]
     o, A = t.origins[:, root.index], t.axes[:, root.index]
@@ -73,8 +105,19 @@ def root_head(figure, solution, take=0):
 
 
 def heads(figure, solution, take=0):
-    """(F, S, 3) world head of every segment's bone: its solved joint centre (the root: above),
-    NaN where there is none."""
+    """Every segment's bone head over a take: its solved joint centre (the root: :func:`root_head`).
+
+    Parameters
+    ----------
+    figure : Figure
+    solution : Solution
+    take : int
+
+    Returns
+    -------
+    (F, S, 3) ndarray
+        World metres, NaN where there is none.
+    """
     t = solution.takes[take]
     out = np.full(t.origins.shape, np.nan)
     out[:, figure.root.index] = root_head(figure, solution, take)
@@ -84,8 +127,18 @@ def heads(figure, solution, take=0):
 
 
 def measured_heads(figure, solution):
-    """(S,) bools: segments whose head the data places (the root, and joints solved from the
-    motion; a fixed joint's centre comes from the figure)."""
+    """Which heads the data places: the root, and joints solved from the motion (a fixed joint's
+    centre comes from the figure).
+
+    Parameters
+    ----------
+    figure : Figure
+    solution : Solution
+
+    Returns
+    -------
+    (S,) ndarray of bool
+    """
     out = np.zeros(len(figure.segments), bool)
     out[figure.root.index] = True
     for j in solution.joints:
@@ -100,11 +153,36 @@ def _median_length(a, b):
 
 
 def subject_scale(figure, rest, H, measured_heads=None):
-    """:class:`Scale` of the subject whose bone heads over time are ``H`` (F, S, 3) against the
-    figure's ``rest`` (:class:`Rest`); only segments whose heads ``measured_heads`` (S,) bools
-    marks (default all) are measured. A segment's mesh map stretches it along the offsets to
-    its children (the least change that gives each its factor); a leaf takes its parent's
-    length factor in every direction."""
+    """The subject's proportions against the figure's.
+
+    A segment's mesh map stretches it along the offsets to its children (the least change of the
+    identity that gives each its factor); a leaf takes its parent's bone factor in every direction.
+
+    Parameters
+    ----------
+    figure : Figure
+    rest : Rest
+        The figure's rest in armature space.
+    H : (F, S, 3) array_like
+        Bone heads over the take (:func:`heads`), metres.
+    measured_heads : (S,) array_like of bool or None
+        Only these heads are measured (default all; see :func:`measured_heads`).
+
+    Returns
+    -------
+    Scale
+
+    Examples
+    --------
+    >>> from core.model.figure import Figure, Segment
+    >>> fig = Figure("two", (Segment(0, "a", "", children=(1,)), Segment(1, "b", "", parent=0)))
+    >>> rest = Rest(np.array([[0, 0, 0], [0, 0, 1.0]]), np.array([[0, 0, 1.0], [0, 0, 2.0]]),
+    ...             np.stack([np.eye(3)] * 2))
+    >>> H = np.array([[[0, 0, 0], [0, 0, 0.8]]])
+    >>> s = subject_scale(fig, rest, H)
+    >>> s.factors.tolist(), s.lengths.tolist()
+    ([1.0, 0.8], [0.8, 0.8])
+    """
     S = len(figure.segments)
     subject, length = np.full(S, np.nan), np.full(S, np.nan)
     for seg in figure.segments:
@@ -136,8 +214,20 @@ def subject_scale(figure, rest, H, measured_heads=None):
 
 
 def scaled_rest(figure, rest, scale):
-    """The :class:`Rest` with the subject's proportions: the root's head stays, every other
-    joint moves so its offset from its parent's is ``scale.factors`` times the figure's."""
+    """The figure's rest with the subject's proportions: the root's head stays, every other joint
+    moves so its offset from its parent's is ``scale.factors`` times the figure's.
+
+    Parameters
+    ----------
+    figure : Figure
+    rest : Rest
+    scale : Scale
+
+    Returns
+    -------
+    Rest
+        Bones keep their directions and rolls.
+    """
     heads = rest.heads.copy()
     for seg in figure.preorder():
         if seg.parent is not None:
@@ -196,11 +286,24 @@ def _aim_in_frame(A, head, child):
 
 
 def rest_like_frame(figure, rest, H, use=None):
-    """``(frame, turn)``: the frame (index into H (F, S, 3)) where the solved skeleton looks most
-    like the figure's rest pose, and the rotation (3, 3) that best turns it onto the figure there.
-    Compared: the directions from each joint to its children's, turned as a whole (Kabsch) onto
-    the figure's, among the frames that have at least 80% of the most joints seen. use: (S,)
-    bools, the heads to compare (default all)."""
+    """The frame where the solved skeleton looks most like the figure's rest pose: the directions
+    from each joint to its children's, turned as a whole (Kabsch) onto the figure's, differ least
+    (among the frames that have at least 80% of the most joints seen).
+
+    Parameters
+    ----------
+    figure : Figure
+    rest : Rest
+    H : (F, S, 3) array_like
+        Bone heads, metres.
+    use : (S,) array_like of bool or None
+        The heads to compare (default all).
+
+    Returns
+    -------
+    (int, (3, 3) ndarray)
+        The frame index and the rotation that best turns the data onto the figure there.
+    """
     edges = _edge_pairs(figure, np.ones(len(figure.segments), bool) if use is None else use)
     if not edges:
         return 0, np.eye(3)
@@ -222,14 +325,29 @@ def rest_like_frame(figure, rest, H, use=None):
 
 
 def calibration_rotations(figure, solution, rest, H, take=0, calibration="REFERENCE", t0=None):
-    """(F, S, 3, 3) rotations taking each segment from the figure's rest to the data, NaN where
-    its marker frame is missing.
+    """Rotations taking each segment from the figure's rest to the data.
 
-    calibration 'REFERENCE': at frame ``t0`` (default: :func:`rest_like_frame`) the subject stands in the
-    figure's rest pose turned as a whole (the turn that best carries the figure's joints onto
-    the solved ones there), each bone swung the least way onto its solved direction there;
-    'FIGURE': the marker set's positions on the figure give each segment's frame at rest (the
-    reference frame where they do not).
+    Parameters
+    ----------
+    figure : Figure
+    solution : Solution
+    rest : Rest
+    H : (F, S, 3) array_like
+        Bone heads, metres.
+    take : int
+    calibration : {'REFERENCE', 'FIGURE'}
+        'REFERENCE': at frame ``t0`` the subject stands in the figure's rest pose turned as a
+        whole (the turn that best carries the figure's joints onto the solved ones there), each
+        bone swung the least way onto its solved direction there. 'FIGURE': the marker set's
+        positions on the figure give each segment's frame at rest (the REFERENCE frame where they
+        do not).
+    t0 : int or None
+        The reference frame (default: :func:`rest_like_frame`).
+
+    Returns
+    -------
+    (F, S, 3, 3) ndarray
+        NaN where a segment's marker frame is missing.
 
     Raises
     ------
@@ -320,14 +438,30 @@ def _hinge_sign(figure, seg, rest, H, axis, limits):
 
 
 def targets(figure, solution, rest, H, Q, take=0):
-    """(F, S, 4, 4) armature-space bone matrices that follow the data, NaN where a bone has no
-    data (its marker frame is missing).
+    """Bone matrices that follow the data.
 
-    The head is the solved joint centre (where missing: carried by the segment's rotation from
-    its parent's head); Y aims at the first child's solved centre (where missing: the rest Y
-    turned by ``Q``); the twist about Y keeps the bone's hinge axis on the solved axis (its own
-    joint's, else its first child's), or for a joint the figure gives one rotational freedom, on
-    that axis as the parent carries it; else the rest X turned by ``Q`` (F, S, 3, 3).
+    The head is the solved joint centre (where missing: carried by the parent's pose); Y aims at
+    the first child's solved centre (where missing: the rest Y turned by ``Q``); the twist about Y
+    keeps the bone's hinge axis on the solved axis (its own joint's, else its first child's), or
+    for a joint the figure gives one rotational freedom, on that axis as the parent carries it;
+    else the rest X turned by ``Q``.
+
+    Parameters
+    ----------
+    figure : Figure
+    solution : Solution
+    rest : Rest
+        The (scaled) rest the bones are posed from.
+    H : (F, S, 3) array_like
+        Bone heads, metres.
+    Q : (F, S, 3, 3) array_like
+        :func:`calibration_rotations`.
+    take : int
+
+    Returns
+    -------
+    (F, S, 4, 4) ndarray
+        Armature-space bone matrices, NaN where a bone has no data.
     """
     frames, S = H.shape[:2]
     out = np.full((frames, S, 4, 4), np.nan)
@@ -397,8 +531,20 @@ def _continuous(values, limits):
 
 
 def outside(values, limits):
-    """(F, 3) bools: finite samples of ``values`` (F, 3) radians outside each (lo, hi) of
-    ``limits`` (or None; a range of a full turn or more limits nothing)."""
+    """Which samples lie outside their limits (a range of a full turn or more limits nothing).
+
+    Parameters
+    ----------
+    values : (F, 3) array_like
+        Euler channels, radians.
+    limits : sequence of 3 (lo, hi) or None
+        Radians per local axis.
+
+    Returns
+    -------
+    (F, 3) ndarray of bool
+        True where a finite sample passes its limit by more than LIMIT_SLACK.
+    """
     out = np.zeros(values.shape, bool)
     for i, lim in enumerate(limits):
         if lim is None or lim[1] - lim[0] >= 2 * np.pi - LIMIT_SLACK:
@@ -412,24 +558,44 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
                   locks=None):
     """Per bone, the channels of Blender's ``matrix_basis`` that give ``posed``.
 
-    rest: (S, 4, 4) bone rest matrices; posed: (F, S, 4, 4) wanted bone matrices, NaN rows where
-    a bone has no data (it then follows its parent); parents: (S,) parent index or None, a
-    parent before its children; a bone with data in some frames holds its nearest earlier pose
-    (else the next) in the others, so its children's keys are computed against what Blender
-    shows; modes: (S,) 'QUATERNION', 'AXIS_ANGLE' or an Euler order;
-    order: bone indices, every parent before its children (default 0..S-1);
-    limits: (S,) per local axis (lo, hi) radians or None; clamp: keep Euler channels within
-    their limits and hold each locked channel (``locks``: (S,) per local axis a value in radians
-    or None) at its value; locations: (S,) per bone True (location channels), False (none) or 'stretch'
-    (channels only where the data moves the bone's head off its rest offset by more than
-    STRETCH_KEY somewhere); all True by default.
-
     Each bone's channels are rounded to float32 (what an F-curve stores) and its matrix rebuilt
-    from the rounded values before its children's, so rounding does not accumulate down a
-    chain. Returns a list of dicts: 'location' (F, 3) or None, 'rotation' (F, 3) radians or
-    (F, 4), 'outside' (F, 3) bools, samples outside the limits (before any clamping), 'valid'
-    (F,) bools, frames with data, 'keyed' (F,) bools, frames to key (all, or none for a bone
-    without data: it keeps its rest against its parent).
+    from the rounded values before its children's, so rounding does not accumulate down a chain. A
+    bone with data in some frames holds its nearest earlier pose (else the next) in the others, so
+    its children's keys are computed against what Blender shows.
+
+    Parameters
+    ----------
+    rest : (S, 4, 4) array_like
+        Bone rest matrices (``Rest.homogeneous``).
+    posed : (F, S, 4, 4) array_like
+        Wanted bone matrices, NaN rows where a bone has no data (it then follows its parent).
+    parents : sequence of int or None
+        Each bone's parent index.
+    modes : sequence of str
+        'QUATERNION', 'AXIS_ANGLE' or an Euler order per bone.
+    order : sequence of int or None
+        Bone indices with every parent before its children (default 0..S-1).
+    limits : sequence of 3 (lo, hi) or None, or None
+        Radians per local axis, per bone.
+    clamp : bool
+        Hold Euler channels within their limits and each locked channel at its value.
+    locations : sequence of bool or 'stretch', or None
+        Per bone: location channels, none, or only where the data moves the head more than
+        STRETCH_KEY off its rest offset (default all True).
+    locks : sequence of 3 float or None, or None
+        Per bone and local axis, the value a locked channel is held at with ``clamp``.
+
+    Returns
+    -------
+    list of dict
+        Per bone: 'location' (F, 3) or None, 'rotation' (F, 3) radians or (F, 4), 'outside'
+        (F, 3) bools (before any clamping), 'valid' (F,) bools (frames with data), 'keyed' (F,)
+        bools (all, or none for a bone without data).
+
+    Raises
+    ------
+    CoreError
+        When a parent comes after its child in ``order``.
     """
     frames, S = posed.shape[:2]
     limits = limits if limits is not None else [(None, None, None)] * S
@@ -467,9 +633,19 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
 
 
 def held_frames(valid):
-    """(F,) index of the frame each frame takes its value from: itself where ``valid`` (F,)
-    bools, else the nearest valid frame before it (after it, before the first).
+    """The frame each frame takes its value from: itself where valid, else the nearest valid frame
+    before it (after it, before the first).
 
+    Parameters
+    ----------
+    valid : (F,) array_like of bool
+
+    Returns
+    -------
+    (F,) int ndarray
+
+    Examples
+    --------
     >>> held_frames(np.array([False, True, False, False, True])).tolist()
     [1, 1, 1, 1, 4]
     """
@@ -509,8 +685,20 @@ def _rotation(R, valid, mode, limits, clamp, locks):
 
 
 def moved(solution, take, matrix):
-    """The solution with take ``take``'s origins, axes and centres carried by ``matrix`` (4, 4),
-    a rigid transform (world to an armature's space, say); the other takes as they are."""
+    """The solution with one take's origins, axes and centres carried by a rigid transform (world
+    to an armature's space, say); the other takes as they are.
+
+    Parameters
+    ----------
+    solution : Solution
+    take : int
+    matrix : (4, 4) array_like
+        Rigid.
+
+    Returns
+    -------
+    Solution
+    """
     from dataclasses import replace
     M = np.asarray(matrix, dtype=np.float64)
     if np.allclose(M, np.eye(4)):

@@ -30,7 +30,7 @@ FUNCTIONS = {
     retarget.calibration_rotations: ("Raises",),
 }
 TYPES = [fit.SphereFit, fit.JointFit, taylor.WindowReport, figure.Figure, figure.Segment, markers.Marker,
-         markers.MarkerSet]
+         markers.MarkerSet, retarget.Rest, retarget.Scale]
 
 
 @pytest.mark.parametrize("function", FUNCTIONS, ids=lambda f: f"{f.__module__}.{f.__name__}")
@@ -49,7 +49,7 @@ def test_result_types_list_every_field(kind):
 
 
 COMPLETE = ("core.maths.rotations", "core.maths.angles", "core.maths.geometry", "core.maths.frames",
-            "core.maths.taylor")
+            "core.maths.taylor", "core.maths.retarget", "core.maths.kinematics")
 
 
 @pytest.mark.parametrize("name", COMPLETE)
