@@ -9,7 +9,21 @@ ASSETS = Path(__file__).resolve().parents[1] / "assets"
 
 
 def read_bytes(path):
-    """The bytes of ``path``; an unreadable file is a CoreError naming it and why."""
+    """The bytes of a file.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    bytes
+
+    Raises
+    ------
+    CoreError
+        Naming the file and why it cannot be read.
+    """
     try:
         with open(path, "rb") as fh:
             return fh.read()
@@ -18,5 +32,19 @@ def read_bytes(path):
 
 
 def read_text(path):
-    """The text of ``path`` (UTF-8, undecodable bytes replaced), or a CoreError naming it."""
+    """The text of a file (UTF-8, undecodable bytes replaced).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    str
+
+    Raises
+    ------
+    CoreError
+        Naming the file and why it cannot be read.
+    """
     return read_bytes(path).decode("utf-8", errors="replace")

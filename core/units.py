@@ -14,12 +14,42 @@ CANONICAL = ("mm", "cm", "m", "in", "ft")
 
 
 def metres_per(unit):
-    """Metres in one ``unit`` ('mm', 'cm', 'm', 'in', 'ft' or a spelled-out name), or None."""
+    """Metres in one unit.
+
+    Parameters
+    ----------
+    unit : str
+        'mm', 'cm', 'm', 'in', 'ft' or a spelled-out name.
+
+    Returns
+    -------
+    float or None
+        None for an unknown unit.
+
+    Examples
+    --------
+    >>> metres_per("mm"), metres_per("furlong")
+    (0.001, None)
+    """
     return METRES_PER_UNIT.get(str(unit).strip().lower())
 
 
 def require(unit):
-    """Like :func:`metres_per` but raises :class:`CoreError` for an unknown unit."""
+    """Metres in one unit, which must be known.
+
+    Parameters
+    ----------
+    unit : str
+
+    Returns
+    -------
+    float
+
+    Raises
+    ------
+    CoreError
+        For an unknown unit.
+    """
     factor = metres_per(unit)
     if factor is None:
         raise CoreError(f"unknown length unit {unit!r}; expected one of {', '.join(CANONICAL)}")
@@ -27,9 +57,16 @@ def require(unit):
 
 
 def guess_from_magnitude(median_abs):
-    """Guess the unit of coordinates whose median absolute value is ``median_abs``.
+    """The unit of coordinates judged by their size: a human-scale capture spans about 0.1-10 m, so
+    values past 20 are millimetres and values under 20 are metres.
 
-    A human-scale capture spans about 0.1-10 m, so values past 20 are millimetres
-    and values under 20 are metres.
+    Parameters
+    ----------
+    median_abs : float
+        Median absolute coordinate.
+
+    Returns
+    -------
+    {'mm', 'm'}
     """
     return "mm" if median_abs > 20.0 else "m"

@@ -263,7 +263,16 @@ def _vec(v):
 
 
 def dumps(figure):
-    """ATM text of ``figure`` (what :func:`write` writes)."""
+    """ATM text of a figure (what :func:`write` writes).
+
+    Parameters
+    ----------
+    figure : Figure
+
+    Returns
+    -------
+    str
+    """
     lines = [f"FIGURE {figure.name}", f"SEGMENTS {len(figure.segments)}"]
     for s in figure.segments:
         lines += [f"MESH {s.index} {s.mesh_file}", f"NAME {s.name}", f"MASS {_fmt(s.mass)}"]
@@ -284,7 +293,12 @@ def dumps(figure):
 
 
 def write(path, figure):
-    """Write ``figure`` as ATM text, atomically.
+    """Write a figure as ATM text, atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    figure : Figure
 
     Raises
     ------

@@ -19,8 +19,21 @@ def _write_error(path, exc):
 
 
 def prepare(path):
-    """Make ``path``'s folder where missing; raise WriteError when ``path`` cannot be a file
-    there (a parent is a file, ``path`` is a folder, the folder cannot be made)."""
+    """Make a file's folder where missing, and check the file can be made there.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    WriteError
+        When a parent is a file, ``path`` is a folder, or the folder cannot be made.
+    """
     existing = next((p for p in path.parents if p.exists()), None)
     if existing is not None and not existing.is_dir():
         raise WriteError(f"{path}: cannot write: {existing} is not a folder")
@@ -44,9 +57,24 @@ def _mode_for(path):
 
 @contextlib.contextmanager
 def atomic_open(path, mode="wb", encoding=None):
-    """Open a temporary file next to ``path``; on success it replaces ``path``.
+    """Open a temporary file beside ``path`` that replaces it when the block succeeds; on any
+    exception the temporary file is removed and an existing ``path`` is left untouched.
 
-    On any exception the temporary file is removed and an existing ``path`` is left untouched.
+    Parameters
+    ----------
+    path : str or Path
+    mode : {'w', 'wb'}
+    encoding : str or None
+
+    Returns
+    -------
+    context manager
+        Yields the open temporary file.
+
+    Raises
+    ------
+    WriteError
+        When the file cannot be made or put in place.
     """
     path = Path(path)
     prepare(path)
@@ -74,9 +102,21 @@ def atomic_open(path, mode="wb", encoding=None):
 @contextlib.contextmanager
 def atomic_path(path):
     """A temporary path beside ``path`` (same suffix) for writers that take a path (Blender's
-    exporters, renders); on success the file written there replaces ``path``.
+    exporters, renders); when the block succeeds the file written there replaces ``path``.
 
-    Raises WriteError when the writer wrote nothing or the file cannot be put in place.
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    context manager
+        Yields the temporary Path.
+
+    Raises
+    ------
+    WriteError
+        When the writer wrote nothing or the file cannot be put in place.
     """
     path = Path(path).resolve()
     prepare(path)
@@ -96,12 +136,34 @@ def atomic_path(path):
 
 
 def write_bytes(path, data):
-    """Write ``data`` (bytes) to ``path`` atomically."""
+    """Write bytes to a file atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    data : bytes
+
+    Raises
+    ------
+    WriteError
+        When the file cannot be written (an old file of that name is kept).
+    """
     with atomic_open(path, "wb") as fh:
         fh.write(data)
 
 
 def write_text(path, text):
-    """Write ``text`` (str, UTF-8, newlines as given) to ``path`` atomically."""
+    """Write text (UTF-8, newlines as given) to a file atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    text : str
+
+    Raises
+    ------
+    WriteError
+        When the file cannot be written (an old file of that name is kept).
+    """
     with atomic_open(path, "w", encoding="utf-8") as fh:
         fh.write(text)

@@ -8,7 +8,22 @@ _AXES = {"X": 0, "Y": 1, "Z": 2}
 
 
 def axis_vector(text):
-    """'+X', '-Z', 'y' ... -> (3,) unit vector."""
+    """The unit vector a C3D screen-axis text names.
+
+    Parameters
+    ----------
+    text : str
+        '+X', '-Z', 'y' ...
+
+    Returns
+    -------
+    (3,) ndarray
+
+    Raises
+    ------
+    CoreError
+        For text that names no axis.
+    """
     text = str(text).strip().upper()
     sign = -1.0 if text.startswith("-") else 1.0
     letter = text.lstrip("+-")
@@ -20,10 +35,23 @@ def axis_vector(text):
 
 
 def screen_matrix(x_screen="+X", y_screen="+Z"):
-    """(3, 3) rotation R with ``blender = R @ lab``.
+    """The rotation R with ``blender = R @ lab``: the lab axis drawn to the right on screen
+    (X_SCREEN) becomes Blender +X, the one drawn upward (Y_SCREEN) +Z, and +Y completes a
+    right-handed frame.
 
-    The lab axis drawn to the right on screen (X_SCREEN) becomes Blender +X, the one drawn
-    upward (Y_SCREEN) becomes +Z, and +Y completes a right-handed frame.
+    Parameters
+    ----------
+    x_screen, y_screen : str
+        As :func:`axis_vector` reads them.
+
+    Returns
+    -------
+    (3, 3) ndarray
+
+    Raises
+    ------
+    CoreError
+        When the two name the same axis.
     """
     right, up = axis_vector(x_screen), axis_vector(y_screen)
     if abs(right @ up) > 0:
@@ -32,9 +60,17 @@ def screen_matrix(x_screen="+X", y_screen="+Z"):
 
 
 def capture_matrix(parameters):
-    """(3, 3) matrix from a capture's POINT:X_SCREEN/Y_SCREEN, identity where they are absent.
+    """The screen matrix of a capture's POINT:X_SCREEN and Y_SCREEN (identity where absent).
 
-    Returns ``(matrix, warning or None)``.
+    Parameters
+    ----------
+    parameters : dict
+        The capture's C3D parameters.
+
+    Returns
+    -------
+    ((3, 3) ndarray, str or None)
+        The matrix and a warning when the parameters could not be used.
     """
     point = parameters.get("POINT", {})
     xs, ys = (v[0] if isinstance(v, tuple) and v else v
@@ -48,12 +84,20 @@ def capture_matrix(parameters):
 
 
 def orientation_problem(positions):
-    """Why markers (F, M, 3) in Blender's +Z-up frame look wrongly oriented, or None.
+    """Why markers in Blender's +Z-up frame look wrongly oriented, or None.
 
     Upside down: most samples lie below the floor (their median height is under minus
-    UPSIDE_DOWN_DEPTH metres). Sideways: in most frames the markers spread wider along a
-    horizontal axis than along Z, by more than SIDEWAYS_RATIO (people and their markers stand
-    taller than they are wide, even walking).
+    UPSIDE_DOWN_DEPTH metres). Sideways: in most frames the markers spread wider along a horizontal
+    axis than along Z, by more than SIDEWAYS_RATIO (people stand taller than they are wide).
+
+    Parameters
+    ----------
+    positions : (F, M, 3) array_like
+        Metres, NaN in gaps.
+
+    Returns
+    -------
+    str or None
     """
     from .. import tolerances as tol
     z = positions[..., 2]

@@ -21,12 +21,21 @@ _SPECIAL = set(' \t"=#/\\')
 
 
 def quote(label):
-    """A label as a correlation file writes it: as it is, or in double quotes (with ``\\"`` and
-    ``\\\\`` escaped) when it holds a space, ``=``, ``#``, ``/``, a quote or a backslash, or
-    is empty.
+    r"""A label as a correlation file writes it: as it is, or in double quotes (with ``\"`` and
+    ``\\`` escaped) when it holds a space, ``=``, ``#``, ``/``, a quote or a backslash, or is empty.
 
+    Parameters
+    ----------
+    label : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
     >>> quote("Jim:RKNE"), quote("RKNE#25"), quote('r "asis"')
-    ('Jim:RKNE', '"RKNE#25"', '"r \\\\"asis\\\\""')
+    ('Jim:RKNE', '"RKNE#25"', '"r \\"asis\\""')
     """
     if label and not (set(label) & _SPECIAL):
         return label
@@ -132,6 +141,16 @@ def read(path):
 
 
 def dumps(corr):
+    """Correlation file text (what :func:`write` writes; labels quoted as :func:`quote` does).
+
+    Parameters
+    ----------
+    corr : Correlation
+
+    Returns
+    -------
+    str
+    """
     out = [f"{corr.count} WANDS", f"MARKERSET {corr.markerset}"]
     for left, right, desc in corr.pairs:
         out.append(f"{quote(left)} = {quote(right) if right else UNKNOWN} {desc}".rstrip())
@@ -139,13 +158,40 @@ def dumps(corr):
 
 
 def write(path, corr):
+    """Write a correlation file atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    corr : Correlation
+
+    Raises
+    ------
+    WriteError
+        When the file cannot be written (an old file of that name is kept).
+    """
     write_text(path, dumps(corr))
 
 
 def template(labels, markerset, markerset_file=None, kinds=None):
     """"Save Temp Correlation": each capture label matched to the marker set as the solver
     matches it (:func:`core.formats.markerset.match`: subject prefix, case and separators ignored);
-    unmatched labels and points that are not markers (``kinds``) are 'unknown'."""
+    unmatched labels and points that are not markers are 'unknown'.
+
+    Parameters
+    ----------
+    labels : sequence of str
+        The capture's point labels.
+    markerset : MarkerSet
+    markerset_file : str
+        The name written on line 2.
+    kinds : sequence of str or None
+        The points' kinds (:func:`core.model.points.kinds`).
+
+    Returns
+    -------
+    Correlation
+    """
     from .markerset import match
     mapping = match(labels, markerset, kinds).mapping
     pairs = []
@@ -157,10 +203,27 @@ def template(labels, markerset, markerset_file=None, kinds=None):
 
 
 def resolve(corr, labels, markerset):
-    """{capture marker index: marker-set Marker} and warnings.
+    """Which capture marker a correlation makes each marker-set marker.
 
     Capture labels the file names but the capture lacks, or marker-set labels it does not know,
-    are warnings; two capture labels on one marker-set label is an error.
+    are warnings.
+
+    Parameters
+    ----------
+    corr : Correlation
+    labels : sequence of str
+        The capture's labels.
+    markerset : MarkerSet
+
+    Returns
+    -------
+    (dict, list of str)
+        {capture marker index: Marker} and warnings.
+
+    Raises
+    ------
+    CoreError
+        When two capture labels name one marker-set label.
     """
     known = markerset.by_label()
     index = {label: i for i, label in enumerate(labels)}
@@ -186,13 +249,34 @@ def resolve(corr, labels, markerset):
 
 
 def markerset_folder(directory=""):
-    """The folder marker sets are looked up in: ``directory``, or the bundled sets when it is ''."""
+    """The folder marker sets are looked up in.
+
+    Parameters
+    ----------
+    directory : str or Path
+        '' for the bundled sets.
+
+    Returns
+    -------
+    Path
+    """
     return Path(directory) if directory else ASSETS
 
 
 def markerset_path(corr, directory="", allow_outside=False):
-    """The marker-set file a correlation names, inside :func:`markerset_folder` of ``directory``
-    unless ``allow_outside``.
+    """The marker-set file a correlation names.
+
+    Parameters
+    ----------
+    corr : Correlation
+    directory : str or Path
+        Looked up in :func:`markerset_folder` of it.
+    allow_outside : bool
+        The name may lead outside that folder.
+
+    Returns
+    -------
+    Path
 
     Raises
     ------

@@ -125,6 +125,16 @@ def _prior(path, number, words, priors):
 
 
 def dumps(markerset):
+    """Marker-set file text (what :func:`write` writes).
+
+    Parameters
+    ----------
+    markerset : MarkerSet
+
+    Returns
+    -------
+    str
+    """
     out = [f"MARKERSET {markerset.name}"]
     if markerset.figure:
         out.append(f"FIGURE {markerset.figure}")
@@ -140,11 +150,38 @@ def dumps(markerset):
 
 
 def write(path, markerset):
+    """Write a marker set atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    markerset : MarkerSet
+
+    Raises
+    ------
+    WriteError
+        When the file cannot be written (an old file of that name is kept).
+    """
     write_text(path, dumps(markerset))
 
 
 def check_against(markerset, figure):
-    """Raise CoreError for markers on segments the figure lacks (by name or index)."""
+    """Check a marker set's segments against a figure.
+
+    Parameters
+    ----------
+    markerset : MarkerSet
+    figure : Figure
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    CoreError
+        For markers on segments the figure lacks (by name or index).
+    """
     names = {s.name for s in figure.segments} | {str(s.index) for s in figure.segments}
     missing = sorted({m.segment for m in markerset.markers} - names)
     if missing:
@@ -189,10 +226,20 @@ class Match:
 
 
 def match(labels, markerset, kinds=None):
-    """Match capture ``labels`` to ``markerset`` by :func:`normalise`; non-markers are left out.
+    """Match capture labels to a marker set by :func:`normalise` (subject prefix, case and
+    separators ignored); points that are not markers are left out, and of two capture labels on
+    one marker-set label the first is kept.
 
-    kinds: the points' kinds (:func:`core.model.points.kinds`), guessed from the labels when None.
-    Returns a :class:`Match`. Two capture labels on one marker-set label keep the first.
+    Parameters
+    ----------
+    labels : sequence of str
+    markerset : MarkerSet
+    kinds : sequence of str or None
+        The points' kinds (:func:`core.model.points.kinds`), guessed from the labels when None.
+
+    Returns
+    -------
+    Match
     """
     kinds = points.kinds(labels) if kinds is None else kinds
     prefix = _common_prefix([lbl for lbl, k in zip(labels, kinds) if k == points.MARKER])
@@ -218,14 +265,37 @@ class NoMarkerSet(CoreError):
 
 
 def bundled(folder=ASSETS):
-    """The bundled marker sets (:data:`BUNDLED`) read from ``folder``."""
+    """The bundled marker sets (:data:`BUNDLED`).
+
+    Parameters
+    ----------
+    folder : str or Path
+        Where they are read from (default: the bundled assets).
+
+    Returns
+    -------
+    list of MarkerSet
+    """
     return tuple(read(Path(folder) / f"{name}.txt") for name in BUNDLED)
 
 
 def detect(labels, kinds=None, candidates=None, source="the capture"):
-    """The marker set among ``candidates`` (default: :func:`bundled`) naming most of ``labels``.
+    """The marker set among ``candidates`` that names most of a capture's labels (ties go to the
+    smaller set).
 
-    Ties go to the smaller set. Returns a :class:`Match`.
+    Parameters
+    ----------
+    labels : sequence of str
+    kinds : sequence of str or None
+        As for :func:`match`.
+    candidates : sequence of MarkerSet or None
+        Default: :func:`bundled`.
+    source : str
+        How messages name the capture.
+
+    Returns
+    -------
+    Match
 
     Raises
     ------

@@ -241,7 +241,20 @@ def _records(mesh):
 
 
 def write(path, mesh, binary=None):
-    """Write ``mesh`` atomically: binary ``.meshb`` when the suffix says so (or ``binary``)."""
+    """Write a mesh atomically: binary ``.meshb`` when the suffix says so (or ``binary``).
+
+    Parameters
+    ----------
+    path : str or Path
+    mesh : Mesh
+    binary : bool or None
+        None: by the suffix.
+
+    Raises
+    ------
+    WriteError
+        When the file cannot be written (an old file of that name is kept).
+    """
     path = Path(path)
     if binary or (binary is None and path.suffix.lower() == ".meshb"):
         from . import medit_binary

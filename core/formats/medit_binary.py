@@ -45,6 +45,24 @@ def _record_dtype(layout, dim, flt, idx):
 
 
 def parse(path, data):
+    """A binary MEDIT mesh from its bytes.
+
+    Parameters
+    ----------
+    path : str or Path
+        Named in messages.
+    data : bytes
+
+    Returns
+    -------
+    Mesh
+
+    Raises
+    ------
+    FormatError
+        Naming the file and byte: an unknown byte order or version, a keyword whose count the
+        file cannot hold, a chain that does not move forward.
+    """
     if len(data) < 8:
         raise FormatError(path, "byte 0", "a binary MEDIT header of 8 bytes")
     if int.from_bytes(data[:4], "little") == 1:
@@ -107,7 +125,16 @@ def parse(path, data):
 
 
 def encode(mesh):
-    """Little-endian .meshb bytes of ``mesh`` (version 2: float64, 32-bit integers)."""
+    """Little-endian ``.meshb`` bytes of a mesh (version 2: float64, 32-bit integers).
+
+    Parameters
+    ----------
+    mesh : Mesh
+
+    Returns
+    -------
+    bytes
+    """
     order, version = "<", 2
     flt, idx, pos_t = _types(order, version)
     out = bytearray(np.array([1, version], "<i4").tobytes())

@@ -112,8 +112,21 @@ ARRAY_FIELDS = [f.name for f in fields(Mesh) if f.name not in ("version", "dimen
 
 
 def assemble(values, version, dim, warnings):
-    """A :class:`Mesh` from parsed arrays {attribute: array} (text or binary), tangents renumbered
-    where MMG numbered them after the normals; ``warnings`` (a list) gains what was changed."""
+    """A mesh from parsed arrays (text or binary), tangents renumbered where MMG numbered them after
+    the normals.
+
+    Parameters
+    ----------
+    values : dict
+        {Mesh attribute: ndarray}.
+    version, dim : int
+    warnings : list of str
+        Gains what was changed.
+
+    Returns
+    -------
+    Mesh
+    """
     mesh = Mesh(version=version, dimension=dim)
     if dim == 2:
         mesh.vertices = np.zeros((0, 2))

@@ -22,6 +22,10 @@ def _tokens(path, text):
 def read(path):
     """Read a motion file.
 
+    Parameters
+    ----------
+    path : str or Path
+
     Returns
     -------
     (str, str, list of Expansion)
@@ -97,6 +101,18 @@ def read(path):
 
 
 def dumps(name, figure, expansions):
+    """Motion file text (what :func:`write` writes).
+
+    Parameters
+    ----------
+    name, figure : str
+        The motion's and the figure's names.
+    expansions : list of Expansion
+
+    Returns
+    -------
+    str
+    """
     out = [f"MOTION {name}", f"FIGURE {figure}", f"EXPANSIONS {len(expansions)}"]
     for e in expansions:
         out += [f"EXPANSION {e.segment} {e.dof}",
@@ -109,8 +125,16 @@ def dumps(name, figure, expansions):
 
 
 def write(path, name, figure, expansions):
-    """Write ``expansions`` (list of Expansion) of the motion ``name`` for the figure named
-    ``figure`` as a motion file, atomically.
+    """Write a motion file atomically.
+
+    Parameters
+    ----------
+    path : str or Path
+    name : str
+        The motion's name.
+    figure : str
+        The figure's name.
+    expansions : list of Expansion
 
     Raises
     ------
@@ -121,7 +145,24 @@ def write(path, name, figure, expansions):
 
 
 def check_against(expansions, figure, path="motion"):
-    """CoreError when an expansion names a segment or freedom the figure lacks."""
+    """Check expansions against a figure.
+
+    Parameters
+    ----------
+    expansions : list of Expansion
+    figure : Figure
+    path : str
+        Named in messages.
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    CoreError
+        When an expansion names a segment or freedom the figure lacks.
+    """
     for e in expansions:
         if not 0 <= e.segment < len(figure.segments):
             raise CoreError(f"{path}: expansion for segment {e.segment}; figure {figure.name!r} has "
@@ -134,7 +175,23 @@ def check_against(expansions, figure, path="motion"):
 
 
 def write_angles_csv(path, times, columns, table):
-    """CSV: 'time' (s) then one column per freedom (degrees); NaN cells are left empty."""
+    """Write a joint-angle table as CSV: 'time' (s), then one column per freedom (degrees); NaN
+    cells are left empty.
+
+    Parameters
+    ----------
+    path : str or Path
+    times : (F,) array_like
+        Seconds.
+    columns : sequence of str
+    table : (F, C) array_like
+        Degrees.
+
+    Raises
+    ------
+    WriteError
+        When the file cannot be written (an old file of that name is kept).
+    """
     lines = [",".join(["time", *columns])]
     for t, row in zip(times, table):
         cells = ["" if not np.isfinite(x) else f"{x:.6f}" for x in row]
@@ -143,7 +200,23 @@ def write_angles_csv(path, times, columns, table):
 
 
 def read_angles_csv(path):
-    """(times (F,), columns, table (F, C)) from a joint-angle CSV."""
+    """Read a joint-angle CSV.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    (ndarray, list of str, ndarray)
+        times (F,) seconds, the column names, the table (F, C) degrees with NaN for empty cells.
+
+    Raises
+    ------
+    FormatError
+        Naming the file and line: no 'time' header, a row of another width, a cell that is not a
+        number.
+    """
     path = Path(path)
     lines = read_text(path).splitlines()
     if not lines or not lines[0].startswith("time"):

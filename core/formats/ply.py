@@ -13,6 +13,10 @@ def read(path):
     """Read a PLY surface through trimesh (textures are not loaded: they would need Pillow and add
     nothing to a segment's shape).
 
+    Parameters
+    ----------
+    path : str or Path
+
     Returns
     -------
     (ndarray, ndarray, bool)
@@ -53,8 +57,23 @@ SIZES = {"char": 1, "uchar": 1, "int8": 1, "uint8": 1, "short": 2, "ushort": 2, 
 
 
 def check_header(path):
-    """Element counts of a PLY header against the bytes that follow, before any reader
-    allocates by them (binary: count x smallest record; ASCII: 2 bytes per number)."""
+    """Check a PLY header's element counts against the bytes that follow, before any reader
+    allocates by them (binary: count times the smallest record; ASCII: 2 bytes per number).
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    None
+
+    Raises
+    ------
+    FormatError
+        For a missing header, a count that is not a non-negative number, or counts the file cannot
+        hold.
+    """
     path = Path(path)
     data = read_bytes(path)
     end = data.find(b"end_header")

@@ -40,11 +40,20 @@ def _listed(parameters):
 
 
 def kind_of(label, listed=None):
-    """The kind of one point: ``'marker'``, ``'model'`` or a quantity (``'angle'``, ``'force'``,
-    ``'moment'``, ``'power'``, ``'scalar'``, ``'reaction'``).
+    """The kind of one point.
 
-    label: the point's label, with or without a ``Subject:`` prefix. listed: {label: kind} from
-    the POINT parameters (see :func:`kinds`), which take precedence over the name.
+    Parameters
+    ----------
+    label : str
+        With or without a ``Subject:`` prefix.
+    listed : dict
+        {label: kind} from the POINT parameters (see :func:`kinds`); it takes precedence over the
+        name.
+
+    Returns
+    -------
+    str
+        'marker', 'model' or a quantity: 'angle', 'force', 'moment', 'power', 'scalar', 'reaction'.
     """
     bare = label.rpartition(":")[2].strip()
     base = bare.split("#")[0]
@@ -61,7 +70,18 @@ def kind_of(label, listed=None):
 
 
 def kinds(labels, parameters=None):
-    """Tuple of :func:`kind_of` for every label, using a C3D's POINT parameters when given.
+    """The kind of every point of a capture, from its POINT parameters where given, else its name.
+
+    Parameters
+    ----------
+    labels : sequence of str
+    parameters : dict or None
+        The capture's C3D parameters.
+
+    Returns
+    -------
+    tuple of str
+        :func:`kind_of` per label.
 
     Examples
     --------
@@ -81,8 +101,20 @@ LAB_CENTRES = {"Hip": ("HJC", "FEP"), "Knee": ("KJC", "FEO"), "Ankle": ("AJC", "
 
 
 def lab_centre(capture, side, joint):
-    """(F, 3) metres: the joint centre a lab pipeline stored in ``capture`` for ``side`` ('L' or
-    'R') ``joint`` ('Hip', 'Knee' or 'Ankle'), or None where the file has none."""
+    """The joint centre a lab pipeline stored in a capture: ``?HJC``/``?KJC``/``?AJC``, pyCGM2's
+    ``*_CGM_2.4``, else Plug-in Gait's bone points.
+
+    Parameters
+    ----------
+    capture : Capture
+    side : {'L', 'R'}
+    joint : {'Hip', 'Knee', 'Ankle'}
+
+    Returns
+    -------
+    (F, 3) ndarray or None
+        Metres; None where the file has none.
+    """
     from .markerset import normalise
     keys = [normalise(label) for label in capture.labels]
     for stem in LAB_CENTRES[joint]:

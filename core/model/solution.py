@@ -15,7 +15,22 @@ _NAN3 = np.full(3, np.nan)
 
 
 def plain(value):
-    """JSON-ready: arrays to lists, NaN and infinities to None (strict parsers reject NaN)."""
+    """A JSON-ready copy: arrays to lists, NaN and infinities to None (strict parsers reject NaN).
+
+    Parameters
+    ----------
+    value : object
+        Nested dicts, lists, tuples, arrays and numbers.
+
+    Returns
+    -------
+    object
+
+    Examples
+    --------
+    >>> plain({"a": np.array([1.0, np.nan]), "n": np.int64(3)})
+    {'a': [1.0, None], 'n': 3}
+    """
     if isinstance(value, np.ndarray):
         return plain(value.tolist())
     if isinstance(value, (list, tuple)):

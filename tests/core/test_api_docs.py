@@ -49,7 +49,10 @@ def test_result_types_list_every_field(kind):
 
 
 COMPLETE = ("core.maths.rotations", "core.maths.angles", "core.maths.geometry", "core.maths.frames",
-            "core.maths.taylor", "core.maths.retarget", "core.maths.kinematics")
+            "core.maths.taylor", "core.maths.retarget", "core.maths.kinematics", "core.formats.atm",
+            "core.formats.atomic", "core.formats.axes", "core.formats.correlation", "core.formats.markerset",
+            "core.formats.medit", "core.formats.medit_binary", "core.formats.medit_mesh", "core.formats.motion",
+            "core.formats.ply", "core.model.points", "core.model.solution", "core.units", "core.files")
 
 
 @pytest.mark.parametrize("name", COMPLETE)
@@ -58,6 +61,9 @@ def test_every_public_function_of_these_modules_is_documented(name):
     module = importlib.import_module(name)
     public = [f for n, f in vars(module).items() if inspect.isfunction(f) and not n.startswith("_")
               and f.__module__ == name]
+    def has(f, section):
+        return f"{section}\n{'-' * len(section)}" in (inspect.getdoc(f) or "")
+    # a writer returns nothing: it says what it raises instead
     undocumented = [f.__name__ for f in public
-                    if not all(f"{s}\n{'-' * len(s)}" in (inspect.getdoc(f) or "") for s in ("Parameters", "Returns"))]
+                    if not (has(f, "Parameters") and (has(f, "Returns") or has(f, "Raises")))]
     assert public and undocumented == []
