@@ -18,6 +18,16 @@ class Parser(argparse.ArgumentParser):
 
 
 def parser():
+    """The ``python -m core`` argument parser.
+
+    Parameters
+    ----------
+    None
+
+    Returns
+    -------
+    argparse.ArgumentParser
+    """
     p = Parser(prog="python -m core", description="Rotation Points core, without Blender.")
     sub = p.add_subparsers(dest="command", required=True)
     build = sub.add_parser("build-assets", help="regenerate the bundled human16 figure and cmu41 set")
@@ -46,7 +56,16 @@ def _figure_args(p):
 
 
 def progress(message):
-    """A progress or warning line on stderr."""
+    """A progress or warning line on stderr.
+
+    Parameters
+    ----------
+    message : str
+
+    Returns
+    -------
+    None
+    """
     print(f"rotation_points: {message}", file=sys.stderr, flush=True)
 
 
@@ -178,6 +197,19 @@ COMMANDS = {"build-assets": _build_assets, "solve": _solve, "demo": _demo, "corr
 
 
 def main(argv):
+    """Run ``python -m core``.
+
+    Parameters
+    ----------
+    argv : list of str or None
+        Default: ``sys.argv[1:]``.
+
+    Returns
+    -------
+    int
+        0 on success; 2 for bad input (the message names the file and place) and when no joint
+        could be solved.
+    """
     try:
         args = parser().parse_args(list(argv))
         return COMMANDS[args.command](args) or 0

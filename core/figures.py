@@ -35,14 +35,40 @@ class SegmentGeometry:
 
 
 def one_segment_figure(path):
-    """A figure with one segment whose mesh is ``path`` (.mesh, .meshb or .ply)."""
+    """A figure with one segment whose mesh is a single file.
+
+    Parameters
+    ----------
+    path : str or Path
+        A .mesh, .meshb or .ply file.
+
+    Returns
+    -------
+    Figure
+    """
     path = Path(path)
     seg = atm.Segment(index=0, name=path.stem, mesh_file=path.name, mass=0.0, children=())
     return atm.Figure(name=path.stem, segments=(seg,), path=str(path.parent / f"{path.stem}.atm"))
 
 
 def load(path):
-    """A :class:`core.formats.atm.Figure` from an ATM file or a single mesh / PLY file."""
+    """A figure from an ATM file, or from one mesh or PLY file as a one-segment figure.
+
+    Parameters
+    ----------
+    path : str or Path
+
+    Returns
+    -------
+    Figure
+
+    Raises
+    ------
+    CoreError
+        For a missing file or another suffix.
+    FormatError
+        As :func:`core.formats.atm.read` raises for a malformed ATM file.
+    """
     suffix = Path(path).suffix.lower()
     if suffix == ".atm":
         return atm.read(path)
@@ -54,7 +80,23 @@ def load(path):
 
 
 def segment_geometry(figure, segment):
-    """:class:`SegmentGeometry` of segment ``segment`` (index) of ``figure``."""
+    """A segment's shape in figure coordinates (its transform list applied).
+
+    Parameters
+    ----------
+    figure : Figure
+    segment : int
+        The segment's index.
+
+    Returns
+    -------
+    SegmentGeometry
+
+    Raises
+    ------
+    FormatError
+        For a mesh that is not 3-D or cannot be read (naming its file).
+    """
     seg = figure.segments[segment]
     path = figure.mesh_path(segment)
     warnings, mesh = [], None
@@ -122,12 +164,21 @@ def _perpendicular(v, y):
 
 
 def bone_layout(figure, geometries):
-    """One :class:`BoneSpec` per segment (figure order).
+    """One bone per segment: head at the joint centre (the mesh's centre of mass where a segment has
+    no joint), tail at the first child's joint or, for leaves, along the mesh's principal axis by
+    its extent. The local X axis is the first rotational freedom's axis where it is not along the
+    bone, so a hinge turns about bone X.
 
-    Head at the joint centre (the mesh's centre of mass where a segment has no joint), tail at
-    the first child's joint, or for leaves along the mesh's principal axis by its extent. The
-    local X axis is the first rotational DOF's axis where it is not along the bone, so a hinge
-    turns about bone X.
+    Parameters
+    ----------
+    figure : Figure
+    geometries : sequence of SegmentGeometry
+        In segment order.
+
+    Returns
+    -------
+    list of BoneSpec
+        In segment order, armature space metres.
     """
     specs = []
     for seg, geo in zip(figure.segments, geometries):
@@ -182,7 +233,17 @@ def _head(seg, geo):
 
 
 def bone_matrix(spec):
-    """(3, 3) columns = the bone's local X, Y, Z in armature space."""
+    """A bone's local axes.
+
+    Parameters
+    ----------
+    spec : BoneSpec
+
+    Returns
+    -------
+    (3, 3) ndarray
+        Columns: local X, Y (head to tail), Z in armature space.
+    """
     y = (spec.tail - spec.head) / np.linalg.norm(spec.tail - spec.head)
     x = spec.x_axis
     return np.column_stack([x, y, np.cross(x, y)])
@@ -223,7 +284,17 @@ def _map(dofs, basis):
 
 
 def channels(segment, spec):
-    """:class:`Channels` of ``segment`` (an :class:`core.formats.atm.Segment`) on its bone ``spec``."""
+    """How a segment's freedoms map onto its pose bone's channels.
+
+    Parameters
+    ----------
+    segment : Segment
+    spec : BoneSpec
+
+    Returns
+    -------
+    Channels
+    """
     basis = bone_matrix(spec)
     joint = segment.joint
     rot = joint.rotations if joint else ()

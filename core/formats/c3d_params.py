@@ -62,11 +62,30 @@ def _decode_value(cur, pos, ptype, dims, what):
 
 
 def parse(path, buf, start, proc: Processor):
-    """Parse the parameter section beginning at byte ``start`` (its 4-byte header).
+    """Parse the parameter section beginning at byte ``start`` (its 4-byte header): records are
+    followed by their forward offsets up to the end of the section's declared blocks.
 
-    Returns ``(params, warnings)``. Records are followed by their forward offsets and read
-    up to the end of the section's declared blocks; an offset that does not move forward
-    ends in a :class:`FormatError` instead of a loop.
+    Parameters
+    ----------
+    path : str or Path
+        Named in messages.
+    buf : bytes
+        The whole file.
+    start : int
+        Byte offset of the section.
+    proc : Processor
+        The file's byte layout.
+
+    Returns
+    -------
+    (dict, list of str)
+        ``{GROUP: {NAME: value}}`` and warnings.
+
+    Raises
+    ------
+    FormatError
+        Naming the file and byte: a record past the section, an offset that does not move forward
+        (instead of a loop), a dimension the bytes cannot hold.
     """
     cur = _Cursor(path, buf, proc)
     groups, raw_params, warnings = {}, [], []
@@ -142,10 +161,24 @@ def _param_body(value, proc):
 
 
 def encode(params, proc: Processor):
-    """Encode ``{GROUP: {NAME: value}}`` as parameter records (without the 4-byte header).
+    """Parameter records (without the 4-byte header): integer values as 16-bit integers (type 2),
+    other numbers as floats (type 4), str and tuples of str as character arrays; the last record's
+    offset is 0, which ends the chain.
 
-    Integer values become 16-bit integers (type 2), other numbers floats (type 4), str and
-    tuples of str character arrays. The last record's offset is 0, which ends the chain.
+    Parameters
+    ----------
+    params : dict
+        ``{GROUP: {NAME: value}}``.
+    proc : Processor
+
+    Returns
+    -------
+    bytes
+
+    Raises
+    ------
+    CoreError
+        For names or values C3D cannot hold.
     """
     records = []
     for gid, (group, members) in enumerate(params.items(), start=1):

@@ -34,10 +34,21 @@ DEFAULT_MARKER_DIAMETER = 0.014   # metres: the usual 14 mm marker
 
 
 def processing(parameters, name):
-    """A PROCESSING value in metres, or None where absent or not positive.
+    """A PROCESSING length in metres (Vicon writes millimetres; a value under
+    PROCESSING_METRES_BELOW is taken to be metres already).
 
-    Vicon writes these lengths in millimetres; a value under PROCESSING_METRES_BELOW is taken
-    to be metres already."""
+    Parameters
+    ----------
+    parameters : dict
+        A capture's C3D parameters.
+    name : str
+        The PROCESSING entry, 'LKneeWidth' say.
+
+    Returns
+    -------
+    float or None
+        None where absent or not positive.
+    """
     value = (parameters or {}).get("PROCESSING", {}).get(name.upper())
     try:
         v = float(np.ravel(value)[0])
@@ -53,12 +64,25 @@ def _unit(v):
 
 
 def davis_hip(markers, side, parameters):
-    """(F, 3) world hip centre of Plug-in Gait's Davis regression, or None.
+    """Plug-in Gait's hip centre by the Davis regression.
 
-    markers: {marker-set label: (F, 3) world positions} with LASI, RASI and SACR or LPSI+RPSI;
-    side 'L' or 'R'. Leg length (ASIS to medial malleolus) is PROCESSING ?LegLength or the 95th
-    percentile of the ASIS-ankle distance; inter-ASIS distance and ASIS-trochanter distance come
-    from PROCESSING or are measured / regressed as Plug-in Gait does.
+    Leg length (ASIS to medial malleolus) is PROCESSING ?LegLength or the 95th percentile of the
+    ASIS-ankle distance; the inter-ASIS and ASIS-trochanter distances come from PROCESSING or are
+    measured and regressed as Plug-in Gait does.
+
+    Parameters
+    ----------
+    markers : dict
+        {marker-set label: (F, 3) world positions, metres} with LASI, RASI and SACR (or LPSI and
+        RPSI).
+    side : {'L', 'R'}
+    parameters : dict
+        The capture's C3D parameters.
+
+    Returns
+    -------
+    (F, 3) ndarray or None
+        World metres; None where the pelvis markers are missing.
     """
     if "LASI" not in markers or "RASI" not in markers:
         return None
@@ -101,10 +125,23 @@ def davis_hip(markers, side, parameters):
 
 
 def chord(proximal, wand, lateral, delta):
-    """(F, 3) Plug-in Gait's chord point: at ``delta`` metres from ``lateral``, with the line to
-    ``proximal`` perpendicular to the line to ``lateral``, in the plane of the three points and
-    on the side away from ``wand``. All points (F, 3) world metres.
+    """Plug-in Gait's chord point: at ``delta`` from ``lateral``, with the line to ``proximal``
+    square to the line to ``lateral``, in the plane of the three points, on the side away from
+    ``wand``.
 
+    Parameters
+    ----------
+    proximal, wand, lateral : (F, 3) array_like
+        World metres.
+    delta : float or (F,) array_like
+        Metres.
+
+    Returns
+    -------
+    (F, 3) ndarray
+
+    Examples
+    --------
     >>> hip, wand, knee = np.array([[0.0, 0, 0.4]]), np.array([[0.08, 0, 0.2]]), np.array([[0.05, 0, 0]])
     >>> p = chord(hip, wand, knee, 0.05)
     >>> round(float(np.linalg.norm(p - knee)), 6), bool(abs(((hip - p) @ (knee - p).T)[0, 0]) < 1e-12)
@@ -122,8 +159,19 @@ def chord(proximal, wand, lateral, delta):
 
 
 def turn_about(points, a, b, angle):
-    """(F, 3) ``points`` turned by ``angle`` radians (right-handed) about the lines from ``a`` to
-    ``b`` (F, 3)."""
+    """Points turned (right-handed) about the lines from ``a`` to ``b``.
+
+    Parameters
+    ----------
+    points, a, b : (F, 3) array_like
+        Metres.
+    angle : float
+        Radians.
+
+    Returns
+    -------
+    (F, 3) ndarray
+    """
     from .rotations import rotvec_to_matrix
     u = b - a
     u = u / np.linalg.norm(u, axis=1, keepdims=True)
@@ -131,7 +179,18 @@ def turn_about(points, a, b, angle):
 
 
 def rotation_parameter(parameters, name):
-    """A PROCESSING angle (radians, as Vicon writes them) or 0 where absent."""
+    """A PROCESSING angle, radians as Vicon writes them.
+
+    Parameters
+    ----------
+    parameters : dict
+    name : str
+
+    Returns
+    -------
+    float
+        0 where absent.
+    """
     value = (parameters or {}).get("PROCESSING", {}).get(name.upper())
     try:
         v = float(np.ravel(value)[0])
@@ -141,18 +200,46 @@ def rotation_parameter(parameters, name):
 
 
 def in_frame(world, origins, axes):
-    """Median (3,) of (F, 3) world points expressed in frames (F, 3), (F, 3, 3); NaN if never seen."""
+    """World points expressed in moving frames: their median position in the frame.
+
+    Parameters
+    ----------
+    world : (F, 3) array_like
+    origins : (F, 3) array_like
+    axes : (F, 3, 3) array_like
+
+    Returns
+    -------
+    (3,) ndarray
+        Metres; NaN if never seen.
+    """
     q = np.einsum("fji,fj->fi", axes, world - origins)
     q = q[np.isfinite(q).all(axis=1)]
     return np.median(q, axis=0) if len(q) else np.full(3, np.nan)
 
 
 def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None):
-    """The anchor rule's (anchor labels, offset (3,) in the parent's frame), or None.
+    """The anchor rule of a joint's prior: which markers it hangs from and its offset in the
+    parent's frame.
 
-    rest: {label: (3,) world rest position} of the markers that frame the parent; B: (3, 3) the
-    parent's rest axes; axis: (3,) a measured hinge axis in the parent's frame, along which a
-    single anchor's offset is then taken (on the side the figure puts the joint).
+    Parameters
+    ----------
+    joint_rest : (3,) array_like
+        The joint's rest position, world metres.
+    rest : dict
+        {label: (3,) world rest position} of the markers that frame the parent.
+    B : (3, 3) array_like
+        The parent's rest axes.
+    parameters : dict
+        The capture's C3D parameters.
+    joint_name : str
+    axis : (3,) array_like or None
+        A measured hinge axis in the parent's frame; a single anchor's offset is then taken along
+        it, on the side the figure puts the joint.
+
+    Returns
+    -------
+    (tuple of str, (3,) ndarray) or None
     """
     labels = list(rest)
     best = None
@@ -181,13 +268,26 @@ def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None):
 
 
 def combine(center, cov, prior, prior_sd=None):
-    """Closed-form merge of an estimate and a prior; returns (centre (3,), covariance (3, 3),
-    data share in [0, 1]).
+    """Closed-form merge of an estimate and a prior.
 
-    center: (3,) the data's estimate, metres; cov: (3, 3) its covariance (m^2; singular where
-    the data say nothing); prior: (3,) c0 or None (then the estimate is returned as it is);
-    prior_sd: the prior's standard deviation per axis, metres (default PRIOR_SD).
+    Parameters
+    ----------
+    center : (3,) array_like
+        The data's estimate, metres.
+    cov : (3, 3) array_like
+        Its covariance, m^2 (singular where the data say nothing).
+    prior : (3,) array_like or None
+        The prior's centre (None: the estimate is returned as it is).
+    prior_sd : float or (3,) array_like or None
+        The prior's standard deviation per axis, metres (default PRIOR_SD).
 
+    Returns
+    -------
+    ((3,) ndarray, (3, 3) ndarray, float)
+        Centre, covariance and the data's share in [0, 1].
+
+    Examples
+    --------
     >>> c, cov, share = combine(np.zeros(3), np.diag([1e-6, 1e-6, 0.0]), np.array([0, 0, 0.05]))
     >>> np.round(c, 4), round(share, 2)
     (array([0.  , 0.  , 0.05]), 0.66)
@@ -203,7 +303,16 @@ def combine(center, cov, prior, prior_sd=None):
 
 
 def support(cov):
-    """Projector onto the directions in which ``cov`` carries information (its range)."""
+    """The projector onto the directions in which a covariance carries information (its range).
+
+    Parameters
+    ----------
+    cov : (3, 3) array_like
+
+    Returns
+    -------
+    (3, 3) ndarray
+    """
     values, vectors = np.linalg.eigh((cov + cov.T) / 2)
     keep = values > 1e-12 * max(values.max(), 1e-300)
     return vectors[:, keep] @ vectors[:, keep].T

@@ -541,7 +541,25 @@ def fit_sphere(points, sigma=None, *, refine="auto"):
 
 
 def fit_moments(moments, sigma):
-    """Centre (3,) from accumulated :class:`Moments` (one per marker) with known sigma."""
+    """A centre from accumulated moments with known noise (the streaming IGDK fit).
+
+    Parameters
+    ----------
+    moments : Moments or sequence of Moments
+        One per marker.
+    sigma : float, (3, 3) array_like or None
+        Noise, metres (or m^2).
+
+    Returns
+    -------
+    (3,) ndarray
+        Metres.
+
+    Raises
+    ------
+    FitError
+        For fewer than 4 samples or samples that do not spread.
+    """
     moments = [moments] if isinstance(moments, Moments) else list(moments)
     _, scale = _check_spread(moments, "moment fit")
     center, _, _, _ = _solve(moments, _sigma_matrix(sigma) if sigma is not None else np.zeros((3, 3)),
@@ -550,13 +568,26 @@ def fit_moments(moments, sigma):
 
 
 def jackknife(tracks, blocks, fit, K):
-    """Leave-one-block-out jackknife covariance (3, 3) m^2 of a :func:`fit_joint` centre.
+    """Leave-one-block-out jackknife covariance of a :func:`fit_joint` centre.
 
-    tracks: list of (N_k, 3) samples per marker (as given to :func:`fit_joint`); blocks: list of
-    (N_k,) int time-block indices in [0, K). Each block's moments are subtracted by merging the
-    others (prefix and suffix merges, docs/METHOD.md section 4), so each refit is one 3x3 solve with the
-    fit's noise correction. For a hinge the covariance is restricted to the plane normal to the
-    axis, the direction the motion does not determine.
+    Each block's moments are taken out by merging the others (prefix and suffix merges), so each
+    refit is one 3x3 solve with the fit's noise correction. For a hinge the covariance is
+    restricted to the plane normal to the axis, the direction the motion does not determine.
+
+    Parameters
+    ----------
+    tracks : list of (N_k, 3) array_like
+        As given to :func:`fit_joint`, metres.
+    blocks : list of (N_k,) int array_like
+        Time-block indices in [0, K).
+    fit : JointFit
+    K : int
+        Number of blocks.
+
+    Returns
+    -------
+    (3, 3) ndarray
+        m^2.
     """
     Sigma = np.eye(3) * fit.sigma ** 2
     per = []

@@ -43,8 +43,18 @@ class ScoreFit:
 
 
 def relative_motion(Rp, Rc):
-    """Degrees the child turns against the parent: twice the 98th percentile of the angle of
-    R_p^T R_c (F, 3, 3) from its mean rotation."""
+    """How far a child turns against its parent: twice the 98th percentile of the angle of
+    R_p^T R_c from its mean rotation.
+
+    Parameters
+    ----------
+    Rp, Rc : (F, 3, 3) array_like
+
+    Returns
+    -------
+    float
+        Degrees.
+    """
     Q = np.einsum("fji,fjk->fik", Rp, Rc)
     U, _, Vt = np.linalg.svd(Q.mean(axis=0))
     M = U @ Vt
@@ -91,10 +101,22 @@ def _solve(N, r, hinge):
 def fit(Rp, tp, Rc, tc, blocks=None, K=10, hinge=False):
     """SCoRE centre (and SARA axis) of a joint between two framed segments.
 
-    Rp, Rc: (F, 3, 3) rotations (columns = axes in world); tp, tc: (F, 3) origins, metres; frames
-    with any NaN are skipped. blocks: (F,) int block index in [0, K) for the jackknife (default:
-    K contiguous blocks). hinge: solve in the complement of the SARA axis (the centre's slide
-    along it is left to the caller). Returns :class:`ScoreFit`.
+    Parameters
+    ----------
+    Rp, Rc : (F, 3, 3) array_like
+        Rotations (columns: the frames' axes in the world); frames with any NaN are skipped.
+    tp, tc : (F, 3) array_like
+        Origins, metres.
+    blocks : (F,) int array_like or None
+        Block index in [0, K) for the jackknife (default: K contiguous blocks).
+    K : int
+    hinge : bool
+        Solve in the complement of the SARA axis (the centre's slide along it is left to the
+        caller).
+
+    Returns
+    -------
+    ScoreFit
 
     Raises
     ------

@@ -138,6 +138,17 @@ class Figure:
 
 
 def with_segments(figure, segments, path=None):
-    """A copy of ``figure`` with new segments (and path)."""
+    """A copy of a figure with new segments (and path).
+
+    Parameters
+    ----------
+    figure : Figure
+    segments : sequence of Segment
+    path : str or Path or None
+
+    Returns
+    -------
+    Figure
+    """
     return Figure(name=figure.name, segments=tuple(segments), path=str(path or figure.path),
                   warnings=figure.warnings)

@@ -87,6 +87,16 @@ class MarkerSet:
 def normalise(label):
     """The key a label is matched by: no ``Subject:`` prefix, upper case, no ``_ - . space``.
 
+    Parameters
+    ----------
+    label : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
     >>> normalise("Jim:l_asi"), normalise("R-KNE"), normalise("LKNE#12")
     ('LASI', 'RKNE', 'LKNE')
     """

@@ -16,14 +16,18 @@ X, Y, Z = (1.0, 0.0, 0.0), (0.0, 1.0, 0.0), (0.0, 0.0, 1.0)
 NX = (-1.0, 0.0, 0.0)
 ROOT_DOFS = [("rotation", X, -180, 180), ("rotation", Y, -180, 180), ("rotation", Z, -180, 180),
              ("translation", X, -10, 10), ("translation", Y, -10, 10), ("translation", Z, -10, 10)]
-BALL = lambda lx, ly, lz: [("rotation", X, *lx), ("rotation", Y, *ly), ("rotation", Z, *lz)]  # noqa: E731
+
+
+def _ball(lx, ly, lz):
+    """Three rotational freedoms about X, Y, Z with their (lower, upper) limits in degrees."""
+    return [("rotation", X, *lx), ("rotation", Y, *ly), ("rotation", Z, *lz)]
 
 
 def _side(sign, prefix):
     s = sign
     arm = [
         (f"{prefix}UpperArm", "Chest", f"{prefix}Shoulder", (0.19 * s, 0.0, 1.42),
-         BALL((-60, 170), (-90, 90), (-90, 90)), 2.1,
+         _ball((-60, 170), (-90, 90), (-90, 90)), 2.1,
          ((0.19 * s, 0, 1.42), (0.19 * s, 0, 1.12), (0.045, 0.045), (0.035, 0.035))),
         (f"{prefix}Forearm", f"{prefix}UpperArm", f"{prefix}Elbow", (0.19 * s, 0.0, 1.12),
          [("rotation", NX, 0, 145)], 1.2,
@@ -34,7 +38,7 @@ def _side(sign, prefix):
     ]
     leg = [
         (f"{prefix}Thigh", "Hips", f"{prefix}Hip", (0.09 * s, 0.0, 0.92),
-         BALL((-120, 30), (-30, 45), (-40, 40)), 7.5,
+         _ball((-120, 30), (-30, 45), (-40, 40)), 7.5,
          ((0.09 * s, 0, 0.92), (0.09 * s, 0, 0.50), (0.075, 0.075), (0.05, 0.05))),
         (f"{prefix}Shin", f"{prefix}Thigh", f"{prefix}Knee", (0.09 * s, 0.0, 0.50),
          [("rotation", X, 0, 140)], 3.5,
@@ -52,20 +56,31 @@ def _segments():
     trunk = [
         ("Hips", None, "Root", (0.0, 0.0, 0.95), ROOT_DOFS, 15.6,
          ((0, 0, 0.86), (0, 0, 1.05), (0.16, 0.1), (0.15, 0.09))),
-        ("Chest", "Hips", "Waist", (0.0, 0.0, 1.05), BALL((-30, 60), (-30, 30), (-40, 40)), 21.6,
+        ("Chest", "Hips", "Waist", (0.0, 0.0, 1.05), _ball((-30, 60), (-30, 30), (-40, 40)), 21.6,
          ((0, 0, 1.05), (0, 0, 1.46), (0.14, 0.09), (0.18, 0.1))),
         ("Neck", "Chest", "LowerNeck", (0.0, 0.0, 1.46), [], 1.0,
          ((0, 0, 1.46), (0, 0, 1.55), (0.05, 0.05), (0.045, 0.045))),
-        ("Head", "Neck", "UpperNeck", (0.0, 0.0, 1.55), BALL((-50, 60), (-40, 40), (-70, 70)), 5.1,
+        ("Head", "Neck", "UpperNeck", (0.0, 0.0, 1.55), _ball((-50, 60), (-40, 40), (-70, 70)), 5.1,
          ((0, 0, 1.55), (0, 0, 1.76), (0.07, 0.09), (0.075, 0.095))),
     ]
     return trunk + left_arm + right_arm + left_leg + right_leg
 
 
 def box_mesh(start, end, half0, half1, cells=(2, 2, 4)):
-    """Tetrahedral tapered box from ``start`` to ``end`` (3,) with half-widths (2,) at each end.
+    """A tetrahedral tapered box (Kuhn split: six positively oriented tetrahedra per cell,
+    conforming across cells).
 
-    Kuhn split: six positively oriented tetrahedra per cell, conforming across cells.
+    Parameters
+    ----------
+    start, end : (3,) array_like
+        Metres.
+    half0, half1 : (2,) array_like
+        Half-widths at each end, metres.
+    cells : (int, int, int)
+
+    Returns
+    -------
+    Mesh
     """
     start, end = np.asarray(start, float), np.asarray(end, float)
     axis = end - start
@@ -206,7 +221,18 @@ MARKER_SETS = (
 
 
 def figure_and_meshes(folder="."):
-    """The human16 :class:`core.formats.atm.Figure` (path ``folder/human16.atm``) and its meshes by file."""
+    """The bundled human16 figure and its meshes.
+
+    Parameters
+    ----------
+    folder : str or Path
+        The figure's path is ``folder/human16.atm``.
+
+    Returns
+    -------
+    (Figure, dict)
+        The figure and {mesh file name: Mesh}.
+    """
     specs = _segments()
     index = {spec[0]: i for i, spec in enumerate(specs)}
     segments, meshes = [], {}
@@ -225,8 +251,18 @@ def figure_and_meshes(folder="."):
 
 
 def marker_set(figure, name="cmu41"):
-    """A bundled marker set (:data:`MARKER_SETS`) with positions relative to each segment's
-    joint centre, metres."""
+    """A bundled marker set with positions relative to each segment's joint centre.
+
+    Parameters
+    ----------
+    figure : Figure
+    name : str
+        One of :data:`MARKER_SETS`.
+
+    Returns
+    -------
+    MarkerSet
+    """
     centres = {s.name: s.joint.center for s in figure.segments}
     entries = {n: (desc, m, p) for n, desc, m, p in MARKER_SETS}
     if name not in entries:
@@ -238,7 +274,17 @@ def marker_set(figure, name="cmu41"):
 
 
 def write_assets(folder):
-    """Write human16.atm, its meshes and the bundled marker sets into ``folder``."""
+    """Write human16.atm, its meshes and the bundled marker sets.
+
+    Parameters
+    ----------
+    folder : str or Path
+
+    Raises
+    ------
+    WriteError
+        When a file cannot be written.
+    """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     fig, meshes = figure_and_meshes(folder)

@@ -7,8 +7,24 @@ from ..model.capture import Capture
 
 
 def smooth_path(rng, frames, rate, dims, amplitude, max_hz=0.8, terms=4):
-    """(frames, dims) smooth random signal: a sum of ``terms`` sinusoids per dimension,
-    each below ``max_hz``, scaled so every dimension peaks near ``amplitude``."""
+    """A smooth random signal: a sum of ``terms`` sinusoids per dimension, each below ``max_hz``,
+    scaled so every dimension peaks near ``amplitude``.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    frames : int
+    rate : float
+        Frames per second.
+    dims : int
+    amplitude : float
+    max_hz : float
+    terms : int
+
+    Returns
+    -------
+    (frames, dims) ndarray
+    """
     t = np.arange(frames)[:, None, None] / rate
     freq = rng.uniform(0.1, max_hz, (1, dims, terms))
     phase = rng.uniform(0, 2 * np.pi, (1, dims, terms))
@@ -19,8 +35,27 @@ def smooth_path(rng, frames, rate, dims, amplitude, max_hz=0.8, terms=4):
 
 
 def sphere_cap(rng, n, radius, degrees, sigma, center=(0.1, -0.2, 0.9), axis=(0, 0, 1)):
-    """``n`` points uniform on a spherical cap of half-angle ``degrees`` about ``axis`` (3,),
-    radius metres, plus Gaussian noise ``sigma`` metres. Returns ``(points (n, 3), centre (3,))``."""
+    """Points uniform on a spherical cap, with noise.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    n : int
+    radius : float
+        Metres.
+    degrees : float
+        The cap's half-angle.
+    sigma : float
+        Gaussian noise per coordinate, metres.
+    center : (3,) array_like
+    axis : (3,) array_like
+        The cap's direction from the centre.
+
+    Returns
+    -------
+    ((n, 3) ndarray, (3,) ndarray)
+        Points and the true centre, metres.
+    """
     u = rng.uniform(np.cos(np.radians(degrees)), 1, n)
     phi = rng.uniform(0, 2 * np.pi, n)
     s = np.sqrt(1 - u * u)
@@ -36,11 +71,29 @@ def sphere_cap(rng, n, radius, degrees, sigma, center=(0.1, -0.2, 0.9), axis=(0,
 
 def rotating_segment(frames=600, rate=120.0, n_markers=4, centre=(0.0, 0.0, 1.0),
                      radii=(0.1, 0.3), amplitude_deg=60.0, noise=0.001, seed=0, label="M"):
-    """Markers fixed on one segment that turns about a fixed ball joint at ``centre``.
+    """Markers fixed on one segment that turns about a fixed ball joint.
 
-    Returns ``(capture, truth)``: positions (frames, n_markers, 3) metres with Gaussian noise of
-    ``noise`` metres per coordinate; truth holds 'centre' (3,), 'radii' (n_markers,) and
-    'rotations' (frames, 3, 3).
+    Parameters
+    ----------
+    frames : int
+    rate : float
+    n_markers : int
+    centre : (3,) array_like
+        The joint, metres.
+    radii : (float, float)
+        Range of the markers' distances from it, metres.
+    amplitude_deg : float
+        Peak-to-peak turn.
+    noise : float
+        Gaussian noise per coordinate, metres.
+    seed : int
+    label : str
+        Marker labels are label1, label2 ...
+
+    Returns
+    -------
+    (Capture, dict)
+        The capture and its truth: 'centre' (3,), 'radii' (n_markers,), 'rotations' (frames, 3, 3).
     """
     rng = np.random.default_rng(seed)
     directions = rng.normal(size=(n_markers, 3))
@@ -69,8 +122,21 @@ def _marker_rest(figure, markerset):
 
 
 def centre_errors(solution, truth, figure, take=0):
-    """{joint name: RMS metres of its solved world centre against ``truth['centres']``} for the
-    solved joints of a :class:`core.maths.skeleton.Solution` of a :func:`figure_capture`."""
+    """How far each solved joint lies from the truth of a :func:`figure_capture`.
+
+    Parameters
+    ----------
+    solution : Solution
+    truth : dict
+        From :func:`figure_capture`.
+    figure : Figure
+    take : int
+
+    Returns
+    -------
+    dict
+        {joint name: RMS metres of its world centre against ``truth['centres']``}, solved joints only.
+    """
     centres = solution.takes[take].centres
     out = {}
     for k, j in enumerate(solution.joints):
@@ -82,14 +148,36 @@ def centre_errors(solution, truth, figure, take=0):
 
 def figure_capture(figure, markerset, frames=1200, rate=120.0, noise=0.001, seed=0,
                    range_fraction=0.8, gaps=0.0, wobble=0.0, walk=0.5, subject=""):
-    """A synthetic capture of ``figure`` carrying the markers of ``markerset``.
+    """A synthetic capture of a figure carrying a marker set's markers: every rotational freedom
+    follows a smooth random path over ``range_fraction`` of its limits (centred in them); the root
+    also walks and turns.
 
-    Every rotational DOF follows a smooth random path over ``range_fraction`` of its limits
-    (centred in them); the root also walks up to ``walk`` metres and turns. noise: metres per
-    coordinate; gaps: fraction of each marker's frames missing, in runs; wobble: metres of
-    slow soft-tissue drift per marker. Returns ``(capture, truth)``; truth holds
-    'centres' (F, S, 3) world joint centres, 'rotations' (F, S, 3, 3) segment rotations from
-    rest, 'angles' {segment index: (F, k) degrees}, 'root_translation' (F, 3).
+    Parameters
+    ----------
+    figure : Figure
+    markerset : MarkerSet
+        Markers with positions on the figure.
+    frames : int
+    rate : float
+    noise : float
+        Metres per coordinate.
+    seed : int
+    range_fraction : float
+    gaps : float
+        Fraction of each marker's frames missing, in runs.
+    wobble : float
+        Metres of slow soft-tissue drift per marker.
+    walk : float
+        Metres the root walks.
+    subject : str
+        Labels get a ``subject:`` prefix when given.
+
+    Returns
+    -------
+    (Capture, dict)
+        The capture and its truth: 'centres' (F, S, 3) world joint centres, 'rotations'
+        (F, S, 3, 3) segment rotations from rest, 'angles' {segment index: (F, k) degrees},
+        'root_translation' (F, 3).
     """
     from ..maths.kinematics import forward
     rng = np.random.default_rng(seed)

@@ -2,6 +2,7 @@
 out, what is raised; result types list their attributes."""
 
 import inspect
+from pathlib import Path
 
 import pytest
 
@@ -48,11 +49,9 @@ def test_result_types_list_every_field(kind):
     assert [f for f in fields if f"\n{f} :" not in doc and f"\n{f}," not in doc and f", {f} :" not in doc] == []
 
 
-COMPLETE = ("core.maths.rotations", "core.maths.angles", "core.maths.geometry", "core.maths.frames",
-            "core.maths.taylor", "core.maths.retarget", "core.maths.kinematics", "core.formats.atm",
-            "core.formats.atomic", "core.formats.axes", "core.formats.correlation", "core.formats.markerset",
-            "core.formats.medit", "core.formats.medit_binary", "core.formats.medit_mesh", "core.formats.motion",
-            "core.formats.ply", "core.model.points", "core.model.solution", "core.units", "core.files")
+CORE = Path(__file__).resolve().parents[2] / "core"
+COMPLETE = sorted(".".join(("core", *p.relative_to(CORE).with_suffix("").parts)) for p in CORE.rglob("*.py")
+                  if p.name not in ("__init__.py", "__main__.py"))
 
 
 @pytest.mark.parametrize("name", COMPLETE)
@@ -66,4 +65,4 @@ def test_every_public_function_of_these_modules_is_documented(name):
     # a writer returns nothing: it says what it raises instead
     undocumented = [f.__name__ for f in public
                     if not (has(f, "Parameters") and (has(f, "Returns") or has(f, "Raises")))]
-    assert public and undocumented == []
+    assert undocumented == []
