@@ -22,9 +22,16 @@ ALIGNED = 1e-6            # |cos| tolerance for a DOF axis to count as a bone-lo
 class SegmentGeometry:
     """A segment's shape in figure coordinates (its transform list applied).
 
-    vertices (V, 3) metres: every mesh vertex, interior ones included, in file order.
-    triangles (T, 3): the outward surface drawn in Blender. mesh: the MEDIT mesh as read
-    (None for PLY). props: :class:`core.maths.geometry.MassProperties` or None.
+    Attributes
+    ----------
+    vertices : (V, 3) ndarray
+        Metres: every mesh vertex, interior ones included, in file order.
+    triangles : (T, 3) ndarray
+        The outward surface drawn in Blender.
+    mesh : Mesh or None
+        The MEDIT mesh as read (None for PLY).
+    props : MassProperties or None
+    warnings : list of str
     """
 
     vertices: np.ndarray
@@ -148,7 +155,17 @@ def _closed(triangles):
 
 @dataclass(frozen=True, eq=False)
 class BoneSpec:
-    """head, tail (3,) metres; x_axis (3,) unit, perpendicular to tail - head: the bone's local X."""
+    """Where a segment's bone goes.
+
+    Attributes
+    ----------
+    name : str
+    parent : str or None
+    head, tail : (3,) ndarray
+        Metres.
+    x_axis : (3,) ndarray
+        Unit, perpendicular to tail - head: the bone's local X.
+    """
 
     name: str
     parent: str
@@ -253,11 +270,24 @@ def bone_matrix(spec):
 class Channels:
     """How a joint's freedoms map onto a pose bone.
 
-    rotation_mode: an Euler order such as 'XZY' when every rotation axis is a bone-local axis,
-    else 'QUATERNION'. Per local axis (0, 1, 2): rotation / translation freedom or None, with
-    its sign (+1 / -1 when the DOF axis is minus that local axis). locks: (3,) bools.
-    limits: per local axis (min, max) or None, radians / metres in local space. values:
-    (3,) initial pose in the same units.
+    Attributes
+    ----------
+    rotation_mode : str
+        An Euler order such as 'XZY' when every rotation axis is a bone-local axis, else
+        'QUATERNION'.
+    rotation_locks : (bool, bool, bool)
+        Per local axis: no freedom there.
+    rotation_limits : tuple of 3 (lo, hi) or None
+        Radians in local space (with the sign of the freedom's axis on the bone's).
+    rotation_values : (3,) tuple
+        The initial pose, radians.
+    location_locks : (bool, bool, bool)
+    location_limits : tuple of 3 (lo, hi) or None
+        Metres.
+    location_values : (3,) tuple
+        Metres.
+    exact : bool
+        Every freedom lies along a bone-local axis.
     """
 
     rotation_mode: str

@@ -15,7 +15,12 @@ PROCESSOR_BYTES = {name: code for code, name in PROCESSOR_CODES.items()}
 
 @dataclass(frozen=True)
 class Processor:
-    """Integer and float layout of one processor type."""
+    """Integer and float layout of one C3D processor type.
+
+    Attributes
+    ----------
+    name : {'intel', 'dec', 'mips'}
+    """
 
     name: str
 

@@ -206,8 +206,15 @@ def _common_prefix(labels):
 class Match:
     """How a capture's labels meet a marker set.
 
-    mapping: {capture point index: :class:`Marker`}; ignored: markers of the capture the set does
-    not name (labels); outputs: points that are not markers (model outputs, angles, forces ...).
+    Attributes
+    ----------
+    markerset : MarkerSet
+    mapping : dict
+        {capture point index: Marker}.
+    ignored : tuple of str
+        The capture's marker labels the set does not name.
+    outputs : tuple of str
+        Points that are not markers (model outputs, angles, forces ...).
     """
 
     markerset: MarkerSet

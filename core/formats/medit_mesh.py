@@ -62,8 +62,29 @@ def _floats(cols):
 
 @dataclass(eq=False)
 class Mesh:
-    """A MEDIT mesh. vertices (V, dim) float64; element arrays (n, k) int64, 0-based; every
-    element array ``x`` has a reference-tag array ``x_refs`` (n,)."""
+    """A MEDIT mesh: indices 0-based, a neighbour of none is -1.
+
+    Attributes
+    ----------
+    vertices : (V, dim) ndarray
+        float64.
+    vertex_refs : (V,) ndarray
+    edges, triangles, quadrilaterals, tetrahedra, hexahedra : (n, k) ndarray
+        int64 vertex indices; each has a reference-tag array ``<name>_refs`` (n,).
+    edges_refs, triangles_refs, quadrilaterals_refs, tetrahedra_refs, hexahedra_refs : (n,) ndarray
+    corners, required_vertices, ridges, required_edges, required_triangles : (n,) ndarray
+    required_quadrilaterals, required_tetrahedra : (n,) ndarray
+        Index lists.
+    normals, tangents : (n, dim) ndarray
+    normal_at_vertices, normal_at_triangle_vertices, normal_at_quadrilateral_vertices : ndarray
+    tangent_at_edges, tangent_at_vertices : ndarray
+    colors : (n, c) ndarray
+    color_at_vertices : (n, 2) ndarray
+    neighbor_at_triangle_edges, neighbor_at_tetrahedron_faces : (n, 3) ndarray
+        Links: (element, side, neighbour).
+    version, dimension : int
+    warnings : tuple of str
+    """
 
     vertices: np.ndarray = _floats(3)
     vertex_refs: np.ndarray = _ints(0)

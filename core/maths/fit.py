@@ -40,8 +40,19 @@ def _central(d):
 
 @dataclass
 class Moments:
-    """IGDK state of one point set: n, mean (3,), M2 = sum d d^T (3, 3), M3 = sum d |d|^2 (3,),
-    about the mean. ``add`` a chunk, ``merge`` another set, then fit (docs/METHOD.md section 4)."""
+    """IGDK state of one point set, about its mean: ``add`` a chunk, ``merge`` another set, then
+    fit (:func:`fit_moments`).
+
+    Attributes
+    ----------
+    n : int
+    mean : (3,) ndarray
+        Metres.
+    M2 : (3, 3) ndarray
+        sum d d^T, m^2.
+    M3 : (3,) ndarray
+        sum d |d|^2, m^3.
+    """
 
     n: int = 0
     mean: np.ndarray = field(default_factory=lambda: np.zeros(3))

@@ -102,8 +102,21 @@ def quadric(rho):
 
 @dataclass(frozen=True, eq=False)
 class MassProperties:
-    """volume m^3; mass kg; density kg/m^3; centre (3,) m; inertia (3, 3) kg m^2 about the centre
-    of mass; ``inertia_about(point)`` for any other point (parallel axes)."""
+    """Mass properties of a solid; ``inertia_about(point)`` for any other point (parallel axes).
+
+    Attributes
+    ----------
+    volume : float
+        m^3.
+    mass : float
+        kg.
+    density : float
+        kg/m^3.
+    centre : (3,) ndarray
+        Centre of mass, metres.
+    inertia : (3, 3) ndarray
+        kg m^2 about the centre of mass.
+    """
 
     volume: float
     mass: float

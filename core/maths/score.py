@@ -21,12 +21,23 @@ from ..errors import FitError
 class ScoreFit:
     """A SCoRE/SARA solution, metres, in the two segments' frames.
 
-    center_parent, center_child: (3,) the joint in each frame; axis_parent, axis_child: (3,)
-    unit axis (the least-determined direction; the hinge axis when ``kind == 'hinge'``);
-    cramer_rao, jackknife: (3, 3) m^2 covariances of center_parent (restricted to the plane
-    normal to the axis for a hinge); per_frame: (3, 3) the covariance one frame would give per
-    m^2 of residual variance; sigma: the residual per coordinate (m); rms: RMS distance (m)
-    between the two images of the centre; n: frames used.
+    Attributes
+    ----------
+    center_parent, center_child : (3,) ndarray
+        The joint in each frame.
+    axis_parent, axis_child : (3,) ndarray
+        Unit axis (the least-determined direction; the hinge axis when ``kind == 'hinge'``).
+    kind : {'ball', 'hinge'}
+    cramer_rao, jackknife : (3, 3) ndarray
+        m^2 covariances of center_parent (restricted to the plane normal to the axis for a hinge).
+    per_frame : (3, 3) ndarray
+        The covariance one frame would give per m^2 of residual variance.
+    sigma : float
+        The residual per coordinate, metres.
+    rms : float
+        RMS distance between the two images of the centre, metres.
+    n : int
+        Frames used.
     """
 
     center_parent: np.ndarray

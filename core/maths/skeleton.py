@@ -34,9 +34,20 @@ _NAN3 = np.full(3, np.nan)
 
 @dataclass(eq=False)
 class Track:
-    """One marker of a segment across the takes: ``raw`` as measured, ``filled`` with short gaps
-    bridged (for frames only), ``fit`` the samples the joint fits use; each a list of (F, 3)
-    metres per take. rest: (3,) offset from the segment's joint centre at rest, or None."""
+    """One marker of a segment across the takes.
+
+    Attributes
+    ----------
+    label : str
+    rest : (3,) ndarray or None
+        Offset from the segment's joint centre at rest, metres.
+    raw : list of (F, 3) ndarray
+        As measured, per take.
+    filled : list of (F, 3) ndarray
+        Short gaps bridged (for frames only).
+    fit : list of (F, 3) ndarray
+        The samples the joint fits use.
+    """
 
     label: str
     rest: object

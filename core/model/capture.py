@@ -12,7 +12,16 @@ from . import points
 
 @dataclass(frozen=True, eq=False)
 class Event:
-    """A C3D event: ``time`` in seconds from the start of the recording (frame 1)."""
+    """A C3D event.
+
+    Attributes
+    ----------
+    label : str
+    context : str
+        'Left', 'Right', 'General' ...
+    time : float
+        Seconds from the start of the recording (frame 1).
+    """
 
     label: str
     context: str
@@ -32,11 +41,36 @@ def _empty_analog():
 class Capture:
     """A motion capture.
 
-    positions: (F, M, 3) float64 metres, NaN where a sample is invalid.
-    residuals: (F, M) float64 metres, NaN where invalid.
-    camera_masks: (F, M) uint8, 0 where invalid.
-    rate: point frames per second. first_frame: the file's number of the first stored frame.
-    analog: (S, C) float64 in each channel's units, S = F * samples per frame.
+    Attributes
+    ----------
+    labels : tuple of str
+        One per point.
+    positions : (F, M, 3) ndarray
+        float64 metres, NaN where a sample is invalid.
+    residuals : (F, M) ndarray
+        float64 metres, NaN where invalid.
+    camera_masks : (F, M) ndarray
+        uint8, 0 where invalid.
+    rate : float
+        Point frames per second.
+    first_frame : int
+        The file's number of the first stored frame.
+    source_units : str
+        The length unit the file stated (or was read in).
+    analog : (S, C) ndarray
+        float64 in each channel's units, S = F * samples per frame.
+    analog_labels, analog_units : tuple of str
+    analog_rate : float
+        Analog samples per second.
+    events : tuple of Event
+    processor : str
+        'intel', 'dec' or 'mips'.
+    parameters : dict
+        ``{GROUP: {NAME: value}}`` as the file holds them.
+    warnings : tuple of str
+        What the reader repaired or ignored.
+    source : str
+        The file it came from.
     """
 
     labels: tuple

@@ -5,8 +5,19 @@ from dataclasses import dataclass
 
 @dataclass(frozen=True, eq=False)
 class Correlation:
-    """count: the capture's marker count (line 1); markerset: the marker-set file named on
-    line 2; pairs: (capture label, marker-set label or None, description) in file order."""
+    """Which capture label is which marker-set label.
+
+    Attributes
+    ----------
+    count : int
+        The capture's marker count (line 1 of the file).
+    markerset : str
+        The marker-set file named on line 2.
+    pairs : tuple of (str, str or None, str)
+        (capture label, marker-set label or None for unknown, description) in file order.
+    path : str
+        The file it came from.
+    """
 
     count: int
     markerset: str

@@ -8,8 +8,24 @@ import numpy as np
 
 @dataclass(frozen=True, eq=False)
 class Expansion:
-    """One freedom's expansion: segment index, freedom index, origin/start/end seconds, order,
-    coefficients (order + 1,) = theta(t0), theta'(t0), ... in degrees and degrees/s^k."""
+    """One freedom's Taylor expansion over a time window.
+
+    Attributes
+    ----------
+    segment, dof : int
+        The segment's index and the freedom's index among its rotations.
+    origin, start, end : float
+        Seconds: the expansion point and the window.
+    order : int
+    coefficients : (order + 1,) ndarray
+        theta(t0), theta'(t0), theta''(t0) ... in degrees and degrees/s^k.
+
+    Examples
+    --------
+    >>> e = Expansion(0, 0, 1.0, 0.5, 1.5, 2, np.array([10.0, 2.0, 4.0]))
+    >>> e(np.array([1.0, 2.0])).tolist(), e.derivative(np.array([2.0]), 1).tolist()
+    ([10.0, 14.0], [6.0])
+    """
 
     segment: int
     dof: int

@@ -11,7 +11,18 @@ from ..errors import CoreError
 
 @dataclass(frozen=True, eq=False)
 class Dof:
-    """One freedom: kind 'rotation' (degrees) or 'translation' (metres), unit axis (3,)."""
+    """One freedom of a joint.
+
+    Attributes
+    ----------
+    kind : {'rotation', 'translation'}
+    value : float
+        Its value at rest: degrees or metres.
+    axis : (3,) ndarray
+        Unit axis in the figure's frame.
+    lower, upper : float
+        Limits, degrees or metres.
+    """
 
     kind: str
     value: float
@@ -22,7 +33,16 @@ class Dof:
 
 @dataclass(frozen=True, eq=False)
 class Joint:
-    """The joint proximal to a segment: centre (3,) metres, its freedoms in file order."""
+    """The joint proximal to a segment.
+
+    Attributes
+    ----------
+    name : str
+    center : (3,) ndarray
+        Metres, in the figure's frame at rest.
+    dofs : tuple of Dof
+        In file order (``rotations`` and ``translations`` select them).
+    """
 
     name: str
     center: np.ndarray

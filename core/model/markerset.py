@@ -36,13 +36,20 @@ PRIOR_RULES = {"DAVIS": (0, 1), "CHORD": (2, 4)}
 class Prior:
     """An anatomical rule for one joint's prior (:mod:`core.maths.anatomy`).
 
-    DAVIS [L|R]: Plug-in Gait's hip regression from LASI, RASI and SACR (or LPSI, RPSI); the
-    side defaults to the joint name's first letter. CHORD wand lateral [WIDTH [ROTATION]]: the
-    joint lies half the PROCESSING WIDTH plus a marker radius (else the figure's depth) from the
-    ``lateral`` marker, perpendicular to the line from the parent's proximal joint, in the plane
-    of that joint, ``wand`` and ``lateral``, the wand first turned about that line by the
-    PROCESSING ROTATION offset (radians; right-handed for a lateral label starting with L,
-    mirrored for R): Plug-in Gait's knee and ankle.
+    DAVIS [L|R]: Plug-in Gait's hip regression from LASI, RASI and SACR (or LPSI, RPSI); the side
+    defaults to the joint name's first letter. CHORD wand lateral [WIDTH [ROTATION]]: the joint lies
+    half the PROCESSING WIDTH plus a marker radius (else the figure's depth) from the ``lateral``
+    marker, perpendicular to the line from the parent's proximal joint, in the plane of that
+    joint, ``wand`` and ``lateral``, the wand first turned about that line by the PROCESSING
+    ROTATION offset (radians; right-handed for a lateral label starting with L, mirrored for R):
+    Plug-in Gait's knee and ankle.
+
+    Attributes
+    ----------
+    joint : str
+    rule : {'DAVIS', 'CHORD'}
+    args : tuple of str
+        The rule's labels and parameter names.
     """
 
     joint: str

@@ -46,15 +46,38 @@ def plain(value):
 
 @dataclass(frozen=True, eq=False)
 class JointSolution:
-    """One joint.
+    """One solved (or unsolved) joint.
 
-    center_in_parent, center_in_child: (3,) metres in the parent's and the segment's marker
-    frames; axis_in_parent: (3,) unit hinge axis (least-determined direction for a ball);
-    covariance: (3, 3) m^2 of center_in_parent, combined with the anatomical prior; std_error:
-    sqrt(trace(covariance)), metres; method: 'sphere' (one-sided closed form), 'score'
-    (symmetric), 'figure' (a fixed joint) or ''; data_share: 0-1, how much of the position the
-    motion determined (the rest came from the prior); prior_in_parent: (3,) the prior or NaN;
-    implausible: reasons the result is anatomically implausible (empty when it is not).
+    Attributes
+    ----------
+    name, segment, parent : str
+        The joint, its segment and the parent segment.
+    kind : {'ball', 'hinge', 'fixed', 'unsolved'}
+    solved : bool
+    center_in_parent, center_in_child : (3,) ndarray
+        Metres in the parent's and the segment's marker frames.
+    axis_in_parent : (3,) ndarray
+        Unit hinge axis (for a ball, the least-determined direction).
+    rms : float
+        Geometric RMS residual, metres.
+    std_error : float
+        sqrt(trace(covariance)), metres.
+    n : int
+        Samples used.
+    frames_used : tuple of int
+    radii : tuple of float
+        Each marker's distance from the centre, metres.
+    warnings : tuple of str
+    covariance : (3, 3) ndarray
+        Of center_in_parent, m^2, combined with the anatomical prior.
+    method : {'sphere', 'score', 'figure', ''}
+        One-sided closed form, symmetric SCoRE, a fixed joint's figure centre.
+    data_share : float
+        0-1: how much of the position the motion determined (the rest came from the prior).
+    prior_in_parent : (3,) ndarray
+        The prior, or NaN.
+    implausible : tuple of str
+        Why the result is anatomically implausible (empty when it is not).
     """
 
     name: str
@@ -96,8 +119,20 @@ class JointSolution:
 
 @dataclass(frozen=True, eq=False)
 class Take:
-    """Per-frame results of one capture: origins (F, S, 3), axes (F, S, 3, 3), joint centres
-    (F, J, 3) in world metres, NaN where unavailable."""
+    """Per-frame results of one capture, world metres, NaN where unavailable.
+
+    Attributes
+    ----------
+    origins : (F, S, 3) ndarray
+        Each segment's marker-frame origin.
+    axes : (F, S, 3, 3) ndarray
+        Each segment's marker-frame axes (columns).
+    centres : (F, J, 3) ndarray
+        Each joint's centre, in :attr:`Solution.joints` order.
+    rate : float
+        Frames per second.
+    first_frame : int
+    """
 
     origins: np.ndarray
     axes: np.ndarray
@@ -108,9 +143,29 @@ class Take:
 
 @dataclass(frozen=True, eq=False)
 class Solution:
-    """The solved skeleton: joints in figure pre-order (root excluded), per-take frames and
-    centres, the figure's rest frames (S, 3, 3) and origins (S, 3) (NaN where unknown),
-    {segment: marker labels}, the marker set used, the capture labels it left out, warnings."""
+    """The solved skeleton.
+
+    Attributes
+    ----------
+    joints : tuple of JointSolution
+        In figure pre-order, the root excluded.
+    segment_names : tuple of str
+    takes : tuple of Take
+    reference_frame : int
+        The frame the rest pose is taken at where the marker set gives no positions.
+    rest_axes : (S, 3, 3) ndarray
+        Each segment's marker frame at the figure's rest pose (NaN where unknown).
+    segment_markers : dict
+        {segment: marker labels}.
+    rest_origins : (S, 3) ndarray or None
+    warnings : tuple of str
+    markerset : str
+        The marker set used.
+    ignored_labels : tuple of str
+        Capture labels it left out.
+    matched : str
+        How the labels were matched, in words.
+    """
 
     joints: tuple
     segment_names: tuple

@@ -11,6 +11,10 @@ from core.maths import fit, retarget, skeleton, taylor
 from core.model import figure
 from core.model import markerset as markers
 
+CORE = Path(__file__).resolve().parents[2] / "core"
+COMPLETE = sorted(".".join(("core", *p.relative_to(CORE).with_suffix("").parts)) for p in CORE.rglob("*.py")
+                  if p.name not in ("__init__.py", "__main__.py"))
+
 FUNCTIONS = {
     fit.fit_joint: ("Parameters", "Returns", "Raises", "Examples"),
     fit.fit_sphere: ("Parameters", "Returns", "Raises", "Examples"),
@@ -41,17 +45,34 @@ def test_public_functions_say_what_goes_in_and_out(function):
     assert missing == []
 
 
-@pytest.mark.parametrize("kind", TYPES, ids=lambda t: t.__name__)
+def _attributes(doc):
+    """Names listed in a numpydoc Attributes section ('a, b : type' lines)."""
+    section = doc.split("Attributes\n----------\n", 1)[1].split("\n\n")[0]
+    names = set()
+    for line in section.splitlines():
+        if line and not line.startswith(" "):
+            names.update(n.strip() for n in line.split(" :")[0].split(","))
+    return names
+
+
+def _dataclasses():
+    import dataclasses
+    import importlib
+    found = []
+    for name in COMPLETE:
+        module = importlib.import_module(name)
+        found += [k for n, k in vars(module).items() if inspect.isclass(k) and dataclasses.is_dataclass(k)
+                  and k.__module__ == name and not n.startswith("_")]
+    return found
+
+
+@pytest.mark.parametrize("kind", sorted(set(TYPES) | set(_dataclasses()), key=lambda t: t.__qualname__),
+                         ids=lambda t: t.__name__)
 def test_result_types_list_every_field(kind):
     doc = inspect.getdoc(kind)
     assert "Attributes\n----------" in doc
-    fields = [f for f in kind.__dataclass_fields__]
-    assert [f for f in fields if f"\n{f} :" not in doc and f"\n{f}," not in doc and f", {f} :" not in doc] == []
-
-
-CORE = Path(__file__).resolve().parents[2] / "core"
-COMPLETE = sorted(".".join(("core", *p.relative_to(CORE).with_suffix("").parts)) for p in CORE.rglob("*.py")
-                  if p.name not in ("__init__.py", "__main__.py"))
+    fields = list(kind.__dataclass_fields__)
+    assert [f for f in fields if f not in _attributes(doc)] == []
 
 
 @pytest.mark.parametrize("name", COMPLETE)
