@@ -10,7 +10,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
-from ..core import figures
+from ..core import bones, figures
 from ..core.errors import CoreError
 from ..core.formats import atm, medit
 from ..core.formats.atomic import prepare
@@ -180,7 +180,7 @@ def load(context, filepath, *, replace=False, height=0.0, collection=""):
         if span <= 0:
             raise CoreError(f"{filepath}: the figure has no height to scale")
         figure, geometries = _scaled(figure, geometries, height / span)
-    specs = figures.bone_layout(figure, geometries)
+    specs = bones.bone_layout(figure, geometries)
     scene = context.scene
     if replace:
         _remove_figures(scene)
@@ -195,7 +195,7 @@ def load(context, filepath, *, replace=False, height=0.0, collection=""):
     arm_ob["rp_height"] = float(max(np.ptp(np.concatenate([g.vertices[:, 2] for g in geometries])), 0))
     for seg, spec, geo in zip(figure.segments, specs, geometries):
         pb = arm_ob.pose.bones[spec.name]
-        ch = figures.channels(seg, spec)
+        ch = bones.channels(seg, spec)
         if not ch.exact:
             warnings.append(f"{seg.name}: freedom axes are not all bone axes; rotation limits not "
                             "set (quaternion rotation)")

@@ -236,10 +236,10 @@ def test_euler_channels_follow_the_dof_convention(ext):
     import importlib
     kinematics = importlib.import_module(ext.__name__ + ".core.maths.kinematics")
     want = kinematics.dof_rotations(seg.joint, values)[0]
-    spec = ext.core.figures.bone_layout(fig, [ext.core.figures.segment_geometry(fig, i)
+    spec = ext.core.bones.bone_layout(fig, [ext.core.figures.segment_geometry(fig, i)
                                               for i in range(len(fig.segments))])[seg.index]
-    ch = ext.core.figures.channels(seg, spec)
-    basis = ext.core.figures.bone_matrix(spec)
+    ch = ext.core.bones.channels(seg, spec)
+    basis = ext.core.bones.bone_matrix(spec)
     pb = arm.pose.bones["LeftThigh"]
     euler = [0.0, 0.0, 0.0]
     for k, dof in enumerate(seg.joint.rotations):
