@@ -19,34 +19,6 @@ def heads(solved, take_index=0):
     return retarget.heads(solved.figure, solved.solution, take_index)
 
 
-def _posed_channels(rest, posed, parents, order):
-    """Per bone (location (F, 3), quaternion (F, 4)) of matrix_basis, parents first.
-
-    Each bone's channels are rounded to float32 (what an F-curve stores) and its posed matrix is
-    rebuilt from the rounded values before its children are solved, so rounding does not
-    accumulate down the chain: every head lands on its target to float32 precision."""
-    inv = np.linalg.inv
-    frames = len(posed)
-    actual = np.empty_like(posed)
-    out = [None] * len(parents)
-    for s in order:
-        p = parents[s]
-        ref = np.broadcast_to(rest[s], posed[:, s].shape) if p is None else actual[:, p] @ (inv(rest[p]) @ rest[s])
-        basis = inv(ref) @ posed[:, s]
-        loc = basis[:, :3, 3].astype(np.float32).astype(np.float64)
-        q = rotations.continuous_quaternions(rotations.quaternions_from_matrices(basis[:, :3, :3]))
-        q = q.astype(np.float32).astype(np.float64)
-        m = np.zeros((frames, 4, 4))
-        ok = np.isfinite(q).all(axis=1) & np.isfinite(loc).all(axis=1)
-        m[ok, :3, :3] = rotations.quaternions_to_matrices(q[ok])
-        m[:, :3, 3] = loc
-        m[:, 3, 3] = 1.0
-        m[~ok] = np.nan
-        actual[:, s] = ref @ m
-        out[s] = (loc, q)
-    return out
-
-
 def _new_armature(context, solved, name, head0, Q0):
     fig = solved.figure
     bones = []
@@ -63,26 +35,10 @@ def _new_armature(context, solved, name, head0, Q0):
     return new_armature(context, name, context.scene.collection, bones)
 
 
-def _write_pose(ob, action_name, frames, channels):
-    """Bulk location and quaternion keys of every bone (pose-bone order) from
-    :func:`_posed_channels`."""
-    fcurves = anim.fcurves_for(ob, action_name)
-    for pb, (loc, q) in zip(ob.pose.bones, channels):
-        ok = np.isfinite(loc).all(axis=1) & np.isfinite(q).all(axis=1)
-        pb.rotation_mode = 'QUATERNION'
-        if not ok.any():
-            continue
-        path = f'pose.bones["{bpy.utils.escape_identifier(pb.name)}"]'
-        for i in range(3):
-            anim.write_keys(fcurves, f"{path}.location", i, frames[ok], loc[ok, i])
-        for i in range(4):
-            anim.write_keys(fcurves, f"{path}.rotation_quaternion", i, frames[ok], q[ok, i])
-    return fcurves
-
-
 def bake_new(context, solved, take_index=0):
     """A new armature from the solved skeleton: every frame, each bone's world head is the
-    solved joint centre. Returns the armature object."""
+    solved joint centre (a bone holds its last pose through a gap, as in Bake Figure). Returns
+    the armature object."""
     sol = solved.solution
     frames = solved.frames[take_index]
     fig = solved.figure
@@ -109,8 +65,11 @@ def bake_new(context, solved, take_index=0):
     pos_index = {s: k for k, s in enumerate(order)}
     parents = [None if fig.segments[s].parent is None else pos_index[fig.segments[s].parent] for s in order]
     preorder = [pos_index[seg.index] for seg in fig.preorder()]
-    channels = _posed_channels(rest, posed, parents, preorder)
-    _write_pose(ob, f"{solved.takes[take_index]}|{name}", frames, channels)
+    channels = retarget.pose_channels(rest, posed, parents, ["QUATERNION"] * len(order), order=preorder)
+    fcurves = anim.fcurves_for(ob, f"{solved.takes[take_index]}|{name}")
+    for pb, ch in zip(ob.pose.bones, channels):
+        pb.rotation_mode = 'QUATERNION'
+        _write_bone(fcurves, pb, ch, frames, clamp=False)
     _replace_earlier(ob, name)
     return ob
 

@@ -560,8 +560,9 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
 
     Each bone's channels are rounded to float32 (what an F-curve stores) and its matrix rebuilt
     from the rounded values before its children's, so rounding does not accumulate down a chain. A
-    bone with data in some frames holds its nearest earlier pose (else the next) in the others, so
-    its children's keys are computed against what Blender shows.
+    bone with data in some frames holds its nearest earlier pose against its parent (else the
+    next) in the others, so it stays on its parent and its children's keys are computed against
+    what Blender shows.
 
     Parameters
     ----------
@@ -613,8 +614,8 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
         keyed = np.full(frames, valid.any())
         basis = np.broadcast_to(np.eye(4), (frames, 4, 4)).copy()
         if valid.any():
-            held = held_frames(valid)
-            basis = inv(ref) @ posed[held, s]
+            basis[valid] = inv(ref[valid]) @ posed[valid, s]
+            basis = basis[held_frames(valid)]
         loc = basis[:, :3, 3] if locations[s] else np.zeros((frames, 3))
         keep = bool(locations[s])
         if locations[s] == "stretch" and not (np.abs(loc[keyed]) > STRETCH_KEY).any():

@@ -568,3 +568,36 @@ def test_a_whole_take_fit_skips_windows_inside_gaps(ext, core_mods, tmp_path):
     skipped = [w for w in warnings if "inside gaps skipped" in w]
     assert len(skipped) == 1 and skipped[0].startswith("LeftShin freedom 0: ")
     assert len(reports) >= 5 and all(not (2.0 < r.expansion.start < 3.5) for r in reports)
+
+
+def test_bake_new_holds_a_bone_through_its_gap(ext, core_mods, tmp_path):
+    """The left shin's markers missing for 1.5 s: Bake New keys every frame, the shin holding its
+    last pose through the gap, and every head with a solved centre still on it."""
+    fig = core_mods["atm"].read(ASSETS / "human16.atm")
+    ms = core_mods["markerset"].read(ASSETS / "cmu41.txt")
+    cap, _ = core_mods["synth"].figure_capture(fig, ms, frames=600, seed=3)
+    pos = cap.positions.copy()
+    for label in ("LSHN", "LANK"):
+        pos[240:420, cap.labels.index(label)] = np.nan
+    core_mods["c3d"].write(tmp_path / "gappy.c3d", core_mods["c3d"].Capture(cap.labels, pos, rate=cap.rate))
+    import_both(tmp_path / "gappy.c3d")
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='NEW')
+    arm = bpy.data.objects["gappy Skeleton"]
+    solved = _solved(ext)
+    shin = fig.segment("LeftShin").index
+    seen = np.isfinite(solved.solution.takes[0].axes[:, shin]).all(axis=(1, 2))
+    gap = np.flatnonzero(~seen)
+    assert 150 < len(gap) < 200
+    q = np.stack([keys(fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_quaternion', i))[:, 1] for i in range(4)], 1)
+    assert len(q) == cap.n_frames
+    assert np.array_equal(q[gap], np.repeat(q[gap[0] - 1][None], len(gap), axis=0))
+    H = ext.blender.bake.heads(solved)
+    worst = 0.0
+    for f in range(1, cap.n_frames + 1, 23):
+        bpy.context.scene.frame_set(f)
+        for pb in arm.pose.bones:
+            target = H[f - 1, fig.segment(pb.name).index]
+            if np.isfinite(target).all() and (seen[f - 1] or pb.name == "LeftShin"):
+                worst = max(worst, np.linalg.norm(np.array((arm.matrix_world @ pb.head)[:]) - target))
+    assert worst < 1e-5          # through the gap the shin stays on the knee the thigh carries
