@@ -548,9 +548,9 @@ def test_takes_stay_in_memory_and_a_changed_file_is_told(ext, core_mods, tmp_pat
                                       "scene's takes")
 
 
-def test_a_whole_take_fit_skips_windows_inside_gaps(ext, core_mods, tmp_path):
-    """The left shin's markers missing for 1.5 s: the knee's windows there are skipped and
-    counted, the others fitted; never fatal."""
+def _solved_gappy_take(core_mods, tmp_path):
+    """(figure, capture) of a 600-frame take whose left shin markers are missing for 1.5 s (frames
+    241-420), imported with the figure and solved."""
     fig = core_mods["atm"].read(ASSETS / "human16.atm")
     ms = core_mods["markerset"].read(ASSETS / "cmu41.txt")
     cap, _ = core_mods["synth"].figure_capture(fig, ms, frames=600, seed=3)
@@ -560,6 +560,13 @@ def test_a_whole_take_fit_skips_windows_inside_gaps(ext, core_mods, tmp_path):
     core_mods["c3d"].write(tmp_path / "gappy.c3d", core_mods["c3d"].Capture(cap.labels, pos, rate=cap.rate))
     import_both(tmp_path / "gappy.c3d")
     bpy.ops.rotation_points.solve()
+    return fig, cap
+
+
+def test_a_whole_take_fit_skips_windows_inside_gaps(ext, core_mods, tmp_path):
+    """The left shin's markers missing for 1.5 s: the knee's windows there are skipped and
+    counted, the others fitted; never fatal."""
+    fig, cap = _solved_gappy_take(core_mods, tmp_path)
     bpy.ops.rotation_points.bake(target='FIGURE')
     expansions = importlib.import_module(f"{ext.__name__}.blender.expansions")
     solved = _solved(ext)
@@ -573,15 +580,7 @@ def test_a_whole_take_fit_skips_windows_inside_gaps(ext, core_mods, tmp_path):
 def test_bake_new_holds_a_bone_through_its_gap(ext, core_mods, tmp_path):
     """The left shin's markers missing for 1.5 s: Bake New keys every frame, the shin holding its
     last pose through the gap, and every head with a solved centre still on it."""
-    fig = core_mods["atm"].read(ASSETS / "human16.atm")
-    ms = core_mods["markerset"].read(ASSETS / "cmu41.txt")
-    cap, _ = core_mods["synth"].figure_capture(fig, ms, frames=600, seed=3)
-    pos = cap.positions.copy()
-    for label in ("LSHN", "LANK"):
-        pos[240:420, cap.labels.index(label)] = np.nan
-    core_mods["c3d"].write(tmp_path / "gappy.c3d", core_mods["c3d"].Capture(cap.labels, pos, rate=cap.rate))
-    import_both(tmp_path / "gappy.c3d")
-    bpy.ops.rotation_points.solve()
+    fig, cap = _solved_gappy_take(core_mods, tmp_path)
     bpy.ops.rotation_points.bake(target='NEW')
     arm = bpy.data.objects["gappy Skeleton"]
     solved = _solved(ext)
