@@ -2,3 +2,7 @@
 
 Never imports Blender. Importable as ``core`` with the repository root on ``sys.path``.
 """
+
+# The names the README documents, where they lived before core/ was split by concern.
+from .formats import atm, c3d, markerset  # noqa: E402,F401
+from .maths import fit, skeleton  # noqa: E402,F401

@@ -87,3 +87,13 @@ def test_every_public_function_of_these_modules_is_documented(name):
     undocumented = [f.__name__ for f in public
                     if not (has(f, "Parameters") and (has(f, "Returns") or has(f, "Raises")))]
     assert undocumented == []
+
+
+def test_the_readme_names_still_import():
+    """``from core import c3d, atm, markerset, skeleton, fit`` (the README's example) gives the
+    modules where they live now."""
+    import core
+    from core.formats import atm as atm_module
+    from core.maths import fit as fit_module
+    assert (core.c3d, core.atm, core.markerset, core.skeleton, core.fit) == (
+        c3d, atm_module, markerset, skeleton, fit_module)
