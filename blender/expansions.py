@@ -65,7 +65,7 @@ def draw(arm_ob, path, index, pieces, fps, frame_at_zero, sign):
     old = _keys(next((fc for fc in anim.fcurve_list(arm_ob) if fc.data_path == path and fc.array_index == index),
                      None))
     keep = np.ones(len(old["co"]), bool)
-    parts = [old]
+    parts = []
     scale = sign * np.pi / 180.0
     for expansion, frames in pieces:
         keep &= (old["co"][:, 0] < frames[0] - 1e-3) | (old["co"][:, 0] > frames[-1] + 1e-3)
@@ -74,7 +74,7 @@ def draw(arm_ob, path, index, pieces, fps, frame_at_zero, sign):
                       "interpolation": np.full(len(co), anim.INTERPOLATION["BEZIER"]),
                       "handle_left_type": np.full(len(co), HANDLE_FREE),
                       "handle_right_type": np.full(len(co), HANDLE_FREE)})
-    parts[0] = {k: v[keep] for k, v in old.items()}
+    parts.append({k: v[keep] for k, v in old.items()})
     merged = {name: np.concatenate([p[name] for p in parts]).astype(dtype) for name, _, dtype in KEY_FIELDS}
     order = np.argsort(merged["co"][:, 0], kind="stable")
     fc = anim.fresh_fcurve(arm_ob, path, index, f"{arm_ob.name} Taylor")
@@ -85,7 +85,7 @@ def draw(arm_ob, path, index, pieces, fps, frame_at_zero, sign):
     return fc
 
 
-def _taylor_curves(arm_ob):
+def _taylor_action(arm_ob):
     """The figure's expansions action, made where missing: a copy of the action it shows, or an
     empty action when it shows none (both kept with a fake user, so Show Motion can switch)."""
     shown = anim.action_of(arm_ob)
@@ -214,8 +214,8 @@ def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole
     times, values = series(solved, take_index, arm_ob.get("rp_calibration", "REFERENCE"))
     values = baked_series(arm_ob, solved, take_index) or values
     frame0 = float(solved.frames[take_index][0])
-    reports, warnings = [], []
-    for segment, dof in targets:
+    reports, warnings, drawings = [], [], []
+    for segment, dof in targets:          # every fit first: a failure leaves the scene as it was
         seg = solved.figure.segment(segment)
         if seg.name not in values:
             raise CoreError(f"segment {seg.name!r} has no rotational freedoms")
@@ -223,16 +223,16 @@ def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole
             raise CoreError(f"segment {seg.name!r} has {values[seg.name].shape[1]} freedoms; asked for {dof}")
         mine, skipped = _fit_one(times, values[seg.name][:, dof], seg, dof, frame_start, frame_end, order,
                                  whole_take, window, fps, frame0)
-        path, index, sign = channel(arm_ob, solved.figure, seg.index, dof)
-        _taylor_curves(arm_ob)
         if skipped:
             warnings.append(f"{seg.name} freedom {dof}: {len(skipped)} window(s) inside gaps skipped "
                             f"({', '.join(f'{a:.2f}-{b:.2f} s' for a, b in skipped[:5])}"
                             f"{', ...' if len(skipped) > 5 else ''})")
-        exps = [r.expansion for r in mine]
+        drawings.append((channel(arm_ob, solved.figure, seg.index, dof), [r.expansion for r in mine]))
+        reports += mine
+    _taylor_action(arm_ob)
+    for (path, index, sign), exps in drawings:
         owned = taylor.owned_frames(exps, fps, frame0)
         draw(arm_ob, path, index, [(exps[i], frames) for i, frames in owned.items()], fps, frame0, sign)
-        reports += mine
     _store(scene, [r.expansion for r in reports])
     return reports, warnings
 

@@ -600,3 +600,16 @@ def test_bake_new_holds_a_bone_through_its_gap(ext, core_mods, tmp_path):
             if np.isfinite(target).all() and (seen[f - 1] or pb.name == "LeftShin"):
                 worst = max(worst, np.linalg.norm(np.array((arm.matrix_world @ pb.head)[:]) - target))
     assert worst < 1e-5          # through the gap the shin stays on the knee the thigh carries
+
+
+def test_a_fit_that_fails_leaves_the_bake_shown_and_no_expansions(ext, scene_with_capture):
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    arm = bpy.data.objects["human16"]
+    bake = arm.animation_data.action
+    actions = sorted(a.name for a in bpy.data.actions)
+    with pytest.raises(RuntimeError) as err:
+        bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", freedoms='JOINT', frame_start=1, frame_end=2, order=3)
+    assert str(err.value) == "Error: the window 0-0.00833333 s holds 2 valid samples; order 3 needs 4\n"
+    assert arm.animation_data.action == bake and sorted(a.name for a in bpy.data.actions) == actions
+    assert ext.blender.expansions.stored_expansions(bpy.context.scene) == []
