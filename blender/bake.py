@@ -136,8 +136,9 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
     """Bake the solve onto the imported figure: scaled to the subject, each bone's head on its
     solved joint centre, aimed at its child's, twisted by its hinge axis or its markers.
 
-    calibration: 'REFERENCE' (at the reference frame the subject stands in the figure's rest
-    pose, turned as a whole) or 'FIGURE' (the marker set's positions give the rest frames).
+    calibration: 'REFERENCE' (at the frame most like the figure's rest pose the subject stands
+    in it, turned as a whole: :func:`core.maths.retarget.calibration_rotations`) or 'FIGURE'
+    (the marker set's positions give the rest frames).
     limits: 'KEEP' writes the rotations as solved and switches the figure's limit constraints
     off; 'CLAMP' holds each rotation channel within its limit (locked channels where they
     are), only the root moves, and the constraints stay on. retarget_figure: scale the figure's

@@ -36,7 +36,8 @@ class ROTATION_POINTS_OT_bake(requires.Requires, bpy.types.Operator):
         ('FIGURE', "Figure", "Turn the imported figure's bones so its segments follow the data"),
         ('NEW', "New Armature", "A new armature whose bone heads are the solved joint centres")])
     calibration: EnumProperty(name="Calibration", default='REFERENCE', items=[
-        ('REFERENCE', "Reference Frame", "The figure's rest pose is the data's pose at the reference frame"),
+        ('REFERENCE', "Reference Frame",
+         "The subject stands in the figure's rest pose at the take's most rest-like frame"),
         ('FIGURE', "Marker Set", "The marker set's positions give the data's frames at the rest pose")])
     take: IntProperty(name="Take", default=0, min=0, description="Which solved take to bake")
     limits: EnumProperty(name="Limits", default='KEEP', items=[
