@@ -79,25 +79,17 @@ def test_bake_new_heads_are_the_solved_centres(ext, scene_with_capture):
     bpy.ops.rotation_points.solve()
     bpy.ops.rotation_points.bake(target='NEW')
     arm = bpy.data.objects["walk Skeleton"]
-    solved = _solved(ext)
-    H = ext.blender.bake.heads(solved)
-    worst = 0.0
-    for f in range(1, cap.n_frames + 1, 37):
-        bpy.context.scene.frame_set(f)
-        for pb in arm.pose.bones:
-            target = H[f - 1, fig.segment(pb.name).index]
-            if np.isfinite(target).all():
-                worst = max(worst, np.linalg.norm(np.array((arm.matrix_world @ pb.head)[:]) - target))
-    assert worst < 1e-6
+    assert _evaluated(ext, arm, _solved(ext), every=37)[0] < 1e-6
     action = arm.animation_data.action
     assert action.name.startswith("walk|")
     q = keys(fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_quaternion', 0))
     assert len(q) == cap.n_frames
 
 
-def _evaluated(ext, arm, solved, every=7):
-    """Worst head distance (m) and bone direction error (degrees) of the evaluated figure against
-    the solve, over every ``every``-th frame."""
+def _evaluated(ext, arm, solved, every=7, counts=lambda f, name: True):
+    """Worst head distance (m) and bone direction error (degrees) of the evaluated armature
+    against the solve, over every ``every``-th frame, for the (frame index, bone) pairs
+    ``counts`` keeps."""
     fig = solved.figure
     H = ext.blender.bake.heads(solved)
     frames = solved.frames[0]
@@ -106,7 +98,7 @@ def _evaluated(ext, arm, solved, every=7):
         bpy.context.scene.frame_set(int(frames[f]))
         for seg in fig.segments:
             pb = arm.pose.bones[seg.name]
-            if not np.isfinite(H[f, seg.index]).all():
+            if not np.isfinite(H[f, seg.index]).all() or not counts(f, seg.name):
                 continue
             worst_head = max(worst_head, np.linalg.norm(np.array((arm.matrix_world @ pb.head)[:]) - H[f, seg.index]))
             if seg.children and np.isfinite(H[f, seg.children[0]]).all():
@@ -591,15 +583,9 @@ def test_bake_new_holds_a_bone_through_its_gap(ext, core_mods, tmp_path):
     q = np.stack([keys(fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_quaternion', i))[:, 1] for i in range(4)], 1)
     assert len(q) == cap.n_frames
     assert np.array_equal(q[gap], np.repeat(q[gap[0] - 1][None], len(gap), axis=0))
-    H = ext.blender.bake.heads(solved)
-    worst = 0.0
-    for f in range(1, cap.n_frames + 1, 23):
-        bpy.context.scene.frame_set(f)
-        for pb in arm.pose.bones:
-            target = H[f - 1, fig.segment(pb.name).index]
-            if np.isfinite(target).all() and (seen[f - 1] or pb.name == "LeftShin"):
-                worst = max(worst, np.linalg.norm(np.array((arm.matrix_world @ pb.head)[:]) - target))
-    assert worst < 1e-5          # through the gap the shin stays on the knee the thigh carries
+    # through the gap the shin stays on the knee the thigh carries
+    worst = _evaluated(ext, arm, solved, every=23, counts=lambda f, name: seen[f] or name == "LeftShin")[0]
+    assert worst < 1e-5
 
 
 def test_a_fit_that_fails_leaves_the_bake_shown_and_no_expansions(ext, scene_with_capture):
