@@ -4,13 +4,17 @@ Per capture in ../shared/data/c3d (the CMU subject-85 takes and the Plug-in Gait
 bundled figure is baked with its defaults; then, every 10th frame, Blender's evaluated pose is
 compared with the solve: each bone's head against its solved joint centre (mm) and each bone's
 direction against the solved direction to its first child's centre (degrees); median and worst
-over bones and frames. Also: keys outside the figure's rotation limits, and the bake's time.
+over bones and frames. Also: keys outside the figure's rotation limits, the bake's time, and the
+round trips: the bake exported as FBX and BVH and read back with Blender's own importers (their
+defaults; BVH Z-up), worst head distance over every bone at the sampled frames (mm), for the
+figure and for Bake New's data skeleton (which has no skinned mesh, so no FBX bind pose).
 
     .venv/bpy-4.5/bin/python benchmarks/retarget.py [--data DIR] [--every N]
 """
 
 import argparse
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -53,6 +57,39 @@ def measure(solved, arm, every):
     return np.array(heads), np.array(angles)
 
 
+def _heads(ob, frames):
+    """(len(frames), bones, 3) world head positions of ``ob``'s pose bones, in bone-name order."""
+    names = sorted(pb.name for pb in ob.pose.bones)
+    out = np.empty((len(frames), len(names), 3))
+    for i, f in enumerate(frames):
+        bpy.context.scene.frame_set(int(f))
+        world = np.array(ob.matrix_world)
+        out[i] = [world[:3, :3] @ np.array(ob.pose.bones[n].head) + world[:3, 3] for n in names]
+    return out
+
+
+def round_trips(arm, frames):
+    """Worst head distance (m) of the FBX and the BVH round trip over ``frames``."""
+    want = _heads(arm, frames)
+    worst = []
+    with tempfile.TemporaryDirectory() as tmp:
+        for ext_, export, load in (
+                (".fbx", bpy.ops.rotation_points.export_fbx,
+                 lambda p: bpy.ops.import_scene.fbx(filepath=p, automatic_bone_orientation=False)),
+                (".bvh", bpy.ops.rotation_points.export_bvh,
+                 lambda p: bpy.ops.import_anim.bvh(filepath=p, frame_start=1, use_fps_scale=False,
+                                                   rotate_mode='NATIVE', axis_forward='Y', axis_up='Z'))):
+            path = str(Path(tmp) / f"take{ext_}")
+            bpy.context.view_layer.objects.active = arm
+            export(filepath=path)
+            before = set(bpy.data.objects)
+            load(path)
+            back = next(o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE')
+            worst.append(np.linalg.norm(_heads(back, frames) - want, axis=2).max())
+            bpy.data.objects.remove(back)
+    return worst
+
+
 def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--data", type=Path, default=ROOT.parent / "shared" / "data" / "c3d")
@@ -60,7 +97,7 @@ def main():
     args = parser.parse_args()
     print(f"bpy {bpy.app.version_string}: Bake Figure against the solve (every {args.every}th frame)")
     print(f"{'capture':52s} {'head med':>8s} {'max mm':>8s} {'dir med':>8s} {'max deg':>8s} "
-          f"{'bake ms':>8s}  outside limits")
+          f"{'bake ms':>8s} {'fbx mm':>7s} {'bvh mm':>7s} {'new fbx':>7s} {'new bvh':>7s}  outside limits")
     for name in CAPTURES:
         path = args.data / name
         if not path.exists():
@@ -79,8 +116,13 @@ def main():
         solved = ext.blender.workflow.last(bpy.context)
         heads, angles = measure(solved, arm, args.every)
         outside = arm.get("rp_outside_limits", "")
+        sampled = solved.frames[0][::args.every * 10]
+        trips = round_trips(arm, sampled)
+        bpy.ops.rotation_points.bake(target='NEW')
+        trips += round_trips(next(o for o in bpy.data.objects if o.get("rp_baked_from")), sampled)
         print(f"{name:52s} {np.median(heads) * 1e3:8.1f} {heads.max() * 1e3:8.1f} "
-              f"{np.median(angles):8.1f} {angles.max():8.1f} {ms:8.0f}  {outside}")
+              f"{np.median(angles):8.1f} {angles.max():8.1f} {ms:8.0f} "
+              + " ".join(f"{t * 1e3:7.3f}" for t in trips) + f"  {outside}")
     rig.disable_extension()
 
 

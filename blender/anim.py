@@ -96,6 +96,15 @@ def fcurve_list(id_data):
     return [fc for curves in _collections(id_data) for fc in curves]
 
 
+def action_range(id_data, scene):
+    """(first, last) whole frames of ``id_data``'s action, else the scene's range."""
+    data = id_data.animation_data
+    if data and data.action:
+        start, end = data.action.frame_range
+        return int(np.floor(start)), int(np.ceil(end))
+    return scene.frame_start, scene.frame_end
+
+
 def ensure_fcurve(id_data, data_path, index, action_name):
     """The F-curve ``data_path[index]`` of ``id_data``'s action, added where missing (to a new
     action named ``action_name`` when it has none)."""
@@ -116,6 +125,31 @@ def fresh_fcurve(id_data, data_path, index, action_name):
             curves.remove(old)
             return curves.new(data_path, index=index)
     return ensure_fcurve(id_data, data_path, index, action_name)
+
+
+KEY_FIELDS = (("co", 2, np.float32), ("handle_left", 2, np.float32), ("handle_right", 2, np.float32),
+              ("interpolation", 1, np.int32), ("handle_left_type", 1, np.int32),
+              ("handle_right_type", 1, np.int32))
+
+
+def key_data(fc):
+    """All key data of an F-curve (or None): {field: (K, 2) or (K,)} for KEY_FIELDS."""
+    n = len(fc.keyframe_points) if fc is not None else 0
+    out = {}
+    for name, width, dtype in KEY_FIELDS:
+        a = np.empty(n * width, dtype)
+        if n:
+            fc.keyframe_points.foreach_get(name, a)
+        out[name] = a.reshape(n, width) if width > 1 else a
+    return out
+
+
+def remove_fcurve(id_data, fc):
+    """Remove the F-curve ``fc`` from ``id_data``'s assigned action."""
+    for curves in _collections(id_data):
+        if curves.find(fc.data_path, index=fc.array_index) == fc:
+            curves.remove(fc)
+            return
 
 
 def step_keys(mask):

@@ -89,6 +89,35 @@ def _replace_earlier(ob, name):
 
 
 LIMIT_TYPES = ('LIMIT_ROTATION', 'LIMIT_LOCATION')
+# An action holding expansions names the action they were drawn over ("" when none).
+TAYLOR_OF = "rotation_points_taylor_of"
+# Marks a fake user set here (not by the user): a bake and its expansions, so Show Motion can switch.
+KEPT = "rotation_points_kept"
+
+
+def keep(*actions):
+    """Give ``actions`` a fake user, marked as ours."""
+    for action in actions:
+        action.use_fake_user = True
+        action[KEPT] = True
+
+
+def _replace_shown(shown, action, name):
+    """After a bake: the bake and the expansions the figure showed before (``shown``, or None)
+    lose the fake users ``keep`` gave them and go when nothing else uses them (the user's own
+    fake user keeps one); the new ``action`` then takes ``name``."""
+    if shown is not None:
+        base = shown.get(TAYLOR_OF)
+        pair = {a.as_pointer(): a for a in (shown, bpy.data.actions.get(base) if base else None,
+                                            *(a for a in bpy.data.actions if a.get(TAYLOR_OF) == shown.name))
+                if a is not None and a != action}
+        for old in pair.values():
+            if old.get(KEPT):
+                old.use_fake_user = False
+                del old[KEPT]
+            if old.users == 0:
+                bpy.data.actions.remove(old)
+    action.name = name
 
 
 def _rest(arm_ob, fig):
@@ -171,7 +200,8 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
                                    for seg in fig.segments})
         reshape(arm_ob, moved)
     arm_ob["rp_calibration"] = calibration
-    fcurves = anim.fcurves_for(arm_ob, f"{solved.takes[take_index]}|{arm_ob.name}")
+    shown, name = anim.action_of(arm_ob), f"{solved.takes[take_index]}|{arm_ob.name}"
+    fcurves = anim.fcurves_for(arm_ob, name)
     for pb, ch in zip(pbs, channels):
         _write_bone(fcurves, pb, ch, frames, clamp)
     for pb in pbs:
@@ -187,6 +217,7 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
                   for seg in fig.segments if scale.measured[seg.index]}}
     arm_ob["rp_outside_limits"] = json.dumps(outside)
     arm_ob["rp_subject_lengths"] = json.dumps({k: v[1] for k, v in report["scaled"].items()})
+    _replace_shown(shown, anim.action_of(arm_ob), name)
     return arm_ob, report
 
 

@@ -17,11 +17,9 @@ from ..core.errors import CoreError
 from ..core.formats import motion
 from ..core.maths import angles, taylor
 from . import anim
-from .bake import reference_of
+from .bake import TAYLOR_OF, keep, reference_of
 
 STORE = "rotation_points_expansions"
-# An action holding expansions names the action they were drawn over ("" when none).
-TAYLOR_OF = "rotation_points_taylor_of"
 HANDLE_FREE = 0
 
 
@@ -41,29 +39,12 @@ def channel(arm_ob, figure, segment_index, dof):
     return f'pose.bones["{bpy.utils.escape_identifier(seg.name)}"].rotation_euler', i, float(np.sign(local[i]))
 
 
-KEY_FIELDS = (("co", 2, np.float32), ("handle_left", 2, np.float32), ("handle_right", 2, np.float32),
-              ("interpolation", 1, np.int32), ("handle_left_type", 1, np.int32),
-              ("handle_right_type", 1, np.int32))
-
-
-def _keys(fc):
-    """All key data of an F-curve (or None): {field: (K, 2) or (K,)} for KEY_FIELDS."""
-    n = len(fc.keyframe_points) if fc is not None else 0
-    out = {}
-    for name, width, dtype in KEY_FIELDS:
-        a = np.empty(n * width, dtype)
-        if n:
-            fc.keyframe_points.foreach_get(name, a)
-        out[name] = a.reshape(n, width) if width > 1 else a
-    return out
-
-
 def draw(arm_ob, path, index, pieces, fps, frame_at_zero, sign):
     """Rewrite the channel ``path[index]`` with the Bezier keys of each (expansion, frames) in
     ``pieces`` on the frames it covers (degrees drawn as radians times ``sign``); the keys
     outside them stay. Returns the F-curve."""
-    old = _keys(next((fc for fc in anim.fcurve_list(arm_ob) if fc.data_path == path and fc.array_index == index),
-                     None))
+    old = anim.key_data(next((fc for fc in anim.fcurve_list(arm_ob)
+                              if fc.data_path == path and fc.array_index == index), None))
     keep = np.ones(len(old["co"]), bool)
     parts = []
     scale = sign * np.pi / 180.0
@@ -75,7 +56,7 @@ def draw(arm_ob, path, index, pieces, fps, frame_at_zero, sign):
                       "handle_left_type": np.full(len(co), HANDLE_FREE),
                       "handle_right_type": np.full(len(co), HANDLE_FREE)})
     parts.append({k: v[keep] for k, v in old.items()})
-    merged = {name: np.concatenate([p[name] for p in parts]).astype(dtype) for name, _, dtype in KEY_FIELDS}
+    merged = {name: np.concatenate([p[name] for p in parts]).astype(dtype) for name, _, dtype in anim.KEY_FIELDS}
     order = np.argsort(merged["co"][:, 0], kind="stable")
     fc = anim.fresh_fcurve(arm_ob, path, index, f"{arm_ob.name} Taylor")
     fc.keyframe_points.add(len(order))
@@ -95,12 +76,12 @@ def _taylor_action(arm_ob):
         anim.fcurves_for(arm_ob, f"{arm_ob.name} Taylor")
         action = anim.action_of(arm_ob)
         action[TAYLOR_OF] = ""
-        action.use_fake_user = True
+        keep(action)
         return action
     action = shown.copy()
     action.name = f"{shown.name} Taylor"
     action[TAYLOR_OF] = shown.name
-    shown.use_fake_user = action.use_fake_user = True
+    keep(shown, action)
     anim.assign(arm_ob, action)
     return action
 

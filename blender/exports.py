@@ -10,7 +10,7 @@ import numpy as np
 
 from ..core.formats import c3d
 from ..core.formats.atomic import atomic_path
-from . import anim
+from . import anim, fbx
 
 
 @contextlib.contextmanager
@@ -33,56 +33,22 @@ def _only_selected(context, obs):
         view_layer.objects.active = active
 
 
-def _action_range(arm_ob, scene):
-    anim = arm_ob.animation_data
-    if anim and anim.action:
-        start, end = anim.action.frame_range
-        return int(np.floor(start)), int(np.ceil(end))
-    return scene.frame_start, scene.frame_end
-
-
 def export_bvh(context, arm_ob, filepath):
     """BVH of ``arm_ob`` over its action's frames: native rotation orders, every frame."""
-    start, end = _action_range(arm_ob, context.scene)
+    start, end = anim.action_range(arm_ob, context.scene)
     with _only_selected(context, [arm_ob]), atomic_path(filepath) as tmp:
         bpy.ops.export_anim.bvh(filepath=str(tmp), check_existing=False, frame_start=start, frame_end=end,
                                 global_scale=1.0, rotate_mode='NATIVE', root_transform_only=False)
     return start, end
 
 
-@contextlib.contextmanager
-def _one_frame_earlier(scene, arm_ob):
-    """For the duration: the armature's keys one frame earlier and the scene's range on its
-    action's frames, so FBX time 0 holds the action's first frame, where Blender's importer (and
-    most tools) put frame 1. Blender's exporter writes the range's frame numbers as times, so a
-    round trip would land one frame late. Shifting float32 frames by one is exact."""
-    curves = anim.fcurve_list(arm_ob)
-
-    def shift(by):
-        for fc in curves:
-            for name in ("co", "handle_left", "handle_right"):
-                a = np.empty(2 * len(fc.keyframe_points), np.float32)
-                fc.keyframe_points.foreach_get(name, a)
-                a[0::2] += by
-                fc.keyframe_points.foreach_set(name, a)
-            fc.update()
-    kept = scene.frame_start, scene.frame_end, scene.frame_current
-    start, end = _action_range(arm_ob, scene)
-    shift(-1)
-    try:
-        scene.frame_start, scene.frame_end = start - 1, end - 1
-        yield
-    finally:
-        shift(1)
-        scene.frame_start, scene.frame_end = kept[0], kept[1]
-        scene.frame_set(kept[2])
-
-
 def export_fbx(context, arm_ob, filepath):
     """FBX of the armature and its skinned meshes: every frame baked, no simplification, no leaf
-    bones, -Z forward / Y up as most tools expect; the first frame at time 0."""
+    bones, -Z forward / Y up as most tools expect; arranged (blender.fbx) so that Blender's importer
+    brings every frame back where it was."""
     obs = [arm_ob, *[o for o in arm_ob.children if o.type == 'MESH']]
-    with _only_selected(context, obs), _one_frame_earlier(context.scene, arm_ob), atomic_path(filepath) as tmp:
+    with atomic_path(filepath) as tmp, _only_selected(context, obs), \
+            fbx.prepared(context, arm_ob, fbx.skinned(obs, arm_ob)):
         bpy.ops.export_scene.fbx(
             filepath=str(tmp), check_existing=False, use_selection=True,
             object_types={'ARMATURE', 'MESH'}, bake_anim=True, bake_anim_use_all_bones=True,

@@ -70,8 +70,21 @@ HINGE_TWIST_DEGREES = 30.0
 # Bake Figure keys a child bone's location only where the data moves its head more than this
 # (metres) off its rest offset from the parent (the subject's median segment length): under it
 # the bone's length alone keeps the head within the 1 mm the bake promises, and fewer bones carry
-# location keys (Blender's FBX importer shifts location-keyed bones by up to 3 mm).
+# location keys.
 STRETCH_KEY = 1e-3
+
+# Blender's FBX importer gives a bone its tail on its children's mean offset along +Y and connects
+# a child whose head meets that tail to 1e-6 relative in every coordinate; a connected bone drops
+# its location keys (the default bake's FBX came back 43-52 mm off on CMU takes). When the file has
+# a bind pose (a skinned mesh goes with it), each located child's rest head is moved this fraction
+# of the armature's extent (at least 1 m) across its parent's axis for the export, its keys
+# compensating: 4e-6 clears the importer's test even on the coordinate holding the extent (the
+# move splits over three axes, each at least 1/sqrt(3) of it).
+FBX_OFF_AXIS = 4e-6
+# Without a bind pose the importer's rest is the pose the export is made from: a frame before the
+# take where each located child stands this fraction of the extent off its parent's axis. No frame
+# of the take changes, so it is large, 25 times clear of the test: 0.17 mm on a 1.7 m figure.
+FBX_STATIC_OFF_AXIS = 1e-4
 
 # Stable-frame filter: samples this many frames from a gap are dropped (interpolated or
 # ramping marker reconstructions), and samples whose distance to a segment mate departs from

@@ -186,6 +186,29 @@ def test_solving_and_baking_again_leave_no_orphans(ext, tmp_path):
     assert [o.name for o in bpy.data.objects if o.get("rp_baked_from")] == ["walk Skeleton"]
 
 
+def test_a_rebake_lets_the_earlier_bake_and_its_expansions_go(ext, tmp_path):
+    """Fit Taylor keeps the bake and its expansions with fake users; baking again replaces both
+    (same names, nothing left over), unless the user keeps an old bake with a fake user of their own."""
+    _worked_in(ext, tmp_path, "import")
+    bpy.ops.rotation_points.solve()
+    arm = bpy.data.objects["human16"]
+
+    def actions():
+        return sorted(a.name for a in bpy.data.actions if "human16" in a.name)
+    for _ in range(2):
+        bpy.ops.rotation_points.bake(target='FIGURE')
+        bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, frame_start=101, frame_end=161, order=3)
+        assert actions() == ["walk|human16", "walk|human16 Taylor"]
+        assert arm.animation_data.action.name == "walk|human16 Taylor"
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    assert actions() == ["walk|human16"] and arm.animation_data.action.name == "walk|human16"
+    assert not arm.animation_data.action.use_fake_user
+    arm.animation_data.action.use_fake_user = True
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    assert actions() == ["walk|human16", "walk|human16.001"]
+    assert arm.animation_data.action.name == "walk|human16.001"
+
+
 def _matrix_call(name, state, tmp_path):
     """(arguments, the exact failure text) of a failing call of ``name`` in a scene at ``state``."""
     below = tmp_path / "plain" / f"out.{name}"

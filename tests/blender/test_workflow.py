@@ -259,10 +259,24 @@ def test_bake_figure_refuses_a_scaled_armature(ext, scene_with_capture):
     assert arm.animation_data is None or arm.animation_data.action is None
 
 
-def _curve_keys(fc):
-    co = np.empty(2 * len(fc.keyframe_points), np.float32)
-    fc.keyframe_points.foreach_get("co", co)
-    return co.reshape(-1, 2)
+def _armature_state(ext, arm):
+    """Rest matrices, pose locations, and every F-curve's keys and handles of ``arm``."""
+    curves = {}
+    for fc in ext.blender.anim.fcurve_list(arm):
+        arrays = []
+        for name in ("co", "handle_left", "handle_right"):
+            a = np.empty(2 * len(fc.keyframe_points), np.float32)
+            fc.keyframe_points.foreach_get(name, a)
+            arrays.append(a)
+        curves[fc.data_path, fc.array_index] = np.concatenate(arrays)
+    rest = {b.name: np.array(b.matrix_local) for b in arm.data.bones}
+    return curves, rest, {pb.name: tuple(pb.location) for pb in arm.pose.bones}
+
+
+def _assert_same_state(a, b):
+    assert a[0].keys() == b[0].keys() and all(np.array_equal(a[0][k], b[0][k]) for k in a[0])
+    assert a[1].keys() == b[1].keys() and all(np.array_equal(a[1][k], b[1][k]) for k in a[1])
+    assert a[2] == b[2]
 
 
 def test_taylor_expansion_lies_on_the_baked_keys_in_its_own_action(ext, scene_with_capture):
@@ -271,7 +285,7 @@ def test_taylor_expansion_lies_on_the_baked_keys_in_its_own_action(ext, scene_wi
     arm = bpy.data.objects["human16"]
     bake = arm.animation_data.action
     path = 'pose.bones["LeftShin"].rotation_euler'
-    baked = _curve_keys(fcurve(arm, ext, path, 0)).copy()
+    baked = keys(fcurve(arm, ext, path, 0)).copy()
     bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, frame_start=101, frame_end=161, order=3)
     taylor_action = arm.animation_data.action
     assert taylor_action.name == "walk|human16 Taylor" and bake.use_fake_user
@@ -283,19 +297,19 @@ def test_taylor_expansion_lies_on_the_baked_keys_in_its_own_action(ext, scene_wi
         want = sign * math.radians(exp(np.array([(f - 1) / 120.0]))[0])
         assert fc.evaluate(f) == pytest.approx(want, abs=math.radians(0.001)), f
         assert abs(fc.evaluate(f) - np.interp(f, baked[:, 0], baked[:, 1])) < math.radians(3.0)
-    keys = _curve_keys(fc)
-    assert len(keys) == len(baked) - 61 + 2 and np.array_equal(keys[keys[:, 0] < 101], baked[baked[:, 0] < 101])
+    drawn = keys(fc)
+    assert len(drawn) == len(baked) - 61 + 2 and np.array_equal(drawn[drawn[:, 0] < 101], baked[baked[:, 0] < 101])
     # the bake itself is untouched, and Show Motion switches between the two
     bpy.ops.rotation_points.show_motion(source='BAKE')
     assert arm.animation_data.action == bake
-    assert np.array_equal(_curve_keys(fcurve(arm, ext, path, 0)), baked)
+    assert np.array_equal(keys(fcurve(arm, ext, path, 0)), baked)
     bpy.ops.rotation_points.show_motion(source='TAYLOR')
     assert arm.animation_data.action == taylor_action
     # refitting the window replaces it
     bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, frame_start=101, frame_end=161, order=5)
-    keys = _curve_keys(fcurve(arm, ext, path, 0))
+    drawn = keys(fcurve(arm, ext, path, 0))
     stored = ext.blender.expansions.stored_expansions(bpy.context.scene)
-    assert len(keys) == len(baked) and [e.order for e in stored] == [5]
+    assert len(drawn) == len(baked) and [e.order for e in stored] == [5]
     assert arm.animation_data.action == taylor_action and len([a for a in bpy.data.actions if "Taylor" in a.name]) == 1
 
 
@@ -336,14 +350,15 @@ def test_exports(ext, scene_with_capture, core_mods, tmp_path, limits):
     bpy.ops.rotation_points.bake(target='FIGURE', calibration='FIGURE', limits=limits)
     arm = bpy.data.objects["human16"]
     bpy.context.view_layer.objects.active = arm
+    bpy.ops.object.mode_set(mode='POSE')
     scene = bpy.context.scene
-    kept = [_curve_keys(fc).copy() for fc in ext.blender.anim.fcurve_list(arm)], scene.frame_start, scene.frame_end
+    kept = _armature_state(ext, arm), scene.frame_start, scene.frame_end
     bpy.ops.rotation_points.export_bvh(filepath=str(tmp_path / "f.bvh"))
     bpy.ops.rotation_points.export_fbx(filepath=str(tmp_path / "f.fbx"))
     bpy.ops.rotation_points.export_c3d(filepath=str(tmp_path / "f.c3d"))
-    after = [_curve_keys(fc) for fc in ext.blender.anim.fcurve_list(arm)]
-    assert all(np.array_equal(a, b) for a, b in zip(kept[0], after)) and len(after) == len(kept[0])
-    assert (scene.frame_start, scene.frame_end) == kept[1:]
+    _assert_same_state(kept[0], _armature_state(ext, arm))
+    assert (scene.frame_start, scene.frame_end) == kept[1:] and arm.mode == 'POSE'
+    bpy.ops.object.mode_set(mode='OBJECT')
     assert (tmp_path / "f.fbx").stat().st_size > 10000
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.bvh", "f.c3d", "f.fbx", "walk.c3d"]
     out = core_mods["c3d"].read(tmp_path / "f.c3d")
@@ -365,16 +380,17 @@ def test_exports(ext, scene_with_capture, core_mods, tmp_path, limits):
     fbx = [o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE'][0]
     assert tuple(fbx.animation_data.action.frame_range) == (1.0, float(cap.n_frames))
     assert tuple(bvh.animation_data.action.frame_range) == (1.0, float(cap.n_frames))
-    # Known: Blender's FBX importer connects a child lying on its parent's axis to the parent's
-    # tail, and a connected bone ignores its location keys, so the KEEP bake's stretching children
-    # come back up to 3 mm off; BVH and the CLAMP bake (no child locations) come back exact.
-    tolerance = {bvh: 1e-4, fbx: 1e-4 if limits == "CLAMP" else 5e-3}
     for f in frames:
         bpy.context.scene.frame_set(f)
         for other in (bvh, fbx):
             for pb in other.pose.bones:
                 got = np.array((other.matrix_world @ pb.head)[:])
-                assert np.linalg.norm(got - want[f][pb.name]) < tolerance[other], (other.name, f, pb.name)
+                assert np.linalg.norm(got - want[f][pb.name]) < 1e-4, (other.name, f, pb.name)
+    located = {fc.data_path for fc in ext.blender.anim.fcurve_list(arm) if fc.data_path.endswith(".location")}
+    # the KEEP bake's stretching children carry location keys, which the importer keeps only for
+    # bones it does not connect to their parents
+    assert (len(located) > 5) == (limits == "KEEP")
+    assert not any(fbx.data.bones[p.split('"')[1]].use_connect for p in located)
 
 
 def test_run_command(ext, core_mods, tmp_path):
