@@ -62,7 +62,7 @@ STATIC = {"tsal_MH_MH_Dynamic_BF08.c3d": "tsal_MH_MH_Cal_01.c3d",
 def capture_row(path, figure, static=None):
     cap = c3d.read(path)
     try:
-        match = markerset.detect(cap.labels, cap.point_kinds, source=path.name)
+        match = markerset.detect(cap.labels, cap.point_kinds, source=path.name, descriptions=cap.point_descriptions)
     except markerset.NoMarkerSet:
         return None
     legs = {m.label for m in match.mapping.values()} & {"LKNE", "RKNE", "LANK", "RANK"}
@@ -157,7 +157,7 @@ def print_cmu(data, figure):
     res = []
     for p in paths:
         cap = c3d.read(p)
-        match = markerset.detect(cap.labels, cap.point_kinds)
+        match = markerset.detect(cap.labels, cap.point_kinds, descriptions=cap.point_descriptions)
         sol = skeleton.solve(cap, figure, match.markerset)
         res.append(invariants(sol, cap, figure, match))
     (inv_a, se_a), (inv_b, se_b) = res

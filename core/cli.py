@@ -180,8 +180,8 @@ def _correlate(args):
     from .formats import c3d, correlation, markerset
     cap = c3d.read(args.capture)
     ms = markerset.read(args.markerset) if args.markerset else markerset.detect(
-        cap.labels, cap.point_kinds, source=args.capture).markerset
-    corr = correlation.template(cap.labels, ms)
+        cap.labels, cap.point_kinds, source=args.capture, descriptions=cap.point_descriptions).markerset
+    corr = correlation.template(cap.labels, ms, descriptions=cap.point_descriptions)
     correlation.write(args.out, corr)
     matched = sum(1 for _, right, _ in corr.pairs if right)
     progress(f"wrote {args.out}: {matched} of {len(cap.labels)} labels matched to {ms.name}")

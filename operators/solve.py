@@ -48,10 +48,13 @@ def _save_correlation(context, filepath, markerset=""):
     capture, _ = scene_capture(colls[0])
     path = workflow.markerset_path(markerset)
     if path is None:
-        ms = markerset_file.detect(capture.labels, capture.point_kinds, source=colls[0].name).markerset
-        corr = correlation.template(capture.labels, ms, f"{ms.name}.txt", capture.point_kinds)
+        ms = markerset_file.detect(capture.labels, capture.point_kinds, source=colls[0].name,
+                                   descriptions=capture.point_descriptions).markerset
+        corr = correlation.template(capture.labels, ms, f"{ms.name}.txt", capture.point_kinds,
+                                    capture.point_descriptions)
     else:
-        corr = correlation.template(capture.labels, markerset_file.read(path), path.name, capture.point_kinds)
+        corr = correlation.template(capture.labels, markerset_file.read(path), path.name, capture.point_kinds,
+                                    capture.point_descriptions)
     correlation.write(filepath, corr)
     return corr
 

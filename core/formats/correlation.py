@@ -173,7 +173,7 @@ def write(path, corr):
     write_text(path, dumps(corr))
 
 
-def template(labels, markerset, markerset_file=None, kinds=None):
+def template(labels, markerset, markerset_file=None, kinds=None, descriptions=None):
     """"Save Temp Correlation": each capture label matched to the marker set as the solver
     matches it (:func:`core.formats.markerset.match`: subject prefix, case and separators ignored);
     unmatched labels and points that are not markers are 'unknown'.
@@ -187,13 +187,15 @@ def template(labels, markerset, markerset_file=None, kinds=None):
         The name written on line 2.
     kinds : sequence of str or None
         The points' kinds (:func:`core.model.points.kinds`).
+    descriptions : sequence of str or None
+        The points' POINT:DESCRIPTIONS, as :func:`core.formats.markerset.match` uses them.
 
     Returns
     -------
     Correlation
     """
     from .markerset import match
-    mapping = match(labels, markerset, kinds).mapping
+    mapping = match(labels, markerset, kinds, descriptions).mapping
     pairs = []
     for i, label in enumerate(labels):
         m = mapping.get(i)

@@ -31,7 +31,7 @@ from ..model.markerset import Prior as Prior
 from ..model.markerset import normalise as normalise
 from .atomic import write_text
 
-BUNDLED = ("cmu41", "pig_lowerbody", "pig_fullbody")
+BUNDLED = ("cmu41", "pig_lowerbody", "pig_fullbody", "helen_hayes")
 # A set is taken for a capture only when this many of its labels are found: fewer cannot frame
 # a root segment and one limb.
 MIN_DETECTED = 4
@@ -119,6 +119,8 @@ def _prior(path, number, words, priors):
     if not low <= len(args) <= high:
         raise FormatError(path, f"line {number}", f"PRIOR {rule} takes {low} to {high} words after it, "
                                                   f"got {len(args)}")
+    if rule == "DAVIS" and args and args[0].upper() not in ("L", "R"):
+        raise FormatError(path, f"line {number}", f"PRIOR DAVIS's first word is the side, L or R, got {args[0]!r}")
     if any(p.joint == joint for p in priors):
         raise FormatError(path, f"line {number}", f"one PRIOR per joint; {joint!r} has one already")
     return Prior(joint, rule, args)
@@ -232,10 +234,12 @@ class Match:
         return text
 
 
-def match(labels, markerset, kinds=None):
+def match(labels, markerset, kinds=None, descriptions=None):
     """Match capture labels to a marker set by :func:`normalise` (subject prefix, case and
     separators ignored); points that are not markers are left out, and of two capture labels on
-    one marker-set label the first is kept.
+    one marker-set label the first is kept. A point whose label names no free marker of the set
+    is matched by its description where that names one (four-character labels given twice, as
+    Motion Analysis writes RKNE for both R.Knee and R.Knee.Medial).
 
     Parameters
     ----------
@@ -243,6 +247,8 @@ def match(labels, markerset, kinds=None):
     markerset : MarkerSet
     kinds : sequence of str or None
         The points' kinds (:func:`core.model.points.kinds`), guessed from the labels when None.
+    descriptions : sequence of str or None
+        The points' POINT:DESCRIPTIONS (``Capture.point_descriptions``).
 
     Returns
     -------
@@ -259,6 +265,8 @@ def match(labels, markerset, kinds=None):
         bare = label.rpartition(":")[2]
         key = normalise(bare[len(prefix):] if prefix and bare.startswith(prefix) else bare)
         marker = known.get(key)
+        if (marker is None or marker.label in taken) and descriptions is not None and descriptions[i]:
+            marker = known.get(normalise(descriptions[i])) or marker
         if marker is None or marker.label in taken:
             ignored.append(label)
             continue
@@ -286,7 +294,7 @@ def bundled(folder=ASSETS):
     return tuple(read(Path(folder) / f"{name}.txt") for name in BUNDLED)
 
 
-def detect(labels, kinds=None, candidates=None, source="the capture"):
+def detect(labels, kinds=None, candidates=None, source="the capture", descriptions=None):
     """The marker set among ``candidates`` that names most of a capture's labels (ties go to the
     smaller set).
 
@@ -299,6 +307,8 @@ def detect(labels, kinds=None, candidates=None, source="the capture"):
         Default: :func:`bundled`.
     source : str
         How messages name the capture.
+    descriptions : sequence of str or None
+        As for :func:`match`.
 
     Returns
     -------
@@ -312,7 +322,7 @@ def detect(labels, kinds=None, candidates=None, source="the capture"):
     """
     kinds = points.kinds(labels) if kinds is None else kinds
     candidates = bundled() if candidates is None else candidates
-    matches = [match(labels, ms, kinds) for ms in candidates]
+    matches = [match(labels, ms, kinds, descriptions) for ms in candidates]
     best = max(matches, key=lambda m: (len(m.mapping), -len(m.markerset.markers)), default=None)
     if best is None or len(best.mapping) < MIN_DETECTED:
         markers = [lbl for lbl, k in zip(labels, kinds) if k == points.MARKER]

@@ -63,7 +63,7 @@ def _unit(v):
     return v / np.linalg.norm(v, axis=-1, keepdims=True)
 
 
-def davis_hip(markers, side, parameters):
+def davis_hip(markers, side, parameters, sacrum_label="SACR"):
     """Plug-in Gait's hip centre by the Davis regression.
 
     Leg length (ASIS to medial malleolus) is PROCESSING ?LegLength or the 95th percentile of the
@@ -73,11 +73,13 @@ def davis_hip(markers, side, parameters):
     Parameters
     ----------
     markers : dict
-        {marker-set label: (F, 3) world positions, metres} with LASI, RASI and SACR (or LPSI and
-        RPSI).
+        {marker-set label: (F, 3) world positions, metres} with LASI, RASI and the sacrum (or
+        LPSI and RPSI).
     side : {'L', 'R'}
     parameters : dict
         The capture's C3D parameters.
+    sacrum_label : str
+        The sacral marker's label (Plug-in Gait's SACR, Helen Hayes' VSAC).
 
     Returns
     -------
@@ -86,8 +88,8 @@ def davis_hip(markers, side, parameters):
     """
     if "LASI" not in markers or "RASI" not in markers:
         return None
-    if "SACR" in markers:
-        sacrum = markers["SACR"]
+    if sacrum_label in markers:
+        sacrum = markers[sacrum_label]
     elif "LPSI" in markers and "RPSI" in markers:
         sacrum = (markers["LPSI"] + markers["RPSI"]) / 2
     else:

@@ -144,9 +144,10 @@ class _Solver:
         if correlation is not None:
             return markerset, (), f"correlation {correlation.path or '(given)'}"
         if markerset is None:
-            m = msmod.detect(first.labels, first.point_kinds, source=Path(first.source).name or "take 1")
+            m = msmod.detect(first.labels, first.point_kinds, source=Path(first.source).name or "take 1",
+                             descriptions=first.point_descriptions)
         else:
-            m = msmod.match(first.labels, markerset, first.point_kinds)
+            m = msmod.match(first.labels, markerset, first.point_kinds, first.point_descriptions)
         return m.markerset, m.ignored, m.summary()
 
     def _block(self, c, frames):
@@ -163,7 +164,8 @@ class _Solver:
             if correlation is not None:
                 mapping, notes = corrmod.resolve(correlation, cap.labels, self.markerset)
             else:
-                mapping, notes = msmod.match(cap.labels, self.markerset, cap.point_kinds).mapping, []
+                mapping = msmod.match(cap.labels, self.markerset, cap.point_kinds, cap.point_descriptions).mapping
+                notes = []
             self.warnings += [f"take {c + 1}: {n}" for n in notes]
             for col, marker in mapping.items():
                 by_label.setdefault(marker.label, {})[c] = col
@@ -630,7 +632,8 @@ class _Solver:
         markers, or the parent's proximal joint, are missing) and the rule's standard deviation."""
         if rule.rule == "DAVIS":
             side = rule.args[0] if rule.args else rule.joint[:1].upper()
-            return anatomy.davis_hip(world, side, self.parameters), tol.PRIOR_SD
+            sacrum = rule.args[1] if len(rule.args) > 1 else "SACR"
+            return anatomy.davis_hip(world, side, self.parameters, sacrum), tol.PRIOR_SD
         wand, lateral = rule.args[:2]
         if wand not in world or lateral not in world or P not in self.own_centre:
             return None, tol.PRIOR_SD

@@ -144,6 +144,16 @@ class Capture:
         return points.kinds(self.labels, self.parameters)
 
     @property
+    def point_descriptions(self):
+        """(M,) tuple of str: POINT:DESCRIPTIONS per point ('' where the file has none). Motion
+        Analysis keeps its full marker names there (R.Knee.Medial) when labels are cut to four
+        characters (RKNE)."""
+        value = (self.parameters or {}).get("POINT", {}).get("DESCRIPTIONS", ())
+        values = (value,) if isinstance(value, str) else value if isinstance(value, tuple) else ()
+        texts = [v.strip() if isinstance(v, str) else "" for v in values[:len(self.labels)]]
+        return tuple(texts + [""] * (len(self.labels) - len(texts)))
+
+    @property
     def marker_indices(self):
         """(K,) int array: the indices of the points that are markers."""
         return np.array([i for i, k in enumerate(self.point_kinds) if k == points.MARKER], dtype=np.int64)

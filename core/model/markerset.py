@@ -29,15 +29,16 @@ class Marker:
 
 
 # PRIOR rules and the number of label/parameter words each takes
-PRIOR_RULES = {"DAVIS": (0, 1), "CHORD": (2, 4)}
+PRIOR_RULES = {"DAVIS": (0, 2), "CHORD": (2, 4)}
 
 
 @dataclass(frozen=True, eq=False)
 class Prior:
     """An anatomical rule for one joint's prior (:mod:`core.maths.anatomy`).
 
-    DAVIS [L|R]: Plug-in Gait's hip regression from LASI, RASI and SACR (or LPSI, RPSI); the side
-    defaults to the joint name's first letter. CHORD wand lateral [WIDTH [ROTATION]]: the joint lies
+    DAVIS [L|R [SACRUM]]: Plug-in Gait's hip regression from LASI, RASI and the sacrum: the
+    ``SACRUM`` marker (default SACR), else the middle of LPSI and RPSI; the side defaults to the
+    joint name's first letter. CHORD wand lateral [WIDTH [ROTATION]]: the joint lies
     half the PROCESSING WIDTH plus a marker radius (else the figure's depth) from the ``lateral``
     marker, perpendicular to the line from the parent's proximal joint, in the plane of that
     joint, ``wand`` and ``lateral``, the wand first turned about that line by the PROCESSING

@@ -4,7 +4,8 @@ Vicon Nexus and pyCGM2 store their model outputs as C3D points beside the marker
 (degrees), forces, moments (N mm), powers and scalars, listed by name in the POINT group's
 ANGLES, FORCES, MOMENTS, POWERS, SCALARS and REACTIONS parameters; and virtual points such as
 Plug-in Gait's bone origins (PELO, LFEO, LTIO ...), joint centres (LHJC, LKJC_CGM_2.4 ...) and
-the centre of mass. None of them is a marker: they are never fitted, and only markers are lab
+the centre of mass, or Motion Analysis' virtual points (VRHI hip, VRKN knee and VRAN ankle
+centres, VMID, VPEL, VRTO, VRHE, VRHA ...). None of them is a marker: they are never fitted, and only markers are lab
 positions in metres.
 """
 
@@ -24,6 +25,7 @@ _MODEL_NAMES = re.compile(
     r"^((PEL|HED|TRX|CSP|THO|SKU|[LR](FE|TI|FO|TO|HU|RA|HN|CL|SK))[OAPL]"
     r"|.*_CGM_?[0-9.]*[OAPL]?"
     r"|[LR]?(HJC|KJC|AJC|SJC|EJC|WJC|FJC|TJC)(_.*)?"
+    r"|V(MID|PEL|[LR](HI|KN|AN|TO|HE|HA))"
     r"|CENT(RE|ER)OFMASS.*|COM|COMFLOOR)$", re.IGNORECASE)
 
 
@@ -98,11 +100,14 @@ def kinds(labels, parameters=None):
 # (Plug-in Gait's ?HJC, pyCGM2's ?HJC_CGM_2.4), else Plug-in Gait's bone points (?FEP = hip,
 # ?FEO = knee, ?TIO = ankle)
 LAB_CENTRES = {"Hip": ("HJC", "FEP"), "Knee": ("KJC", "FEO"), "Ankle": ("AJC", "TIO")}
+# joint -> Motion Analysis' virtual point of its centre, V + side + this
+MAC_CENTRES = {"Hip": "HI", "Knee": "KN", "Ankle": "AN"}
 
 
 def lab_centre(capture, side, joint):
     """The joint centre a lab pipeline stored in a capture: ``?HJC``/``?KJC``/``?AJC``, pyCGM2's
-    ``*_CGM_2.4``, else Plug-in Gait's bone points.
+    ``*_CGM_2.4``, else Plug-in Gait's bone points, else Motion Analysis' virtual centre described
+    ``V_R.Knee_JC`` (the dynamic one, not ``..._JC_Static``), else the first labelled ``VRKN``.
 
     Parameters
     ----------
@@ -121,4 +126,12 @@ def lab_centre(capture, side, joint):
         for k, key in enumerate(keys):
             if key.startswith(side + stem):
                 return capture.positions[:, k]
+    named = normalise(f"V_{side}.{joint}_JC")
+    for k, text in enumerate(capture.point_descriptions):
+        if normalise(text) == named:
+            return capture.positions[:, k]
+    virtual = f"V{side}{MAC_CENTRES[joint]}"
+    for k, key in enumerate(keys):
+        if key == virtual:
+            return capture.positions[:, k]
     return None

@@ -211,12 +211,48 @@ PIG_PRIORS = tuple(p for side, s in (("Left", "L"), ("Right", "R")) for p in (
     markerset.Prior(f"{side}Hip", "DAVIS"),
     markerset.Prior(f"{side}Knee", "CHORD", (f"{s}THI", f"{s}KNE", f"{s}KNEEWIDTH", f"{s}THIGHROTATION")),
     markerset.Prior(f"{side}Ankle", "CHORD", (f"{s}TIB", f"{s}ANK", f"{s}ANKLEWIDTH", f"{s}SHANKROTATION"))))
+# Helen Hayes (Motion Analysis) on the same figure: Plug-in Gait's places for the markers both
+# sets have, the sacrum (V.Sacral), a head triad, one wrist marker, the shank wand where Plug-in
+# Gait has its tibia marker, and the medial knee and ankle markers under their full names (the
+# four-character files repeat RKNE and RANK for them; the descriptions tell them apart).
+_PIG = {lbl: (seg, pos) for lbl, seg, pos, _d in PIG_LOWER + PIG_UPPER}
+HELEN_HAYES = [
+    ("LASI", *_PIG["LASI"], "Left anterior superior iliac spine"),
+    ("RASI", *_PIG["RASI"], "Right anterior superior iliac spine"),
+    ("VSAC", *_PIG["SACR"], "Sacrum (V.Sacral)"),
+    ("LSHO", *_PIG["LSHO"], "Left shoulder"),
+    ("RSHO", *_PIG["RSHO"], "Right shoulder"),
+    ("ROFF", *_PIG["RBAK"], "Right scapula, offset marker"),
+    ("THEA", "Head", (0.0, 0.0, 1.78), "Top of the head"),
+    ("FHEA", "Head", (0.0, -0.09, 1.68), "Front of the head"),
+    ("RHEA", "Head", (0.0, 0.08, 1.70), "Rear of the head"),
+]
+for _p, _side_name in (("L", "Left"), ("R", "Right")):
+    _wrist = np.mean([_PIG[_p + "WRA"][1], _PIG[_p + "WRB"][1]], axis=0)
+    HELEN_HAYES += [
+        (_p + "ELB", *_PIG[_p + "ELB"], f"{_side_name} elbow, lateral"),
+        (_p + "WRI", _PIG[_p + "WRA"][0], tuple(_wrist), f"{_side_name} wrist"),
+        (_p + "THI", *_PIG[_p + "THI"], f"{_side_name} thigh wand"),
+        (_p + "KNE", *_PIG[_p + "KNE"], f"{_side_name} knee, lateral epicondyle"),
+        (_p + ".Knee.Medial", *_PIG[_p + "MKN"], f"{_side_name} knee, medial epicondyle"),
+        (_p + "SHA", *_PIG[_p + "TIB"], f"{_side_name} shank wand"),
+        (_p + "ANK", *_PIG[_p + "ANK"], f"{_side_name} ankle, lateral malleolus"),
+        (_p + ".Ankle.Medial", *_PIG[_p + "MED"], f"{_side_name} ankle, medial malleolus"),
+        (_p + "HEE", *_PIG[_p + "HEE"], f"{_side_name} heel"),
+        (_p + ".TO", *_PIG[_p + "TOE"], f"{_side_name} toe"),
+    ]
+# the Davis regression with the V.Sacral marker; the knees and ankles from their medial and
+# lateral markers (Helen Hayes' wands point anywhere from lateral to anterior, so no chord)
+HELEN_HAYES_PRIORS = tuple(markerset.Prior(f"{side}Hip", "DAVIS", (s, "VSAC")) for side, s in (("Left", "L"),
+                                                                                              ("Right", "R")))
 # name, description, markers, priors
 MARKER_SETS = (
     ("cmu41", "CMU 41-marker Vicon set (also HDM05's labels)", CMU41, ()),
     ("pig_lowerbody", "Plug-in Gait lower body: PSI or SACR pelvis, wands, clusters, KAD, medial markers",
      PIG_LOWER, PIG_PRIORS),
     ("pig_fullbody", "Plug-in Gait full body", PIG_LOWER + PIG_UPPER, PIG_PRIORS),
+    ("helen_hayes", "Helen Hayes (Motion Analysis): thigh and shank wands, V.Sacral, head triad, medial knee and "
+     "ankle markers", HELEN_HAYES, HELEN_HAYES_PRIORS),
 )
 
 

@@ -32,6 +32,18 @@ def test_davis_hip_is_plug_in_gaits(bp06):
         assert _median_distance(hip, _lab(cap, f"{side}FEP")) < 0.001, side
 
 
+def test_davis_hip_takes_the_sacrum_by_its_label(bp06):
+    """The same sacrum under another label (Helen Hayes' VSAC) gives the same hip; without it
+    under either name there is none."""
+    cap, world = bp06
+    sacrum = world["SACR"] if "SACR" in world else (world["LPSI"] + world["RPSI"]) / 2
+    renamed = {k: v for k, v in world.items() if k not in ("SACR", "LPSI", "RPSI")} | {"VSAC": sacrum}
+    for side in "LR":
+        want = anatomy.davis_hip(world, side, cap.parameters)
+        assert np.array_equal(anatomy.davis_hip(renamed, side, cap.parameters, "VSAC"), want, equal_nan=True)
+        assert anatomy.davis_hip(renamed, side, cap.parameters) is None
+
+
 def test_chord_with_the_static_offsets_is_plug_in_gaits_knee(bp06):
     """From the lab's own hip centre, the chord with the knee width and the thigh rotation offset
     lands on the lab's knee centre ?FEO; without the offset it misses by more."""

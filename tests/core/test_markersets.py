@@ -19,7 +19,7 @@ def bundled():
 
 def test_every_bundled_set_fits_the_figure(bundled):
     fig = atm.read(ASSETS / "human16.atm")
-    assert sorted(bundled) == ["cmu41", "pig_fullbody", "pig_lowerbody"]
+    assert sorted(bundled) == ["cmu41", "helen_hayes", "pig_fullbody", "pig_lowerbody"]
     for ms in bundled.values():
         markerset.check_against(ms, fig)
         joints = {s.joint.name for s in fig.segments}
@@ -62,6 +62,34 @@ def test_model_outputs_are_never_markers():
                                "7 model output(s) not used as markers")
 
 
+# Motion Analysis' Helen Hayes labels as its four-character files store them: the medial knee and
+# ankle markers repeat the lateral ones' labels, their full names in POINT:DESCRIPTIONS
+MAC = [("RASI", "R.ASIS"), ("LASI", "L.ASIS"), ("VSAC", "V.Sacral"), ("RTHI", "R.Thigh"), ("RKNE", "R.Knee"),
+       ("RKNE", "R.Knee.Medial"), ("RSHA", "R.Shank"), ("RANK", "R.Ankle"), ("RANK", "R.Ankle.Medial"),
+       ("RHEE", "R.Heel"), ("R.TO", "R.Toe"), ("VRKN", "V_R.Knee_JC_Static"), ("VRKN", "V_R.Knee_JC")]
+
+
+def test_repeated_labels_are_matched_by_their_descriptions():
+    labels, descriptions = [lb for lb, _ in MAC], [d for _, d in MAC]
+    found = markerset.detect(labels, descriptions=descriptions)
+    assert found.markerset.name == "helen_hayes"
+    assert [(labels[i], m.label) for i, m in sorted(found.mapping.items())] == [
+        ("RASI", "RASI"), ("LASI", "LASI"), ("VSAC", "VSAC"), ("RTHI", "RTHI"), ("RKNE", "RKNE"),
+        ("RKNE", "R.Knee.Medial"), ("RSHA", "RSHA"), ("RANK", "RANK"), ("RANK", "R.Ankle.Medial"),
+        ("RHEE", "RHEE"), ("R.TO", "R.TO")]
+    assert {found.mapping[5].segment, found.mapping[8].segment} == {"RightThigh", "RightShin"}
+    assert found.outputs == ("VRKN", "VRKN") and found.ignored == ()
+    # without the descriptions the repeated labels name nothing more
+    bare = markerset.match(labels, found.markerset)
+    assert len(bare.mapping) == 9 and bare.ignored == ("RKNE", "RANK")
+
+
+def test_a_description_never_takes_a_marker_its_label_names():
+    labels = ["RKNE", "RANK"]
+    found = markerset.match(labels, markerset.read(ASSETS / "helen_hayes.txt"), descriptions=["R.Ankle", "x"])
+    assert [m.label for _, m in sorted(found.mapping.items())] == ["RKNE", "RANK"]
+
+
 def test_ties_go_to_the_smaller_set():
     """A lower-body capture is named as fully by the full-body set: the smaller set is reported."""
     assert markerset.detect(PIG_LOWER).markerset.name == "pig_lowerbody"
@@ -72,9 +100,9 @@ def test_no_set_names_the_labels():
         markerset.detect(["Marker_1", "Marker_2", "LHipAngles"], source="lab.c3d")
     assert str(info.value) == (
         "lab.c3d: no marker set names its markers (found 2: Marker_1, Marker_2); the bundled sets are "
-        "cmu41, pig_lowerbody, pig_fullbody. Map the labels in a correlation file: python -m core correlate "
-        "CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve with --correlation corr.txt "
-        "(or give --markerset)")
+        "cmu41, pig_lowerbody, pig_fullbody, helen_hayes. Map the labels in a correlation file: "
+        "python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve with "
+        "--correlation corr.txt (or give --markerset)")
 
 
 def test_priors_round_trip(tmp_path, bundled):
@@ -85,6 +113,7 @@ def test_priors_round_trip(tmp_path, bundled):
     assert back.prior("LeftKnee").args == ("LTHI", "LKNE", "LKNEEWIDTH", "LTHIGHROTATION")
     assert back.prior("LeftHip").rule == "DAVIS" and back.prior("Waist") is None
     assert back.description == ms.description
+    assert bundled["helen_hayes"].prior("RightHip").args == ("R", "VSAC")
     for a, b in zip(back.markers, ms.markers):
         assert a.label == b.label and a.segment == b.segment
         assert (a.position is None and b.position is None) or np.allclose(a.position, b.position)
@@ -93,7 +122,8 @@ def test_priors_round_trip(tmp_path, bundled):
 @pytest.mark.parametrize("line, expected", [
     ("PRIOR LeftHip GUESS", "'PRIOR joint RULE [args]' with RULE one of DAVIS, CHORD, got 'PRIOR LeftHip GUESS'"),
     ("PRIOR LeftKnee CHORD LTHI", "PRIOR CHORD takes 2 to 4 words after it, got 1"),
-    ("PRIOR LeftHip DAVIS L R", "PRIOR DAVIS takes 0 to 1 words after it, got 2"),
+    ("PRIOR LeftHip DAVIS L SACR X", "PRIOR DAVIS takes 0 to 2 words after it, got 3"),
+    ("PRIOR LeftHip DAVIS SACR", "PRIOR DAVIS's first word is the side, L or R, got 'SACR'"),
 ])
 def test_prior_errors(tmp_path, line, expected):
     path = tmp_path / "m.txt"
@@ -125,3 +155,20 @@ def test_correlation_labels_round_trip(tmp_path, bundled):
         correlation.read(tmp_path / "bad.txt")
     assert str(info.value) == (f"{tmp_path / 'bad.txt'}: line 3: 'capture_label = markerset_label "
                                "[description]', got '\"open = RKNE' (an unclosed quote)")
+
+
+def test_motion_analysis_virtual_points_and_their_lab_centres():
+    """V-points are the lab's model outputs; of a knee centre stored twice, the dynamic one (by its
+    description) is the lab's, else the first labelled VRKN."""
+    from core.model.capture import Capture
+    labels = ["VRKN", "VRKN", "VSAC", "VMID", "VPEL", "VLTO", "VRHA"]
+    assert points.kinds(labels) == ("model", "model", "marker", "model", "model", "model", "model")
+    positions = np.arange(2 * len(labels) * 3, dtype=float).reshape(2, len(labels), 3)
+    described = Capture(labels=labels, positions=positions, parameters={"POINT": {"DESCRIPTIONS": (
+        "V_R.Knee_JC_Static", "V_R.Knee_JC")}})
+    assert described.point_descriptions == ("V_R.Knee_JC_Static", "V_R.Knee_JC", "", "", "", "", "")
+    assert np.array_equal(points.lab_centre(described, "R", "Knee"), positions[:, 1])
+    bare = Capture(labels=labels, positions=positions)
+    assert bare.point_descriptions == ("",) * len(labels)
+    assert np.array_equal(points.lab_centre(bare, "R", "Knee"), positions[:, 0])
+    assert points.lab_centre(bare, "L", "Knee") is None

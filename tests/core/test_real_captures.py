@@ -132,6 +132,25 @@ def test_two_takes_of_one_subject_agree_within_their_errors(figure):
     assert max(changes) < 0.035
 
 
+def test_helen_hayes_labels_solve_by_their_descriptions(figure):
+    """Motion Analysis stores R.Knee and R.Knee.Medial both as RKNE, the full names in the
+    descriptions: matched by them, the centres lie near its lab's dynamic ones (measured 8-22 mm;
+    with the Plug-in Gait set that names only 14 of its markers they were 46-218 mm off) and the
+    thighs agree left and right (1 mm; 74 mm before)."""
+    cap = c3d.read(shared_or_skip("c3d", "ioanim_sample00_MAC_Sample_Jump2.c3d"))
+    solution = skeleton.solve(cap, figure)
+    assert solution.markerset == "helen_hayes"
+    centres = solution.takes[0].centres
+    at = {name: centres[:, solution.joint_names.index(name)] for name in solution.joint_names}
+    for side, name in (("L", "Left"), ("R", "Right")):
+        for joint, bound in (("Hip", 0.03), ("Knee", 0.025), ("Ankle", 0.025)):
+            assert _distance(at[name + joint], _lab(cap, side, joint)) < bound, name + joint
+        lateral = cap.positions[:, cap.labels.index(f"{side}KNE")]
+        assert 0.045 < _distance(at[name + "Knee"], lateral) < 0.07, name
+    thighs = [_distance(at[f"{name}Hip"], at[f"{name}Knee"]) for name in ("Left", "Right")]
+    assert abs(thighs[0] - thighs[1]) < 0.01
+
+
 def test_an_unknown_marker_set_is_an_error_naming_the_labels(tmp_path):
     path = shared_or_skip("c3d", "ezc3dtf_Optotrak.c3d")
     run = subprocess.run([sys.executable, "-m", "core", "solve", str(path)], cwd=ROOT, capture_output=True,
@@ -140,7 +159,7 @@ def test_an_unknown_marker_set_is_an_error_naming_the_labels(tmp_path):
     labels = ", ".join(f"Marker_{i}" for i in range(1, 41))
     assert run.stderr.splitlines()[-1] == (
         f"error: ezc3dtf_Optotrak.c3d: no marker set names its markers (found 54: {labels} and 14 more); "
-        "the bundled sets are cmu41, pig_lowerbody, pig_fullbody. Map the labels in a correlation file: "
+        "the bundled sets are cmu41, pig_lowerbody, pig_fullbody, helen_hayes. Map the labels in a correlation file: "
         "python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve "
         "with --correlation corr.txt (or give --markerset)")
 
@@ -188,18 +207,25 @@ def test_a_correlation_file_overrides_the_detection(tmp_path, figure):
             assert np.allclose(joint["center_in_parent"], detected.joint(joint["name"]).center_in_parent, atol=1e-9)
 
 
-def test_a_template_for_a_capture_with_duplicate_labels_reads_back(tmp_path):
-    """MAC Sample_Jump2 holds RKNE twice (read as RKNE and RKNE#15): its correlation template
-    quotes the renamed label and reads back. (With the template, which joins no unnamed marker
-    to the pelvis, the two-marker pelvis frames nothing: the solve says so.)"""
+def test_a_template_for_a_capture_with_duplicate_labels_reads_back(tmp_path, figure):
+    """MAC Sample_Jump2 holds RKNE twice (read as RKNE and RKNE#15, R.Knee.Medial by its
+    description): its correlation template quotes the renamed label with the marker its
+    description names, and solving with it gives the detected solve's joints."""
     path = shared_or_skip("c3d", "ioanim_sample00_MAC_Sample_Jump2.c3d")
     corr = tmp_path / "corr.txt"
     run = subprocess.run([sys.executable, "-m", "core", "correlate", str(path), "-o", str(corr)], cwd=ROOT,
                          capture_output=True, text=True)
     assert run.returncode == 0, run.stderr
-    assert '\n"RKNE#15" = unknown\n' in corr.read_text()
-    run = subprocess.run([sys.executable, "-m", "core", "solve", str(path), "--correlation", str(corr)], cwd=ROOT,
-                         capture_output=True, text=True)
-    assert run.returncode == 2 and run.stderr.splitlines()[-1] == "rotation_points: error: no joint could be solved"
-    assert "rotation_points: warning: the root segment 'Hips' has 2 of the 3 markers its frame needs; only " \
-           "joints below segments with 3 markers solve" in run.stderr
+    text = corr.read_text()
+    assert text.startswith("51 WANDS\nMARKERSET helen_hayes.txt\n")
+    assert '\n"RKNE#15" = R.Knee.Medial Right knee, medial epicondyle\n' in text
+    assert '\n"VRKN#37" = unknown\n' in text
+    out = tmp_path / "s.json"
+    run = subprocess.run([sys.executable, "-m", "core", "solve", str(path), "--correlation", str(corr), "--json",
+                          str(out)], cwd=ROOT, capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    detected = skeleton.solve(c3d.read(path), figure)
+    solved = [j for j in json.loads(out.read_text())["joints"] if j["solved"] and j["kind"] != "fixed"]
+    assert {j["name"] for j in solved} >= {"LeftHip", "LeftKnee", "LeftAnkle", "RightHip", "RightKnee", "RightAnkle"}
+    for joint in solved:
+        assert np.allclose(joint["center_in_parent"], detected.joint(joint["name"]).center_in_parent, atol=1e-9)
