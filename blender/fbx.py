@@ -124,14 +124,13 @@ def _bind_pose_off_axes(context, arm_ob, curves):
                 pose[name].location = location
 
 
-def _static_pose_off_axes(scene, arm_ob, curves):
+def _static_pose_off_axes(scene, arm_ob, curves, made):
     """Key every unconnected child with location keys, on the frame before the scene's range,
     FBX_STATIC_OFF_AXIS of the extent off its parent's axis along whichever of its location
     channels leaves that axis most (on a temporary F-curve holding its location where that channel
-    has none), and go to that frame. Returns the temporary F-curves."""
+    has none, appended to ``made`` as it is made), and go to that frame."""
     first = scene.frame_start
     step = FBX_STATIC_OFF_AXIS * _extent(arm_ob)
-    made = []
     for name, channels in curves.items():
         bone = arm_ob.data.bones[name]
         if bone.parent is None or bone.use_connect or not any(len(fc.keyframe_points) for fc in channels.values()):
@@ -150,7 +149,6 @@ def _static_pose_off_axes(scene, arm_ob, curves):
             fc.keyframe_points.insert(first, held, options={'FAST'}).interpolation = 'LINEAR'
         fc.keyframe_points.insert(first - 1, held + step, options={'FAST'}).interpolation = 'CONSTANT'
     scene.frame_set(first - 1)
-    return made
 
 
 @contextlib.contextmanager
@@ -176,7 +174,7 @@ def prepared(context, arm_ob, bound):
             else:
                 made, held = [], {pb.name: tuple(pb.location) for pb in arm_ob.pose.bones}
                 try:
-                    made = _static_pose_off_axes(scene, arm_ob, located)
+                    _static_pose_off_axes(scene, arm_ob, located, made)
                     yield
                 finally:
                     for fc in made:
