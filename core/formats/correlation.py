@@ -227,7 +227,7 @@ def resolve(corr, labels, markerset):
     CoreError
         When two capture labels name one marker-set label.
     """
-    known = markerset.by_label()
+    known = markerset.by_name()
     index = {label: i for i, label in enumerate(labels)}
     out, warnings, used = {}, [], {}
     for left, right, _ in corr.pairs:
@@ -240,11 +240,12 @@ def resolve(corr, labels, markerset):
             warnings.append(f"correlation maps {left!r} to {right!r}, which marker set "
                             f"{markerset.name!r} does not know; left out")
             continue
-        if right in used:
-            raise CoreError(f"{corr.path or 'correlation'}: {left!r} and {used[right]!r} both map to "
-                            f"{right!r}; each marker-set label takes one capture marker")
-        used[right] = left
-        out[index[left]] = known[right]
+        marker = known[right]
+        if marker.label in used:
+            raise CoreError(f"{corr.path or 'correlation'}: {left!r} and {used[marker.label]!r} both map to "
+                            f"{marker.label!r}; each marker-set label takes one capture marker")
+        used[marker.label] = left
+        out[index[left]] = marker
     if corr.count != len(labels):
         warnings.append(f"correlation is for {corr.count} markers; the capture has {len(labels)}")
     return out, warnings

@@ -7,6 +7,7 @@ labels to a set, and choosing the bundled set that fits a capture.
     PRIOR LeftHip DAVIS             # optional: an anatomical rule for a joint's prior
     PRIOR LeftKnee CHORD LTHI LKNE LKNEEWIDTH LTHIGHROTATION
     LFWT  Hips  0.12 -0.08 0.05  Left front waist
+    RASI|R.ASIS  Hips  -0.12 -0.09 0.05  Right ASIS   # a label, then the other labels it goes by
 
 Positions are metres in the segment's rest frame: origin at the segment's joint centre, axes
 those of the figure at rest. Capture labels match marker-set labels after :func:`normalise`
@@ -91,18 +92,22 @@ def read(path):
             continue
         if len(words) < 2:
             raise FormatError(path, f"line {number}", f"'label segment [x y z] [description]', got {line!r}")
-        label, segment = words[0], words[1]
+        label, *aliases = words[0].split("|")
+        segment = words[1]
+        if not all([label, *aliases]):
+            raise FormatError(path, f"line {number}", f"labels separated by single '|', got {words[0]!r}")
         coords = [_float(t) for t in words[2:5]]
         position, rest = None, words[2:]
         if len(coords) == 3 and all(c is not None for c in coords):
             position, rest = np.array(coords), words[5:]
         elif any(c is not None for c in coords[:1]):
             raise FormatError(path, f"line {number}", f"three coordinates for {label}, got {words[2:5]}")
-        if label in seen:
-            raise FormatError(path, f"line {number}",
-                              f"a new label; {label!r} is already on line {seen[label]}")
-        seen[label] = number
-        markers.append(Marker(label, segment, position, " ".join(rest)))
+        for name_ in (label, *aliases):
+            if name_ in seen:
+                raise FormatError(path, f"line {number}",
+                                  f"a new label; {name_!r} is already on line {seen[name_]}")
+            seen[name_] = number
+        markers.append(Marker(label, segment, position, " ".join(rest), tuple(aliases)))
     if name is None:
         raise FormatError(path, "line 1", "a MARKERSET line")
     return MarkerSet(name=name, markers=tuple(markers), figure=figure, path=str(path), description=description,
@@ -147,7 +152,7 @@ def dumps(markerset):
     out.append("# label  segment  x  y  z  description (metres, segment rest frame)")
     for m in markerset.markers:
         pos = "" if m.position is None else " " + " ".join(f"{v:.6g}" for v in m.position)
-        out.append(f"{m.label} {m.segment}{pos} {m.description}".rstrip())
+        out.append(f"{'|'.join((m.label, *m.aliases))} {m.segment}{pos} {m.description}".rstrip())
     return "\n".join(out) + "\n"
 
 
@@ -256,7 +261,7 @@ def match(labels, markerset, kinds=None, descriptions=None):
     """
     kinds = points.kinds(labels) if kinds is None else kinds
     prefix = _common_prefix([lbl for lbl, k in zip(labels, kinds) if k == points.MARKER])
-    known = {normalise(m.label): m for m in markerset.markers}
+    known = {normalise(name_): m for name_, m in markerset.by_name().items()}
     mapping, ignored, outputs, taken = {}, [], [], set()
     for i, (label, kind) in enumerate(zip(labels, kinds)):
         if kind != points.MARKER:

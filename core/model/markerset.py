@@ -20,12 +20,16 @@ class Marker:
     position : (3,) ndarray or None
         Where on the figure, metres, in its rest pose (None: not given).
     description : str
+    aliases : tuple of str
+        Other labels it goes by in captures (Helen Hayes' long R.ASIS for RASI); rules and
+        correlation files name it by ``label``.
     """
 
     label: str
     segment: str
     position: np.ndarray = None
     description: str = ""
+    aliases: tuple = ()
 
 
 # PRIOR rules and the number of label/parameter words each takes
@@ -87,6 +91,10 @@ class MarkerSet:
 
     def by_label(self):
         return {m.label: m for m in self.markers}
+
+    def by_name(self):
+        """{label or alias: Marker}."""
+        return {name: m for m in self.markers for name in (m.label, *m.aliases)}
 
     def on_segment(self, segment):
         return [m for m in self.markers if m.segment == segment]

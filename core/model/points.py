@@ -5,8 +5,8 @@ Vicon Nexus and pyCGM2 store their model outputs as C3D points beside the marker
 ANGLES, FORCES, MOMENTS, POWERS, SCALARS and REACTIONS parameters; and virtual points such as
 Plug-in Gait's bone origins (PELO, LFEO, LTIO ...), joint centres (LHJC, LKJC_CGM_2.4 ...) and
 the centre of mass, or Motion Analysis' virtual points (VRHI hip, VRKN knee and VRAN ankle
-centres, VMID, VPEL, VRTO, VRHE, VRHA ...). None of them is a marker: they are never fitted, and only markers are lab
-positions in metres.
+centres, VMID, VPEL, VRTO, VRHE, VRHA ..., in full V_R.Knee_JC, V_Mid_ASIS ...). None of them
+is a marker: they are never fitted, and only markers are lab positions in metres.
 """
 
 import re
@@ -25,7 +25,7 @@ _MODEL_NAMES = re.compile(
     r"^((PEL|HED|TRX|CSP|THO|SKU|[LR](FE|TI|FO|TO|HU|RA|HN|CL|SK))[OAPL]"
     r"|.*_CGM_?[0-9.]*[OAPL]?"
     r"|[LR]?(HJC|KJC|AJC|SJC|EJC|WJC|FJC|TJC)(_.*)?"
-    r"|V(MID|PEL|[LR](HI|KN|AN|TO|HE|HA))"
+    r"|V(MID|PEL|[LR](HI|KN|AN|TO|HE|HA))|V_.+"
     r"|CENT(RE|ER)OFMASS.*|COM|COMFLOOR)$", re.IGNORECASE)
 
 

@@ -214,32 +214,33 @@ PIG_PRIORS = tuple(p for side, s in (("Left", "L"), ("Right", "R")) for p in (
 # Helen Hayes (Motion Analysis) on the same figure: Plug-in Gait's places for the markers both
 # sets have, the sacrum (V.Sacral), a head triad, one wrist marker, the shank wand where Plug-in
 # Gait has its tibia marker, and the medial knee and ankle markers under their full names (the
-# four-character files repeat RKNE and RANK for them; the descriptions tell them apart).
+# four-character files repeat RKNE and RANK for them; the descriptions tell them apart). Each
+# marker also goes by Motion Analysis' full name (RASI|R.ASIS), as files with long labels hold.
 _PIG = {lbl: (seg, pos) for lbl, seg, pos, _d in PIG_LOWER + PIG_UPPER}
 HELEN_HAYES = [
-    ("LASI", *_PIG["LASI"], "Left anterior superior iliac spine"),
-    ("RASI", *_PIG["RASI"], "Right anterior superior iliac spine"),
-    ("VSAC", *_PIG["SACR"], "Sacrum (V.Sacral)"),
-    ("LSHO", *_PIG["LSHO"], "Left shoulder"),
-    ("RSHO", *_PIG["RSHO"], "Right shoulder"),
-    ("ROFF", *_PIG["RBAK"], "Right scapula, offset marker"),
-    ("THEA", "Head", (0.0, 0.0, 1.78), "Top of the head"),
-    ("FHEA", "Head", (0.0, -0.09, 1.68), "Front of the head"),
-    ("RHEA", "Head", (0.0, 0.08, 1.70), "Rear of the head"),
+    ("LASI|L.ASIS", *_PIG["LASI"], "Left anterior superior iliac spine"),
+    ("RASI|R.ASIS", *_PIG["RASI"], "Right anterior superior iliac spine"),
+    ("VSAC|V.Sacral", *_PIG["SACR"], "Sacrum"),
+    ("LSHO|L.Shoulder", *_PIG["LSHO"], "Left shoulder"),
+    ("RSHO|R.Shoulder", *_PIG["RSHO"], "Right shoulder"),
+    ("ROFF|R.Offset", *_PIG["RBAK"], "Right scapula, offset marker"),
+    ("THEA|Top.Head", "Head", (0.0, 0.0, 1.78), "Top of the head"),
+    ("FHEA|Front.Head", "Head", (0.0, -0.09, 1.68), "Front of the head"),
+    ("RHEA|Rear.Head", "Head", (0.0, 0.08, 1.70), "Rear of the head"),
 ]
 for _p, _side_name in (("L", "Left"), ("R", "Right")):
     _wrist = np.mean([_PIG[_p + "WRA"][1], _PIG[_p + "WRB"][1]], axis=0)
     HELEN_HAYES += [
-        (_p + "ELB", *_PIG[_p + "ELB"], f"{_side_name} elbow, lateral"),
-        (_p + "WRI", _PIG[_p + "WRA"][0], tuple(_wrist), f"{_side_name} wrist"),
-        (_p + "THI", *_PIG[_p + "THI"], f"{_side_name} thigh wand"),
-        (_p + "KNE", *_PIG[_p + "KNE"], f"{_side_name} knee, lateral epicondyle"),
-        (_p + ".Knee.Medial", *_PIG[_p + "MKN"], f"{_side_name} knee, medial epicondyle"),
-        (_p + "SHA", *_PIG[_p + "TIB"], f"{_side_name} shank wand"),
-        (_p + "ANK", *_PIG[_p + "ANK"], f"{_side_name} ankle, lateral malleolus"),
-        (_p + ".Ankle.Medial", *_PIG[_p + "MED"], f"{_side_name} ankle, medial malleolus"),
-        (_p + "HEE", *_PIG[_p + "HEE"], f"{_side_name} heel"),
-        (_p + ".TO", *_PIG[_p + "TOE"], f"{_side_name} toe"),
+        (f"{_p}ELB|{_p}.Elbow", *_PIG[_p + "ELB"], f"{_side_name} elbow, lateral"),
+        (f"{_p}WRI|{_p}.Wrist", _PIG[_p + "WRA"][0], tuple(_wrist), f"{_side_name} wrist"),
+        (f"{_p}THI|{_p}.Thigh", *_PIG[_p + "THI"], f"{_side_name} thigh wand"),
+        (f"{_p}KNE|{_p}.Knee", *_PIG[_p + "KNE"], f"{_side_name} knee, lateral epicondyle"),
+        (f"{_p}.Knee.Medial", *_PIG[_p + "MKN"], f"{_side_name} knee, medial epicondyle"),
+        (f"{_p}SHA|{_p}.Shank", *_PIG[_p + "TIB"], f"{_side_name} shank wand"),
+        (f"{_p}ANK|{_p}.Ankle", *_PIG[_p + "ANK"], f"{_side_name} ankle, lateral malleolus"),
+        (f"{_p}.Ankle.Medial", *_PIG[_p + "MED"], f"{_side_name} ankle, medial malleolus"),
+        (f"{_p}HEE|{_p}.Heel", *_PIG[_p + "HEE"], f"{_side_name} heel"),
+        (f"{_p}.TO|{_p}.Toe", *_PIG[_p + "TOE"], f"{_side_name} toe"),
     ]
 # the Davis regression with the V.Sacral marker; the knees and ankles from their medial and
 # lateral markers (Helen Hayes' wands point anywhere from lateral to anterior, so no chord)
@@ -304,9 +305,12 @@ def marker_set(figure, name="cmu41"):
     if name not in entries:
         raise KeyError(f"no bundled marker set {name!r}; there are {', '.join(entries)}")
     desc, table, priors = entries[name]
-    markers = tuple(markerset.Marker(lbl, seg, None if pos is None else np.round(np.array(pos) - centres[seg], 6), d)
-                    for lbl, seg, pos, d in table)
-    return markerset.MarkerSet(name=name, markers=markers, figure=figure.name, description=desc, priors=priors)
+    markers = []
+    for lbl, seg, pos, d in table:
+        label, *aliases = lbl.split("|")
+        where = None if pos is None else np.round(np.array(pos) - centres[seg], 6)
+        markers.append(markerset.Marker(label, seg, where, d, tuple(aliases)))
+    return markerset.MarkerSet(name=name, markers=tuple(markers), figure=figure.name, description=desc, priors=priors)
 
 
 def write_assets(folder):

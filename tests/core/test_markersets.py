@@ -84,6 +84,21 @@ def test_repeated_labels_are_matched_by_their_descriptions():
     assert len(bare.mapping) == 9 and bare.ignored == ("RKNE", "RANK")
 
 
+def test_long_helen_hayes_labels_are_aliases_of_the_short_ones(bundled, tmp_path):
+    """Files with Motion Analysis' full names match the same markers (the rules name them short)."""
+    long = [d for _, d in MAC]
+    found = markerset.detect(long)
+    assert found.markerset.name == "helen_hayes"
+    assert [m.label for _, m in sorted(found.mapping.items())] == [
+        "RASI", "LASI", "VSAC", "RTHI", "RKNE", "R.Knee.Medial", "RSHA", "RANK", "R.Ankle.Medial", "RHEE", "R.TO"]
+    assert found.outputs == ("V_R.Knee_JC_Static", "V_R.Knee_JC")
+    ms = bundled["helen_hayes"]
+    markerset.write(tmp_path / "hh.txt", ms)
+    back = markerset.read(tmp_path / "hh.txt")
+    assert [(m.label, m.aliases) for m in back.markers] == [(m.label, m.aliases) for m in ms.markers]
+    assert back.by_label()["RASI"].aliases == ("R.ASIS",) and back.by_name()["R.ASIS"].label == "RASI"
+
+
 def test_a_description_never_takes_a_marker_its_label_names():
     labels = ["RKNE", "RANK"]
     found = markerset.match(labels, markerset.read(ASSETS / "helen_hayes.txt"), descriptions=["R.Ankle", "x"])
@@ -117,6 +132,18 @@ def test_priors_round_trip(tmp_path, bundled):
     for a, b in zip(back.markers, ms.markers):
         assert a.label == b.label and a.segment == b.segment
         assert (a.position is None and b.position is None) or np.allclose(a.position, b.position)
+
+
+def test_alias_errors(tmp_path):
+    path = tmp_path / "m.txt"
+    path.write_text("MARKERSET m\nRASI||R.ASIS Hips\n")
+    with pytest.raises(FormatError) as info:
+        markerset.read(path)
+    assert str(info.value) == f"{path}: line 2: labels separated by single '|', got 'RASI||R.ASIS'"
+    path.write_text("MARKERSET m\nRASI|R.ASIS Hips\nLASI|R.ASIS Hips\n")
+    with pytest.raises(FormatError) as info:
+        markerset.read(path)
+    assert str(info.value) == f"{path}: line 3: a new label; 'R.ASIS' is already on line 2"
 
 
 @pytest.mark.parametrize("line, expected", [

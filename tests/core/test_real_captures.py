@@ -229,3 +229,18 @@ def test_a_template_for_a_capture_with_duplicate_labels_reads_back(tmp_path, fig
     assert {j["name"] for j in solved} >= {"LeftHip", "LeftKnee", "LeftAnkle", "RightHip", "RightKnee", "RightAnkle"}
     for joint in solved:
         assert np.allclose(joint["center_in_parent"], detected.joint(joint["name"]).center_in_parent, atol=1e-9)
+
+
+def test_helen_hayes_long_labels_solve_as_the_short_ones(figure):
+    """The MAC jump relabelled with its own full names (its descriptions: R.Knee, R.Knee.Medial,
+    V_R.Knee_JC ...), as files with long labels store them, solves to the same joints."""
+    from dataclasses import replace
+    cap = c3d.read(shared_or_skip("c3d", "ioanim_sample00_MAC_Sample_Jump2.c3d"))
+    long = replace(cap, labels=cap.point_descriptions, parameters={})
+    assert len(set(long.labels)) == len(long.labels) and "R.Knee.Medial" in long.labels
+    short, full = skeleton.solve(cap, figure), skeleton.solve(long, figure)
+    assert full.markerset == "helen_hayes"
+    assert [j.name for j in full.joints if j.solved] == [j.name for j in short.joints if j.solved]
+    for joint in short.joints:
+        if joint.solved and joint.kind != "fixed":
+            assert np.allclose(full.joint(joint.name).center_in_parent, joint.center_in_parent, atol=1e-9), joint.name
