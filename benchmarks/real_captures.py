@@ -56,7 +56,8 @@ def fmt(x, width=6):
 # dynamic trial -> the same subject's static trial, pooled as a second take (it lends the
 # subject's PROCESSING measurements: knee and ankle widths, thigh and shank rotation offsets)
 STATIC = {"tsal_MH_MH_Dynamic_BF08.c3d": "tsal_MH_MH_Cal_01.c3d",
-          "tsal_FMC_MH0222_BP06.c3d": "tsal_FMC_MH0222_BP01.c3d"}
+          "tsal_FMC_MH0222_BP06.c3d": "tsal_FMC_MH0222_BP01.c3d",
+          "ioanim_sample00_IST_Gait_with_EMG.c3d": "ioanim_sample00_IST_Static_Pose.c3d"}
 
 
 def capture_row(path, figure, static=None):

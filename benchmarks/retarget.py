@@ -1,13 +1,13 @@
 """Bake Figure against the solved skeleton on real captures, in bpy (printed, never asserted).
 
-Per capture in ../shared/data/c3d (the CMU subject-85 takes, the Plug-in Gait captures and the
-Helen Hayes jump), the bundled figure is baked with its defaults; then, every 10th frame,
-Blender's evaluated pose is compared with the solve: each bone's head against its solved joint
-centre (mm) and each bone's direction against the solved direction to its first child's centre
-(degrees); median and worst over bones and frames. Also: keys outside the figure's rotation
-limits, the bake's time, and the round trips: the bake exported as FBX and BVH and read back
-with Blender's own importers (their defaults; BVH Z-up), worst head distance over every bone at
-the sampled frames (mm), for the figure and for Bake New's data skeleton (which has no skinned
+Per capture in ../shared/data/c3d (the CMU subject-85 takes, the Plug-in Gait captures, the Helen
+Hayes jump and IST's landmark walk), the bundled figure is baked with its defaults; then, every
+10th frame, Blender's evaluated pose is compared with the solve: each bone's head against its
+solved joint centre (mm) and each bone's direction against the solved direction to its first
+child's centre (degrees); median and worst over bones and frames. Also: keys outside the figure's
+rotation limits, the bake's time, and the round trips: the bake exported as FBX and BVH and read
+back with Blender's own importers (their defaults; BVH Z-up), worst head distance over every bone
+at the sampled frames (mm), for the figure and for Bake New's data skeleton (which has no skinned
 mesh, so no FBX bind pose).
 
     .venv/bpy-4.5/bin/python benchmarks/retarget.py [--data DIR] [--every N]
@@ -32,7 +32,8 @@ ext = rig.enable_extension(home)
 
 CAPTURES = ("cmu_85_02.c3d", "cmu_85_12.c3d", "c3dio_Sample03_gait-pig-nz.c3d",
             "c3dio_Sample23_Vicon_analysis.c3d", "ioanim_sample00_Vicon_pyCGM2_CGM24_Walking01.c3d",
-            "tsal_FMC_MH0222_BP06.c3d", "tsal_MH_MH_Dynamic_BF08.c3d", "ioanim_sample00_MAC_Sample_Jump2.c3d")
+            "tsal_FMC_MH0222_BP06.c3d", "tsal_MH_MH_Dynamic_BF08.c3d", "ioanim_sample00_MAC_Sample_Jump2.c3d",
+            "ioanim_sample00_IST_Gait_with_EMG.c3d")
 
 
 def measure(solved, arm, every):

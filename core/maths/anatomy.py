@@ -10,12 +10,14 @@ P = PRIOR_SD^2 I, from (best first):
    marker diameter from the C3D's PROCESSING group or measured; CHORD, Plug-in Gait's knee and
    ankle: half the measured width plus a marker radius from the lateral marker, perpendicular
    to the line from the proximal joint, in the plane of that joint, the wand and the marker;
-2. an anchor: the midpoint of two markers that straddle the joint (lateral and medial
+2. landmarks: the midpoint of two set markers that straddle the joint, measured in the parent's
+   frame in any take that saw both (a static trial's medial markers; core.maths.skeleton);
+3. an anchor: the midpoint of two markers that straddle the joint (lateral and medial
    epicondyles or malleoli, the two wrist markers), else the marker nearest the joint (the
    lateral knee, ankle or elbow marker), plus the figure's offset from it at rest; for a knee or
    ankle with a measured width (PROCESSING ?KneeWidth, ?AnkleWidth) the offset is half the width
    plus a marker radius, as in Plug-in Gait;
-3. the centroid of the parent's markers plus the figure's offset from it, scaled by the ratio of
+4. the centroid of the parent's markers plus the figure's offset from it, scaled by the ratio of
    the subject's marker distances to the figure's.
 
 :func:`combine` merges an estimate with covariance C (information H = C^+, possibly singular) and

@@ -180,6 +180,7 @@ class _Solver:
             out[seg.index].append(Track(marker.label, marker.position, self._columns(by_label[marker.label])))
         if correlation is None:
             self._join_rigid(out)
+        self.named = {e.label: e for entries in out.values() for e in entries}
         for s, entries in out.items():
             keep = [e for e in entries if all(np.isfinite(r).all(axis=1).mean() >= tol.TRACK_MIN_SHARE
                                               for r in e.raw)]
@@ -581,6 +582,9 @@ class _Solver:
             c0 = anatomy.in_frame(point, origins, axes) if point is not None else _NAN3
             if np.isfinite(c0).all():
                 return c0, sd
+        landmarks = self._landmark_midpoint(seg, P)
+        if landmarks is not None:
+            return landmarks, tol.PRIOR_SD_MEASURED
         B = self.rest_axes[P]
         o_rest = self.rest_origins[P]
         if not (np.isfinite(B).all() and np.isfinite(o_rest).all()):
@@ -614,6 +618,37 @@ class _Solver:
                       if np.linalg.norm(ref[a] - ref[b]) > tol.MIN_FRAME_EDGE]
             scale = float(np.median(ratios)) if ratios else 1.0
         return data.mean(axis=0) + scale * (B.T @ (joint.center - o_rest) - ref.mean(axis=0)), tol.PRIOR_SD
+
+    def _landmark_midpoint(self, seg, P):
+        """The middle of two palpated landmarks of the marker set that straddle the joint (its
+        midpoint within ANCHOR_PAIR of the joint at rest: lateral and medial femoral condyles or
+        malleoli) in the parent's frame, plus the figure's offset from it: the median over every
+        frame of any take where both were seen with the parent framed. A static trial's medial
+        markers, too sparse to frame anything, calibrate the walk's joints this way. (3,) or None."""
+        joint = seg.joint
+        B = self.rest_axes[P]
+        parent = self.figure.segments[P]
+        if self.markerset is None or parent.joint is None or not np.isfinite(B).all():
+            return None
+        placed = [m for m in self.markerset.markers if m.position is not None and m.label in self.named
+                  and self.figure.segment(m.segment).index == P]
+        best = None
+        for a in range(len(placed)):
+            for b in range(a + 1, len(placed)):
+                mid = parent.joint.center + (placed[a].position + placed[b].position) / 2
+                d = np.linalg.norm(mid - joint.center)
+                if d < tol.ANCHOR_PAIR and (best is None or d < best[0]):
+                    best = (d, placed[a].label, placed[b].label, mid)
+        if best is None:
+            return None
+        _, la, lb, mid = best
+        points = np.concatenate([np.where(self.measured[c][:, P, None],
+                                          (self.named[la].raw[c] + self.named[lb].raw[c]) / 2, np.nan)
+                                 for c in range(len(self.captures))])
+        origins, axes = self._pooled_frame(P)
+        if (np.isfinite(points).all(axis=1) & np.isfinite(origins).all(axis=1)).sum() < tol.MIN_JOINT_FRAMES:
+            return None
+        return anatomy.in_frame(points, origins, axes) + B.T @ (joint.center - mid)
 
     def _trusted_axis(self, seg, P, estimate):
         """The estimate's hinge axis (3,) for the anchor rule, where the figure's joint is a hinge

@@ -246,6 +246,36 @@ for _p, _side_name in (("L", "Left"), ("R", "Right")):
 # lateral markers (Helen Hayes' wands point anywhere from lateral to anterior, so no chord)
 HELEN_HAYES_PRIORS = tuple(markerset.Prior(f"{side}Hip", "DAVIS", (s, "VSAC")) for side, s in (("Left", "L"),
                                                                                               ("Right", "R")))
+# Lower body by anatomical landmarks (as IST Lisbon's samples label them): Helen Hayes' wands,
+# sacrum and thorax offset, the pelvis's spines, and palpated landmarks: greater trochanter,
+# femoral condyles, tibial tuberosity, malleoli, calcaneus, first and second metatarsals, the
+# foot's tip. Labels follow Plug-in Gait where it has the landmark (RKNE|RLFC), so the rules and
+# the lateral-marker checks name them alike.
+LANDMARKS = [
+    ("LASI", *_PIG["LASI"], "Left anterior superior iliac spine"),
+    ("RASI", *_PIG["RASI"], "Right anterior superior iliac spine"),
+    ("LPSI", *_PIG["LPSI"], "Left posterior superior iliac spine"),
+    ("RPSI", *_PIG["RPSI"], "Right posterior superior iliac spine"),
+    ("VSAC", *_PIG["SACR"], "Sacral-L5 interface"),
+    ("ROFF", *_PIG["RBAK"], "Right thorax offset"),
+]
+for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
+    LANDMARKS += [
+        (f"{_p}GRT", f"{_side_name}Thigh", (_s * 0.17, 0.0, 0.90), f"{_side_name} greater trochanter"),
+        (f"{_p}THI", *_PIG[_p + "THI"], f"{_side_name} thigh wand"),
+        (f"{_p}KNE|{_p}LFC", *_PIG[_p + "KNE"], f"{_side_name} lateral femoral condyle"),
+        (f"{_p}MKN|{_p}MFC", *_PIG[_p + "MKN"], f"{_side_name} medial femoral condyle"),
+        (f"{_p}TTB", f"{_side_name}Shin", (_s * 0.09, -0.05, 0.44), f"{_side_name} tibial tuberosity"),
+        (f"{_p}SHA", *_PIG[_p + "TIB"], f"{_side_name} shank wand"),
+        (f"{_p}ANK|{_p}LMA", *_PIG[_p + "ANK"], f"{_side_name} lateral malleolus"),
+        (f"{_p}MED|{_p}MMA", *_PIG[_p + "MED"], f"{_side_name} medial malleolus"),
+        (f"{_p}HEE|{_p}CAL", *_PIG[_p + "HEE"], f"{_side_name} calcaneus"),
+        (f"{_p}PM1", f"{_side_name}Foot", (_s * 0.06, -0.04, 0.03), f"{_side_name} proximal first metatarsal"),
+        (f"{_p}TOE", *_PIG[_p + "TOE"], f"{_side_name} distal second metatarsal"),
+        (f"{_p}DFT", f"{_side_name}Foot", (_s * 0.09, -0.20, 0.02), f"{_side_name} distal foot tip"),
+    ]
+LANDMARK_PRIORS = tuple(markerset.Prior(f"{side}Hip", "DAVIS", (s, "VSAC")) for side, s in (("Left", "L"),
+                                                                                           ("Right", "R")))
 # name, description, markers, priors
 MARKER_SETS = (
     ("cmu41", "CMU 41-marker Vicon set (also HDM05's labels)", CMU41, ()),
@@ -254,6 +284,8 @@ MARKER_SETS = (
     ("pig_fullbody", "Plug-in Gait full body", PIG_LOWER + PIG_UPPER, PIG_PRIORS),
     ("helen_hayes", "Helen Hayes (Motion Analysis): thigh and shank wands, V.Sacral, head triad, medial knee and "
      "ankle markers", HELEN_HAYES, HELEN_HAYES_PRIORS),
+    ("landmarks_lowerbody", "Lower body by anatomical landmarks: trochanters, femoral condyles, tibial "
+     "tuberosities, malleoli, calcanei, metatarsals, with thigh and shank wands", LANDMARKS, LANDMARK_PRIORS),
 )
 
 

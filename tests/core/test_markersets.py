@@ -19,7 +19,7 @@ def bundled():
 
 def test_every_bundled_set_fits_the_figure(bundled):
     fig = atm.read(ASSETS / "human16.atm")
-    assert sorted(bundled) == ["cmu41", "helen_hayes", "pig_fullbody", "pig_lowerbody"]
+    assert sorted(bundled) == ["cmu41", "helen_hayes", "landmarks_lowerbody", "pig_fullbody", "pig_lowerbody"]
     for ms in bundled.values():
         markerset.check_against(ms, fig)
         joints = {s.joint.name for s in fig.segments}
@@ -115,9 +115,9 @@ def test_no_set_names_the_labels():
         markerset.detect(["Marker_1", "Marker_2", "LHipAngles"], source="lab.c3d")
     assert str(info.value) == (
         "lab.c3d: no marker set names its markers (found 2: Marker_1, Marker_2); the bundled sets are "
-        "cmu41, pig_lowerbody, pig_fullbody, helen_hayes. Map the labels in a correlation file: "
-        "python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve with "
-        "--correlation corr.txt (or give --markerset)")
+        "cmu41, pig_lowerbody, pig_fullbody, helen_hayes, landmarks_lowerbody. Map the labels in a correlation "
+        "file: python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve "
+        "with --correlation corr.txt (or give --markerset)")
 
 
 def test_priors_round_trip(tmp_path, bundled):

@@ -159,9 +159,9 @@ def test_an_unknown_marker_set_is_an_error_naming_the_labels(tmp_path):
     labels = ", ".join(f"Marker_{i}" for i in range(1, 41))
     assert run.stderr.splitlines()[-1] == (
         f"error: ezc3dtf_Optotrak.c3d: no marker set names its markers (found 54: {labels} and 14 more); "
-        "the bundled sets are cmu41, pig_lowerbody, pig_fullbody, helen_hayes. Map the labels in a correlation file: "
-        "python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve "
-        "with --correlation corr.txt (or give --markerset)")
+        "the bundled sets are cmu41, pig_lowerbody, pig_fullbody, helen_hayes, landmarks_lowerbody. Map the labels "
+        "in a correlation file: python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' "
+        "line, then solve with --correlation corr.txt (or give --markerset)")
 
 
 def test_json_is_strict_and_carries_the_new_fields(tmp_path):
@@ -244,3 +244,28 @@ def test_helen_hayes_long_labels_solve_as_the_short_ones(figure):
     for joint in short.joints:
         if joint.solved and joint.kind != "fixed":
             assert np.allclose(full.joint(joint.name).center_in_parent, joint.center_in_parent, atol=1e-9), joint.name
+
+
+def test_a_static_trials_landmarks_place_the_walks_knees_and_ankles(figure):
+    """IST's gait trial carries lateral femoral condyles and malleoli only; its static trial adds
+    the medial ones. Pooled, the static's landmark midpoints (measured in the thigh and shank
+    frames) place the knees and ankles: in the static they lie on those midpoints (measured
+    1-5 mm; 18-73 mm when only the lateral marker anchored them) and the legs agree left and right
+    (1-2 mm; 4-13 mm before)."""
+    walk = c3d.read(shared_or_skip("c3d", "ioanim_sample00_IST_Gait_with_EMG.c3d"))
+    static = c3d.read(shared_or_skip("c3d", "ioanim_sample00_IST_Static_Pose.c3d"))
+    solution = skeleton.solve([walk, static], figure)
+    assert solution.markerset == "landmarks_lowerbody"
+    centres = solution.takes[1].centres
+    at = {name: centres[:, solution.joint_names.index(name)] for name in solution.joint_names}
+    for side, name in (("L", "Left"), ("R", "Right")):
+        for joint, lateral, medial in (("Knee", "LFC", "MFC"), ("Ankle", "LMA", "MMA")):
+            mid = (static.marker(side + lateral) + static.marker(side + medial)) / 2
+            assert _distance(at[name + joint], mid) < 0.01, name + joint
+    walked = solution.takes[0].centres
+    ends = {"thigh": ("Hip", "Knee"), "shank": ("Knee", "Ankle")}
+    lengths = {(name, seg): _distance(walked[:, solution.joint_names.index(name + a)],
+                                      walked[:, solution.joint_names.index(name + b)])
+               for name in ("Left", "Right") for seg, (a, b) in ends.items()}
+    for seg in ("thigh", "shank"):
+        assert abs(lengths["Left", seg] - lengths["Right", seg]) < 0.005, seg
