@@ -244,8 +244,7 @@ for _p, _side_name in (("L", "Left"), ("R", "Right")):
     ]
 # the Davis regression with the V.Sacral marker; the knees and ankles from their medial and
 # lateral markers (Helen Hayes' wands point anywhere from lateral to anterior, so no chord)
-HELEN_HAYES_PRIORS = tuple(markerset.Prior(f"{side}Hip", "DAVIS", (s, "VSAC")) for side, s in (("Left", "L"),
-                                                                                              ("Right", "R")))
+VSAC_PRIORS = tuple(markerset.Prior(f"{side}Hip", "DAVIS", (s, "VSAC")) for side, s in (("Left", "L"), ("Right", "R")))
 # Lower body by anatomical landmarks (as IST Lisbon's samples label them): Helen Hayes' wands,
 # sacrum and thorax offset, the pelvis's spines, and palpated landmarks: greater trochanter,
 # femoral condyles, tibial tuberosity, malleoli, calcaneus, first and second metatarsals, the
@@ -274,8 +273,6 @@ for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
         (f"{_p}TOE", *_PIG[_p + "TOE"], f"{_side_name} distal second metatarsal"),
         (f"{_p}DFT", f"{_side_name}Foot", (_s * 0.09, -0.20, 0.02), f"{_side_name} distal foot tip"),
     ]
-LANDMARK_PRIORS = tuple(markerset.Prior(f"{side}Hip", "DAVIS", (s, "VSAC")) for side, s in (("Left", "L"),
-                                                                                           ("Right", "R")))
 # name, description, markers, priors
 MARKER_SETS = (
     ("cmu41", "CMU 41-marker Vicon set (also HDM05's labels)", CMU41, ()),
@@ -283,9 +280,9 @@ MARKER_SETS = (
      PIG_LOWER, PIG_PRIORS),
     ("pig_fullbody", "Plug-in Gait full body", PIG_LOWER + PIG_UPPER, PIG_PRIORS),
     ("helen_hayes", "Helen Hayes (Motion Analysis): thigh and shank wands, V.Sacral, head triad, medial knee and "
-     "ankle markers", HELEN_HAYES, HELEN_HAYES_PRIORS),
+     "ankle markers", HELEN_HAYES, VSAC_PRIORS),
     ("landmarks_lowerbody", "Lower body by anatomical landmarks: trochanters, femoral condyles, tibial "
-     "tuberosities, malleoli, calcanei, metatarsals, with thigh and shank wands", LANDMARKS, LANDMARK_PRIORS),
+     "tuberosities, malleoli, calcanei, metatarsals, with thigh and shank wands", LANDMARKS, VSAC_PRIORS),
 )
 
 

@@ -134,16 +134,20 @@ def test_priors_round_trip(tmp_path, bundled):
         assert (a.position is None and b.position is None) or np.allclose(a.position, b.position)
 
 
+def _read_error(path, text):
+    """The FormatError message of reading a marker set holding ``text``."""
+    path.write_text(text)
+    with pytest.raises(FormatError) as info:
+        markerset.read(path)
+    return str(info.value)
+
+
 def test_alias_errors(tmp_path):
     path = tmp_path / "m.txt"
-    path.write_text("MARKERSET m\nRASI||R.ASIS Hips\n")
-    with pytest.raises(FormatError) as info:
-        markerset.read(path)
-    assert str(info.value) == f"{path}: line 2: labels separated by single '|', got 'RASI||R.ASIS'"
-    path.write_text("MARKERSET m\nRASI|R.ASIS Hips\nLASI|R.ASIS Hips\n")
-    with pytest.raises(FormatError) as info:
-        markerset.read(path)
-    assert str(info.value) == f"{path}: line 3: a new label; 'R.ASIS' is already on line 2"
+    assert _read_error(path, "MARKERSET m\nRASI||R.ASIS Hips\n") == (
+        f"{path}: line 2: labels separated by single '|', got 'RASI||R.ASIS'")
+    assert _read_error(path, "MARKERSET m\nRASI|R.ASIS Hips\nLASI|R.ASIS Hips\n") == (
+        f"{path}: line 3: a new label; 'R.ASIS' is already on line 2")
 
 
 @pytest.mark.parametrize("line, expected", [
@@ -154,14 +158,9 @@ def test_alias_errors(tmp_path):
 ])
 def test_prior_errors(tmp_path, line, expected):
     path = tmp_path / "m.txt"
-    path.write_text(f"MARKERSET m\n{line}\nLASI Hips\n")
-    with pytest.raises(FormatError) as info:
-        markerset.read(path)
-    assert str(info.value) == f"{path}: line 2: {expected}"
-    path.write_text("MARKERSET m\nPRIOR LeftHip DAVIS\nPRIOR LeftHip DAVIS\n")
-    with pytest.raises(FormatError) as info:
-        markerset.read(path)
-    assert str(info.value) == f"{path}: line 3: one PRIOR per joint; 'LeftHip' has one already"
+    assert _read_error(path, f"MARKERSET m\n{line}\nLASI Hips\n") == f"{path}: line 2: {expected}"
+    assert _read_error(path, "MARKERSET m\nPRIOR LeftHip DAVIS\nPRIOR LeftHip DAVIS\n") == (
+        f"{path}: line 3: one PRIOR per joint; 'LeftHip' has one already")
 
 
 def test_correlation_labels_round_trip(tmp_path, bundled):
