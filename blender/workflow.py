@@ -72,6 +72,15 @@ def markerset_folder(markerset_dir):
     return correlation_file.markerset_folder(bpy.path.abspath(markerset_dir) if markerset_dir else "")
 
 
+def markerset_names(settings, edit_text=""):
+    """The marker-set files (names) in the panel's folder that contain ``edit_text``: the Marker
+    Set field's suggestions."""
+    folder = markerset_folder(settings.markerset_dir)
+    if not folder.is_dir():
+        return []
+    return sorted(p.name for p in folder.glob("*.txt") if edit_text.lower() in p.name.lower())
+
+
 def panel_markerset(settings):
     """The marker-set file the panel's folder and file settings name, or ''."""
     if not settings.markerset_file:

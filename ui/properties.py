@@ -12,7 +12,7 @@ from bpy.props import (
     StringProperty,
 )
 
-from ..blender import defaults
+from ..blender import defaults, workflow
 
 
 def _redraw_display(self, context):
@@ -46,7 +46,8 @@ class RotationPointsSettings(bpy.types.PropertyGroup):
                                   description="Folder of marker-set files (default: the bundled ones)")
     markerset_file: StringProperty(name="Marker Set", default="",
                                    description="Marker-set file in that folder (default: the bundled set "
-                                               "that names most of the capture's labels)")
+                                               "that names most of the capture's labels)",
+                                   search=lambda self, context, edit_text: workflow.markerset_names(self, edit_text))
     figure_path: StringProperty(name="Figure", subtype='FILE_PATH',
                                 description="ATM figure when none is in the scene (default: human16)")
     motion_path: StringProperty(name="Motion Data", subtype='FILE_PATH', description="C3D capture to import")

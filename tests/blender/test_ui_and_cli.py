@@ -192,6 +192,21 @@ def test_solve_takes_its_inputs_as_properties(ext, tmp_path):
     assert (settings.markerset_dir, settings.markerset_file, settings.correlation_path) == before
 
 
+def test_the_marker_set_field_suggests_the_folders_sets(ext, tmp_path):
+    """Typing in Marker Set offers the folder's marker-set files (the bundled ones by default)
+    that contain what was typed."""
+    settings = bpy.context.scene.rotation_points
+    names = ext.blender.workflow.markerset_names
+    assert names(settings) == sorted(p.name for p in ASSETS.glob("*.txt"))
+    assert names(settings, "PIG") == ["pig_fullbody.txt", "pig_lowerbody.txt"]
+    (tmp_path / "lab.txt").write_text("MARKERSET lab\n")
+    (tmp_path / "notes.csv").write_text("x")
+    settings.markerset_dir = str(tmp_path)
+    assert names(settings) == ["lab.txt"] and names(settings, "pig") == []
+    settings.markerset_dir = str(tmp_path / "missing")
+    assert names(settings) == []
+
+
 def test_reports_a_user_can_read(ext, tmp_path):
     """Many warnings collapse into one line of counts per kind (each stays in the Info log); a
     whole-take fit summary is one short line; exporting an unbaked armature warns."""
