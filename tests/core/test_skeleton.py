@@ -265,3 +265,34 @@ def test_an_unnamed_rigid_marker_joins_its_segment(figure, marker_set):
     still = np.repeat(pos[:1], 50, axis=0) + np.random.default_rng(0).normal(scale=0.0005, size=(50,) + pos.shape[1:])
     static = skeleton.solve(c3d.Capture(labels, still, rate=cap.rate), figure, marker_set)
     assert static.ignored_labels == ("WAND",)
+
+
+def test_a_static_trials_medial_markers_place_a_walks_knees(figure):
+    """A subject whose knees are 30 mm wider than the marker set says, walking without medial
+    markers: the lateral marker plus the set's offset puts the knees off along their axes; a short
+    static trial with the medial condyles, pooled, puts them on the true centres (their midpoint)."""
+    from dataclasses import replace
+    ms = markerset.read(ASSETS / "landmarks_lowerbody.txt")
+    wider = []
+    for m in ms.markers:
+        if m.label in ("LKNE", "RKNE", "LMKN", "RMKN"):
+            m = replace(m, position=m.position + [np.sign(m.position[0]) * 0.015, 0.0, 0.0])
+        wider.append(m)
+    subject = replace(ms, markers=tuple(wider))
+    walk, truth = synth.figure_capture(figure, subject, frames=600, seed=3, noise=0.0005)
+    static, _ = synth.figure_capture(figure, subject, frames=120, seed=4, noise=0.0005, range_fraction=0.02,
+                                     walk=0.0)
+    medial = [walk.labels.index(label) for label in ("LMKN", "RMKN", "LMED", "RMED")]
+    positions = walk.positions.copy()
+    positions[:, medial] = np.nan
+    walk = replace(walk, positions=positions)
+    errors = {}
+    for takes in ((walk,), (walk, static)):
+        solution = skeleton.solve(list(takes), figure, ms)
+        for name in ("LeftKnee", "RightKnee"):
+            got = solution.takes[0].centres[:, solution.joint_names.index(name)]
+            want = truth["centres"][:, figure.segment(name.replace("Knee", "Shin")).index]
+            errors[len(takes), name] = float(np.median(np.linalg.norm(got - want, axis=1)))
+    # measured: 27.7 / 27.8 mm from the walk alone, 1.3 / 1.4 mm with the static
+    assert min(errors[1, "LeftKnee"], errors[1, "RightKnee"]) > 0.015
+    assert max(errors[2, "LeftKnee"], errors[2, "RightKnee"]) < 0.004
