@@ -222,6 +222,33 @@ def in_frame(world, origins, axes):
     return np.median(q, axis=0) if len(q) else np.full(3, np.nan)
 
 
+def straddling_pair(joint_rest, rest):
+    """The two markers whose midpoint lies nearest a joint at rest, within ANCHOR_PAIR (lateral
+    and medial epicondyles or malleoli, the two wrist markers).
+
+    Parameters
+    ----------
+    joint_rest : (3,) array_like
+        The joint's rest position, world metres.
+    rest : dict
+        {label: (3,) world rest position}.
+
+    Returns
+    -------
+    (tuple of str, (3,) ndarray) or None
+        The two labels and their midpoint (world metres at rest); None where no pair straddles it.
+    """
+    labels = list(rest)
+    best = None
+    for a in range(len(labels)):
+        for b in range(a + 1, len(labels)):
+            mid = (rest[labels[a]] + rest[labels[b]]) / 2
+            d = np.linalg.norm(mid - joint_rest)
+            if d < tol.ANCHOR_PAIR and (best is None or d < best[0]):
+                best = (d, (labels[a], labels[b]), mid)
+    return None if best is None else best[1:]
+
+
 def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None):
     """The anchor rule of a joint's prior: which markers it hangs from and its offset in the
     parent's frame.
@@ -245,20 +272,13 @@ def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None):
     -------
     (tuple of str, (3,) ndarray) or None
     """
-    labels = list(rest)
-    best = None
-    for a in range(len(labels)):
-        for b in range(a + 1, len(labels)):
-            mid = (rest[labels[a]] + rest[labels[b]]) / 2
-            d = np.linalg.norm(mid - joint_rest)
-            if d < tol.ANCHOR_PAIR and (best is None or d < best[0]):
-                best = (d, (labels[a], labels[b]), mid)
-    if best is None:
-        near = min(labels, key=lambda lbl: np.linalg.norm(rest[lbl] - joint_rest), default=None)
+    found = straddling_pair(joint_rest, rest)
+    if found is None:
+        near = min(rest, key=lambda lbl: np.linalg.norm(rest[lbl] - joint_rest), default=None)
         if near is None or np.linalg.norm(rest[near] - joint_rest) > tol.ANCHOR_MAX:
             return None
-        best = (None, (near,), rest[near])
-    anchors, point = best[1], best[2]
+        found = (near,), rest[near]
+    anchors, point = found
     offset = B.T @ (joint_rest - point)
     if axis is not None and len(anchors) == 1 and np.linalg.norm(offset) > 0:
         offset = np.linalg.norm(offset) * (axis if axis @ offset >= 0 else -axis)

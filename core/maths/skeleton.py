@@ -630,18 +630,12 @@ class _Solver:
         parent = self.figure.segments[P]
         if self.markerset is None or parent.joint is None or not np.isfinite(B).all():
             return None
-        placed = [m for m in self.markerset.markers if m.position is not None and m.label in self.named
-                  and self.figure.segment(m.segment).index == P]
-        best = None
-        for a in range(len(placed)):
-            for b in range(a + 1, len(placed)):
-                mid = parent.joint.center + (placed[a].position + placed[b].position) / 2
-                d = np.linalg.norm(mid - joint.center)
-                if d < tol.ANCHOR_PAIR and (best is None or d < best[0]):
-                    best = (d, placed[a].label, placed[b].label, mid)
-        if best is None:
+        placed = {m.label: parent.joint.center + m.position for m in self.markerset.markers
+                  if m.position is not None and m.label in self.named and self.figure.segment(m.segment).index == P}
+        found = anatomy.straddling_pair(joint.center, placed)
+        if found is None:
             return None
-        _, la, lb, mid = best
+        (la, lb), mid = found
         points = np.concatenate([np.where(self.measured[c][:, P, None],
                                           (self.named[la].raw[c] + self.named[lb].raw[c]) / 2, np.nan)
                                  for c in range(len(self.captures))])
