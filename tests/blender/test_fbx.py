@@ -112,7 +112,7 @@ def test_a_failing_fbx_export_leaves_the_armature_and_the_old_file(ext, tmp_path
     assert str(info.value) == "Error: simulated exporter failure\n"
     # what the exporter saw: keys a frame earlier; with a bind pose B's rest moved off A's axis,
     # else the frame before the take, with a temporary curve for B's location across A's axis
-    assert seen["keys"][('pose.bones["A"].rotation_euler', 0)][0] == 0.0
+    assert seen["keys"][('pose.bones["A"].rotation_euler', 0)]["co"][0, 0] == 0.0
     assert (seen["rest B"] != tuple(arm.data.bones["B"].head_local)) == skinned
     assert seen["frame"] == (5 if skinned else -1)
     assert (('pose.bones["B"].location', 0) in seen["keys"]) == (not skinned)

@@ -260,21 +260,17 @@ def test_bake_figure_refuses_a_scaled_armature(ext, scene_with_capture):
 
 
 def _armature_state(ext, arm):
-    """Rest matrices, pose locations, and every F-curve's keys and handles of ``arm``."""
-    curves = {}
-    for fc in ext.blender.anim.fcurve_list(arm):
-        arrays = []
-        for name in ("co", "handle_left", "handle_right"):
-            a = np.empty(2 * len(fc.keyframe_points), np.float32)
-            fc.keyframe_points.foreach_get(name, a)
-            arrays.append(a)
-        curves[fc.data_path, fc.array_index] = np.concatenate(arrays)
+    """Rest matrices, pose locations, and every F-curve's key data (keys, handles, their types,
+    interpolation) of ``arm``."""
+    curves = {(fc.data_path, fc.array_index): ext.blender.anim.key_data(fc) for fc in ext.blender.anim.fcurve_list(arm)}
     rest = {b.name: np.array(b.matrix_local) for b in arm.data.bones}
     return curves, rest, {pb.name: tuple(pb.location) for pb in arm.pose.bones}
 
 
 def _assert_same_state(a, b):
-    assert a[0].keys() == b[0].keys() and all(np.array_equal(a[0][k], b[0][k]) for k in a[0])
+    assert a[0].keys() == b[0].keys()
+    assert all(a[0][k].keys() == b[0][k].keys() and all(np.array_equal(a[0][k][f], b[0][k][f]) for f in a[0][k])
+               for k in a[0])
     assert a[1].keys() == b[1].keys() and all(np.array_equal(a[1][k], b[1][k]) for k in a[1])
     assert a[2] == b[2]
 
