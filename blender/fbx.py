@@ -106,22 +106,17 @@ def _bind_pose_off_axes(context, arm_ob, curves):
     if not across:
         yield
         return
-    kept = {name: tuple(arm_ob.pose.bones[name].location) for name in across}
     with rest_moved(context, arm_ob, moves):
         pose = arm_ob.pose.bones  # edit mode rebuilt the pose
-        try:
-            for name, extra in across.items():
-                offset = -np.array(arm_ob.data.bones[name].matrix_local.to_3x3()).T @ extra
-                for i in range(3):
-                    fc = curves.get(name, {}).get(i)
-                    if fc is None:
-                        pose[name].location[i] += float(offset[i])
-                    else:
-                        _move_keys(fc, 1, offset[i])
-            yield
-        finally:
-            for name, location in kept.items():
-                pose[name].location = location
+        for name, extra in across.items():
+            offset = -np.array(arm_ob.data.bones[name].matrix_local.to_3x3()).T @ extra
+            for i in range(3):
+                fc = curves.get(name, {}).get(i)
+                if fc is None:
+                    pose[name].location[i] += float(offset[i])
+                else:
+                    _move_keys(fc, 1, offset[i])
+        yield
 
 
 def _static_pose_off_axes(scene, arm_ob, curves, made):
@@ -161,6 +156,8 @@ def prepared(context, arm_ob, bound):
     scene = context.scene
     curves = anim.fcurve_list(arm_ob)
     kept = scene.frame_start, scene.frame_end, scene.frame_current
+    held = {pb.name: tuple(pb.location) for pb in arm_ob.pose.bones}
+    made = []
     start, end = anim.action_range(arm_ob, scene)
     try:
         with _keys_kept(curves):
@@ -172,15 +169,12 @@ def prepared(context, arm_ob, bound):
                 with _bind_pose_off_axes(context, arm_ob, located):
                     yield
             else:
-                made, held = [], {pb.name: tuple(pb.location) for pb in arm_ob.pose.bones}
-                try:
-                    _static_pose_off_axes(scene, arm_ob, located, made)
-                    yield
-                finally:
-                    for fc in made:
-                        anim.remove_fcurve(arm_ob, fc)
-                    for name, location in held.items():  # a removed curve leaves its last value
-                        arm_ob.pose.bones[name].location = location
+                _static_pose_off_axes(scene, arm_ob, located, made)
+                yield
     finally:
+        for fc in made:
+            anim.remove_fcurve(arm_ob, fc)
+        for name, location in held.items():  # moved by the offsets, or left by a removed curve
+            arm_ob.pose.bones[name].location = location
         scene.frame_start, scene.frame_end = kept[0], kept[1]
         scene.frame_set(kept[2])
