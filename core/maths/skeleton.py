@@ -30,6 +30,7 @@ from .frames import best_triple, cluster_frames, fill_gaps, frame_axes, rigid_fi
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
 
 _NAN3 = np.full(3, np.nan)
+FUSIONS = ("fused", "data", "prior")
 
 
 @dataclass(eq=False)
@@ -104,7 +105,10 @@ def _rigid_frames(entries, c):
 
 class _Solver:
     def __init__(self, captures, figure, markerset, correlation, frames, sigma, refine,
-                 min_samples, stable, progress):
+                 min_samples, stable, progress, fusion="fused"):
+        if fusion not in FUSIONS:
+            raise CoreError(f"fusion must be one of {', '.join(FUSIONS)}, not {fusion!r}")
+        self.fusion = fusion
         self.figure = figure
         self.sigma, self.refine, self.min_samples, self.stable = sigma, refine, min_samples, stable
         self.progress = progress or (lambda message: None)
@@ -438,7 +442,12 @@ class _Solver:
             warnings.append("nearly planar motion: the centre's position along its least-moved axis "
                             "comes from anatomy")
         prior, prior_sd = self._prior(seg, P, self._trusted_axis(seg, P, best))
-        center, cov, share = anatomy.combine(best.center, best.covariance, prior, prior_sd)
+        if self.fusion == "data":
+            prior = None
+        if self.fusion == "prior" and prior is not None:
+            center, cov, share = prior, np.eye(3) * np.mean(np.square(prior_sd)), 0.0
+        else:
+            center, cov, share = anatomy.combine(best.center, best.covariance, prior, prior_sd)
         if best.kind == HINGE and prior is None:
             center = self._mechanical_axis(P, entries, center, best.axis)
             warnings.append("hinge centre placed on the mechanical axis (no anatomical prior)")
@@ -807,7 +816,7 @@ def _range_of_motion(tracks, result):
 
 
 def solve(captures, figure, markerset=None, correlation=None, *, frames=None, sigma=None,
-          refine="auto", min_samples=30, stable=True, progress=None):
+          refine="auto", min_samples=30, stable=True, progress=None, fusion="fused"):
     """Solve every joint of ``figure`` from one or more captures of one actor.
 
     Parameters
@@ -824,6 +833,10 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
         Python slice of frame indices applied to each take.
     sigma : float or None
         Marker noise (m); estimated from the residuals when None.
+    fusion : {'fused', 'data', 'prior'}
+        'fused': the data merged with the anatomical priors; 'data': the data alone (a hinge
+        centre on its mechanical axis); 'prior': each joint's prior alone where it has one (for
+        the truth benchmark's columns).
 
     Returns
     -------
@@ -843,5 +856,5 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     if markerset is None and correlation is not None:
         raise CoreError("a correlation needs the marker set it names")
     solver = _Solver(captures, figure, markerset, correlation, frames, sigma, refine, min_samples,
-                     stable, progress)
+                     stable, progress, fusion)
     return solver.solve()

@@ -146,8 +146,29 @@ def centre_errors(solution, truth, figure, take=0):
     return out
 
 
+def missing_runs(rng, positions, fraction):
+    """Blank runs of 5-40 frames of every marker, in place, until ``fraction`` of its frames are
+    missing.
+
+    Parameters
+    ----------
+    rng : numpy.random.Generator
+    positions : (F, M, 3) ndarray
+        Set to NaN in the runs.
+    fraction : float
+    """
+    frames = positions.shape[0]
+    for k in range(positions.shape[1]):
+        missing = int(fraction * frames)
+        while missing > 0:
+            run = int(min(missing, rng.integers(5, 40)))
+            start = int(rng.integers(0, max(frames - run, 1)))
+            positions[start:start + run, k] = np.nan
+            missing -= run
+
+
 def figure_capture(figure, markerset, frames=1200, rate=120.0, noise=0.001, seed=0,
-                   range_fraction=0.8, gaps=0.0, wobble=0.0, walk=0.5, subject=""):
+                   range_fraction=0.8, gaps=0.0, wobble=0.0, walk=0.5, subject="", angles=None):
     """A synthetic capture of a figure carrying a marker set's markers: every rotational freedom
     follows a smooth random path over ``range_fraction`` of its limits (centred in them); the root
     also walks and turns.
@@ -171,6 +192,9 @@ def figure_capture(figure, markerset, frames=1200, rate=120.0, noise=0.001, seed
         Metres the root walks.
     subject : str
         Labels get a ``subject:`` prefix when given.
+    angles : dict or None
+        {segment index: (frames, k) degrees} of the non-root freedoms to use instead of random
+        paths (:func:`core.synthetic.subjects.gait_angles`); the root still walks and turns.
 
     Returns
     -------
@@ -193,6 +217,8 @@ def figure_capture(figure, markerset, frames=1200, rate=120.0, noise=0.001, seed
         mid, half = (lo + hi) / 2, (hi - lo) / 2 * range_fraction
         path = smooth_path(rng, frames, rate, len(dofs), 1.0)
         deg = mid + half * path
+        if angles is not None and seg.parent is not None:
+            deg = np.asarray(angles[seg.index], float)
         angles_deg[seg.index] = deg
         rotations[seg.index] = np.radians(deg)
     root_t = smooth_path(rng, frames, rate, 3, walk, max_hz=0.3) * np.array([1.0, 1.0, 0.1])
@@ -205,13 +231,7 @@ def figure_capture(figure, markerset, frames=1200, rate=120.0, noise=0.001, seed
         pos += smooth_path(rng, frames, rate, 3 * len(rest), wobble, max_hz=1.5).reshape(frames, -1, 3)
     pos += rng.normal(scale=noise, size=pos.shape)
     if gaps > 0:
-        for k in range(len(rest)):
-            missing = int(gaps * frames)
-            while missing > 0:
-                run = int(min(missing, rng.integers(5, 40)))
-                start = int(rng.integers(0, max(frames - run, 1)))
-                pos[start:start + run, k] = np.nan
-                missing -= run
+        missing_runs(rng, pos, gaps)
     prefix = f"{subject}:" if subject else ""
     labels = tuple(prefix + label for label, _, _ in rest)
     capture = Capture(labels=labels, positions=pos, rate=rate)

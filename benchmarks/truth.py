@@ -1,0 +1,125 @@
+"""Truth benchmark (printed, never asserted): synthetic subjects unlike the bundled figure, with soft
+tissue as bone-pin studies measured it, solved with the bundled figure and marker set; the fused
+solve beside the data alone and the prior alone on the same subjects.
+
+Grid: thigh soft tissue 0 / 8 / 15 mm RMS, proportions 0 / 5 / 10 %, seeds and motions (random
+wide-range paths, walking). Per cell: mean and worst joint error for each of the three, the hips,
+hinge centres along their axes, the error / std_error RMS, and the joints where the fused centre
+is worse than the better of the other two. Then per joint over the whole grid.
+
+    python benchmarks/truth.py [--seeds 2] [--frames 3000] [--quick]
+"""
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from core.files import ASSETS  # noqa: E402
+from core.formats import atm, markerset  # noqa: E402
+from core.maths import skeleton  # noqa: E402
+from core.synthetic import scoring, subjects  # noqa: E402
+
+FUSIONS = ("fused", "data", "prior")
+# the fused centre counts as worse than the better of data alone / prior alone past this margin
+# (metres): a millimetre is the marker noise of the benchmark
+WORSE_MARGIN = 0.001
+
+
+def run_case(figure, ms, sta, proportions, seed, motion, frames):
+    subject = subjects.make_subject(figure, ms, seed=seed, proportions=proportions,
+                                    placement=0.01 if proportions > 0 else 0.0)
+    capture, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta, motion=motion,
+                                              gaps=0.02)
+    out, seconds = {}, 0.0
+    for fusion in FUSIONS:
+        t0 = time.perf_counter()
+        solution = skeleton.solve(capture, figure, ms, fusion=fusion)
+        if fusion == "fused":
+            seconds = time.perf_counter() - t0
+        out[fusion] = scoring.score(solution, truth, subject.figure)
+    return out, seconds
+
+
+def mm(x):
+    return f"{x * 1000:6.1f}" if np.isfinite(x) else f"{'-':>6s}"
+
+
+def summarise(cases):
+    head = (f"{'sta mm':>6s} {'prop%':>5s} {'n':>3s} | {'fused mean/worst':>17s} {'data mean/worst':>17s} "
+            f"{'prior mean/worst':>17s} | {'hips f/d/p':>20s} | {'hinge along':>11s} | {'err/se':>6s} | worse")
+    print(head)
+    for (sta, prop), group in sorted(cases.items()):
+        line = f"{sta * 1000:6.0f} {prop * 100:5.0f} {len(group):3d} |"
+        for fusion in FUSIONS:
+            errs = [s.error for scores in group for s in scores[fusion].values() if s.kind != "fixed"]
+            line += f" {mm(np.mean(errs))} {mm(np.max(errs))}     "
+        hips = [max(s.error for n, s in scores[f].items() if n.endswith("Hip")) for scores in group for f in FUSIONS]
+        hips = np.reshape(hips, (len(group), 3)).max(axis=0)
+        line += "| " + " ".join(mm(h) for h in hips) + " |"
+        along = [s.along for scores in group for s in scores["fused"].values() if np.isfinite(s.along)]
+        line += f" {mm(max(along) if along else np.nan):>11s} |"
+        ratios = [s.ratio for scores in group for s in scores["fused"].values() if s.kind != "fixed"]
+        line += f" {np.sqrt(np.nanmean(np.square(ratios))):6.2f} |"
+        worse = 0
+        for scores in group:
+            for name, s in scores["fused"].items():
+                if s.kind == "fixed":
+                    continue
+                better = min(scores[f][name].error for f in ("data", "prior") if name in scores[f])
+                worse += s.error > better + WORSE_MARGIN
+        line += f" {worse}"
+        print(line)
+
+
+def per_joint(cases):
+    print("\nPer joint over the grid (mm): fused, data alone, prior alone mean / worst; data share; err/se RMS")
+    names = []
+    for group in cases.values():
+        for scores in group:
+            names += [n for n, s in scores["fused"].items() if n not in names and s.kind != "fixed"]
+    print(f"{'joint':14s}" + "".join(f"{f + ' mean/worst':>18s}" for f in FUSIONS) + f"{'share':>7s}{'err/se':>8s}")
+    for name in names:
+        line = f"{name:14s}"
+        for fusion in FUSIONS:
+            errs = [scores[fusion][name].error for g in cases.values() for scores in g if name in scores[fusion]]
+            line += f"   {mm(np.mean(errs))} {mm(np.max(errs))}   "
+        fused = [scores["fused"][name] for g in cases.values() for scores in g if name in scores["fused"]]
+        line += f"{np.mean([s.data_share for s in fused]):7.2f}"
+        line += f"{np.sqrt(np.nanmean(np.square([s.ratio for s in fused]))):8.2f}"
+        print(line)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seeds", type=int, default=2)
+    parser.add_argument("--frames", type=int, default=3000)
+    parser.add_argument("--quick", action="store_true", help="one seed, walking only, 1500 frames")
+    args = parser.parse_args(argv)
+    figure = atm.read(ASSETS / "human16.atm")
+    ms = markerset.read(ASSETS / "cmu41.txt")
+    seeds = range(101, 102 if args.quick else 101 + args.seeds)
+    motions = ("gait",) if args.quick else ("random", "gait")
+    frames = 1500 if args.quick else args.frames
+    cases, times = {}, []
+    for sta in (0.0, 0.008, 0.015):
+        for prop in (0.0, 0.05, 0.10):
+            for seed in seeds:
+                for motion in motions:
+                    scores, seconds = run_case(figure, ms, sta, prop, seed, motion, frames)
+                    cases.setdefault((sta, prop), []).append(scores)
+                    times.append(seconds)
+    print(f"\nTruth: synthetic subjects unlike the figure, cmu41 labels, {frames} frames at 120 Hz, 1 mm noise, "
+          f"2% gaps; seeds {list(seeds)}, motions {list(motions)} (centre RMS error, mm)")
+    summarise(cases)
+    per_joint(cases)
+    print(f"  fused solve: median {np.median(times):.2f} s per take of {frames} frames")
+
+
+if __name__ == "__main__":
+    main()
