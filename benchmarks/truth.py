@@ -46,6 +46,34 @@ def run_case(figure, ms, sta, proportions, seed, motion, frames):
     return out, seconds
 
 
+def prior_table(figure, ms, seeds, frames):
+    """Each prior rule's error over subjects unlike the figure: its mean offset (a bias) and its
+    spread per axis, in the parent's frame (what core/tolerances.py PRIOR_SD says it comes from)."""
+    offsets = {}
+    for sta in (0.0, 0.008, 0.015):
+        for prop in (0.05, 0.10):
+            for seed in seeds:
+                for motion in ("random", "gait"):
+                    subject = subjects.make_subject(figure, ms, seed=seed, proportions=prop)
+                    capture, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta,
+                                                              motion=motion, gaps=0.02)
+                    solution = skeleton.solve(capture, figure, ms)
+                    for name, (source, d) in scoring.prior_offsets(solution, truth, subject.figure).items():
+                        offsets.setdefault(source, {}).setdefault(name, []).append(d)
+    print(f"\nPrior rules against the truth, {len(seeds)} seeds x 2 motions x 3 soft tissues x 2 proportions "
+          "(mm, parent frame): bias |mean|, spread per axis (RMS about the mean), RMS per axis")
+    for source, joints in sorted(offsets.items()):
+        every = np.concatenate([np.array(v) for v in joints.values()])
+        per_axis = np.sqrt(np.mean(np.square(every)) )
+        print(f"  {source:22s} n={len(every):4d}  RMS per axis {per_axis * 1000:5.1f}")
+        for name, v in joints.items():
+            v = np.array(v)
+            bias = v.mean(axis=0)
+            spread = np.sqrt(np.mean(np.square(v - bias)))
+            print(f"    {name:14s} n={len(v):3d} bias {np.linalg.norm(bias) * 1000:5.1f}  spread {spread * 1000:5.1f}  "
+                  f"RMS {np.sqrt(np.mean(np.square(v))) * 1000:5.1f}")
+
+
 def mm(x):
     return f"{x * 1000:6.1f}" if np.isfinite(x) else f"{'-':>6s}"
 
@@ -100,9 +128,14 @@ def main(argv=None):
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--frames", type=int, default=3000)
     parser.add_argument("--quick", action="store_true", help="one seed, walking only, 1500 frames")
+    parser.add_argument("--priors", type=int, default=0, metavar="N",
+                        help="instead: each prior rule's error over N seeds of subjects")
     args = parser.parse_args(argv)
     figure = atm.read(ASSETS / "human16.atm")
     ms = markerset.read(ASSETS / "cmu41.txt")
+    if args.priors:
+        prior_table(figure, ms, range(201, 201 + args.priors), args.frames)
+        return
     seeds = range(101, 102 if args.quick else 101 + args.seeds)
     motions = ("gait",) if args.quick else ("random", "gait")
     frames = 1500 if args.quick else args.frames

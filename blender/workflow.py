@@ -140,7 +140,7 @@ def _store_results(scene, solution):
         item.rms, item.std_error, item.samples = float(np.nan_to_num(j.rms)), float(
             np.nan_to_num(j.std_error)), int(j.n)
         item.data_share = float(np.nan_to_num(j.data_share))
-        item.method = j.method
+        item.method, item.prior_source = j.method, j.prior_source
         item.implausible = bool(j.implausible)
         item.warnings = "; ".join(j.warnings)
     scene["rotation_points_solution"] = json.dumps(solution.as_dict(), allow_nan=False)

@@ -115,11 +115,11 @@ def _write_outputs(solution, figure, args):
 def _print_joints(solution):
     progress(solution.matched)
     print(f"{'joint':16s} {'kind':8s} {'method':7s} {'rms mm':>8s} {'se mm':>7s} {'data %':>7s} "
-          f"{'samples':>8s}  warnings")
+          f"{'prior':20s} {'samples':>8s}  warnings")
     for j in solution.joints:
         share = f"{j.data_share * 100:7.0f}" if np.isfinite(j.data_share) else f"{'-':>7s}"
         print(f"{j.name:16s} {j.kind:8s} {j.method:7s} {j.rms * 1000:8.2f} {j.std_error * 1000:7.2f} {share} "
-              f"{j.n:8d}  " + "; ".join(j.warnings))
+              f"{j.prior_source or '-':20s} {j.n:8d}  " + "; ".join(j.warnings))
 
 
 def _solve(args):

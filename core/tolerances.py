@@ -149,19 +149,27 @@ TRACK_MIN_SHARE = 0.2
 # Jackknife over time: blocks of consecutive frames (docs/METHOD.md section 13: K >= 10).
 JACKKNIFE_BLOCKS = 10
 
-# Anatomical priors: the standard deviation per axis of a prior joint centre (regressions such
-# as Davis et al. err by 10-20 mm; 12 mm, measured on the CMU takes 85_02/85_12, makes the
-# between-take changes 0.6 combined standard errors, 15 mm 0.5); two markers whose midpoint lies
-# within ANCHOR_PAIR of the figure's joint straddle it; otherwise the nearest marker within
-# ANCHOR_MAX anchors it.
-PRIOR_SD = 0.012
+# Anatomical priors: the standard deviation per axis (m) of each rule's joint centre, by the rule
+# it came from (core.maths.anatomy.JointPrior.source).
+# - davis: the Davis regression is 25.0 +- 6.7 mm from CT (Mantovani et al. 2016, via Fiorentino
+#   et al. 2016): sqrt((25.0^2 + 6.7^2) / 3) = 14.9 mm per axis.
+# - chord: Plug-in Gait's knee and ankle from a caliper width and a palpated lateral marker: a few
+#   millimetres of palpation and caliper error.
+# - anchor, chord (figure depth), centroid, landmarks, anchor pair: the figure's offset from the
+#   subject's markers. Measured by `benchmarks/truth.py --priors 15` (30 synthetic subjects unlike
+#   the figure: height 0.9-1.1, segments 5-10% apart, markers 10 mm from the set's places, soft
+#   tissue 0-15 mm on the thigh, walking and wide-range motion): RMS per axis 9.3 mm for a single
+#   anchor marker (knees, elbows, ankles, shoulders: 7.0-10.4), 7.6 mm for the centroid rule (hips,
+#   waist, neck: 5.1-8.9), 5.7 mm for two straddling markers (the wrists: 5.3-6.1). Their mean
+#   offsets, 1-5 mm, are within what 30 subjects can tell from zero, so no bias is removed.
+PRIOR_SD = {"davis": 0.0149, "chord": 0.008, "chord (figure depth)": 0.0093, "anchor": 0.0093,
+            "centroid": 0.0076, "landmarks": 0.0057, "anchor pair": 0.0057}
+# Two markers whose midpoint lies within ANCHOR_PAIR of the figure's joint straddle it; otherwise
+# the nearest marker within ANCHOR_MAX anchors it.
 # A measured hinge axis places the anchor's offset (the lateral knee marker lies on the flexion
 # axis) only within this angle of the figure's axis; marker placement differs from the figure's
 # by 10-20 degrees, pronation or soft tissue send a fitted elbow axis anywhere.
 AXIS_TRUST_DEGREES = 30.0
-# ...and of one built from the subject's measured anatomy (a caliper width from PROCESSING and a
-# palpated lateral marker, Plug-in Gait's chord): a few millimetres of palpation and caliper error.
-PRIOR_SD_MEASURED = 0.008
 # Functional methods on skin markers are not better than about a centimetre (Ehrig et al. 2006):
 # clusters and wands slide over the bone as rigid bodies, which no rigidity test and no
 # resampling in time can see. Every measured direction of a data estimate carries at least this

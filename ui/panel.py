@@ -78,7 +78,8 @@ def _analysis(layout, settings, scene):
         col.label(text=f"{j.name} ({j.segment}): {j.kind}, {j.samples} samples")
         col.label(text=f"RMS {j.rms * 1000:.2f} mm, std error {j.std_error * 1000:.2f} mm")
         if j.solved:
-            col.label(text=f"{j.method or '-'}; {j.data_share * 100:.0f}% from the motion, the rest anatomy")
+            col.label(text=f"{j.method or '-'}; {j.data_share * 100:.0f}% from the motion, the rest anatomy"
+                      + (f" ({j.prior_source})" if j.prior_source else ""))
         if j.warnings:
             warn = col.row()
             warn.alert = True

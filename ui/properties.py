@@ -35,6 +35,7 @@ class RotationPointsJoint(bpy.types.PropertyGroup):
     data_share: FloatProperty(name="Data Share", subtype='FACTOR', min=0.0, max=1.0,
                               description="How much of the centre the motion determined (the rest is anatomy)")
     method: StringProperty(name="Method", description="sphere (one-sided), score (symmetric), figure")
+    prior_source: StringProperty(name="Prior", description="The anatomical rule the rest of the centre came from")
     implausible: BoolProperty(name="Implausible", description="Anatomically implausible: see the warnings")
     warnings: StringProperty(name="Warnings")
 

@@ -25,9 +25,30 @@ the prior: c = (H + P^-1)^-1 (H c_d + P^-1 c0), Cov = (H + P^-1)^-1; the data's 
 tr(H Cov) / 3 says how much of the position was measured rather than assumed.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import tolerances as tol
+
+
+@dataclass(frozen=True, eq=False)
+class JointPrior:
+    """An anatomical prior for one joint centre.
+
+    Attributes
+    ----------
+    point : (3,) ndarray
+        The centre in the parent segment's marker frame, metres.
+    sd : float
+        Its standard deviation per axis, metres (isotropic covariance sd^2 I).
+    source : str
+        The rule it came from: a key of :data:`core.tolerances.PRIOR_SD`.
+    """
+
+    point: np.ndarray
+    sd: float
+    source: str
 
 # joint -> (PROCESSING width, lateral marker it is measured from)
 WIDTHS = {"LeftKnee": ("LKNEEWIDTH", "LKNE"), "RightKnee": ("RKNEEWIDTH", "RKNE"),
@@ -249,7 +270,7 @@ def straddling_pair(joint_rest, rest):
     return None if best is None else best[1:]
 
 
-def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None):
+def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None, scale=1.0):
     """The anchor rule of a joint's prior: which markers it hangs from and its offset in the
     parent's frame.
 
@@ -267,6 +288,9 @@ def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None):
     axis : (3,) array_like or None
         A measured hinge axis in the parent's frame; a single anchor's offset is then taken along
         it, on the side the figure puts the joint.
+    scale : float
+        The subject's size over the figure's: the figure's offset is scaled by it (a measured
+        width is not).
 
     Returns
     -------
@@ -279,7 +303,7 @@ def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None):
             return None
         found = (near,), rest[near]
     anchors, point = found
-    offset = B.T @ (joint_rest - point)
+    offset = scale * (B.T @ (joint_rest - point))
     if axis is not None and len(anchors) == 1 and np.linalg.norm(offset) > 0:
         offset = np.linalg.norm(offset) * (axis if axis @ offset >= 0 else -axis)
     width = WIDTHS.get(joint_name)
@@ -303,7 +327,7 @@ def combine(center, cov, prior, prior_sd=None):
     prior : (3,) array_like or None
         The prior's centre (None: the estimate is returned as it is).
     prior_sd : float or (3,) array_like or None
-        The prior's standard deviation per axis, metres (default PRIOR_SD).
+        The prior's standard deviation per axis, metres (default: PRIOR_SD's centroid rule).
 
     Returns
     -------
@@ -316,7 +340,7 @@ def combine(center, cov, prior, prior_sd=None):
     >>> np.round(c, 4), round(share, 2)
     (array([0.  , 0.  , 0.05]), 0.66)
     """
-    sd = tol.PRIOR_SD if prior_sd is None else prior_sd
+    sd = tol.PRIOR_SD["centroid"] if prior_sd is None else prior_sd
     if prior is None or not np.isfinite(prior).all():
         return center, cov, 1.0
     H = np.linalg.pinv(cov + tol.COVARIANCE_FLOOR ** 2 * support(cov), hermitian=True)

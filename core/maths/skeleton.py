@@ -441,13 +441,15 @@ class _Solver:
             kind = BALL
             warnings.append("nearly planar motion: the centre's position along its least-moved axis "
                             "comes from anatomy")
-        prior, prior_sd = self._prior(seg, P, self._trusted_axis(seg, P, best))
+        found = self._prior(seg, P, self._trusted_axis(seg, P, best))
+        prior = found.point if found is not None else None
         if self.fusion == "data":
             prior = None
         if self.fusion == "prior" and prior is not None:
-            center, cov, share = prior, np.eye(3) * np.mean(np.square(prior_sd)), 0.0
+            center, cov, share = prior, np.eye(3) * found.sd ** 2, 0.0
         else:
-            center, cov, share = anatomy.combine(best.center, best.covariance, prior, prior_sd)
+            center, cov, share = anatomy.combine(best.center, best.covariance, prior,
+                                                 found.sd if found is not None else None)
         if best.kind == HINGE and prior is None:
             center = self._mechanical_axis(P, entries, center, best.axis)
             warnings.append("hinge centre placed on the mechanical axis (no anatomical prior)")
@@ -461,7 +463,11 @@ class _Solver:
         return JointSolution(name, seg.name, parent.name, kind, True, center, center_child, best.axis,
                              best.rms, float(np.sqrt(max(np.trace(cov), 0.0))), best.n, tuple(frames_used),
                              best.radii, tuple(warnings), covariance=cov, method=best.method,
-                             data_share=share, prior_in_parent=prior if prior is not None else _NAN3.copy())
+                             data_share=share, prior_in_parent=found.point if found is not None else _NAN3.copy(),
+                             prior_source=found.source if found is not None else "",
+                             data_in_parent=best.center, data_covariance=best.covariance,
+                             motion_degrees=float(motion) if motion is not None else float("nan"),
+                             soft_tissue=self._last_sta)
 
     def _estimates(self, seg, entries, tracks, blocks):
         """The joint's estimates in the parent's frame: the one-sided closed form and, where the
@@ -491,6 +497,7 @@ class _Solver:
         if chained is not None:
             # the parent's frame hangs on its own joint centre: that centre's error moves this one
             candidates = [replace(e, covariance=_in_plane(e, e.covariance + chained)) for e in candidates]
+        self._last_sta = float(np.sqrt(sta2))
         return candidates, motion, None
 
     def _unsolved(self, seg, entries, name, parent, frames_used, reason):
@@ -574,8 +581,9 @@ class _Solver:
         return _Estimate(sf.center_parent, cov, sf.kind, sf.axis_parent, sf.rms, sf.n, "score")
 
     def _prior(self, seg, P, axis=None):
-        """The anatomical prior (3,) of the joint in the parent's frame (or None) and its
-        standard deviation per axis (m).
+        """The joint's anatomical prior in the parent's frame, or None: the marker set's rule, else
+        straddling landmarks, else an anchor marker, else the parent's markers' centroid (each
+        with the spread :data:`core.tolerances.PRIOR_SD` measured for it).
 
         axis: (3,) the hinge axis in the parent's frame, where the data found one: a single
         anchor marker's offset is then taken along it (the lateral knee marker sits on the
@@ -587,17 +595,17 @@ class _Solver:
         origins, axes = self._pooled_frame(P)
         rule = self.markerset.prior(joint.name) if self.markerset is not None else None
         if rule is not None:
-            point, sd = self._rule_point(rule, seg, P, world, origins, axes)
+            point, source = self._rule_point(rule, seg, P, world, origins, axes)
             c0 = anatomy.in_frame(point, origins, axes) if point is not None else _NAN3
             if np.isfinite(c0).all():
-                return c0, sd
+                return anatomy.JointPrior(c0, tol.PRIOR_SD[source], source)
         landmarks = self._landmark_midpoint(seg, P)
         if landmarks is not None:
-            return landmarks, tol.PRIOR_SD_MEASURED
+            return anatomy.JointPrior(landmarks, tol.PRIOR_SD["landmarks"], "landmarks")
         B = self.rest_axes[P]
         o_rest = self.rest_origins[P]
         if not (np.isfinite(B).all() and np.isfinite(o_rest).all()):
-            return None, tol.PRIOR_SD
+            return None
         rest = {}
         for e in frame_tracks:
             s = self.figure.segments[owner.get(id(e), P)]
@@ -605,28 +613,41 @@ class _Solver:
             if r is not None:
                 rest[e.label] = r
         if not rest:
-            return None, tol.PRIOR_SD
-        found = anatomy.anchor_offset(joint.center, rest, B, self.parameters, joint.name, axis)
-        if found is not None:
-            labels, offset = found
-            point = np.mean([world[lbl] for lbl in labels], axis=0)
-            anchor = anatomy.in_frame(point, origins, axes)
-            return (anchor + offset if np.isfinite(anchor).all() else None), tol.PRIOR_SD
+            return None
         labels = list(rest)
         data = np.array([anatomy.in_frame(world[lbl], origins, axes) for lbl in labels])
         ok = np.isfinite(data).all(axis=1)
         if not ok.any():
-            return None, tol.PRIOR_SD
+            return None
         labels = [lbl for lbl, k in zip(labels, ok) if k]
         data = data[ok]
         ref = np.array([B.T @ (rest[lbl] - o_rest) for lbl in labels])
-        scale = 1.0
-        if len(labels) >= 2:
-            ratios = [np.linalg.norm(data[a] - data[b]) / np.linalg.norm(ref[a] - ref[b])
-                      for a in range(len(labels)) for b in range(a + 1, len(labels))
-                      if np.linalg.norm(ref[a] - ref[b]) > tol.MIN_FRAME_EDGE]
-            scale = float(np.median(ratios)) if ratios else 1.0
-        return data.mean(axis=0) + scale * (B.T @ (joint.center - o_rest) - ref.mean(axis=0)), tol.PRIOR_SD
+        scale = self._subject_scale(P, data, ref)
+        found = anatomy.anchor_offset(joint.center, rest, B, self.parameters, joint.name, axis, scale)
+        if found is not None:
+            anchors, offset = found
+            point = np.mean([world[lbl] for lbl in anchors], axis=0)
+            anchor = anatomy.in_frame(point, origins, axes)
+            source = "anchor pair" if len(anchors) == 2 else "anchor"
+            return anatomy.JointPrior(anchor + offset, tol.PRIOR_SD[source], source) \
+                if np.isfinite(anchor).all() else None
+        point = data.mean(axis=0) + scale * (B.T @ (joint.center - o_rest) - ref.mean(axis=0))
+        return anatomy.JointPrior(point, tol.PRIOR_SD["centroid"], "centroid")
+
+    def _subject_scale(self, P, data, ref):
+        """The subject's size against the figure's on segment P: the median ratio of the distances
+        between its frame markers and its proximal joint centre, measured (``data`` (K, 3) in P's
+        frame) over the figure's at rest (``ref`` (K, 3) in P's rest frame); 1 when nothing
+        measures it."""
+        points, rest = list(data), list(ref)
+        parent = self.figure.segments[P]
+        if P in self.own_centre and parent.joint is not None and np.isfinite(self.own_centre[P]).all():
+            points.append(self.own_centre[P])
+            rest.append(self.rest_axes[P].T @ (parent.joint.center - self.rest_origins[P]))
+        ratios = [np.linalg.norm(points[a] - points[b]) / np.linalg.norm(rest[a] - rest[b])
+                  for a in range(len(points)) for b in range(a + 1, len(points))
+                  if np.linalg.norm(rest[a] - rest[b]) > tol.MIN_FRAME_EDGE]
+        return float(np.median(ratios)) if ratios else 1.0
 
     def _landmark_midpoint(self, seg, P):
         """The middle of two palpated landmarks of the marker set that straddle the joint (its
@@ -667,31 +688,33 @@ class _Solver:
 
     def _rule_point(self, rule, seg, P, world, origins, axes):
         """(F, 3) world positions of a marker-set PRIOR rule's joint centre (None when its
-        markers, or the parent's proximal joint, are missing) and the rule's standard deviation."""
+        markers, or the parent's proximal joint, are missing) and the rule's source name (a key of
+        PRIOR_SD): 'davis', 'chord' with a measured width, 'chord (figure depth)' without."""
         if rule.rule == "DAVIS":
             side = rule.args[0] if rule.args else rule.joint[:1].upper()
             sacrum = rule.args[1] if len(rule.args) > 1 else "SACR"
-            return anatomy.davis_hip(world, side, self.parameters, sacrum), tol.PRIOR_SD
+            return anatomy.davis_hip(world, side, self.parameters, sacrum), "davis"
         wand, lateral = rule.args[:2]
         if wand not in world or lateral not in world or P not in self.own_centre:
-            return None, tol.PRIOR_SD
+            return None, "chord"
         proximal = origins + np.einsum("fij,j->fi", axes, self.own_centre[P])
         width = anatomy.processing(self.parameters, rule.args[2]) if len(rule.args) > 2 else None
         if width is not None:
             diameter = anatomy.processing(self.parameters, "MARKERDIAMETER") or anatomy.DEFAULT_MARKER_DIAMETER
-            delta, sd = width / 2 + diameter / 2, tol.PRIOR_SD_MEASURED
+            delta, source = width / 2 + diameter / 2, "chord"
         else:
             m = self.markerset.by_label().get(lateral)
             if m is None or m.position is None:
-                return None, tol.PRIOR_SD
+                return None, "chord"
             owner = self.figure.segment(m.segment)
-            delta, sd = float(np.linalg.norm(owner.joint.center + m.position - seg.joint.center)), tol.PRIOR_SD
+            delta, source = float(np.linalg.norm(owner.joint.center + m.position - seg.joint.center)), \
+                "chord (figure depth)"
         wand_point = world[wand]
         if len(rule.args) > 3:
             angle = anatomy.rotation_parameter(self.parameters, rule.args[3])
             angle = -angle if lateral.upper().startswith("R") else angle
             wand_point = anatomy.turn_about(wand_point, proximal, world[lateral], angle)
-        return anatomy.chord(proximal, wand_point, world[lateral], delta), sd
+        return anatomy.chord(proximal, wand_point, world[lateral], delta), source
 
     def _mechanical_axis(self, P, entries, center, axis):
         """The point of the hinge axis nearest the line from the parent's proximal joint (its

@@ -76,6 +76,18 @@ class JointSolution:
         0-1: how much of the position the motion determined (the rest came from the prior).
     prior_in_parent : (3,) ndarray
         The prior, or NaN.
+    prior_source : str
+        The rule the prior came from ('davis', 'chord', 'landmarks', 'anchor', 'anchor pair',
+        'centroid', ...; :data:`core.tolerances.PRIOR_SD`), '' without one.
+    data_in_parent : (3,) ndarray
+        The motion's own estimate before the prior (metres, parent frame), or NaN.
+    data_covariance : (3, 3) ndarray
+        Its covariance, m^2 (singular along a hinge axis), or NaN.
+    motion_degrees : float
+        The sweep of the joint's farthest marker about the centre (the one-sided fit), or NaN.
+    soft_tissue : float
+        RMS slow change of the joint's segments' marker distances (m): the soft tissue the
+        capture shows, or NaN.
     implausible : tuple of str
         Why the result is anatomically implausible (empty when it is not).
     """
@@ -99,6 +111,11 @@ class JointSolution:
     data_share: float = float("nan")
     prior_in_parent: np.ndarray = field(default_factory=lambda: _NAN3.copy())
     implausible: tuple = ()
+    prior_source: str = ""
+    data_in_parent: np.ndarray = field(default_factory=lambda: _NAN3.copy())
+    data_covariance: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
+    motion_degrees: float = float("nan")
+    soft_tissue: float = float("nan")
 
     @classmethod
     def unsolved(cls, name, segment, parent, reason, frames_used=()):
@@ -114,7 +131,10 @@ class JointSolution:
                        "frames_used": list(self.frames_used), "radii": list(self.radii),
                        "warnings": list(self.warnings), "covariance": self.covariance,
                        "method": self.method, "data_share": self.data_share,
-                       "prior_in_parent": self.prior_in_parent, "implausible": list(self.implausible)})
+                       "prior_in_parent": self.prior_in_parent, "prior_source": self.prior_source,
+                       "data_in_parent": self.data_in_parent, "data_covariance": self.data_covariance,
+                       "motion_degrees": self.motion_degrees, "soft_tissue": self.soft_tissue,
+                       "implausible": list(self.implausible)})
 
 
 @dataclass(frozen=True, eq=False)

@@ -86,3 +86,33 @@ def score(solution, truth, figure, take=0):
 
 def _rms(x):
     return float(np.sqrt(np.mean(np.square(x))))
+
+
+def prior_offsets(solution, truth, figure, take=0):
+    """Each prior's offset from the true centre, in the parent segment's frame.
+
+    Parameters
+    ----------
+    solution : Solution
+    truth : dict
+        'centres' (F, S, 3) world metres.
+    figure : Figure
+        The figure the truth was made with.
+    take : int
+
+    Returns
+    -------
+    dict
+        {joint name: (source, (3,) ndarray metres)} for the solved joints with a prior.
+    """
+    from ..maths.anatomy import in_frame
+    t = solution.takes[take]
+    out = {}
+    for j in solution.joints:
+        if not j.solved or not j.prior_source or not np.isfinite(j.prior_in_parent).all():
+            continue
+        seg = figure.segment(j.segment)
+        true = in_frame(truth["centres"][:, seg.index], t.origins[:, seg.parent], t.axes[:, seg.parent])
+        if np.isfinite(true).all():
+            out[j.name] = (j.prior_source, j.prior_in_parent - true)
+    return out

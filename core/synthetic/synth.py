@@ -156,6 +156,11 @@ def missing_runs(rng, positions, fraction):
     positions : (F, M, 3) ndarray
         Set to NaN in the runs.
     fraction : float
+
+    Returns
+    -------
+    None
+        ``positions`` is changed in place.
     """
     frames = positions.shape[0]
     for k in range(positions.shape[1]):

@@ -1,9 +1,11 @@
 """Shared checks for the Blender suite."""
 
 import types
+from contextlib import contextmanager
 
 import bpy
 import numpy as np
+import pytest
 
 DATA_COLLECTIONS = ("objects", "meshes", "armatures", "actions", "collections", "materials")
 
@@ -65,3 +67,22 @@ class RecordingLayout:
             object.__setattr__(self, name, value)
         else:
             self.calls.append(("set", (name,), {"value": value}))
+
+
+@contextmanager
+def raises_exactly(text):
+    """The operator call inside raises a RuntimeError whose whole text is ``text``: a traceback that
+    merely carries the message does not pass."""
+    with pytest.raises(RuntimeError) as info:
+        yield
+    assert str(info.value) == text
+
+
+def reports_error(message):
+    """The operator inside fails with exactly this ERROR report (Blender raises 'Error: ...')."""
+    return raises_exactly(f"Error: {message}\n")
+
+
+def refused_by_poll(operator, reason):
+    """The operator is refused by its poll with exactly this reason."""
+    return raises_exactly(f"Operator bpy.ops.rotation_points.{operator}.poll() {reason}")

@@ -2,7 +2,7 @@
 
 import bpy
 import pytest
-from helpers import snapshot
+from helpers import reports_error, snapshot
 from rig import ASSETS
 
 
@@ -84,7 +84,7 @@ def test_failing_export_keeps_the_old_file(ext, tmp_path, monkeypatch):
 
     fake = types.SimpleNamespace(ops=types.SimpleNamespace(export_anim=types.SimpleNamespace(bvh=boom)))
     monkeypatch.setattr(ext.blender.exports, "bpy", fake)
-    with pytest.raises(RuntimeError, match="simulated exporter failure"):
+    with reports_error("simulated exporter failure"):
         bpy.ops.rotation_points.export_bvh(filepath=str(target))
     assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["keep.bvh"]
 

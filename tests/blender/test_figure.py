@@ -5,7 +5,7 @@ import math
 import bpy
 import numpy as np
 import pytest
-from helpers import snapshot
+from helpers import refused_by_poll, reports_error, snapshot
 from rig import ASSETS
 
 
@@ -136,10 +136,10 @@ def test_options_replace_height_collection(ext):
                         for o in bpy.data.objects if o.type == 'MESH'])
     assert z.max() - z.min() == pytest.approx(3.5, rel=1e-6)
     fig = ext.core.formats.atm.read(ASSETS / "human16.atm")
-    scale = 3.5 / arm["rp_height"] * arm["rp_height"] / 3.5
-    assert scale == pytest.approx(1.0)
     knee = np.array(arm.data.bones["LeftShin"].head_local[:])
     zs = np.concatenate([ext.core.formats.medit.read(fig.mesh_path(s.index)).vertices[:, 2] for s in fig.segments])
+    # the figure's own height, from its meshes as read here, not from what the import stored
+    assert arm["rp_height"] == pytest.approx(np.ptp(zs), rel=1e-6)
     assert np.allclose(knee, fig.segment("LeftShin").joint.center * 3.5 / np.ptp(zs), atol=1e-6)
     assert len([o for o in bpy.data.objects if o.type == 'ARMATURE']) == 1
     _import()
@@ -185,7 +185,7 @@ def test_ply(ext):
     assert ob["rp_density"] == pytest.approx(1000.0)
     bpy.ops.wm.read_homefile(use_empty=True)
     before = snapshot()
-    with pytest.raises(RuntimeError, match="triangle faces"):
+    with reports_error(f"{folder / 'trimesh_points_bin.ply'}: PLY: a PLY file with triangle faces"):
         _import(path=folder / "trimesh_points_bin.ply")
     assert snapshot() == before
 
@@ -208,13 +208,13 @@ def test_failures_leave_the_scene_as_it_was(ext, tmp_path, shared_mesh):
     before = snapshot()
     bad = tmp_path / "bad.atm"
     bad.write_text((ASSETS / "human16.atm").read_text().replace("FROM 0 TO 140", "FROM 150 TO 140"))
-    with pytest.raises(RuntimeError, match=r"bad\.atm: line \d+: FROM <= TO"):
+    with reports_error(f"{bad}: line 204: FROM <= TO, got FROM 150.0 TO 140.0"):
         _import(path=bad)
-    with pytest.raises(RuntimeError, match="a 3-D mesh"):
+    with reports_error(f"{shared_mesh / 'mmg_mmg2d_carretest.mesh'}: Dimension: a 3-D mesh for a figure segment"):
         _import(path=shared_mesh / "mmg_mmg2d_carretest.mesh", replace=True)
     assert snapshot() == before
     bpy.ops.wm.read_homefile(use_empty=True)
-    with pytest.raises(RuntimeError, match="no imported figure"):
+    with refused_by_poll("export_figure", "no imported figure in the scene (Add Figure first)"):
         bpy.ops.rotation_points.export_figure(filepath=str(tmp_path / "x.atm"))
     assert not (tmp_path / "x.atm").exists()
 

@@ -3,7 +3,7 @@
 import bpy
 import numpy as np
 import pytest
-from helpers import fcurve, keys, snapshot, world_locations
+from helpers import fcurve, keys, reports_error, snapshot, world_locations
 from rig import ASSETS
 
 
@@ -141,7 +141,7 @@ def test_bad_file_leaves_scene_as_it_was(ext, tmp_path):
     bad = tmp_path / "bad.c3d"
     bad.write_bytes(b"\x02\x51" + bytes(2000))
     before = snapshot()
-    with pytest.raises(RuntimeError, match=r"bad\.c3d: byte 1: the C3D key 0x50"):
+    with reports_error(f"{bad}: byte 1: the C3D key 0x50 (80), got 81"):
         bpy.ops.rotation_points.import_c3d(directory=str(tmp_path),
                                            files=[{"name": "good.c3d"}, {"name": "bad.c3d"}])
     assert snapshot() == before
@@ -161,7 +161,7 @@ def test_failure_while_building_rolls_back(ext, tmp_path, monkeypatch):
 
     original = ext.blender.markers._animate_marker
     monkeypatch.setattr(ext.blender.markers, "_animate_marker", fail_on_third)
-    with pytest.raises(RuntimeError, match="simulated failure"):
+    with reports_error("simulated failure"):
         bpy.ops.rotation_points.import_c3d(filepath=str(path))
     assert len(calls) == 3
     assert snapshot() == before

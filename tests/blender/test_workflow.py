@@ -7,7 +7,7 @@ import math
 import bpy
 import numpy as np
 import pytest
-from helpers import fcurve, keys, snapshot, world_locations
+from helpers import fcurve, keys, refused_by_poll, reports_error, snapshot, world_locations
 from rig import ASSETS
 
 
@@ -69,7 +69,7 @@ def test_solve_lists_joints_and_builds_the_data_skeleton(ext, scene_with_capture
 
 def test_solve_without_capture_fails_cleanly(ext):
     before = snapshot()
-    with pytest.raises(RuntimeError, match="no capture in the scene"):
+    with refused_by_poll("solve", "no capture in the scene: import a C3D file first"):
         bpy.ops.rotation_points.solve()
     assert snapshot() == before
 
@@ -410,7 +410,8 @@ def test_correlation_operators(ext, scene_with_capture, tmp_path):
     bpy.ops.rotation_points.solve()
     assert all(j.solved for j in bpy.context.scene.rotation_points.joints)
     (tmp_path / "bad.txt").write_text("41 WANDS\nMARKERSET ../../../etc/passwd\n")
-    with pytest.raises(RuntimeError, match="outside the marker-set directory"):
+    with reports_error(f"{tmp_path / 'bad.txt'}: MARKERSET '../../../etc/passwd' points outside the marker-set "
+                       f"directory {ASSETS}"):
         bpy.ops.rotation_points.load_correlation(filepath=str(tmp_path / "bad.txt"))
 
 

@@ -93,6 +93,7 @@ def test_absurd_point_count_is_bounded_by_the_file(tmp_path, good):
 
 def test_every_truncation_ends_cleanly(tmp_path, good):
     data = good[1]
+    full = _read(tmp_path, data)
     cuts = sorted(set(range(0, len(data), 97)) | {511, 512, 513, 1023, 1024, 1025, len(data) - 1})
     for cut in cuts:
         try:
@@ -100,8 +101,9 @@ def test_every_truncation_ends_cleanly(tmp_path, good):
         except FormatError as exc:
             assert "bad.c3d" in str(exc) and ("byte" in str(exc) or "POINT" in str(exc))
         else:
+            # what a truncated file yields is the whole file's first frames, nothing made up
             assert cap.n_frames <= 40
-            assert np.isnan(cap.positions).sum() >= 0
+            np.testing.assert_array_equal(cap.positions, full.positions[:cap.n_frames])
 
 
 def test_bit_flips_in_header_and_parameters(tmp_path, good):
