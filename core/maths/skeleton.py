@@ -12,95 +12,21 @@ Frames: origin (3,) and axes A (3, 3) whose columns are the frame's unit axes in
 coordinates; world -> local is ``A.T @ (p - o)``.
 """
 
-from dataclasses import dataclass, replace
-from pathlib import Path
+from dataclasses import replace
 
 import numpy as np
 
 from .. import tolerances as tol
 from ..errors import CoreError, FitError
-from ..formats import correlation as corrmod
-from ..formats import markerset as msmod
 from ..model.solution import BALL, FIXED, HINGE, UNSOLVED, JointSolution, Solution, Take
-from . import anatomy
-from . import fit as fitmod
-from . import score as scoremod
-from .frames import best_triple, cluster_frames, fill_gaps, frame_axes, rigid_fill, rigidity_residual
+from . import anatomy, estimates, priors
+from . import tracks as tracksmod
+from .frames import best_triple, cluster_frames, frame_axes, rigid_fill
 
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
 
 _NAN3 = np.full(3, np.nan)
 FUSIONS = ("fused", "data", "prior")
-
-
-@dataclass(eq=False)
-class Track:
-    """One marker of a segment across the takes.
-
-    Attributes
-    ----------
-    label : str
-    rest : (3,) ndarray or None
-        Offset from the segment's joint centre at rest, metres.
-    raw : list of (F, 3) ndarray
-        As measured, per take.
-    filled : list of (F, 3) ndarray
-        Short gaps bridged (for frames only).
-    fit : list of (F, 3) ndarray
-        The samples the joint fits use.
-    """
-
-    label: str
-    rest: object
-    raw: list
-    filled: list = None
-    fit: list = None
-
-
-@dataclass(frozen=True, eq=False)
-class _Estimate:
-    center: np.ndarray
-    covariance: np.ndarray
-    kind: str
-    axis: np.ndarray
-    rms: float
-    n: int
-    method: str
-    radii: tuple = ()
-    warnings: tuple = ()
-
-
-def _stable(track, group):
-    """(F,) usable samples of a marker: valid, away from gap edges, rigid with its segment mates.
-
-    group: (F, K, 3) the segment's other markers (may be empty)."""
-    valid = np.isfinite(track).all(axis=1)
-    edge = valid.copy()
-    for shift in range(1, tol.GAP_EDGE_FRAMES + 1):
-        edge[shift:] &= valid[:-shift]
-        edge[:-shift] &= valid[shift:]
-    ok = edge
-    for k in range(group.shape[1]):
-        d = np.linalg.norm(track - group[:, k], axis=1)
-        fin = np.isfinite(d)
-        if fin.sum() < 10:
-            continue
-        med = np.median(d[fin])
-        mad = np.median(np.abs(d[fin] - med))
-        bad = fin & (np.abs(d - med) > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad))
-        ok &= ~bad
-    return ok
-
-
-def _rigid_frames(entries, c):
-    """(F,) bool: frames of take ``c`` whose rigidity residual is not an outlier."""
-    res = rigidity_residual(np.stack([e.raw[c] for e in entries]))
-    fin = np.isfinite(res)
-    if fin.sum() < 10:
-        return np.ones(len(res), bool)
-    med = np.median(res[fin])
-    mad = np.median(np.abs(res[fin] - med))
-    return ~(fin & (res > tol.RIGIDITY_MIN + med + tol.RIGIDITY_MADS * mad))
 
 
 class _Solver:
@@ -115,9 +41,12 @@ class _Solver:
         self.warnings = []
         self.captures = [self._window(c, frames) for c in captures]
         self.parameters = _subject_parameters(self.captures)
-        self.markerset, self.ignored, self.matched = self._choose_markerset(markerset, correlation)
+        match = tracksmod.match_takes(self.captures, markerset, correlation)
+        built = tracksmod.build(self.captures, figure, match, stable, join_unnamed=correlation is None)
+        self.markerset, self.matched = match.markerset, match.summary
+        self.tracks, self.named, self.ignored = built.tracks, built.named, built.ignored
+        self.warnings += list(built.warnings)
         self.offsets = np.cumsum([0] + [c.n_frames for c in self.captures])
-        self.tracks = self._tracks(correlation)
         S = len(figure.segments)
         self.origins = [np.full((c.n_frames, S, 3), np.nan) for c in self.captures]
         self.axes = [np.full((c.n_frames, S, 3, 3), np.nan) for c in self.captures]
@@ -141,108 +70,10 @@ class _Solver:
                        camera_masks=capture.camera_masks[sl], first_frame=capture.first_frame + (a or 0),
                        analog=np.zeros((0, 0)) if analog.size else analog)
 
-    def _choose_markerset(self, markerset, correlation):
-        """The marker set (given, or detected from the first take's labels), the labels it leaves
-        out and a one-line summary."""
-        first = self.captures[0]
-        if correlation is not None:
-            return markerset, (), f"correlation {correlation.path or '(given)'}"
-        if markerset is None:
-            m = msmod.detect(first.labels, first.point_kinds, source=Path(first.source).name or "take 1",
-                             descriptions=first.point_descriptions)
-        else:
-            m = msmod.match(first.labels, markerset, first.point_kinds, first.point_descriptions)
-        return m.markerset, m.ignored, m.summary()
-
     def _block(self, c, frames):
         """Jackknife block (int array) of frame indices ``frames`` of take ``c``."""
         K = tol.JACKKNIFE_BLOCKS
         return ((self.offsets[c] + np.asarray(frames)) * K) // max(int(self.offsets[-1]), 1)
-
-    def _tracks(self, correlation):
-        """{segment index: [Track]} from the marker set, plus unnamed markers that move rigidly
-        with a segment."""
-        out = {s.index: [] for s in self.figure.segments}
-        by_label = {}
-        for c, cap in enumerate(self.captures):
-            if correlation is not None:
-                mapping, notes = corrmod.resolve(correlation, cap.labels, self.markerset)
-            else:
-                mapping = msmod.match(cap.labels, self.markerset, cap.point_kinds, cap.point_descriptions).mapping
-                notes = []
-            self.warnings += [f"take {c + 1}: {n}" for n in notes]
-            for col, marker in mapping.items():
-                by_label.setdefault(marker.label, {})[c] = col
-        for marker in self.markerset.markers:
-            if marker.label not in by_label:
-                continue
-            try:
-                seg = self.figure.segment(marker.segment)
-            except CoreError:
-                raise CoreError(f"marker set {self.markerset.name!r}: marker {marker.label!r} is on "
-                                f"segment {marker.segment!r}, which figure {self.figure.name!r} lacks") from None
-            out[seg.index].append(Track(marker.label, marker.position, self._columns(by_label[marker.label])))
-        if correlation is None:
-            self._join_rigid(out)
-        self.named = {e.label: e for entries in out.values() for e in entries}
-        for s, entries in out.items():
-            keep = [e for e in entries if all(np.isfinite(r).all(axis=1).mean() >= tol.TRACK_MIN_SHARE
-                                              for r in e.raw)]
-            for e in entries:
-                if e not in keep:
-                    self.warnings.append(f"marker {e.label!r} is seen in under {tol.TRACK_MIN_SHARE:.0%} of "
-                                         "the frames of a take; left out of the solve")
-            out[s] = keep
-        for entries in out.values():
-            for e in entries:
-                e.filled = [fill_gaps(r, cap.rate) for r, cap in zip(e.raw, self.captures)]
-            for c in range(len(self.captures)):
-                rigid = _rigid_frames(entries, c) if len(entries) >= 2 and self.stable else None
-                for e in entries:
-                    if not self.stable:
-                        ok = np.isfinite(e.raw[c]).all(axis=1)
-                    else:
-                        others = [o.raw[c] for o in entries if o is not e]
-                        group = np.stack(others, axis=1) if others else np.zeros((len(e.raw[c]), 0, 3))
-                        ok = _stable(e.raw[c], group) & (rigid if rigid is not None else True)
-                    e.fit = (e.fit or []) + [np.where(ok[:, None], e.raw[c], np.nan)]
-        return out
-
-    def _columns(self, cols):
-        return [cap.positions[:, cols[c]] if c in cols else np.full((cap.n_frames, 3), np.nan)
-                for c, cap in enumerate(self.captures)]
-
-    def _join_rigid(self, out):
-        """Markers the set does not name join the segment they keep their distances to."""
-        joined = []
-        for label in self.ignored:
-            cols = {c: cap.labels.index(label) for c, cap in enumerate(self.captures) if label in cap.labels}
-            raw = self._columns(cols)
-            track = np.concatenate(raw)
-            if np.isfinite(track).all(axis=1).sum() < tol.MIN_JOINT_FRAMES:
-                continue
-            scores = {}
-            for s, entries in out.items():
-                if len(entries) < 2:
-                    continue
-                spread = []
-                for e in entries:
-                    d = np.linalg.norm(track - np.concatenate(e.raw), axis=1)
-                    d = d[np.isfinite(d)]
-                    spread.append(np.std(d) if len(d) >= tol.MIN_JOINT_FRAMES else np.inf)
-                scores[s] = max(spread)
-            if not scores:
-                continue
-            ranked = sorted(scores.items(), key=lambda kv: kv[1])
-            best, value = ranked[0]
-            runner = ranked[1][1] if len(ranked) > 1 else np.inf
-            if value < tol.JOIN_STD and runner > tol.JOIN_CONTRAST * value:
-                joined.append((best, Track(label, None, raw)))
-        for s, track in joined:
-            out[s].append(track)
-            self.warnings.append(f"marker {track.label!r} moves rigidly with {self.figure.segments[s].name!r}; "
-                                 "it joins that segment")
-        self.ignored = tuple(lbl for lbl in self.ignored if lbl not in {t.label for _, t in joined})
 
     # ------------------------------------------------------------------------------- frames
 
@@ -262,13 +93,13 @@ class _Solver:
             rows = np.flatnonzero(~measured)
             origins[rows], axes[rows], _ = cluster_frames(stacked[:, rows], triple, shape)
         filled = rigid_fill(stacked, origins, axes, shape)
-        for c in range(len(self.captures)):
-            sl = slice(self.offsets[c], self.offsets[c + 1])
+        takes = [slice(self.offsets[c], self.offsets[c + 1]) for c in range(len(self.captures))]
+        for c, sl in enumerate(takes):
             self.origins[c][:, seg.index] = origins[sl]
             self.axes[c][:, seg.index] = axes[sl]
             self.measured[c][:, seg.index] = measured[sl]
-            for e, f in zip(entries, filled):
-                e.filled[c] = f[sl]
+        for e, f in zip(entries, filled):
+            e.rigid = [f[sl] for sl in takes]
         rest = [self._rest_marker(seg, entries[x]) for x in triple]
         if all(r is not None for r in rest):
             self.rest_origins[seg.index] = rest[0]
@@ -296,11 +127,11 @@ class _Solver:
             o = self.origins[c][:, P] + np.einsum("fij,j->fi", self.axes[c][:, P], center)
             self.origins[c][:, seg.index] = o
             if n == 2:
-                self.axes[c][:, seg.index] = frame_axes(o, entries[0].filled[c], entries[1].filled[c])
+                self.axes[c][:, seg.index] = frame_axes(o, entries[0].positions(c), entries[1].positions(c))
                 seen = np.isfinite(entries[0].raw[c]).all(axis=1) & np.isfinite(entries[1].raw[c]).all(axis=1)
             else:
                 v = np.einsum("fij,j->fi", self.axes[c][:, P], axis)
-                self.axes[c][:, seg.index] = frame_axes(o, o + v, entries[0].filled[c])
+                self.axes[c][:, seg.index] = frame_axes(o, o + v, entries[0].positions(c))
                 seen = np.isfinite(entries[0].raw[c]).all(axis=1)
             self.measured[c][:, seg.index] = (seen & self.measured[c][:, P]
                                               & np.isfinite(self.axes[c][:, seg.index]).all(axis=(1, 2)))
@@ -422,7 +253,7 @@ class _Solver:
             return self._unsolved(seg, entries, name, parent, frames_used,
                                   f"not solved: {sum(frames_used)} frames see the joint's markers "
                                   f"and its parent's frame; at least {tol.MIN_JOINT_FRAMES} needed")
-        moving = max(_motion_over_jitter(t) for t in tracks)
+        moving = max(estimates.motion_over_jitter(t) for t in tracks)
         if moving < tol.MOTION_OVER_JITTER:
             return self._unsolved(seg, entries, name, parent, frames_used,
                                   f"not solved: the markers do not move about the joint (their spread is "
@@ -496,7 +327,7 @@ class _Solver:
         chained = self.origin_cov.get(P)
         if chained is not None:
             # the parent's frame hangs on its own joint centre: that centre's error moves this one
-            candidates = [replace(e, covariance=_in_plane(e, e.covariance + chained)) for e in candidates]
+            candidates = [replace(e, covariance=estimates.in_plane(e, e.covariance + chained)) for e in candidates]
         self._last_sta = float(np.sqrt(sta2))
         return candidates, motion, None
 
@@ -526,42 +357,12 @@ class _Solver:
         return tracks, blocks, frames_used
 
     def _soft_tissue(self, P, entries):
-        """Mean square (m^2) of the slow soft-tissue motion of the joint's markers: over the
-        parent's and the segment's marker pairs, the variance of their distance less its
-        frame-to-frame part (white noise adds var(diff) / 2, soft tissue moves slowly)."""
-        total = 0.0
-        for group in (self.framed_by.get(P, []), entries):
-            slow = []
-            for a in range(len(group)):
-                for b in range(a + 1, len(group)):
-                    for c in range(len(self.captures)):
-                        d = np.linalg.norm(group[a].raw[c] - group[b].raw[c], axis=1)
-                        step = np.diff(d)
-                        d, step = d[np.isfinite(d)], step[np.isfinite(step)]
-                        if len(d) >= tol.MIN_JOINT_FRAMES and len(step):
-                            slow.append(max(float(np.var(d) - np.var(step) / 2), 0.0))
-            if slow:
-                total += float(np.mean(slow))
-        return total
-
-    @staticmethod
-    def _data_covariance(cr, jk, per_sample, sta2):
-        """The larger of the Cramer-Rao and jackknife covariances, plus the soft-tissue artefact
-        that moves with the joint and so shifts the centre systematically (sta2 times the
-        covariance of a single sample), plus the floor of functional methods on skin markers
-        (MODEL_SD, in proportion to the soft tissue the capture shows, up to STA_FULL)."""
-        base = (jk if np.trace(jk) > np.trace(cr) else cr) + sta2 * per_sample
-        floor = tol.MODEL_SD ** 2 * min(1.0, sta2 / tol.STA_FULL ** 2)
-        return base + floor * anatomy.support(base)
+        """Mean square (m^2) of the slow soft-tissue motion of the joint's markers
+        (:func:`core.maths.estimates.soft_tissue` over the parent's frame markers and the child's)."""
+        return estimates.soft_tissue([[e.raw for e in group] for group in (self.framed_by.get(P, []), entries)])
 
     def _one_sided(self, tracks, blocks, kind, sta2):
-        result = fitmod.fit_joint(tracks, self.sigma, refine=self.refine, kind=kind)
-        motion = _range_of_motion(tracks, result)
-        jk = fitmod.jackknife(tracks, blocks, result, tol.JACKKNIFE_BLOCKS)
-        per_sample = result.covariance * result.n / max(result.sigma ** 2, 1e-300)
-        cov = self._data_covariance(result.covariance, jk, per_sample, sta2)
-        return _Estimate(result.center, cov, result.kind, result.axis, result.rms, result.n, "sphere",
-                         tuple(float(r) for r in result.radii), result.warnings), motion
+        return estimates.one_sided(tracks, blocks, sta2, self.sigma, self.refine, kind)
 
     def _score(self, seg, hinge, sta2):
         P, S = seg.parent, seg.index
@@ -573,106 +374,30 @@ class _Solver:
         Rc = cat([a[:, S] for a in self.axes])
         tc = cat([o[:, S] for o in self.origins])
         blocks = np.concatenate([self._block(c, np.arange(cap.n_frames)) for c, cap in enumerate(self.captures)])
-        sf = scoremod.fit(Rp, tp, Rc, tc, blocks, tol.JACKKNIFE_BLOCKS, hinge=hinge)
-        # the two images of the centre differ by soft tissue and by motion the joint model
-        # lacks (forearm pronation, the two axes of an ankle), correlated over time: taken as
-        # fully systematic, besides the markers' own soft-tissue motion
-        cov = self._data_covariance(sf.cramer_rao, sf.jackknife, sf.per_frame, sta2 + 3 * sf.sigma ** 2)
-        return _Estimate(sf.center_parent, cov, sf.kind, sf.axis_parent, sf.rms, sf.n, "score")
+        return estimates.symmetric(Rp, tp, Rc, tc, blocks, sta2, hinge)
 
     def _prior(self, seg, P, axis=None):
-        """The joint's anatomical prior in the parent's frame, or None: the marker set's rule, else
-        straddling landmarks, else an anchor marker, else the parent's markers' centroid (each
-        with the spread :data:`core.tolerances.PRIOR_SD` measured for it).
+        """The joint's anatomical prior in the parent's frame (:func:`core.maths.priors.joint_prior`),
+        or None.
 
-        axis: (3,) the hinge axis in the parent's frame, where the data found one: a single
-        anchor marker's offset is then taken along it (the lateral knee marker sits on the
-        flexion axis)."""
-        joint = seg.joint
-        frame_tracks = self.framed_by.get(P, [])
+        axis: (3,) the hinge axis in the parent's frame, where the data found one and it is
+        trusted: a single anchor marker's offset is then taken along it."""
         owner = {id(e): s for s, es in self.tracks.items() for e in es}
-        world = {e.label: np.concatenate(e.filled) for es in self.tracks.values() for e in es}
-        origins, axes = self._pooled_frame(P)
-        rule = self.markerset.prior(joint.name) if self.markerset is not None else None
-        if rule is not None:
-            point, source = self._rule_point(rule, seg, P, world, origins, axes)
-            c0 = anatomy.in_frame(point, origins, axes) if point is not None else _NAN3
-            if np.isfinite(c0).all():
-                return anatomy.JointPrior(c0, tol.PRIOR_SD[source], source)
-        landmarks = self._landmark_midpoint(seg, P)
-        if landmarks is not None:
-            return anatomy.JointPrior(landmarks, tol.PRIOR_SD["landmarks"], "landmarks")
-        B = self.rest_axes[P]
-        o_rest = self.rest_origins[P]
-        if not (np.isfinite(B).all() and np.isfinite(o_rest).all()):
-            return None
-        rest = {}
-        for e in frame_tracks:
-            s = self.figure.segments[owner.get(id(e), P)]
-            r = self._rest_marker(s, e)
+        frame_rest = {}
+        for e in self.framed_by.get(P, []):
+            r = self._rest_marker(self.figure.segments[owner.get(id(e), P)], e)
             if r is not None:
-                rest[e.label] = r
-        if not rest:
-            return None
-        labels = list(rest)
-        data = np.array([anatomy.in_frame(world[lbl], origins, axes) for lbl in labels])
-        ok = np.isfinite(data).all(axis=1)
-        if not ok.any():
-            return None
-        labels = [lbl for lbl, k in zip(labels, ok) if k]
-        data = data[ok]
-        ref = np.array([B.T @ (rest[lbl] - o_rest) for lbl in labels])
-        scale = self._subject_scale(P, data, ref)
-        found = anatomy.anchor_offset(joint.center, rest, B, self.parameters, joint.name, axis, scale)
-        if found is not None:
-            anchors, offset = found
-            point = np.mean([world[lbl] for lbl in anchors], axis=0)
-            anchor = anatomy.in_frame(point, origins, axes)
-            source = "anchor pair" if len(anchors) == 2 else "anchor"
-            return anatomy.JointPrior(anchor + offset, tol.PRIOR_SD[source], source) \
-                if np.isfinite(anchor).all() else None
-        point = data.mean(axis=0) + scale * (B.T @ (joint.center - o_rest) - ref.mean(axis=0))
-        return anatomy.JointPrior(point, tol.PRIOR_SD["centroid"], "centroid")
-
-    def _subject_scale(self, P, data, ref):
-        """The subject's size against the figure's on segment P: the median ratio of the distances
-        between its frame markers and its proximal joint centre, measured (``data`` (K, 3) in P's
-        frame) over the figure's at rest (``ref`` (K, 3) in P's rest frame); 1 when nothing
-        measures it."""
-        points, rest = list(data), list(ref)
-        parent = self.figure.segments[P]
-        if P in self.own_centre and parent.joint is not None and np.isfinite(self.own_centre[P]).all():
-            points.append(self.own_centre[P])
-            rest.append(self.rest_axes[P].T @ (parent.joint.center - self.rest_origins[P]))
-        ratios = [np.linalg.norm(points[a] - points[b]) / np.linalg.norm(rest[a] - rest[b])
-                  for a in range(len(points)) for b in range(a + 1, len(points))
-                  if np.linalg.norm(rest[a] - rest[b]) > tol.MIN_FRAME_EDGE]
-        return float(np.median(ratios)) if ratios else 1.0
-
-    def _landmark_midpoint(self, seg, P):
-        """The middle of two palpated landmarks of the marker set that straddle the joint (its
-        midpoint within ANCHOR_PAIR of the joint at rest: lateral and medial femoral condyles or
-        malleoli) in the parent's frame, plus the figure's offset from it: the median over every
-        frame of any take where both were seen with the parent framed. A static trial's medial
-        markers, too sparse to frame anything, calibrate the walk's joints this way. (3,) or None."""
-        joint = seg.joint
-        B = self.rest_axes[P]
-        parent = self.figure.segments[P]
-        if self.markerset is None or parent.joint is None or not np.isfinite(B).all():
-            return None
-        placed = {m.label: parent.joint.center + m.position for m in self.markerset.markers
-                  if m.position is not None and m.label in self.named and self.figure.segment(m.segment).index == P}
-        found = anatomy.straddling_pair(joint.center, placed)
-        if found is None:
-            return None
-        (la, lb), mid = found
-        points = np.concatenate([np.where(self.measured[c][:, P, None],
-                                          (self.named[la].raw[c] + self.named[lb].raw[c]) / 2, np.nan)
-                                 for c in range(len(self.captures))])
+                frame_rest[e.label] = r
         origins, axes = self._pooled_frame(P)
-        if (np.isfinite(points).all(axis=1) & np.isfinite(origins).all(axis=1)).sum() < tol.MIN_JOINT_FRAMES:
-            return None
-        return anatomy.in_frame(points, origins, axes) + B.T @ (joint.center - mid)
+        ctx = priors.PriorContext(
+            figure=self.figure, markerset=self.markerset, parameters=self.parameters, segment=seg,
+            origins=origins, axes=axes, measured=np.concatenate([m[:, P] for m in self.measured]),
+            rest_axes=self.rest_axes[P], rest_origin=self.rest_origins[P],
+            world={e.label: np.concatenate([e.positions(c) for c in range(len(self.captures))])
+                   for es in self.tracks.values() for e in es},
+            raw={label: np.concatenate(e.raw) for label, e in self.named.items()},
+            frame_rest=frame_rest, proximal=self.own_centre.get(P), axis=axis)
+        return priors.joint_prior(ctx)
 
     def _trusted_axis(self, seg, P, estimate):
         """The estimate's hinge axis (3,) for the anchor rule, where the figure's joint is a hinge
@@ -685,36 +410,6 @@ class _Solver:
         figure_axis = B.T @ joint.rotations[0].axis
         cos = abs(float(figure_axis @ estimate.axis)) / max(np.linalg.norm(figure_axis), 1e-12)
         return estimate.axis if cos >= np.cos(np.radians(tol.AXIS_TRUST_DEGREES)) else None
-
-    def _rule_point(self, rule, seg, P, world, origins, axes):
-        """(F, 3) world positions of a marker-set PRIOR rule's joint centre (None when its
-        markers, or the parent's proximal joint, are missing) and the rule's source name (a key of
-        PRIOR_SD): 'davis', 'chord' with a measured width, 'chord (figure depth)' without."""
-        if rule.rule == "DAVIS":
-            side = rule.args[0] if rule.args else rule.joint[:1].upper()
-            sacrum = rule.args[1] if len(rule.args) > 1 else "SACR"
-            return anatomy.davis_hip(world, side, self.parameters, sacrum), "davis"
-        wand, lateral = rule.args[:2]
-        if wand not in world or lateral not in world or P not in self.own_centre:
-            return None, "chord"
-        proximal = origins + np.einsum("fij,j->fi", axes, self.own_centre[P])
-        width = anatomy.processing(self.parameters, rule.args[2]) if len(rule.args) > 2 else None
-        if width is not None:
-            diameter = anatomy.processing(self.parameters, "MARKERDIAMETER") or anatomy.DEFAULT_MARKER_DIAMETER
-            delta, source = width / 2 + diameter / 2, "chord"
-        else:
-            m = self.markerset.by_label().get(lateral)
-            if m is None or m.position is None:
-                return None, "chord"
-            owner = self.figure.segment(m.segment)
-            delta, source = float(np.linalg.norm(owner.joint.center + m.position - seg.joint.center)), \
-                "chord (figure depth)"
-        wand_point = world[wand]
-        if len(rule.args) > 3:
-            angle = anatomy.rotation_parameter(self.parameters, rule.args[3])
-            angle = -angle if lateral.upper().startswith("R") else angle
-            wand_point = anatomy.turn_about(wand_point, proximal, world[lateral], angle)
-        return anatomy.chord(proximal, wand_point, world[lateral], delta), source
 
     def _mechanical_axis(self, P, entries, center, axis):
         """The point of the hinge axis nearest the line from the parent's proximal joint (its
@@ -805,37 +500,6 @@ def _subject_parameters(captures):
         for key, value in (cap.parameters or {}).get("PROCESSING", {}).items():
             processing.setdefault(key, value)
     return {**(captures[0].parameters or {}), "PROCESSING": processing}
-
-
-def _in_plane(estimate, cov):
-    """A hinge estimate's covariance restricted to the plane normal to its axis: the motion says
-    nothing along the axis, and adding other errors must not make it seem to."""
-    if estimate.kind != HINGE:
-        return cov
-    P = np.eye(3) - np.outer(estimate.axis, estimate.axis)
-    return P @ cov @ P
-
-
-def _motion_over_jitter(track):
-    """Variance of a (N, 3) track over the variance white noise alone would give it (half that
-    of its frame-to-frame steps): about 1 for a marker that only jitters, far more for motion."""
-    if len(track) < 3:
-        return 0.0
-    jitter = float(np.trace(np.cov(np.diff(track, axis=0).T))) / 2
-    return float(np.trace(np.cov(track.T))) / max(jitter, 1e-300)
-
-
-def _range_of_motion(tracks, result):
-    """Degrees swept about the centre by the farthest marker (the best-measured direction)."""
-    k = int(np.argmax(result.radii))
-    d = tracks[k] - result.center
-    if result.kind == HINGE:
-        d = d - np.outer(d @ result.axis, result.axis)
-    d = d / np.linalg.norm(d, axis=1, keepdims=True)
-    mean = d.mean(axis=0)
-    mean /= np.linalg.norm(mean)
-    angle = np.degrees(np.arccos(np.clip(d @ mean, -1, 1)))
-    return float(np.percentile(angle, 98) * 2)
 
 
 def solve(captures, figure, markerset=None, correlation=None, *, frames=None, sigma=None,

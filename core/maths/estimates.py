@@ -1,0 +1,236 @@
+"""The motion's own estimates of a joint centre, each with a covariance that covers what the
+capture shows: the one-sided closed form (the child's markers in the parent's frame, GDK/UGDK with
+multiple radii, hinges in-plane) and the symmetric SCoRE/SARA solution where both segments have
+frames of their own.
+
+A covariance is the larger of the Cramer-Rao and the leave-one-block-out jackknife covariances,
+plus the soft tissue that moves with the joint (its slow RMS times a single sample's covariance: a
+bias no resampling in time can see), plus the floor of functional methods on skin markers.
+Metres in the parent segment's frame; covariances m^2.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..model.solution import HINGE
+from . import anatomy
+from . import fit as fitmod
+from . import score as scoremod
+
+
+@dataclass(frozen=True, eq=False)
+class DataEstimate:
+    """One estimate of a joint centre from the motion.
+
+    Attributes
+    ----------
+    center : (3,) ndarray
+        Metres, the parent's frame.
+    covariance : (3, 3) ndarray
+        m^2; singular along a hinge axis.
+    kind : str
+        'ball' or 'hinge'.
+    axis : (3,) ndarray
+        The least-moved (hinge) axis, the parent's frame.
+    rms : float
+        The fit's residual, metres.
+    n : int
+        Samples.
+    method : {'sphere', 'score'}
+    radii : tuple of float
+        One-sided: each marker's radius, metres.
+    warnings : tuple of str
+    """
+
+    center: np.ndarray
+    covariance: np.ndarray
+    kind: str
+    axis: np.ndarray
+    rms: float
+    n: int
+    method: str
+    radii: tuple = ()
+    warnings: tuple = ()
+
+
+def soft_tissue(groups):
+    """Mean square (m^2) of the slow soft-tissue motion of a joint's markers: over each group's
+    marker pairs, the variance of their distance less its frame-to-frame part (white noise adds
+    var(diff) / 2, soft tissue moves slowly), averaged per group and summed over the groups.
+
+    Parameters
+    ----------
+    groups : sequence of sequence of list
+        Per segment (the parent's frame markers, the child's markers), per marker its (F, 3)
+        world tracks per take.
+
+    Returns
+    -------
+    float
+    """
+    total = 0.0
+    for group in groups:
+        slow = []
+        for a in range(len(group)):
+            for b in range(a + 1, len(group)):
+                for ta, tb in zip(group[a], group[b]):
+                    d = np.linalg.norm(ta - tb, axis=1)
+                    step = np.diff(d)
+                    d, step = d[np.isfinite(d)], step[np.isfinite(step)]
+                    if len(d) >= tol.MIN_JOINT_FRAMES and len(step):
+                        slow.append(max(float(np.var(d) - np.var(step) / 2), 0.0))
+        if slow:
+            total += float(np.mean(slow))
+    return total
+
+
+def data_covariance(cr, jk, per_sample, sta2):
+    """An estimate's covariance: the larger of the Cramer-Rao and jackknife covariances, plus the
+    soft-tissue artefact that moves with the joint and so shifts the centre systematically (sta2
+    times the covariance of a single sample), plus the floor of functional methods on skin markers
+    (MODEL_SD, in proportion to the soft tissue the capture shows, up to STA_FULL).
+
+    Parameters
+    ----------
+    cr, jk, per_sample : (3, 3) array_like
+        m^2 (per_sample: for unit noise on one sample).
+    sta2 : float
+        m^2.
+
+    Returns
+    -------
+    (3, 3) ndarray
+    """
+    base = (jk if np.trace(jk) > np.trace(cr) else cr) + sta2 * per_sample
+    floor = tol.MODEL_SD ** 2 * min(1.0, sta2 / tol.STA_FULL ** 2)
+    return base + floor * anatomy.support(base)
+
+
+def one_sided(tracks, blocks, sta2, sigma=None, refine="auto", kind=None):
+    """The closed-form joint of the child's markers in the parent's frame.
+
+    Parameters
+    ----------
+    tracks : list of (N_k, 3) ndarray
+        Each child marker's fit samples in the parent's frame, metres.
+    blocks : list of (N_k,) ndarray of int
+        Their jackknife blocks.
+    sta2 : float
+        The soft tissue seen, m^2 (:func:`soft_tissue`).
+    sigma : float or None
+        Marker noise, metres (estimated when None).
+    refine : str
+        As for :func:`core.maths.fit.fit_joint`.
+    kind : {'hinge', None}
+        'hinge' where the figure's joint has one freedom.
+
+    Returns
+    -------
+    (DataEstimate, float)
+        The estimate and the degrees swept by its farthest marker.
+
+    Raises
+    ------
+    core.errors.FitError
+        The samples define no centre.
+    """
+    result = fitmod.fit_joint(tracks, sigma, refine=refine, kind=kind)
+    motion = range_of_motion(tracks, result)
+    jk = fitmod.jackknife(tracks, blocks, result, tol.JACKKNIFE_BLOCKS)
+    per_sample = result.covariance * result.n / max(result.sigma ** 2, 1e-300)
+    cov = data_covariance(result.covariance, jk, per_sample, sta2)
+    return DataEstimate(result.center, cov, result.kind, result.axis, result.rms, result.n, "sphere",
+                        tuple(float(r) for r in result.radii), result.warnings), motion
+
+
+def symmetric(Rp, tp, Rc, tc, blocks, sta2, hinge):
+    """SCoRE (and SARA for a hinge): the point fixed in both segments' frames.
+
+    Parameters
+    ----------
+    Rp, Rc : (F, 3, 3) ndarray
+        The parent's and child's frame axes, NaN where either is missing.
+    tp, tc : (F, 3) ndarray
+        Their origins, world metres.
+    blocks : (F,) ndarray of int
+        Jackknife blocks.
+    sta2 : float
+        m^2.
+    hinge : bool
+
+    Returns
+    -------
+    DataEstimate
+
+    Raises
+    ------
+    core.errors.FitError
+    """
+    sf = scoremod.fit(Rp, tp, Rc, tc, blocks, tol.JACKKNIFE_BLOCKS, hinge=hinge)
+    # the two images of the centre differ by soft tissue and by motion the joint model lacks
+    # (forearm pronation, the two axes of an ankle), correlated over time: taken as fully
+    # systematic, besides the markers' own soft-tissue motion
+    cov = data_covariance(sf.cramer_rao, sf.jackknife, sf.per_frame, sta2 + 3 * sf.sigma ** 2)
+    return DataEstimate(sf.center_parent, cov, sf.kind, sf.axis_parent, sf.rms, sf.n, "score")
+
+
+def in_plane(estimate, cov):
+    """A hinge estimate's covariance restricted to the plane normal to its axis: the motion says
+    nothing along the axis, and adding other errors must not make it seem to.
+
+    Parameters
+    ----------
+    estimate : DataEstimate
+    cov : (3, 3) array_like
+
+    Returns
+    -------
+    (3, 3) ndarray
+    """
+    if estimate.kind != HINGE:
+        return cov
+    P = np.eye(3) - np.outer(estimate.axis, estimate.axis)
+    return P @ cov @ P
+
+
+def motion_over_jitter(track):
+    """Variance of a track over the variance white noise alone would give it (half that of its
+    frame-to-frame steps): about 1 for a marker that only jitters, far more for motion.
+
+    Parameters
+    ----------
+    track : (N, 3) array_like
+
+    Returns
+    -------
+    float
+    """
+    if len(track) < 3:
+        return 0.0
+    jitter = float(np.trace(np.cov(np.diff(track, axis=0).T))) / 2
+    return float(np.trace(np.cov(track.T))) / max(jitter, 1e-300)
+
+
+def range_of_motion(tracks, result):
+    """Degrees swept about the centre by the farthest marker (the best-measured direction).
+
+    Parameters
+    ----------
+    tracks : list of (N_k, 3) ndarray
+    result : core.maths.fit.JointFit
+
+    Returns
+    -------
+    float
+    """
+    k = int(np.argmax(result.radii))
+    d = tracks[k] - result.center
+    if result.kind == HINGE:
+        d = d - np.outer(d @ result.axis, result.axis)
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    mean = d.mean(axis=0)
+    mean /= np.linalg.norm(mean)
+    angle = np.degrees(np.arccos(np.clip(d @ mean, -1, 1)))
+    return float(np.percentile(angle, 98) * 2)

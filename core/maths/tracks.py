@@ -1,0 +1,270 @@
+"""The solve's first stages: the takes' labels matched to a marker set once, and each segment's
+markers as tracks (as measured, gaps bridged, and the samples the joint fits may use).
+
+Positions are world metres, (F, 3) per take, NaN where missing.
+"""
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..errors import CoreError
+from ..formats import correlation as corrmod
+from ..formats import markerset as msmod
+from .frames import fill_gaps, rigidity_residual
+
+
+@dataclass(eq=False)
+class Track:
+    """One marker of a segment across the takes.
+
+    Attributes
+    ----------
+    label : str
+    rest : (3,) ndarray or None
+        Offset from the segment's joint centre at rest, metres.
+    raw : list of (F, 3) ndarray
+        As measured, per take.
+    filled : list of (F, 3) ndarray
+        Short gaps bridged (for frames only).
+    fit : list of (F, 3) ndarray
+        The samples the joint fits use: measured, away from gap edges, rigid with the segment.
+    rigid : list of (F, 3) ndarray or None
+        Every gap put where the segment's frame places the marker (segments framed by three or
+        more markers, once framed); None before.
+    """
+
+    label: str
+    rest: object
+    raw: list
+    filled: list = None
+    fit: list = None
+    rigid: list = None
+
+    def positions(self, c):
+        """(F, 3) the best positions of take ``c``: rigid-filled where framed, else bridged."""
+        return (self.rigid if self.rigid is not None else self.filled)[c]
+
+
+@dataclass(frozen=True, eq=False)
+class TakeMatch:
+    """The takes' labels matched to one marker set (or mapped by a correlation file).
+
+    Attributes
+    ----------
+    markerset : MarkerSet
+    mappings : list of dict
+        Per take, {column: Marker}.
+    ignored : tuple of str
+        Labels of the first take the set does not name.
+    summary : str
+        One line for the user.
+    notes : tuple of str
+        Warnings from applying a correlation file.
+    """
+
+    markerset: object
+    mappings: list
+    ignored: tuple
+    summary: str
+    notes: tuple = ()
+
+
+def match_takes(captures, markerset=None, correlation=None):
+    """Match every take's labels once: to ``markerset``, to the bundled set naming most of the first
+    take's labels (``markerset`` None), or through a correlation file.
+
+    Parameters
+    ----------
+    captures : list of Capture
+    markerset : MarkerSet or None
+    correlation : Correlation or None
+        Needs ``markerset``.
+
+    Returns
+    -------
+    TakeMatch
+
+    Raises
+    ------
+    core.formats.markerset.NoMarkerSet
+        When no bundled set names the first take's labels.
+    """
+    first = captures[0]
+    if correlation is not None:
+        mappings, notes = [], []
+        for c, cap in enumerate(captures):
+            mapping, found = corrmod.resolve(correlation, cap.labels, markerset)
+            mappings.append(mapping)
+            notes += [f"take {c + 1}: {n}" for n in found]
+        return TakeMatch(markerset, mappings, (), f"correlation {correlation.path or '(given)'}", tuple(notes))
+    if markerset is None:
+        m = msmod.detect(first.labels, first.point_kinds, source=Path(first.source).name or "take 1",
+                         descriptions=first.point_descriptions)
+    else:
+        m = msmod.match(first.labels, markerset, first.point_kinds, first.point_descriptions)
+    mappings = [m.mapping] + [msmod.match(cap.labels, m.markerset, cap.point_kinds, cap.point_descriptions).mapping
+                              for cap in captures[1:]]
+    return TakeMatch(m.markerset, mappings, tuple(m.ignored), m.summary())
+
+
+@dataclass(frozen=True, eq=False)
+class SegmentTracks:
+    """Each segment's markers.
+
+    Attributes
+    ----------
+    tracks : dict
+        {segment index: [Track]}.
+    named : dict
+        {label: Track} of every track kept.
+    ignored : tuple of str
+        Labels neither the set names nor any segment took.
+    warnings : tuple of str
+    """
+
+    tracks: dict
+    named: dict
+    ignored: tuple
+    warnings: tuple
+
+
+def build(captures, figure, match, stable=True, join_unnamed=True):
+    """Each segment's tracks from a :class:`TakeMatch`, with the markers the set does not name that
+    move rigidly with a segment (wands, clusters) joined to it.
+
+    Parameters
+    ----------
+    captures : list of Capture
+    figure : Figure
+    match : TakeMatch
+    stable : bool
+        Keep only stable samples for the fits (away from gap edges, no swaps, no rigidity bursts).
+    join_unnamed : bool
+        Join unnamed markers to the segment they keep their distances to.
+
+    Returns
+    -------
+    SegmentTracks
+
+    Raises
+    ------
+    CoreError
+        A marker of the set is on a segment the figure lacks.
+    """
+    markerset = match.markerset
+    out = {s.index: [] for s in figure.segments}
+    by_label = {}
+    for c, mapping in enumerate(match.mappings):
+        for col, marker in mapping.items():
+            by_label.setdefault(marker.label, {})[c] = col
+    for marker in markerset.markers:
+        if marker.label not in by_label:
+            continue
+        try:
+            seg = figure.segment(marker.segment)
+        except CoreError:
+            raise CoreError(f"marker set {markerset.name!r}: marker {marker.label!r} is on "
+                            f"segment {marker.segment!r}, which figure {figure.name!r} lacks") from None
+        out[seg.index].append(Track(marker.label, marker.position, _columns(captures, by_label[marker.label])))
+    warnings = list(match.notes)
+    ignored = match.ignored
+    if join_unnamed:
+        ignored, joined = _join_rigid(captures, figure, out, ignored)
+        warnings += joined
+    named = {e.label: e for entries in out.values() for e in entries}
+    for s, entries in out.items():
+        keep = [e for e in entries if all(np.isfinite(r).all(axis=1).mean() >= tol.TRACK_MIN_SHARE for r in e.raw)]
+        warnings += [f"marker {e.label!r} is seen in under {tol.TRACK_MIN_SHARE:.0%} of the frames of a take; "
+                     "left out of the solve" for e in entries if e not in keep]
+        out[s] = keep
+    for entries in out.values():
+        for e in entries:
+            e.filled = [fill_gaps(r, cap.rate) for r, cap in zip(e.raw, captures)]
+            e.fit = []
+        for c in range(len(captures)):
+            rigid = _rigid_frames(entries, c) if len(entries) >= 2 and stable else None
+            for e in entries:
+                if not stable:
+                    ok = np.isfinite(e.raw[c]).all(axis=1)
+                else:
+                    others = [o.raw[c] for o in entries if o is not e]
+                    group = np.stack(others, axis=1) if others else np.zeros((len(e.raw[c]), 0, 3))
+                    ok = _stable(e.raw[c], group) & (rigid if rigid is not None else True)
+                e.fit.append(np.where(ok[:, None], e.raw[c], np.nan))
+    return SegmentTracks(out, named, tuple(ignored), tuple(warnings))
+
+
+def _columns(captures, cols):
+    return [cap.positions[:, cols[c]] if c in cols else np.full((cap.n_frames, 3), np.nan)
+            for c, cap in enumerate(captures)]
+
+
+def _join_rigid(captures, figure, out, ignored):
+    """Markers the set does not name join the segment they keep their distances to: (labels still
+    ignored, warnings)."""
+    joined = []
+    for label in ignored:
+        cols = {c: cap.labels.index(label) for c, cap in enumerate(captures) if label in cap.labels}
+        raw = _columns(captures, cols)
+        track = np.concatenate(raw)
+        if np.isfinite(track).all(axis=1).sum() < tol.MIN_JOINT_FRAMES:
+            continue
+        scores = {}
+        for s, entries in out.items():
+            if len(entries) < 2:
+                continue
+            spread = []
+            for e in entries:
+                d = np.linalg.norm(track - np.concatenate(e.raw), axis=1)
+                d = d[np.isfinite(d)]
+                spread.append(np.std(d) if len(d) >= tol.MIN_JOINT_FRAMES else np.inf)
+            scores[s] = max(spread)
+        if not scores:
+            continue
+        ranked = sorted(scores.items(), key=lambda kv: kv[1])
+        best, value = ranked[0]
+        runner = ranked[1][1] if len(ranked) > 1 else np.inf
+        if value < tol.JOIN_STD and runner > tol.JOIN_CONTRAST * value:
+            joined.append((best, Track(label, None, raw)))
+    for s, track in joined:
+        out[s].append(track)
+    warnings = [f"marker {t.label!r} moves rigidly with {figure.segments[s].name!r}; it joins that segment"
+                for s, t in joined]
+    taken = {t.label for _, t in joined}
+    return tuple(lbl for lbl in ignored if lbl not in taken), warnings
+
+
+def _stable(track, group):
+    """(F,) usable samples of a marker: valid, away from gap edges, rigid with its segment mates.
+
+    group: (F, K, 3) the segment's other markers (may be empty)."""
+    valid = np.isfinite(track).all(axis=1)
+    edge = valid.copy()
+    for shift in range(1, tol.GAP_EDGE_FRAMES + 1):
+        edge[shift:] &= valid[:-shift]
+        edge[:-shift] &= valid[shift:]
+    ok = edge
+    for k in range(group.shape[1]):
+        d = np.linalg.norm(track - group[:, k], axis=1)
+        fin = np.isfinite(d)
+        if fin.sum() < 10:
+            continue
+        med = np.median(d[fin])
+        mad = np.median(np.abs(d[fin] - med))
+        bad = fin & (np.abs(d - med) > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad))
+        ok &= ~bad
+    return ok
+
+
+def _rigid_frames(entries, c):
+    """(F,) bool: frames of take ``c`` whose rigidity residual is not an outlier."""
+    res = rigidity_residual(np.stack([e.raw[c] for e in entries]))
+    fin = np.isfinite(res)
+    if fin.sum() < 10:
+        return np.ones(len(res), bool)
+    med = np.median(res[fin])
+    mad = np.median(np.abs(res[fin] - med))
+    return ~(fin & (res > tol.RIGIDITY_MIN + med + tol.RIGIDITY_MADS * mad))
