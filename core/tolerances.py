@@ -164,6 +164,11 @@ JACKKNIFE_BLOCKS = 10
 #   offsets, 1-5 mm, are within what 30 subjects can tell from zero, so no bias is removed.
 PRIOR_SD = {"davis": 0.0149, "chord": 0.008, "chord (figure depth)": 0.0093, "anchor": 0.0093,
             "centroid": 0.0076, "landmarks": 0.0057, "anchor pair": 0.0057}
+# One subject has one skeleton: the standard deviation (m) of the difference between a left and a
+# right limb bone's length. Anatomical leg-length differences average 5.2 mm (Knutson 2005, Chiropr
+# Osteopat 13:11): a mean absolute difference of 5.2 mm is a spread of 5.2 / sqrt(2 / pi) = 6.5 mm
+# for the leg, 6.5 / sqrt(2) = 4.6 mm for each of its two bones. The arms are taken alike.
+SYMMETRY_SD = 0.0046
 # Two markers whose midpoint lies within ANCHOR_PAIR of the figure's joint straddle it; otherwise
 # the nearest marker within ANCHOR_MAX anchors it.
 # A measured hinge axis places the anchor's offset (the lateral knee marker lies on the flexion

@@ -12,14 +12,14 @@ Frames: origin (3,) and axes A (3, 3) whose columns are the frame's unit axes in
 coordinates; world -> local is ``A.T @ (p - o)``.
 """
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from .. import tolerances as tol
 from ..errors import CoreError, FitError
 from ..model.solution import BALL, FIXED, HINGE, UNSOLVED, JointSolution, Solution, Take
-from . import anatomy, estimates, priors
+from . import anatomy, estimates, priors, symmetry
 from . import tracks as tracksmod
 from .frames import best_triple, cluster_frames, frame_axes, rigid_fill
 
@@ -27,6 +27,27 @@ __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "T
 
 _NAN3 = np.full(3, np.nan)
 FUSIONS = ("fused", "data", "prior")
+
+
+@dataclass(frozen=True, eq=False)
+class _Fused:
+    """A joint's estimate merged with its prior, before its segment is framed from it.
+
+    center (3,) m and covariance (3, 3) m^2 in the parent's frame; best the DataEstimate it came
+    from; prior the JointPrior (or None); motion degrees; soft_tissue m; symmetric: whether the
+    left/right agreement may move it."""
+
+    center: np.ndarray
+    covariance: np.ndarray
+    share: float
+    kind: str
+    best: object
+    prior: object
+    warnings: tuple
+    frames_used: tuple
+    motion: float
+    soft_tissue: float
+    symmetric: bool = True
 
 
 class _Solver:
@@ -178,19 +199,30 @@ class _Solver:
     # ------------------------------------------------------------------------------- solve
 
     def solve(self):
-        joints = []
         fig = self.figure
-        for seg in fig.preorder():
-            self.progress(f"segment {seg.name}")
-            entries = self.tracks[seg.index]
-            if seg.parent is None:
-                if len(entries) < 3:
-                    self.warnings.append(f"the root segment {seg.name!r} has {len(entries)} of the 3 markers "
-                                         "its frame needs; only joints below segments with 3 markers solve")
-                else:
-                    self._frame_from_markers(seg, entries)
-                continue
-            joints.append(self._joint(seg, entries))
+        root = fig.root
+        entries = self.tracks[root.index]
+        if len(entries) < 3:
+            self.warnings.append(f"the root segment {root.name!r} has {len(entries)} of the 3 markers "
+                                 "its frame needs; only joints below segments with 3 markers solve")
+        else:
+            self._frame_from_markers(root, entries)
+        solved = {}
+        level = [fig.segments[c] for c in root.children]
+        while level:
+            measured = {}
+            for seg in level:
+                self.progress(f"segment {seg.name}")
+                measured[seg.index] = self._measure(seg, self.tracks[seg.index])
+            fused = {s: m for s, m in measured.items() if isinstance(m, _Fused)}
+            for s, m in symmetry.agree(fig, fused, self.own_centre, self.origin_cov).items():
+                fused[s] = m
+            for seg in level:
+                m = measured[seg.index]
+                solved[seg.index] = self._finish(seg, self.tracks[seg.index], fused[seg.index]) \
+                    if seg.index in fused else m
+            level = [fig.segments[c] for seg in level for c in seg.children]
+        joints = [solved[seg.index] for seg in fig.preorder() if seg.parent is not None]
         takes = self._takes(joints)
         joints = self._check_plausible(joints, takes)
         seg_markers = {fig.segments[s].name: [e.label for e in entries] for s, entries in self.tracks.items()}
@@ -229,7 +261,9 @@ class _Solver:
             takes.append(Take(self.origins[c], self.axes[c], centres, cap.rate, cap.first_frame))
         return takes
 
-    def _joint(self, seg, entries):
+    def _measure(self, seg, entries):
+        """The joint's fused estimate (a :class:`_Fused`), or its final JointSolution where it is
+        fixed or cannot be solved. Frames the segment where it has three or more markers."""
         fig = self.figure
         parent = fig.segments[seg.parent]
         joint = seg.joint
@@ -258,7 +292,7 @@ class _Solver:
             return self._unsolved(seg, entries, name, parent, frames_used,
                                   f"not solved: the markers do not move about the joint (their spread is "
                                   f"{moving:.1f} times their frame-to-frame jitter)")
-        candidates, motion, reason = self._estimates(seg, entries, tracks, blocks)
+        candidates, motion, sta2, reason = self._estimates(seg, entries, tracks, blocks)
         if reason is not None:
             return self._unsolved(seg, entries, name, parent, frames_used, reason)
         best = min(candidates, key=lambda e: np.trace(e.covariance))
@@ -284,6 +318,14 @@ class _Solver:
         if best.kind == HINGE and prior is None:
             center = self._mechanical_axis(P, entries, center, best.axis)
             warnings.append("hinge centre placed on the mechanical axis (no anatomical prior)")
+        return _Fused(center, cov, share, kind, best, found, tuple(warnings), tuple(frames_used),
+                      float(motion) if motion is not None else float("nan"), float(np.sqrt(sta2)),
+                      symmetric=self.fusion == "fused")
+
+    def _finish(self, seg, entries, fused):
+        """The solved joint, its segment framed (from the centre where it has fewer than three
+        markers)."""
+        center, cov, best, found = fused.center, fused.covariance, fused.best, fused.prior
         if len(entries) >= 3:
             center_child = self._centre_in_child(seg, center)
         else:
@@ -291,14 +333,16 @@ class _Solver:
         self.own_centre[seg.index] = center_child
         if len(entries) < 3:
             self.origin_cov[seg.index] = self._to_own_frame(seg, cov)
-        return JointSolution(name, seg.name, parent.name, kind, True, center, center_child, best.axis,
-                             best.rms, float(np.sqrt(max(np.trace(cov), 0.0))), best.n, tuple(frames_used),
-                             best.radii, tuple(warnings), covariance=cov, method=best.method,
-                             data_share=share, prior_in_parent=found.point if found is not None else _NAN3.copy(),
+        parent = self.figure.segments[seg.parent]
+        name = seg.joint.name if seg.joint is not None else seg.name
+        return JointSolution(name, seg.name, parent.name, fused.kind, True, center, center_child, best.axis,
+                             best.rms, float(np.sqrt(max(np.trace(cov), 0.0))), best.n, fused.frames_used,
+                             best.radii, fused.warnings, covariance=cov, method=best.method,
+                             data_share=fused.share,
+                             prior_in_parent=found.point if found is not None else _NAN3.copy(),
                              prior_source=found.source if found is not None else "",
                              data_in_parent=best.center, data_covariance=best.covariance,
-                             motion_degrees=float(motion) if motion is not None else float("nan"),
-                             soft_tissue=self._last_sta)
+                             motion_degrees=fused.motion, soft_tissue=fused.soft_tissue)
 
     def _estimates(self, seg, entries, tracks, blocks):
         """The joint's estimates in the parent's frame: the one-sided closed form and, where the
@@ -315,7 +359,7 @@ class _Solver:
             one_sided, motion = None, None
             reasons.append(str(exc))
         if motion is not None and motion < tol.MIN_MOTION_DEGREES:
-            return [], motion, f"not solved: the markers do not move about the joint ({motion:.1f} degrees)"
+            return [], motion, sta2, f"not solved: the markers do not move about the joint ({motion:.1f} degrees)"
         if seg.index in self.independent:
             hinge = (one_sided is not None and one_sided.kind == HINGE) or figure_hinge
             try:
@@ -323,13 +367,12 @@ class _Solver:
             except FitError as exc:
                 reasons.append(str(exc))
         if not candidates:
-            return [], motion, f"not solved: {'; '.join(reasons)}"
+            return [], motion, sta2, f"not solved: {'; '.join(reasons)}"
         chained = self.origin_cov.get(P)
         if chained is not None:
             # the parent's frame hangs on its own joint centre: that centre's error moves this one
             candidates = [replace(e, covariance=estimates.in_plane(e, e.covariance + chained)) for e in candidates]
-        self._last_sta = float(np.sqrt(sta2))
-        return candidates, motion, None
+        return candidates, motion, sta2, None
 
     def _unsolved(self, seg, entries, name, parent, frames_used, reason):
         """An unsolved joint; a segment framed by its joint centre is left without a frame."""

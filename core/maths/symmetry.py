@@ -1,0 +1,105 @@
+"""One subject has one skeleton: the left and right bones of a limb agree within what anatomy
+allows.
+
+A bone runs from its segment's proximal joint centre p to the distal joint centre c, both in the
+segment's frame; its length is L = |c - p|. Left and right lengths differ by an anatomical spread
+(:data:`core.tolerances.SYMMETRY_SD`), so L_left - L_right = 0 is one more observation with that
+spread. Its closed-form (Kalman) update moves each distal centre along its bone in proportion to
+its own uncertainty there: a centre the motion measured well hardly moves, one the anatomy
+guessed moves most. Metres in the parent segment's frame, covariances m^2.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+
+from .. import tolerances as tol
+
+SIDES = ("Left", "Right")
+
+
+def pairs(figure):
+    """The limb bones that come in left/right pairs: segments named Left*/Right* whose parents are
+    a left/right pair too (thigh and shank, upper arm and forearm: the knees, ankles, elbows and
+    wrists are their distal joints).
+
+    Parameters
+    ----------
+    figure : Figure
+
+    Returns
+    -------
+    list of (int, int)
+        (left segment index, right segment index) of each pair's child segment: the distal joint
+        of the bone is that segment's joint.
+    """
+    by_name = {s.name: s for s in figure.segments}
+    out = []
+    for seg in figure.segments:
+        if not seg.name.startswith(SIDES[0]) or seg.parent is None:
+            continue
+        other = by_name.get(SIDES[1] + seg.name[len(SIDES[0]):])
+        parent = figure.segments[seg.parent]
+        if other is None or other.parent is None:
+            continue
+        if parent.name.startswith(SIDES[0]) and figure.segments[other.parent].name == SIDES[1] + parent.name[4:]:
+            out.append((seg.index, other.index))
+    return out
+
+
+def agree(figure, fused, proximal, proximal_cov, sd=None):
+    """Left and right bones brought to agree: the distal centres of each pair updated by the
+    observation L_left - L_right = 0 +- ``sd``.
+
+    Parameters
+    ----------
+    figure : Figure
+    fused : dict
+        {segment index: an estimate with ``center`` (3,), ``covariance`` (3, 3) in the parent's
+        frame and ``symmetric`` (bool: whether it may move)}, for the joints of one depth.
+    proximal : dict
+        {segment index: (3,) its own proximal joint centre in its frame} of the parents.
+    proximal_cov : dict
+        {segment index: (3, 3)} that centre's covariance, where known.
+    sd : float or None
+        The anatomical spread of a left/right length difference, metres (default SYMMETRY_SD).
+
+    Returns
+    -------
+    dict
+        {segment index: the estimate with its centre and covariance updated}, for the pairs
+        updated.
+    """
+    sd = tol.SYMMETRY_SD if sd is None else sd
+    out = {}
+    for left, right in pairs(figure):
+        if left not in fused or right not in fused or not (fused[left].symmetric and fused[right].symmetric):
+            continue
+        bones = [_bone(fused[s], figure.segments[s].parent, proximal, proximal_cov) for s in (left, right)]
+        if any(b is None for b in bones):
+            continue
+        (ul, ll, vl), (ur, lr, vr) = bones
+        Cl, Cr = fused[left].covariance, fused[right].covariance
+        gl, gr = Cl @ ul, Cr @ ur
+        S = ul @ gl + ur @ gr + vl + vr + sd ** 2
+        residual = ll - lr
+        out[left] = replace(fused[left], center=fused[left].center - gl * residual / S,
+                            covariance=Cl - np.outer(gl, gl) / S)
+        out[right] = replace(fused[right], center=fused[right].center + gr * residual / S,
+                             covariance=Cr - np.outer(gr, gr) / S)
+    return out
+
+
+def _bone(estimate, parent, proximal, proximal_cov):
+    """(unit direction (3,), length m, the proximal centre's variance along it m^2) of the bone
+    from the parent's proximal centre to the estimate's centre, or None."""
+    p = proximal.get(parent)
+    if p is None or not np.isfinite(p).all() or not np.isfinite(estimate.center).all():
+        return None
+    d = estimate.center - p
+    length = float(np.linalg.norm(d))
+    if length < tol.MIN_FRAME_EDGE or not np.isfinite(estimate.covariance).all():
+        return None
+    u = d / length
+    cov = proximal_cov.get(parent)
+    return u, length, float(u @ cov @ u) if cov is not None and np.isfinite(cov).all() else 0.0
