@@ -169,6 +169,11 @@ PRIOR_SD = {"davis": 0.0149, "chord": 0.008, "chord (figure depth)": 0.0093, "an
 # Osteopat 13:11): a mean absolute difference of 5.2 mm is a spread of 5.2 / sqrt(2 / pi) = 6.5 mm
 # for the leg, 6.5 / sqrt(2) = 4.6 mm for each of its two bones. The arms are taken alike.
 SYMMETRY_SD = 0.0046
+# ...applied only to a pair whose difference is within this many standard deviations of the
+# difference's combined spread (the data's along the bones and SYMMETRY_SD): the usual 3-sigma
+# gate, which passes 99.7% of pairs that are as symmetric as anatomy says; past it the difference
+# is real (a prosthesis, a marker on the wrong segment) and forcing agreement would hide it.
+SYMMETRY_GATE = 3.0
 # Two markers whose midpoint lies within ANCHOR_PAIR of the figure's joint straddle it; otherwise
 # the nearest marker within ANCHOR_MAX anchors it.
 # A measured hinge axis places the anchor's offset (the lateral knee marker lies on the flexion

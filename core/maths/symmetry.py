@@ -68,7 +68,8 @@ def agree(figure, fused, proximal, proximal_cov, sd=None):
     -------
     dict
         {segment index: the estimate with its centre and covariance updated}, for the pairs
-        updated.
+        updated; a pair whose difference is past SYMMETRY_GATE standard deviations (a real
+        difference, or a marker on the wrong segment) keeps its centres and gets a warning.
     """
     sd = tol.SYMMETRY_SD if sd is None else sd
     out = {}
@@ -83,6 +84,13 @@ def agree(figure, fused, proximal, proximal_cov, sd=None):
         gl, gr = Cl @ ul, Cr @ ur
         S = ul @ gl + ur @ gr + vl + vr + sd ** 2
         residual = ll - lr
+        if abs(residual) > tol.SYMMETRY_GATE * np.sqrt(S):
+            note = (f"the left and right bones to this joint differ by {abs(residual) * 1000:.0f} mm, more than "
+                    f"anatomy and the data allow ({tol.SYMMETRY_GATE:g} x {np.sqrt(S) * 1000:.0f} mm): "
+                    "left as measured")
+            out[left] = replace(fused[left], warnings=fused[left].warnings + (note,))
+            out[right] = replace(fused[right], warnings=fused[right].warnings + (note,))
+            continue
         out[left] = replace(fused[left], center=fused[left].center - gl * residual / S,
                             covariance=Cl - np.outer(gl, gl) / S)
         out[right] = replace(fused[right], center=fused[right].center + gr * residual / S,
