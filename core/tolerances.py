@@ -164,6 +164,16 @@ JACKKNIFE_BLOCKS = 10
 #   offsets, 1-5 mm, are within what 30 subjects can tell from zero, so no bias is removed.
 PRIOR_SD = {"davis": 0.0149, "chord": 0.008, "chord (figure depth)": 0.0093, "anchor": 0.0093,
             "centroid": 0.0076, "landmarks": 0.0057, "anchor pair": 0.0057}
+# A prior is set aside when the data and it lie farther apart than their covariances allow: their
+# squared Mahalanobis distance over the directions the data measure past the 99.9% point of
+# chi-square with that many degrees of freedom (1, 2 or 3). A figure of other proportions (a
+# 1.1 m shin) then does not drag a well-measured centre hundreds of millimetres, and one consistent
+# subject in a thousand loses its prior by chance.
+PRIOR_CONFLICT_CHI2 = {1: 10.83, 2: 13.82, 3: 16.27}
+# ...with the data's standard deviations allowed to be this many times what they claim: the truth
+# benchmark measures the error over the claimed deviation at up to 2 (RMS) for ankles and wrists in
+# walking with soft tissue, where the artefact repeats every stride and no resampling sees it.
+DATA_SD_SLACK = 2.0
 # One subject has one skeleton: the standard deviation (m) of the difference between a left and a
 # right limb bone's length. Anatomical leg-length differences average 5.2 mm (Knutson 2005, Chiropr
 # Osteopat 13:11): a mean absolute difference of 5.2 mm is a spread of 5.2 / sqrt(2 / pi) = 6.5 mm

@@ -118,7 +118,8 @@ def one_sided(tracks, blocks, sta2, sigma=None, refine="auto", kind=None):
     blocks : list of (N_k,) ndarray of int
         Their jackknife blocks.
     sta2 : float
-        The soft tissue seen, m^2 (:func:`soft_tissue`).
+        The soft tissue seen, m^2 (:func:`soft_tissue`); the fit's own slow residual
+        (:func:`slow_residual`) stands in where it is larger.
     sigma : float or None
         Marker noise, metres (estimated when None).
     refine : str
@@ -140,9 +141,40 @@ def one_sided(tracks, blocks, sta2, sigma=None, refine="auto", kind=None):
     motion = range_of_motion(tracks, result)
     jk = fitmod.jackknife(tracks, blocks, result, tol.JACKKNIFE_BLOCKS)
     per_sample = result.covariance * result.n / max(result.sigma ** 2, 1e-300)
-    cov = data_covariance(result.covariance, jk, per_sample, sta2)
+    # the larger of the soft tissue the markers' distances show and what the fit's model misses:
+    # they overlap (a marker sliding alone shows in both), the cluster's own sliding only in the second
+    cov = data_covariance(result.covariance, jk, per_sample, max(sta2, slow_residual(tracks, result)))
     return DataEstimate(result.center, cov, result.kind, result.axis, result.rms, result.n, "sphere",
                         tuple(float(r) for r in result.radii), result.warnings), motion
+
+
+def slow_residual(tracks, result):
+    """Mean square (m^2) of the slow part of the fit's radial residuals: each marker's distance from
+    the centre (from the axis, in-plane, for a hinge) less its radius, its variance less its
+    frame-to-frame part. What the sphere (or circle) model misses and stays over seconds: soft
+    tissue that moves the child's markers together, a second freedom the fit does not have.
+
+    Parameters
+    ----------
+    tracks : list of (N_k, 3) ndarray
+        Time-ordered samples in the parent's frame, metres.
+    result : core.maths.fit.JointFit
+
+    Returns
+    -------
+    float
+    """
+    slow, weight = 0.0, 0
+    for track, radius in zip(tracks, result.radii):
+        d = track - result.center
+        if result.kind == HINGE:
+            d = d - np.outer(d @ result.axis, result.axis)
+        r = np.linalg.norm(d, axis=1) - radius
+        if len(r) < tol.MIN_JOINT_FRAMES:
+            continue
+        slow += max(float(np.var(r) - np.var(np.diff(r)) / 2), 0.0) * len(r)
+        weight += len(r)
+    return slow / weight if weight else 0.0
 
 
 def symmetric(Rp, tp, Rc, tc, blocks, sta2, hinge):

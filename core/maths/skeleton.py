@@ -19,14 +19,14 @@ import numpy as np
 from .. import tolerances as tol
 from ..errors import CoreError, FitError
 from ..model.solution import BALL, FIXED, HINGE, UNSOLVED, JointSolution, Solution, Take
-from . import anatomy, estimates, priors, symmetry
+from . import anatomy, estimates, fusion, priors, symmetry
 from . import tracks as tracksmod
 from .frames import best_triple, cluster_frames, frame_axes, rigid_fill
 
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
 
 _NAN3 = np.full(3, np.nan)
-FUSIONS = ("fused", "data", "prior")
+FUSIONS = fusion.MODES
 
 
 @dataclass(frozen=True, eq=False)
@@ -307,17 +307,16 @@ class _Solver:
             warnings.append("nearly planar motion: the centre's position along its least-moved axis "
                             "comes from anatomy")
         found = self._prior(seg, P, self._trusted_axis(seg, P, best))
-        prior = found.point if found is not None else None
-        if self.fusion == "data":
-            prior = None
-        if self.fusion == "prior" and prior is not None:
-            center, cov, share = prior, np.eye(3) * found.sd ** 2, 0.0
-        else:
-            center, cov, share = anatomy.combine(best.center, best.covariance, prior,
-                                                 found.sd if found is not None else None)
-        if best.kind == HINGE and prior is None:
+        merged = fusion.fuse(best.center, best.covariance, found, self.fusion)
+        center, cov, share = merged.center, merged.covariance, merged.share
+        if merged.note:
+            warnings.append(merged.note)
+        if best.kind == HINGE and (found is None or self.fusion == "data"):
             center = self._mechanical_axis(P, entries, center, best.axis)
             warnings.append("hinge centre placed on the mechanical axis (no anatomical prior)")
+        elif best.kind == HINGE and not merged.used_prior:
+            # the motion set the prior aside across the axis; along it only anatomy can say
+            center = center + np.outer(best.axis, best.axis) @ (found.point - center)
         return _Fused(center, cov, share, kind, best, found, tuple(warnings), tuple(frames_used),
                       float(motion) if motion is not None else float("nan"), float(np.sqrt(sta2)),
                       symmetric=self.fusion == "fused")

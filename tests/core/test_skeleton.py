@@ -229,7 +229,9 @@ def test_gaps_and_noise_keep_centres_close_and_present(figure, marker_set):
 
 
 def test_a_bone_twice_its_figure_length_is_flagged(figure, marker_set):
-    """Markers of a figure whose left shin is 1.1 m long, solved with the bundled figure."""
+    """Markers of a figure whose left shin is 1.1 m long, solved with the bundled figure: the
+    motion decides against the figure's prior (0.68 m away), so the bone comes out as long as it
+    is, and is flagged; its centre sits among the foot's markers, so only the length is."""
     from dataclasses import replace
     segs = list(figure.segments)
     foot = figure.segment("LeftFoot")
@@ -238,12 +240,13 @@ def test_a_bone_twice_its_figure_length_is_flagged(figure, marker_set):
     cap, _ = synth.figure_capture(tall, marker_set, frames=1200, seed=6)
     solution = skeleton.solve(cap, figure, marker_set)
     ankle = solution.joint("LeftAnkle")
-    assert ankle.solved and len(ankle.implausible) == 2
+    assert ankle.solved and len(ankle.implausible) == 1
     words = ankle.implausible[0].split()
-    assert " ".join(words[:6]) == "implausible: the bone from LeftKnee is" and int(words[6]) > 840
+    assert " ".join(words[:6]) == "implausible: the bone from LeftKnee is" and 1078 <= int(words[6]) <= 1122
     assert ankle.implausible[0].endswith(" mm, the figure's 420 mm")
-    assert ankle.implausible[1].startswith("implausible: the centre is ")
     assert all(w in ankle.warnings for w in ankle.implausible)
+    assert any(w.startswith("the motion puts the centre ") and w.endswith(": the motion decides")
+               for w in ankle.warnings)
     assert not solution.joint("RightAnkle").implausible
     assert solution.as_dict()["joints"][solution.joint_names.index("LeftAnkle")]["implausible"] == list(
         ankle.implausible)
