@@ -128,7 +128,9 @@ def test_two_takes_of_one_subject_agree_within_their_errors(figure):
         rms = float(np.sqrt(np.mean(np.square(d))))
         changes.append(np.abs(d).max())
         ratios.append(rms / np.hypot(j0.std_error, j1.std_error) * np.sqrt(3))
-    assert 0.4 < np.sqrt(np.mean(np.square(ratios))) < 2.0
+    # the issue's honest-uncertainty band; the priors' spreads are measured on synthetic subjects,
+    # not on these takes, so this is an independent check
+    assert 0.5 < np.sqrt(np.mean(np.square(ratios))) < 2.0
     assert max(changes) < 0.035
 
 

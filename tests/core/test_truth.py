@@ -1,0 +1,172 @@
+"""The solve against truth: synthetic subjects unlike the bundled figure (height, proportions,
+left/right differences and marker placement of their own), with soft tissue as bone-pin studies
+measured it, solved with the bundled figure and marker set and scored against the subject's own
+joint centres and hinge axes. Bounds come from the literature or the issue's goals, each named.
+
+No file of ../shared is needed: the truth is made here.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from core import tolerances as tol
+from core.errors import CoreError
+from core.files import ASSETS
+from core.formats import atm, markerset
+from core.maths import fusion, skeleton, symmetry
+from core.maths.anatomy import JointPrior
+from core.synthetic import scoring, subjects
+
+# Ehrig et al. 2006 (J Biomech 39:2798): functional methods within 3 mm at a range of motion of
+# 45 degrees or more with 1 mm noise.
+FUNCTIONAL_CLEAN = 0.003
+# Fiorentino et al. 2016 (Ann Biomed Eng): functional hip centres on skin markers 11.0 +- 3.3 mm
+# from dual fluoroscopy; two standard deviations above the mean.
+FUNCTIONAL_SKIN_HIP = 0.011 + 2 * 0.0033
+# The issue's goals: on a clean subject unlike the figure every centre within 4 mm (here the hinge
+# centres across their axes, which the motion measures; along them, 15 mm); error over the
+# reported standard error with an RMS between 0.5 and 2 per capture.
+CLEAN_WORST = 0.004
+HINGE_ALONG = 0.015
+RATIO = (0.5, 2.0)
+# A fused centre counts as worse than the better of the data alone and the prior alone past the
+# marker noise of these takes.
+NOISE = 0.001
+BALLS = ("Waist", "LeftShoulder", "RightShoulder", "LeftHip", "RightHip")
+
+
+@pytest.fixture(scope="module")
+def figure():
+    return atm.read(ASSETS / "human16.atm")
+
+
+@pytest.fixture(scope="module")
+def marker_set():
+    return markerset.read(ASSETS / "cmu41.txt")
+
+
+def _scores(figure, marker_set, seed, sta, motion):
+    subject = subjects.make_subject(figure, marker_set, seed=seed, proportions=0.08)
+    capture, truth = subjects.subject_capture(subject, frames=2000, seed=seed, thigh_sta=sta, motion=motion,
+                                              gaps=0.02)
+    return {mode: scoring.score(skeleton.solve(capture, figure, marker_set, fusion=mode), truth, subject.figure)
+            for mode in fusion.MODES}
+
+
+def _mean(scores):
+    return float(np.mean([s.error for s in scores.values() if s.kind != "fixed"]))
+
+
+def _ratio_rms(scores):
+    return float(np.sqrt(np.nanmean([s.ratio ** 2 for s in scores.values() if s.kind != "fixed"])))
+
+
+def test_the_subject_differs_from_the_figure(figure, marker_set):
+    """The truth is not the figure: segments a few per cent apart, markers a centimetre off."""
+    subject = subjects.make_subject(figure, marker_set, seed=11, proportions=0.08)
+    lengths = [subject.scale[s.name] for s in figure.segments]
+    assert np.std(lengths) > 0.02
+    moved = [np.linalg.norm(a.position / subject.scale[a.segment] - b.position)
+             for a, b in zip(subject.markerset.markers, marker_set.markers)]
+    assert 0.004 < np.median(moved) < 0.02
+    knee = figure.segment("LeftShin").joint.center
+    assert np.linalg.norm(subject.figure.segment("LeftShin").joint.center - knee) > 0.005
+
+
+@pytest.mark.parametrize("seed", [11, 13])
+def test_a_clean_subject_unlike_the_figure_is_solved_by_its_motion(figure, marker_set, seed):
+    scores = _scores(figure, marker_set, seed, 0.0, "random")
+    fused = scores["fused"]
+    assert max(fused[n].error for n in BALLS) < FUNCTIONAL_CLEAN
+    hinges = [s for s in fused.values() if np.isfinite(s.along)]
+    assert len(hinges) == 4
+    assert max(s.across for s in hinges) < CLEAN_WORST
+    assert max(s.along for s in hinges) < HINGE_ALONG
+    assert RATIO[0] < _ratio_rms(fused) < RATIO[1]
+    # the motion decided: far better than the figure's priors, no worse than the data alone
+    assert _mean(fused) < 0.5 * _mean(scores["prior"])
+    assert _mean(fused) <= _mean(scores["data"]) + NOISE
+
+
+@pytest.mark.parametrize("motion", ["random", "gait"])
+def test_soft_tissue_fused_is_never_worse_than_data_or_prior_alone(figure, marker_set, motion):
+    """Thigh markers 8 mm RMS over the bone, moving with the hip and knee angles, mostly as a
+    cluster: the hips stay within functional methods' skin-marker accuracy, the fusion is no
+    worse than the better of its parts, and the reported uncertainty covers the error."""
+    scores = _scores(figure, marker_set, 12, 0.008, motion)
+    fused = scores["fused"]
+    assert max(fused[n].error for n in ("LeftHip", "RightHip")) < FUNCTIONAL_SKIN_HIP
+    assert _mean(fused) <= min(_mean(scores["data"]), _mean(scores["prior"])) + NOISE
+    assert RATIO[0] < _ratio_rms(fused) < RATIO[1]
+
+
+def test_an_unknown_fusion_mode_is_refused(figure, marker_set):
+    subject = subjects.make_subject(figure, marker_set, seed=1)
+    capture, _ = subjects.subject_capture(subject, frames=300, seed=1)
+    with pytest.raises(CoreError) as info:
+        skeleton.solve(capture, figure, marker_set, fusion="both")
+    assert str(info.value) == "fusion must be one of fused, data, prior, not 'both'"
+
+
+def test_fusion_is_the_closed_form_merge_and_sets_aside_a_contradicted_prior():
+    """Against the information-form formula written out here, and the chi-square gate."""
+    cov = np.diag([1e-6, 4e-6, 9e-6])
+    prior = JointPrior(np.array([0.002, -0.001, 0.003]), 0.005, "anchor")
+    got = fusion.fuse(np.zeros(3), cov, prior)
+    H = np.linalg.inv(cov + tol.COVARIANCE_FLOOR ** 2 * np.eye(3))          # with the floor combine adds
+    Pi = np.eye(3) / 0.005 ** 2
+    want = np.linalg.solve(H + Pi, Pi @ prior.point)
+    np.testing.assert_allclose(got.center, want, rtol=1e-9)
+    np.testing.assert_allclose(got.covariance, np.linalg.inv(H + Pi), rtol=1e-9)
+    assert got.used_prior and got.note == ""
+    far = JointPrior(np.array([0.3, 0.0, 0.0]), 0.005, "anchor")
+    d2, rank = fusion.conflict(np.zeros(3), cov, far.point, far.sd)
+    assert rank == 3 and d2 == pytest.approx(0.3 ** 2 / (1e-6 + 0.005 ** 2))
+    got = fusion.fuse(np.zeros(3), cov, far)
+    assert not got.used_prior and got.share == 1.0
+    np.testing.assert_array_equal(got.center, np.zeros(3))
+    assert got.note == ("the motion puts the centre 300 mm from the anchor prior, more than both uncertainties "
+                        f"allow (chi-square {d2:.0f} on 3): the motion decides")
+    assert fusion.fuse(np.zeros(3), cov, far, "prior").center is far.point
+    assert not fusion.fuse(np.zeros(3), cov, far, "data").used_prior
+
+
+@dataclass(frozen=True, eq=False)
+class _Estimate:
+    center: np.ndarray
+    covariance: np.ndarray
+    symmetric: bool = True
+    warnings: tuple = ()
+
+
+def test_left_and_right_bones_agree_as_a_least_squares_solution_says(figure):
+    """The symmetry update against the same observation solved as weighted least squares over all
+    six coordinates; a difference past the gate is left alone, with a warning."""
+    left, right = [figure.segment(n).index for n in ("LeftShin", "RightShin")]
+    Cl, Cr = np.diag([4e-6, 4e-6, 1e-4]), np.diag([4e-6, 4e-6, 2.5e-5])
+    fused = {left: _Estimate(np.array([0.0, 0.0, -0.43]), Cl), right: _Estimate(np.array([0.0, 0.0, -0.41]), Cr)}
+    proximal = {figure.segment("LeftThigh").index: np.zeros(3), figure.segment("RightThigh").index: np.zeros(3)}
+    out = symmetry.agree(figure, fused, proximal, {})
+    # minimise |d|^2 over C^-1 + (h d + r)^2 / sd^2: L_left - L_right = r + h d, h along the bones
+    h = np.r_[0, 0, -1.0, 0, 0, 1.0]
+    C = np.zeros((6, 6))
+    C[:3, :3], C[3:, 3:] = Cl, Cr
+    r, sd = 0.43 - 0.41, 0.0046
+    d = np.linalg.solve(np.linalg.inv(C) + np.outer(h, h) / sd ** 2, -h * r / sd ** 2)
+    np.testing.assert_allclose(out[left].center, fused[left].center + d[:3], atol=1e-12)
+    np.testing.assert_allclose(out[right].center, fused[right].center + d[3:], atol=1e-12)
+    lengths = [np.linalg.norm(out[s].center) for s in (left, right)]
+    assert abs(lengths[0] - lengths[1]) < 0.2 * r
+    moved = [np.linalg.norm(out[s].center - fused[s].center) for s in (left, right)]
+    assert moved[1] / moved[0] == pytest.approx(0.25, rel=1e-9)       # the better-measured one moves less
+    # a real difference (0.3 m) is past the gate: both as measured, both told
+    fused[left] = _Estimate(np.array([0.0, 0.0, -0.71]), Cl)
+    out = symmetry.agree(figure, fused, proximal, {})
+    np.testing.assert_array_equal(out[left].center, fused[left].center)
+    np.testing.assert_array_equal(out[right].center, fused[right].center)
+    S = 1e-4 + 2.5e-5 + sd ** 2
+    assert out[left].warnings == out[right].warnings == (
+        f"the left and right bones to this joint differ by 300 mm, more than anatomy and the data allow "
+        f"(3 x {np.sqrt(S) * 1000:.0f} mm): left as measured",)
