@@ -55,7 +55,7 @@ class DataEstimate:
     warnings: tuple = ()
 
 
-def soft_tissue(groups):
+def soft_tissue(groups, cache=None):
     """Mean square (m^2) of the slow soft-tissue motion of a joint's markers: over each group's
     marker pairs, the variance of their distance less its frame-to-frame part (white noise adds
     var(diff) / 2, soft tissue moves slowly), averaged per group and summed over the groups.
@@ -65,6 +65,8 @@ def soft_tissue(groups):
     groups : sequence of sequence of list
         Per segment (the parent's frame markers, the child's markers), per marker its (F, 3)
         world tracks per take.
+    cache : dict or None
+        Keeps each pair's figures across calls of one solve (keyed by the arrays' identities).
 
     Returns
     -------
@@ -75,15 +77,28 @@ def soft_tissue(groups):
         slow = []
         for a in range(len(group)):
             for b in range(a + 1, len(group)):
-                for ta, tb in zip(group[a], group[b]):
-                    d = np.linalg.norm(ta - tb, axis=1)
-                    step = np.diff(d)
-                    d, step = d[np.isfinite(d)], step[np.isfinite(step)]
-                    if len(d) >= tol.MIN_JOINT_FRAMES and len(step):
-                        slow.append(max(float(np.var(d) - np.var(step) / 2), 0.0))
+                key = (id(group[a][0]), id(group[b][0]))
+                found = cache.get(key) if cache is not None else None
+                if found is None:
+                    found = _pair_slow(group[a], group[b])
+                    if cache is not None:
+                        cache[key] = found
+                slow += found
         if slow:
             total += float(np.mean(slow))
     return total
+
+
+def _pair_slow(a, b):
+    """The slow variances (m^2) of one marker pair's distance, per take long enough to tell."""
+    out = []
+    for ta, tb in zip(a, b):
+        d = np.linalg.norm(ta - tb, axis=1)
+        step = np.diff(d)
+        d, step = d[np.isfinite(d)], step[np.isfinite(step)]
+        if len(d) >= tol.MIN_JOINT_FRAMES and len(step):
+            out.append(max(float(np.var(d) - np.var(step) / 2), 0.0))
+    return out
 
 
 def data_covariance(cr, jk, per_sample, sta2):

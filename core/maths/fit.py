@@ -578,6 +578,39 @@ def fit_moments(moments, sigma):
     return center
 
 
+def _leave_one_out(points, blocks, K):
+    """Per block k of one marker's samples: how many it holds, and the Moments of all the others.
+
+    Raw sums per block (about the marker's mean, so they do not cancel) are accumulated in one
+    pass; each leave-one-out set is the total less its block, its central moments by the
+    identities of :func:`_central`."""
+    p, b = np.asarray(points, np.float64), np.asarray(blocks)
+    keep = np.isfinite(p).all(axis=1)
+    p, b = p[keep], b[keep].astype(np.intp)
+    counts = np.bincount(b, minlength=K)[:K].astype(np.float64)
+    if not len(p):
+        return counts, [Moments() for _ in range(K)]
+    m0 = p.mean(axis=0)
+    d = p - m0
+    q = np.einsum("ij,ij->i", d, d)
+    S1 = np.stack([np.bincount(b, d[:, i], K)[:K] for i in range(3)], axis=1)               # (K, 3)
+    outer = (d[:, :, None] * d[:, None, :]).reshape(len(d), 9)
+    S2 = np.stack([np.bincount(b, outer[:, i], K)[:K] for i in range(9)], axis=1).reshape(K, 3, 3)
+    S3 = np.stack([np.bincount(b, d[:, i] * q, K)[:K] for i in range(3)], axis=1)
+    n = counts.sum() - counts
+    T1, T2, T3 = S1.sum(axis=0) - S1, S2.sum(axis=0) - S2, S3.sum(axis=0) - S3
+    rest = []
+    for k in range(K):
+        if n[k] == 0:
+            rest.append(Moments())
+            continue
+        m = T1[k] / n[k]
+        M2 = T2[k] - n[k] * np.outer(m, m)
+        M3 = T3[k] - 2 * T2[k] @ m - m * np.trace(T2[k]) + 2 * n[k] * (m @ m) * m
+        rest.append(Moments(int(n[k]), m0 + m, M2, M3))
+    return counts, rest
+
+
 def jackknife(tracks, blocks, fit, K):
     """Leave-one-block-out jackknife covariance of a :func:`fit_joint` centre.
 
@@ -601,23 +634,12 @@ def jackknife(tracks, blocks, fit, K):
         m^2.
     """
     Sigma = np.eye(3) * fit.sigma ** 2
-    per = []
-    for p, b in zip(tracks, blocks):
-        p, b = np.asarray(p, np.float64), np.asarray(b)
-        keep = np.isfinite(p).all(axis=1)
-        p, b = p[keep], b[keep]
-        per.append([Moments.of(p[b == k]) for k in range(K)])
-    prefix = [[Moments()] for _ in per]
-    suffix = [[Moments()] for _ in per]
-    for m, row in enumerate(per):
-        for k in range(K):
-            prefix[m].append(prefix[m][-1].merge(row[k]))
-            suffix[m].append(suffix[m][-1].merge(row[K - 1 - k]))
+    per = [_leave_one_out(p, b, K) for p, b in zip(tracks, blocks)]
     centres = []
     for k in range(K):
-        if not any(row[k].n for row in per):
+        if not any(counts[k] for counts, _ in per):
             continue
-        moments = [prefix[m][k].merge(suffix[m][K - 1 - k]) for m in range(len(per))]
+        moments = [rest[k] for _, rest in per]
         try:
             c, _, _, _ = _solve(moments, Sigma, 0.0, force_hinge=fit.kind == "hinge")
         except FitError:

@@ -79,6 +79,7 @@ class _Solver:
         self.own_centre = {}         # segment index -> its joint centre (3,) in its own frame
         self.origin_cov = {}         # segment index -> (3, 3) m^2 of its frame origin, in its frame
         self.independent = set()     # segments whose frame does not depend on their joint
+        self._pairs = {}             # marker pairs' slow distance variances, shared by the joints
 
     @staticmethod
     def _window(capture, frames):
@@ -401,7 +402,8 @@ class _Solver:
     def _soft_tissue(self, P, entries):
         """Mean square (m^2) of the slow soft-tissue motion of the joint's markers
         (:func:`core.maths.estimates.soft_tissue` over the parent's frame markers and the child's)."""
-        return estimates.soft_tissue([[e.raw for e in group] for group in (self.framed_by.get(P, []), entries)])
+        return estimates.soft_tissue([[e.raw for e in group] for group in (self.framed_by.get(P, []), entries)],
+                                     self._pairs)
 
     def _one_sided(self, tracks, blocks, kind, sta2):
         return estimates.one_sided(tracks, blocks, sta2, self.sigma, self.refine, kind)
@@ -435,9 +437,8 @@ class _Solver:
             figure=self.figure, markerset=self.markerset, parameters=self.parameters, segment=seg,
             origins=origins, axes=axes, measured=np.concatenate([m[:, P] for m in self.measured]),
             rest_axes=self.rest_axes[P], rest_origin=self.rest_origins[P],
-            world={e.label: np.concatenate([e.positions(c) for c in range(len(self.captures))])
-                   for es in self.tracks.values() for e in es},
-            raw={label: np.concatenate(e.raw) for label, e in self.named.items()},
+            world={e.label: e.pooled() for es in self.tracks.values() for e in es},
+            raw={label: e.pooled("raw") for label, e in self.named.items()},
             frame_rest=frame_rest, proximal=self.own_centre.get(P), axis=axis)
         return priors.joint_prior(ctx)
 

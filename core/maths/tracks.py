@@ -4,7 +4,7 @@ markers as tracks (as measured, gaps bridged, and the samples the joint fits may
 Positions are world metres, (F, 3) per take, NaN where missing.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -42,10 +42,19 @@ class Track:
     filled: list = None
     fit: list = None
     rigid: list = None
+    _pooled: dict = field(default_factory=dict, repr=False)
 
     def positions(self, c):
         """(F, 3) the best positions of take ``c``: rigid-filled where framed, else bridged."""
         return (self.rigid if self.rigid is not None else self.filled)[c]
+
+    def pooled(self, kind="positions"):
+        """The takes end to end, (sum F, 3): ``'positions'`` (:meth:`positions`) or ``'raw'``."""
+        key = (kind, self.rigid is not None)
+        if key not in self._pooled:
+            parts = self.raw if kind == "raw" else (self.rigid if self.rigid is not None else self.filled)
+            self._pooled[key] = np.concatenate(parts)
+        return self._pooled[key]
 
 
 @dataclass(frozen=True, eq=False)
