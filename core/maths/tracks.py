@@ -4,7 +4,7 @@ markers as tracks (as measured, gaps bridged, and the samples the joint fits may
 Positions are world metres, (F, 3) per take, NaN where missing.
 """
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -42,7 +42,9 @@ class Track:
     filled: list = None
     fit: list = None
     rigid: list = None
-    _pooled: dict = field(default_factory=dict, repr=False)
+
+    def __post_init__(self):
+        self._pooled = {}
 
     def positions(self, c):
         """(F, 3) the best positions of take ``c``: rigid-filled where framed, else bridged."""
