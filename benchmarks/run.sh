@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Benchmarks (figures printed, nothing asserted): C3D reading against ezc3d and the c3d package,
-# fits against the MLE and their speed, the real-captures table, then Blender import time and Bake Figure against the solve on bpy 4.5.
+# fits against the MLE and their speed, the truth table (synthetic subjects unlike the figure, with
+# soft tissue, fused beside data alone and prior alone), the real-captures table, then Blender import time and Bake Figure against the solve on bpy 4.5.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source tools/matrix.sh
@@ -8,6 +9,7 @@ ensure_env "$BENCH_ENV"
 ensure_env "$DEMO_ENV"
 .venv/bench/bin/python benchmarks/c3d_read.py "$@"
 .venv/bench/bin/python benchmarks/fit_accuracy_speed.py
+.venv/bench/bin/python benchmarks/truth.py
 .venv/bench/bin/python benchmarks/real_captures.py
 .venv/bpy-4.5/bin/python benchmarks/blender_bench.py "$@"
 .venv/bpy-4.5/bin/python benchmarks/retarget.py

@@ -1,27 +1,10 @@
-"""Anatomical priors for joint centres, and their closed-form combination with the data.
+"""Anatomy for joint centres: Plug-in Gait's regressions (the Davis hip, the knee and ankle chord),
+subject measurements from a C3D's PROCESSING group, the anchor offsets the figure gives, and the
+closed-form combination of an estimate with a prior.
 
-Where the motion does not decide a direction (along a hinge axis, across a shallow cap) the centre
-follows anatomy. A prior is a point c0 in the parent segment's marker frame with covariance
-P = PRIOR_SD^2 I, from (best first):
-
-1. the marker set's rule for the joint (its PRIOR lines): DAVIS, the Davis et al. (1991)
-   regression of Plug-in Gait for a hip below a pelvis carrying LASI, RASI and SACR (or LPSI
-   and RPSI), with the subject's inter-ASIS distance, leg length, ASIS-trochanter distance and
-   marker diameter from the C3D's PROCESSING group or measured; CHORD, Plug-in Gait's knee and
-   ankle: half the measured width plus a marker radius from the lateral marker, perpendicular
-   to the line from the proximal joint, in the plane of that joint, the wand and the marker;
-2. landmarks: the midpoint of two set markers that straddle the joint, measured in the parent's
-   frame in any take that saw both (a static trial's medial markers; core.maths.skeleton);
-3. an anchor: the midpoint of two markers that straddle the joint (lateral and medial
-   epicondyles or malleoli, the two wrist markers), else the marker nearest the joint (the
-   lateral knee, ankle or elbow marker), plus the figure's offset from it at rest; for a knee or
-   ankle with a measured width (PROCESSING ?KneeWidth, ?AnkleWidth) the offset is half the width
-   plus a marker radius, as in Plug-in Gait;
-4. the centroid of the parent's markers plus the figure's offset from it, scaled by the ratio of
-   the subject's marker distances to the figure's.
-
-:func:`combine` merges an estimate with covariance C (information H = C^+, possibly singular) and
-the prior: c = (H + P^-1)^-1 (H c_d + P^-1 c0), Cov = (H + P^-1)^-1; the data's share
+The rules that choose a joint's prior from these are :mod:`core.maths.priors`. :func:`combine`
+merges an estimate with covariance C (information H = C^+, possibly singular) and a prior with
+P = sd^2 I: c = (H + P^-1)^-1 (H c_d + P^-1 c0), Cov = (H + P^-1)^-1; the data's share
 tr(H Cov) / 3 says how much of the position was measured rather than assumed.
 """
 
