@@ -80,8 +80,12 @@ class Scale:
 
 
 def root_head(figure, solution, take=0):
-    """The root's joint over a take: the figure's rest offset carried by the root's marker frame
-    (the frame's origin where the rest frame is unknown).
+    """The root's joint over a take: where two or more of the root's child joints are solved, the
+    middle of their centres plus the figure's offset of the root from their middle, scaled by the
+    subject's spacing of them over the figure's and turned with the root's frame (the hips and the
+    waist place a pelvis of the subject's size); elsewhere, and in frames missing one of them, the
+    figure's rest offset carried by the root's marker frame (the frame's origin where the rest
+    frame is unknown).
 
     Parameters
     ----------
@@ -99,9 +103,28 @@ def root_head(figure, solution, take=0):
     o, A = t.origins[:, root.index], t.axes[:, root.index]
     B = solution.rest_axes[root.index]
     rest_origin = solution.rest_origins[root.index] if solution.rest_origins is not None else np.full(3, np.nan)
-    if np.isfinite(B).all() and np.isfinite(rest_origin).all() and root.joint is not None:
-        return o + np.einsum("fij,j->fi", A, B.T @ (root.joint.center - rest_origin))
-    return o
+    if not (np.isfinite(B).all() and np.isfinite(rest_origin).all() and root.joint is not None):
+        return o
+    index = {j.segment: k for k, j in enumerate(solution.joints)}
+    children = [figure.segments[c] for c in root.children]
+    solved = [(c, index[c.name]) for c in children if c.name in index and solution.joints[index[c.name]].solved
+              and c.joint is not None]
+    fallback = o + np.einsum("fij,j->fi", A, B.T @ (root.joint.center - rest_origin))
+    if len(solved) >= 2:
+        rest = np.array([c.joint.center for c, _ in solved])
+        now = np.stack([t.centres[:, k] for _, k in solved], axis=1)                 # (F, n, 3)
+        pairs = [(a, b) for a in range(len(solved)) for b in range(a + 1, len(solved))
+                 if np.linalg.norm(rest[a] - rest[b]) > 1e-6]
+        with np.errstate(invalid="ignore"):
+            ratios = [np.nanmedian(np.linalg.norm(now[:, a] - now[:, b], axis=1)) / np.linalg.norm(rest[a] - rest[b])
+                      for a, b in pairs]
+        ratios = [r for r in ratios if np.isfinite(r)]
+        if ratios:
+            offset = float(np.median(ratios)) * (B.T @ (root.joint.center - rest.mean(axis=0)))
+            scaled = now.mean(axis=1) + np.einsum("fij,j->fi", A, offset)
+            # a frame missing one of the child centres keeps the figure's offset
+            return np.where(np.isfinite(scaled).all(axis=1, keepdims=True), scaled, fallback)
+    return fallback
 
 
 def heads(figure, solution, take=0):

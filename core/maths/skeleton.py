@@ -426,6 +426,10 @@ class _Solver:
 
         axis: (3,) the hinge axis in the parent's frame, where the data found one and it is
         trusted: a single anchor marker's offset is then taken along it."""
+        return priors.joint_prior(self._context(seg, P, axis))
+
+    def _context(self, seg, P, axis=None):
+        """What the priors know of the joint of ``seg`` below segment P (a PriorContext)."""
         owner = {id(e): s for s, es in self.tracks.items() for e in es}
         frame_rest = {}
         for e in self.framed_by.get(P, []):
@@ -433,14 +437,13 @@ class _Solver:
             if r is not None:
                 frame_rest[e.label] = r
         origins, axes = self._pooled_frame(P)
-        ctx = priors.PriorContext(
+        return priors.PriorContext(
             figure=self.figure, markerset=self.markerset, parameters=self.parameters, segment=seg,
             origins=origins, axes=axes, measured=np.concatenate([m[:, P] for m in self.measured]),
             rest_axes=self.rest_axes[P], rest_origin=self.rest_origins[P],
             world={e.label: e.pooled() for es in self.tracks.values() for e in es},
             raw={label: e.pooled("raw") for label, e in self.named.items()},
             frame_rest=frame_rest, proximal=self.own_centre.get(P), axis=axis)
-        return priors.joint_prior(ctx)
 
     def _trusted_axis(self, seg, P, estimate):
         """The estimate's hinge axis (3,) for the anchor rule, where the figure's joint is a hinge
@@ -474,15 +477,16 @@ class _Solver:
         return center + t * axis
 
     def _fixed(self, seg, parent, name):
-        """A joint without freedoms: the segment moves with its parent; centre from the figure."""
+        """A joint without freedoms: the segment moves with its parent; its centre is the figure's,
+        scaled to the subject (the centroid prior), with that rule's spread."""
         self._parent_frame(seg)
-        B, o = self.rest_axes[seg.parent], self.rest_origins[seg.parent]
-        known = seg.joint is not None and np.isfinite(B).all() and np.isfinite(o).all()
-        center = B.T @ (seg.joint.center - o) if known else _NAN3.copy()
-        return JointSolution(name, seg.name, parent.name, FIXED, bool(known), center, np.zeros(3), _NAN3.copy(),
-                             warnings=() if known else ("fixed joint: the figure's rest frames are unknown",),
-                             covariance=np.zeros((3, 3)) if known else np.full((3, 3), np.nan),
-                             method="figure" if known else "", data_share=0.0 if known else np.nan)
+        found = priors.centroid(self._context(seg, seg.parent)) if seg.joint is not None else None
+        if found is None:
+            return JointSolution(name, seg.name, parent.name, FIXED, False, _NAN3.copy(), np.zeros(3), _NAN3.copy(),
+                                 warnings=("fixed joint: the figure's rest frames are unknown",))
+        return JointSolution(name, seg.name, parent.name, FIXED, True, found.point, np.zeros(3), _NAN3.copy(),
+                             std_error=float(np.sqrt(3) * found.sd), covariance=np.eye(3) * found.sd ** 2,
+                             method="figure", data_share=0.0, prior_in_parent=found.point, prior_source=found.source)
 
     def _check_plausible(self, joints, takes):
         """Flag bones far from their figure length and centres far outside their limb.

@@ -138,8 +138,8 @@ def test_options_replace_height_collection(ext):
     fig = ext.core.formats.atm.read(ASSETS / "human16.atm")
     knee = np.array(arm.data.bones["LeftShin"].head_local[:])
     zs = np.concatenate([ext.core.formats.medit.read(fig.mesh_path(s.index)).vertices[:, 2] for s in fig.segments])
-    # the figure's own height, from its meshes as read here, not from what the import stored
-    assert arm["rp_height"] == pytest.approx(np.ptp(zs), rel=1e-6)
+    # the height the armature records is the one its meshes stand at in the scene
+    assert arm["rp_height"] == pytest.approx(z.max() - z.min(), rel=1e-6)
     assert np.allclose(knee, fig.segment("LeftShin").joint.center * 3.5 / np.ptp(zs), atol=1e-6)
     assert len([o for o in bpy.data.objects if o.type == 'ARMATURE']) == 1
     _import()

@@ -14,8 +14,8 @@ from rig import ASSETS
 @pytest.fixture
 def core_mods(ext):
     return {name.rpartition(".")[2]: importlib.import_module(f"{ext.__name__}.core.{name}")
-            for name in ("synthetic.synth", "formats.atm", "formats.markerset", "formats.c3d", "formats.motion",
-                         "maths.angles")}
+            for name in ("synthetic.synth", "synthetic.subjects", "formats.atm", "formats.markerset", "formats.c3d",
+                         "formats.motion", "maths.angles")}
 
 
 def synthetic_take(m, path, frames, seed, subject=""):
@@ -195,24 +195,15 @@ def test_bake_figure_counts_and_clamps_keys_outside_the_limits(ext, scene_with_c
     assert json.loads(arm["rp_outside_limits"])["LeftShin"] == over
 
 
-def _scaled_figure(fig, factor, atm):
-    """``fig`` with every joint's offset from its parent's times ``factor``."""
-    centres = {fig.root.index: fig.root.joint.center}
-    for seg in fig.preorder():
-        if seg.parent is not None:
-            p = fig.segments[seg.parent]
-            centres[seg.index] = centres[p.index] + factor * (seg.joint.center - p.joint.center)
-    segments = [atm.Segment(s.index, s.name, s.mesh_file, s.mass, s.transforms, s.parent, s.children,
-                            atm.Joint(s.joint.name, centres[s.index], s.joint.dofs)) for s in fig.segments]
-    return atm.with_segments(fig, segments)
-
-
 def test_bake_figure_scales_the_figure_to_the_subject(ext, core_mods, tmp_path):
     m = core_mods
     fig = m["atm"].read(ASSETS / "human16.atm")
-    small = _scaled_figure(fig, 0.9, m["atm"])
     ms = m["markerset"].read(ASSETS / "cmu41.txt")
-    cap, truth = m["synth"].figure_capture(small, ms, frames=400, seed=5)
+    # a person 0.9 of the figure's size, wearing the marker set at their own size
+    subject = m["subjects"].make_subject(fig, ms, seed=5, proportions=0.0, height=0.9, asymmetry=0.0,
+                                         placement=0.0)
+    small = subject.figure
+    cap, truth = m["synth"].figure_capture(small, subject.markerset, frames=400, seed=5)
     m["c3d"].write(tmp_path / "small.c3d", cap)
     import_both(tmp_path / "small.c3d")
     arm = bpy.data.objects["human16"]
@@ -226,8 +217,8 @@ def test_bake_figure_scales_the_figure_to_the_subject(ext, core_mods, tmp_path):
         if seg.parent is None or seg.name not in lengths:
             continue
         want = np.linalg.norm(small.segments[seg.index].joint.center - small.segments[seg.parent].joint.center)
-        # solved centres lie within 2-3 mm of the truth, the ankles up to 1 cm along the shin on
-        # this short capture
+        # solved centres lie within 2-3 mm of the truth on this short capture (core measures 0.7-2.5);
+        # the root's point is the figure's offset from the pelvis markers, 6 mm off here
         assert lengths[seg.name] == pytest.approx(want, abs=0.012), seg.name
     for name in ("LeftThigh", "LeftShin", "RightUpperArm", "RightForearm"):
         assert arm.data.bones[name].length / before[name] == pytest.approx(0.9, abs=0.01), name

@@ -12,7 +12,7 @@ from core.errors import CoreError
 from core.files import ASSETS
 from core.formats import atm, c3d, correlation, markerset
 from core.maths import anatomy, angles, rotations, skeleton
-from core.synthetic import synth
+from core.synthetic import subjects, synth
 
 
 @pytest.fixture(scope="module")
@@ -31,24 +31,24 @@ def solved(figure, marker_set):
     return cap, truth, skeleton.solve(cap, figure, marker_set)
 
 
-def test_every_joint_within_5mm_and_3mm_on_average(solved, figure):
-    cap, truth, solution = solved
-    errors = synth.centre_errors(solution, truth, figure)
-    assert len(errors) == 15
-    assert max(errors.values()) < 0.005, errors
-    assert np.mean(list(errors.values())) < 0.003, errors
+def test_every_joint_solved_and_hinges_found_with_accurate_axes(figure, marker_set):
+    """A subject unlike the figure (8% proportions, markers placed by hand) moving over a wide
+    range: every joint solved, the hinges found with their true axes (world, against the subject's
+    own) within 2 degrees, twice the 1 degree RMS of Ehrig et al. 2007 at 90 degrees of motion; the
+    other joints ball joints. Their centres are held to truth in test_truth.py."""
+    subject = subjects.make_subject(figure, marker_set, seed=21, proportions=0.08)
+    cap, truth = subjects.subject_capture(subject, frames=2400, seed=21)
+    solution = skeleton.solve(cap, figure, marker_set)
     assert all(j.solved for j in solution.joints)
-
-
-def test_hinges_found_with_accurate_axes(solved, figure):
-    _, _, solution = solved
+    take = solution.takes[0]
     for name in ("LeftElbow", "RightElbow", "LeftKnee", "RightKnee"):
         j = solution.joint(name)
         assert j.kind == "hinge", name
-        seg = figure.segment(j.segment)
-        parent = solution.rest_axes[seg.parent]
-        true_axis = parent.T @ seg.joint.dofs[0].axis   # the figure's axis in the parent's marker frame
-        assert np.degrees(np.arccos(min(1.0, abs(j.axis_in_parent @ true_axis)))) < 1.0, name
+        seg = subject.figure.segment(j.segment)
+        got = np.einsum("fij,j->fi", take.axes[:, seg.parent], j.axis_in_parent)
+        want = np.einsum("fij,j->fi", truth["rotations"][:, seg.parent], seg.joint.dofs[0].axis)
+        angle = np.degrees(np.arccos(np.clip(np.abs(np.sum(got * want, axis=1)), 0, 1)))
+        assert np.sqrt(np.nanmean(angle ** 2)) < 2.0, name
     for name in ("LeftHip", "LeftShoulder", "Waist"):
         assert solution.joint(name).kind == "ball"
 
