@@ -10,19 +10,9 @@ from core import cli
 from core import tolerances as tol
 from core.errors import CoreError
 from core.files import ASSETS
-from core.formats import atm, c3d, correlation, markerset
+from core.formats import c3d, correlation, markerset
 from core.maths import anatomy, angles, rotations, skeleton
 from core.synthetic import subjects, synth
-
-
-@pytest.fixture(scope="module")
-def figure():
-    return atm.read(ASSETS / "human16.atm")
-
-
-@pytest.fixture(scope="module")
-def marker_set():
-    return markerset.read(ASSETS / "cmu41.txt")
 
 
 @pytest.fixture(scope="module")

@@ -13,8 +13,6 @@ import pytest
 
 from core import tolerances as tol
 from core.errors import CoreError
-from core.files import ASSETS
-from core.formats import atm, markerset
 from core.maths import fusion, skeleton, symmetry
 from core.maths.anatomy import JointPrior
 from core.synthetic import scoring, subjects
@@ -35,16 +33,6 @@ RATIO = (0.5, 2.0)
 # marker noise of these takes.
 NOISE = 0.001
 BALLS = ("Waist", "LeftShoulder", "RightShoulder", "LeftHip", "RightHip")
-
-
-@pytest.fixture(scope="module")
-def figure():
-    return atm.read(ASSETS / "human16.atm")
-
-
-@pytest.fixture(scope="module")
-def marker_set():
-    return markerset.read(ASSETS / "cmu41.txt")
 
 
 def _scores(figure, marker_set, seed, sta, motion):
