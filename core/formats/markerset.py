@@ -14,6 +14,7 @@ those of the figure at rest. Capture labels match marker-set labels after :func:
 (subject prefix, case, ``_``, ``-``, spaces and dots ignored).
 """
 
+import functools
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -296,7 +297,24 @@ def bundled(folder=ASSETS):
     -------
     list of MarkerSet
     """
-    return tuple(read(Path(folder) / f"{name}.txt") for name in BUNDLED)
+    paths = [Path(folder) / f"{name}.txt" for name in BUNDLED]
+    return tuple(_read_unchanged(str(p), *_stamp(p)) for p in paths)
+
+
+def _stamp(path):
+    """(modification time ns, size) of a file, or (-1, -1) where it cannot be read (read() then
+    raises its own error)."""
+    try:
+        st = Path(path).stat()
+    except OSError:
+        return -1, -1
+    return st.st_mtime_ns, st.st_size
+
+
+@functools.lru_cache(maxsize=64)
+def _read_unchanged(path, mtime_ns, size):
+    """:func:`read` once per version of a file: a solve's detection reads no disk after the first."""
+    return read(path)
 
 
 def detect(labels, kinds=None, candidates=None, source="the capture", descriptions=None):

@@ -198,3 +198,17 @@ def test_motion_analysis_virtual_points_and_their_lab_centres():
     assert bare.point_descriptions == ("",) * len(labels)
     assert np.array_equal(points.lab_centre(bare, "R", "Knee"), positions[:, 0])
     assert points.lab_centre(bare, "L", "Knee") is None
+
+
+def test_bundled_sets_are_read_once_per_version_of_their_files(tmp_path):
+    """Detection in every solve reads the bundled sets from memory; an edited file is read anew."""
+    import shutil
+    for name in markerset.BUNDLED:
+        shutil.copy(ASSETS / f"{name}.txt", tmp_path / f"{name}.txt")
+    first = markerset.bundled(tmp_path)
+    assert all(a is b for a, b in zip(first, markerset.bundled(tmp_path)))
+    edited = (tmp_path / "cmu41.txt").read_text().replace("DESCRIPTION CMU 41-marker", "DESCRIPTION Edited 41-marker")
+    (tmp_path / "cmu41.txt").write_text(edited)
+    again = markerset.bundled(tmp_path)
+    assert again[0] is not first[0] and again[0].description.startswith("Edited 41-marker")
+    assert all(a is b for a, b in zip(first[1:], again[1:]))
