@@ -6,9 +6,56 @@ A frame is an origin (..., 3) and axes (..., 3, 3) whose columns are its unit ax
 coordinates; world -> local is ``A.T @ (p - o)``. Positions are metres, NaN where missing.
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import tolerances as tol
+
+
+@dataclass(frozen=True, eq=False)
+class SegmentFrames:
+    """Every segment's frame over one take (filled in place as the solve frames segments).
+
+    Attributes
+    ----------
+    origins : (F, S, 3) ndarray
+        World metres, NaN where a segment has no frame.
+    axes : (F, S, 3, 3) ndarray
+        Columns are the frame's unit axes in world coordinates.
+    measured : (F, S) ndarray of bool
+        Frames built from measured samples only (no bridged gap): the only ones fits use.
+    """
+
+    origins: np.ndarray
+    axes: np.ndarray
+    measured: np.ndarray
+
+    @classmethod
+    def empty(cls, frames, segments):
+        """No segment framed yet."""
+        return cls(np.full((frames, segments, 3), np.nan), np.full((frames, segments, 3, 3), np.nan),
+                   np.zeros((frames, segments), bool))
+
+    def to_world(self, s, local):
+        """(F, 3) world positions of segment ``s``'s local point(s): (3,) fixed, or (F, 3) per frame."""
+        local = np.asarray(local, np.float64)
+        spec = "fij,j->fi" if local.ndim == 1 else "fij,fj->fi"
+        return self.origins[:, s] + np.einsum(spec, self.axes[:, s], local)
+
+    def to_local(self, s, world):
+        """(F, 3) world positions ``world`` in segment ``s``'s frame: ``A.T @ (p - o)``."""
+        return np.einsum("fji,fj->fi", self.axes[:, s], np.asarray(world, np.float64) - self.origins[:, s])
+
+    def direction(self, s, local):
+        """(F, 3) a direction fixed in segment ``s`` (an axis), in world coordinates."""
+        return np.einsum("fij,j->fi", self.axes[:, s], np.asarray(local, np.float64))
+
+    def copy_from(self, s, other):
+        """Segment ``s`` moves in segment ``other``'s frame (a segment without markers)."""
+        self.origins[:, s] = self.origins[:, other]
+        self.axes[:, s] = self.axes[:, other]
+        self.measured[:, s] = self.measured[:, other]
 
 
 def frame_axes(a, b, c):

@@ -21,7 +21,7 @@ from ..errors import CoreError, FitError
 from ..model.solution import BALL, FIXED, HINGE, UNSOLVED, JointSolution, Solution, Take
 from . import anatomy, estimates, fusion, priors, symmetry
 from . import tracks as tracksmod
-from .frames import best_triple, cluster_frames, frame_axes, rigid_fill
+from .frames import SegmentFrames, best_triple, cluster_frames, frame_axes, rigid_fill
 
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
 
@@ -69,10 +69,7 @@ class _Solver:
         self.warnings += list(built.warnings)
         self.offsets = np.cumsum([0] + [c.n_frames for c in self.captures])
         S = len(figure.segments)
-        self.origins = [np.full((c.n_frames, S, 3), np.nan) for c in self.captures]
-        self.axes = [np.full((c.n_frames, S, 3, 3), np.nan) for c in self.captures]
-        # frames built from measured samples only (no bridged gaps): the only ones fits use
-        self.measured = [np.zeros((c.n_frames, S), bool) for c in self.captures]
+        self.frames = [SegmentFrames.empty(c.n_frames, S) for c in self.captures]
         self.rest_axes = np.full((S, 3, 3), np.nan)
         self.rest_origins = np.full((S, 3), np.nan)
         self.framed_by = {}          # segment index -> the tracks its frame is built from
@@ -117,9 +114,9 @@ class _Solver:
         filled = rigid_fill(stacked, origins, axes, shape)
         takes = [slice(self.offsets[c], self.offsets[c + 1]) for c in range(len(self.captures))]
         for c, sl in enumerate(takes):
-            self.origins[c][:, seg.index] = origins[sl]
-            self.axes[c][:, seg.index] = axes[sl]
-            self.measured[c][:, seg.index] = measured[sl]
+            self.frames[c].origins[:, seg.index] = origins[sl]
+            self.frames[c].axes[:, seg.index] = axes[sl]
+            self.frames[c].measured[:, seg.index] = measured[sl]
         for e, f in zip(entries, filled):
             e.rigid = [f[sl] for sl in takes]
         rest = [self._rest_marker(seg, entries[x]) for x in triple]
@@ -132,10 +129,8 @@ class _Solver:
     def _parent_frame(self, seg):
         """A segment without markers of its own moves in its parent's frame."""
         P = seg.parent
-        for c in range(len(self.captures)):
-            self.origins[c][:, seg.index] = self.origins[c][:, P]
-            self.axes[c][:, seg.index] = self.axes[c][:, P]
-            self.measured[c][:, seg.index] = self.measured[c][:, P]
+        for f in self.frames:
+            f.copy_from(seg.index, P)
         self.rest_axes[seg.index] = self.rest_axes[P]
         self.rest_origins[seg.index] = self.rest_origins[P]
         self.framed_by[seg.index] = self.framed_by.get(P, [])
@@ -146,17 +141,16 @@ class _Solver:
         P = seg.parent
         n = len(entries)
         for c in range(len(self.captures)):
-            o = self.origins[c][:, P] + np.einsum("fij,j->fi", self.axes[c][:, P], center)
-            self.origins[c][:, seg.index] = o
+            f = self.frames[c]
+            o = f.to_world(P, center)
+            f.origins[:, seg.index] = o
             if n == 2:
-                self.axes[c][:, seg.index] = frame_axes(o, entries[0].positions(c), entries[1].positions(c))
+                f.axes[:, seg.index] = frame_axes(o, entries[0].positions(c), entries[1].positions(c))
                 seen = np.isfinite(entries[0].raw[c]).all(axis=1) & np.isfinite(entries[1].raw[c]).all(axis=1)
             else:
-                v = np.einsum("fij,j->fi", self.axes[c][:, P], axis)
-                self.axes[c][:, seg.index] = frame_axes(o, o + v, entries[0].positions(c))
+                f.axes[:, seg.index] = frame_axes(o, o + f.direction(P, axis), entries[0].positions(c))
                 seen = np.isfinite(entries[0].raw[c]).all(axis=1)
-            self.measured[c][:, seg.index] = (seen & self.measured[c][:, P]
-                                              & np.isfinite(self.axes[c][:, seg.index]).all(axis=(1, 2)))
+            f.measured[:, seg.index] = seen & f.measured[:, P] & np.isfinite(f.axes[:, seg.index]).all(axis=(1, 2))
         rest = [self._rest_marker(seg, e) for e in entries]
         B = self.rest_axes[P]
         if seg.joint is not None and all(r is not None for r in rest) and np.isfinite(B).all():
@@ -172,13 +166,13 @@ class _Solver:
     def _pooled_frame(self, P):
         """Segment P's frame over all captures: origins (F, 3) m and axes (F, 3, 3), F the
         captures' frames end to end."""
-        return np.concatenate([o[:, P] for o in self.origins]), np.concatenate([a[:, P] for a in self.axes])
+        return (np.concatenate([f.origins[:, P] for f in self.frames]),
+                np.concatenate([f.axes[:, P] for f in self.frames]))
 
     def _to_own_frame(self, seg, cov):
         """(3, 3) covariance in the parent's frame re-expressed in the segment's own frame."""
         P = seg.parent
-        R = np.concatenate([np.einsum("fji,fjk->fik", self.axes[c][:, seg.index], self.axes[c][:, P])
-                            for c in range(len(self.captures))])
+        R = np.concatenate([np.einsum("fji,fjk->fik", f.axes[:, seg.index], f.axes[:, P]) for f in self.frames])
         R = R[np.isfinite(R).all(axis=(1, 2))]
         if not len(R):
             return cov
@@ -191,8 +185,7 @@ class _Solver:
         P = seg.parent
         acc = []
         for c in range(len(self.captures)):
-            world = self.origins[c][:, P] + np.einsum("fij,j->fi", self.axes[c][:, P], center)
-            local = np.einsum("fji,fj->fi", self.axes[c][:, seg.index], world - self.origins[c][:, seg.index])
+            local = self.frames[c].to_local(seg.index, self.frames[c].to_world(P, center))
             acc.append(local[np.isfinite(local).all(axis=1)])
         acc = np.concatenate(acc)
         return acc.mean(axis=0) if len(acc) else _NAN3.copy()
@@ -248,18 +241,17 @@ class _Solver:
                 j = joints[index[seg.name]]
                 if not j.solved or not np.isfinite(j.center_in_parent).all():
                     continue
-                o, A = self.origins[c][:, seg.parent], self.axes[c][:, seg.parent]
-                world = o + np.einsum("fij,j->fi", A, j.center_in_parent)
+                f = self.frames[c]
+                world = f.to_world(seg.parent, j.center_in_parent)
                 if seg.index in self.independent and np.isfinite(j.center_in_child).all():
                     # the centre is fixed in both segments: average the two estimates, or take
                     # the one that exists
-                    oc, Ac = self.origins[c][:, seg.index], self.axes[c][:, seg.index]
-                    other = oc + np.einsum("fij,j->fi", Ac, j.center_in_child)
+                    other = f.to_world(seg.index, j.center_in_child)
                     both = np.isfinite(other).all(axis=1) & np.isfinite(world).all(axis=1)
                     world = np.where(both[:, None], (world + other) / 2,
                                      np.where(np.isfinite(world), world, other))
                 centres[:, index[seg.name]] = world
-            takes.append(Take(self.origins[c], self.axes[c], centres, cap.rate, cap.first_frame))
+            takes.append(Take(self.frames[c].origins, self.frames[c].axes, centres, cap.rate, cap.first_frame))
         return takes
 
     def _measure(self, seg, entries):
@@ -272,7 +264,7 @@ class _Solver:
         P = seg.parent
         if joint is not None and not joint.dofs:
             return self._fixed(seg, parent, name)
-        if not any(np.isfinite(self.axes[c][:, P]).any() for c in range(len(self.captures))):
+        if not any(np.isfinite(f.axes[:, P]).any() for f in self.frames):
             if len(entries) >= 3:
                 self._frame_from_markers(seg, entries)
             return JointSolution.unsolved(name, seg.name, parent.name,
@@ -387,9 +379,8 @@ class _Solver:
         for e in entries:
             pieces, bl, count = [], [], []
             for c in range(len(self.captures)):
-                o, A = self.origins[c][:, P], self.axes[c][:, P]
-                q = np.einsum("fji,fj->fi", A, e.fit[c] - o)
-                ok = np.isfinite(q).all(axis=1) & self.measured[c][:, P]
+                q = self.frames[c].to_local(P, e.fit[c])
+                ok = np.isfinite(q).all(axis=1) & self.frames[c].measured[:, P]
                 pieces.append(q[ok])
                 bl.append(self._block(c, np.flatnonzero(ok)))
                 count.append(int(ok.sum()))
@@ -410,13 +401,13 @@ class _Solver:
 
     def _score(self, seg, hinge, sta2):
         P, S = seg.parent, seg.index
-        both = np.concatenate([m[:, P] & m[:, S] for m in self.measured])
+        both = np.concatenate([f.measured[:, P] & f.measured[:, S] for f in self.frames])
         cat = lambda arrays: np.where(both.reshape((-1,) + (1,) * (arrays[0].ndim - 1)),  # noqa: E731
                                       np.concatenate(arrays), np.nan)
-        Rp = cat([a[:, P] for a in self.axes])
-        tp = cat([o[:, P] for o in self.origins])
-        Rc = cat([a[:, S] for a in self.axes])
-        tc = cat([o[:, S] for o in self.origins])
+        Rp = cat([f.axes[:, P] for f in self.frames])
+        tp = cat([f.origins[:, P] for f in self.frames])
+        Rc = cat([f.axes[:, S] for f in self.frames])
+        tc = cat([f.origins[:, S] for f in self.frames])
         blocks = np.concatenate([self._block(c, np.arange(cap.n_frames)) for c, cap in enumerate(self.captures)])
         return estimates.symmetric(Rp, tp, Rc, tc, blocks, sta2, hinge)
 
@@ -439,7 +430,7 @@ class _Solver:
         origins, axes = self._pooled_frame(P)
         return priors.PriorContext(
             figure=self.figure, markerset=self.markerset, parameters=self.parameters, segment=seg,
-            origins=origins, axes=axes, measured=np.concatenate([m[:, P] for m in self.measured]),
+            origins=origins, axes=axes, measured=np.concatenate([f.measured[:, P] for f in self.frames]),
             rest_axes=self.rest_axes[P], rest_origin=self.rest_origins[P],
             world={e.label: e.pooled() for es in self.tracks.values() for e in es},
             raw={label: e.pooled("raw") for label, e in self.named.items()},
@@ -535,7 +526,7 @@ class _Solver:
         return best, (figure_best if np.isfinite(figure_best) else 0.0)
 
     def _reference_frame(self):
-        ok = np.isfinite(self.axes[0]).all(axis=(2, 3)).sum(axis=1)
+        ok = np.isfinite(self.frames[0].axes).all(axis=(2, 3)).sum(axis=1)
         return int(np.argmax(ok)) if len(ok) else 0
 
 

@@ -67,3 +67,18 @@ def test_rigidity_residual():
     moved[3, 10] += (moved[3, 10] - moved[0, 10]) / np.linalg.norm(moved[3, 10] - moved[0, 10]) * 0.02
     res = frames.rigidity_residual(moved)
     assert res[10] > 0.005 and np.allclose(np.delete(res, 10), 0, atol=1e-12)
+
+
+def test_segment_frames_carry_points_to_the_world_and_back():
+    rng = np.random.default_rng(3)
+    segs = frames.SegmentFrames.empty(50, 2)
+    segs.origins[:, 1] = rng.normal(size=(50, 3))
+    segs.axes[:, 1] = rotvec_to_matrix(rng.normal(size=(50, 3)))
+    local = np.array([0.1, -0.2, 0.3])
+    world = segs.to_world(1, local)
+    np.testing.assert_allclose(world, segs.origins[:, 1] + segs.axes[:, 1] @ local, atol=1e-12)
+    np.testing.assert_allclose(segs.to_local(1, world), np.broadcast_to(local, (50, 3)), atol=1e-12)
+    np.testing.assert_allclose(segs.direction(1, local) + segs.origins[:, 1], world, atol=1e-12)
+    assert np.isnan(segs.to_world(0, local)).all()       # segment 0 not framed yet
+    segs.copy_from(0, 1)
+    np.testing.assert_array_equal(segs.to_world(0, local), world)
