@@ -7,7 +7,7 @@ wide-range paths, walking). Per cell: mean and worst joint error for each of the
 hinge centres along their axes, the error / std_error RMS, and the joints where the fused centre
 is worse than the better of the other two. Then per joint over the whole grid.
 
-    python benchmarks/truth.py [--seeds 2] [--frames 3000] [--quick]
+    python benchmarks/truth.py [--seeds 2] [--frames 3000] [--motion random|gait] [--quick] [--priors N]
 """
 
 import argparse
@@ -128,6 +128,7 @@ def main(argv=None):
     parser.add_argument("--seeds", type=int, default=2)
     parser.add_argument("--frames", type=int, default=3000)
     parser.add_argument("--quick", action="store_true", help="one seed, walking only, 1500 frames")
+    parser.add_argument("--motion", choices=("random", "gait"), help="one motion only")
     parser.add_argument("--priors", type=int, default=0, metavar="N",
                         help="instead: each prior rule's error over N seeds of subjects")
     args = parser.parse_args(argv)
@@ -137,7 +138,7 @@ def main(argv=None):
         prior_table(figure, ms, range(201, 201 + args.priors), args.frames)
         return
     seeds = range(101, 102 if args.quick else 101 + args.seeds)
-    motions = ("gait",) if args.quick else ("random", "gait")
+    motions = ("gait",) if args.quick else (args.motion,) if args.motion else ("random", "gait")
     frames = 1500 if args.quick else args.frames
     cases, times = {}, []
     for sta in (0.0, 0.008, 0.015):
