@@ -1,12 +1,13 @@
-"""The hierarchy: segment frames from markers, each joint's rotation point in its parent's frame,
-pre-order from the root, takes of one actor pooled (docs/METHOD.md, sections 7 and 10-14).
+"""The hierarchy: each joint's rotation point in its parent's frame, a tree depth at a time from
+the root, takes of one actor pooled (docs/METHOD.md, sections 7 and 10-14).
 
-Per joint the solver measures two estimates where it can and keeps the better-determined one:
-the one-sided closed form (the child's markers in the parent's frame, GDK/UGDK with multiple
-radii, hinges in-plane) and the symmetric SCoRE/SARA solution when the child has a frame of its
-own (three or more markers). Each estimate's covariance is the larger of its Cramer-Rao and
-leave-one-block-out jackknife covariances; it is merged with an anatomical prior
-(:mod:`core.maths.anatomy`) so that directions the motion does not determine follow anatomy.
+The solve is a loop over named stages, each a module of its own: the labels matched once per take
+and each segment's tracks (:mod:`core.maths.tracks`); segment frames
+(:class:`core.maths.frames.SegmentFrames`, from three or more markers, else from the joint centre);
+the motion's estimates with covariances that cover soft tissue, one-sided and SCoRE/SARA
+(:mod:`core.maths.estimates`); an anatomical prior from an ordered tuple of rules
+(:mod:`core.maths.priors`); their fusion (:mod:`core.maths.fusion`); and the left/right agreement
+of the subject's bones (:mod:`core.maths.symmetry`).
 
 Frames: origin (3,) and axes A (3, 3) whose columns are the frame's unit axes in world
 coordinates; world -> local is ``A.T @ (p - o)``.
