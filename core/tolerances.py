@@ -190,6 +190,13 @@ SYMMETRY_GATE = 3.0
 # axis) only within this angle of the figure's axis; marker placement differs from the figure's
 # by 10-20 degrees, pronation or soft tissue send a fitted elbow axis anywhere.
 AXIS_TRUST_DEGREES = 30.0
+# Soft tissue shifts a joint fit systematically by its slow RMS times a single sample's error
+# (a bias no resampling sees) when the motion is narrow; over a wide sweep the artefact, a function
+# of the pose, changes and partly averages out. The truth benchmark (benchmarks/truth.py, the
+# data's error over its claimed deviation per joint and motion) measures that ratio at about 1 up
+# to 45 degrees of sweep, 0.4 at 100 and 0.25 at 180 (hips, knees, shoulders, elbows, waist, neck):
+# past this sweep the bias term is scaled by (STA_SWEEP_DEGREES / sweep)^2.
+STA_SWEEP_DEGREES = 45.0
 # Functional methods on skin markers are not better than about a centimetre (Ehrig et al. 2006):
 # clusters and wands slide over the bone as rigid bodies, which no rigidity test and no
 # resampling in time can see. Every measured direction of a data estimate carries at least this

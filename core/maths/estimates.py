@@ -158,9 +158,32 @@ def one_sided(tracks, blocks, sta2, sigma=None, refine="auto", kind=None):
     per_sample = result.covariance * result.n / max(result.sigma ** 2, 1e-300)
     # the larger of the soft tissue the markers' distances show and what the fit's model misses:
     # they overlap (a marker sliding alone shows in both), the cluster's own sliding only in the second
-    cov = data_covariance(result.covariance, jk, per_sample, max(sta2, slow_residual(tracks, result)))
+    slow = max(sta2, slow_residual(tracks, result))
+    cov = data_covariance(result.covariance, jk, per_sample, slow * sweep_factor(motion, len(tracks)))
     return DataEstimate(result.center, cov, result.kind, result.axis, result.rms, result.n, "sphere",
                         tuple(float(r) for r in result.radii), result.warnings), motion
+
+
+def sweep_factor(motion, markers):
+    """How much of the soft tissue's systematic effect survives a joint's sweep: 1 up to
+    STA_SWEEP_DEGREES, (STA_SWEEP_DEGREES / sweep)^2 past it (an artefact that is a function of the
+    pose changes over a wide sweep and partly averages out); 1 for a single marker, whose sweep is
+    measured about a centre it cannot place well.
+
+    Parameters
+    ----------
+    motion : float
+        Degrees swept by the farthest marker (:func:`range_of_motion`).
+    markers : int
+        The child's markers in the fit.
+
+    Returns
+    -------
+    float
+    """
+    if markers < 2 or not np.isfinite(motion) or motion <= tol.STA_SWEEP_DEGREES:
+        return 1.0
+    return (tol.STA_SWEEP_DEGREES / motion) ** 2
 
 
 def slow_residual(tracks, result):

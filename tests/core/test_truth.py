@@ -158,3 +158,12 @@ def test_left_and_right_bones_agree_as_a_least_squares_solution_says(figure):
     assert out[left].warnings == out[right].warnings == (
         f"the left and right bones to this joint differ by 300 mm, more than anatomy and the data allow "
         f"(3 x {np.sqrt(S) * 1000:.0f} mm): left as measured",)
+
+
+def test_the_soft_tissue_bias_shrinks_past_a_45_degree_sweep():
+    from core.maths import estimates
+    assert estimates.sweep_factor(30.0, 3) == 1.0
+    assert estimates.sweep_factor(90.0, 3) == pytest.approx(0.25)
+    assert estimates.sweep_factor(180.0, 2) == pytest.approx(1 / 16)
+    assert estimates.sweep_factor(180.0, 1) == 1.0          # one marker's sweep is not trusted
+    assert estimates.sweep_factor(float("nan"), 3) == 1.0
