@@ -22,10 +22,11 @@ sys.path.insert(0, str(ROOT))
 
 from core.files import ASSETS  # noqa: E402
 from core.formats import atm, markerset  # noqa: E402
+from core.maths import fusion as fusionmod  # noqa: E402
 from core.maths import skeleton  # noqa: E402
 from core.synthetic import scoring, subjects  # noqa: E402
 
-FUSIONS = ("fused", "data", "prior")
+FUSIONS = fusionmod.MODES
 # the fused centre counts as worse than the better of data alone / prior alone past this margin
 # (metres): a millimetre is the marker noise of the benchmark
 WORSE_MARGIN = 0.001

@@ -27,7 +27,6 @@ from .frames import SegmentFrames, best_triple, cluster_frames, frame_axes, rigi
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
 
 _NAN3 = np.full(3, np.nan)
-FUSIONS = fusion.MODES
 
 
 @dataclass(frozen=True, eq=False)
@@ -35,8 +34,7 @@ class _Fused:
     """A joint's estimate merged with its prior, before its segment is framed from it.
 
     center (3,) m and covariance (3, 3) m^2 in the parent's frame; best the DataEstimate it came
-    from; prior the JointPrior (or None); motion degrees; soft_tissue m; symmetric: whether the
-    left/right agreement may move it."""
+    from; prior the JointPrior (or None); motion degrees; soft_tissue m."""
 
     center: np.ndarray
     covariance: np.ndarray
@@ -48,15 +46,14 @@ class _Fused:
     frames_used: tuple
     motion: float
     soft_tissue: float
-    symmetric: bool = True
 
 
 class _Solver:
     def __init__(self, captures, figure, markerset, correlation, frames, sigma, refine,
-                 min_samples, stable, progress, fusion="fused"):
-        if fusion not in FUSIONS:
-            raise CoreError(f"fusion must be one of {', '.join(FUSIONS)}, not {fusion!r}")
-        self.fusion = fusion
+                 min_samples, stable, progress, mode="fused"):
+        if mode not in fusion.MODES:
+            raise CoreError(f"fusion must be one of {', '.join(fusion.MODES)}, not {mode!r}")
+        self.fusion = mode
         self.figure = figure
         self.sigma, self.refine, self.min_samples, self.stable = sigma, refine, min_samples, stable
         self.progress = progress or (lambda message: None)
@@ -104,7 +101,7 @@ class _Solver:
 
     def _frame_from_markers(self, seg, entries):
         """A segment's own frame from three or more markers (rigid least squares, gaps bridged)."""
-        raw = np.stack([np.concatenate(e.raw) for e in entries])
+        raw = np.stack([e.pooled("raw") for e in entries])
         stacked = np.stack([np.concatenate(e.filled) for e in entries])
         triple = best_triple(raw, prefer=[self._rest_marker(seg, e) is not None for e in entries])
         origins, axes, shape = cluster_frames(raw, triple)
@@ -210,8 +207,8 @@ class _Solver:
                 self.progress(f"segment {seg.name}")
                 measured[seg.index] = self._measure(seg, self.tracks[seg.index])
             fused = {s: m for s, m in measured.items() if isinstance(m, _Fused)}
-            for s, m in symmetry.agree(fig, fused, self.own_centre, self.origin_cov).items():
-                fused[s] = m
+            if self.fusion == "fused":       # data alone and prior alone stay as they are
+                fused.update(symmetry.agree(fig, fused, self.own_centre, self.origin_cov))
             for seg in level:
                 m = measured[seg.index]
                 solved[seg.index] = self._finish(seg, self.tracks[seg.index], fused[seg.index]) \
@@ -312,8 +309,7 @@ class _Solver:
             # the motion set the prior aside across the axis; along it only anatomy can say
             center = center + np.outer(best.axis, best.axis) @ (found.point - center)
         return _Fused(center, cov, share, kind, best, found, tuple(warnings), tuple(frames_used),
-                      float(motion) if motion is not None else float("nan"), float(np.sqrt(sta2)),
-                      symmetric=self.fusion == "fused")
+                      float(motion) if motion is not None else float("nan"), float(np.sqrt(sta2)))
 
     def _finish(self, seg, entries, fused):
         """The solved joint, its segment framed (from the centre where it has fewer than three
@@ -453,7 +449,7 @@ class _Solver:
         """The point of the hinge axis nearest the line from the parent's proximal joint (its
         frame origin) to the child's farthest marker."""
         origins, axes = self._pooled_frame(P)
-        far = [v for v in (anatomy.in_frame(np.concatenate(e.raw), origins, axes) for e in entries)
+        far = [v for v in (anatomy.in_frame(e.pooled("raw"), origins, axes) for e in entries)
                if np.isfinite(v).all()]
         if not far:
             return center

@@ -42,7 +42,8 @@ def pairs(figure):
         parent = figure.segments[seg.parent]
         if other is None or other.parent is None:
             continue
-        if parent.name.startswith(SIDES[0]) and figure.segments[other.parent].name == SIDES[1] + parent.name[4:]:
+        if parent.name.startswith(SIDES[0]) and \
+                figure.segments[other.parent].name == SIDES[1] + parent.name[len(SIDES[0]):]:
             out.append((seg.index, other.index))
     return out
 
@@ -56,7 +57,7 @@ def agree(figure, fused, proximal, proximal_cov, sd=None):
     figure : Figure
     fused : dict
         {segment index: an estimate with ``center`` (3,), ``covariance`` (3, 3) in the parent's
-        frame and ``symmetric`` (bool: whether it may move)}, for the joints of one depth.
+        frame}, for the joints of one depth.
     proximal : dict
         {segment index: (3,) its own proximal joint centre in its frame} of the parents.
     proximal_cov : dict
@@ -74,7 +75,7 @@ def agree(figure, fused, proximal, proximal_cov, sd=None):
     sd = tol.SYMMETRY_SD if sd is None else sd
     out = {}
     for left, right in pairs(figure):
-        if left not in fused or right not in fused or not (fused[left].symmetric and fused[right].symmetric):
+        if left not in fused or right not in fused:
             continue
         bones = [_bone(fused[s], figure.segments[s].parent, proximal, proximal_cov) for s in (left, right)]
         if any(b is None for b in bones):

@@ -229,7 +229,7 @@ def _join_rigid(captures, figure, out, ignored):
                 continue
             spread = []
             for e in entries:
-                d = np.linalg.norm(track - np.concatenate(e.raw), axis=1)
+                d = np.linalg.norm(track - e.pooled("raw"), axis=1)
                 d = d[np.isfinite(d)]
                 spread.append(np.std(d) if len(d) >= tol.MIN_JOINT_FRAMES else np.inf)
             scores[s] = max(spread)

@@ -125,7 +125,6 @@ def test_fusion_is_the_closed_form_merge_and_sets_aside_a_contradicted_prior():
 class _Estimate:
     center: np.ndarray
     covariance: np.ndarray
-    symmetric: bool = True
     warnings: tuple = ()
 
 
