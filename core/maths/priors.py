@@ -16,6 +16,7 @@ Each rule's spread is :data:`core.tolerances.PRIOR_SD`, measured on synthetic su
 figure (or the literature's, for a regression).
 """
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -82,6 +83,22 @@ class PriorContext:
     @property
     def rest_known(self):
         return bool(np.isfinite(self.rest_axes).all() and np.isfinite(self.rest_origin).all())
+
+    @functools.cached_property
+    def frame_markers(self):
+        """The parent's frame markers seen in its frame: ((K, 3) measured medians, (K, 3) figure
+        rest positions in the rest frame), once per joint for every rule that asks; None where none
+        is seen or the rest is unknown."""
+        if not self.rest_known or not self.frame_rest:
+            return None
+        labels = list(self.frame_rest)
+        data = np.array([anatomy.in_frame(self.world[lbl], self.origins, self.axes) for lbl in labels])
+        ok = np.isfinite(data).all(axis=1)
+        if not ok.any():
+            return None
+        ref = np.array([self.rest_axes.T @ (self.frame_rest[lbl] - self.rest_origin)
+                        for lbl, k in zip(labels, ok) if k])
+        return data[ok], ref
 
 
 def marker_set_rule(ctx):
@@ -168,21 +185,6 @@ def landmark_midpoint(ctx):
     return JointPrior(point, tol.PRIOR_SD["landmarks"], "landmarks")
 
 
-def _frame_markers(ctx):
-    """The parent's frame markers seen in its frame: labels, (K, 3) measured medians and (K, 3)
-    figure rest positions in the rest frame; None where none is seen or the rest is unknown."""
-    if not ctx.rest_known or not ctx.frame_rest:
-        return None
-    labels = list(ctx.frame_rest)
-    data = np.array([anatomy.in_frame(ctx.world[lbl], ctx.origins, ctx.axes) for lbl in labels])
-    ok = np.isfinite(data).all(axis=1)
-    if not ok.any():
-        return None
-    labels = [lbl for lbl, k in zip(labels, ok) if k]
-    ref = np.array([ctx.rest_axes.T @ (ctx.frame_rest[lbl] - ctx.rest_origin) for lbl in labels])
-    return labels, data[ok], ref
-
-
 def subject_scale(ctx, data, ref):
     """The subject's size against the figure's on the parent segment: the median ratio of the
     distances between its frame markers (and its proximal joint centre, where solved), measured
@@ -226,10 +228,9 @@ def anchor(ctx):
     JointPrior or None
         Source 'anchor' or 'anchor pair'.
     """
-    seen = _frame_markers(ctx)
-    if seen is None:
+    if ctx.frame_markers is None:
         return None
-    _, data, ref = seen
+    data, ref = ctx.frame_markers
     scale = subject_scale(ctx, data, ref)
     found = anatomy.anchor_offset(ctx.segment.joint.center, ctx.frame_rest, ctx.rest_axes, ctx.parameters,
                                   ctx.segment.joint.name, ctx.axis, scale)
@@ -256,10 +257,9 @@ def centroid(ctx):
     JointPrior or None
         Source 'centroid'.
     """
-    seen = _frame_markers(ctx)
-    if seen is None:
+    if ctx.frame_markers is None:
         return None
-    _, data, ref = seen
+    data, ref = ctx.frame_markers
     scale = subject_scale(ctx, data, ref)
     offset = ctx.rest_axes.T @ (ctx.segment.joint.center - ctx.rest_origin) - ref.mean(axis=0)
     return JointPrior(data.mean(axis=0) + scale * offset, tol.PRIOR_SD["centroid"], "centroid")
