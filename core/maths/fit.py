@@ -28,13 +28,16 @@ def _sigma_matrix(sigma):
 
 def _central(d):
     """Mean (3,), M2 (3, 3) and M3 (3,) about the mean, from raw sums of (N, 3) samples."""
-    n = len(d)
-    M = d.T @ d
     q = np.einsum("ij,ij->i", d, d)
-    m = (np.ones(n) @ d) / n
-    S3 = d.T @ q
-    M2 = M - n * np.outer(m, m)
-    M3 = S3 - 2 * M @ m - m * np.trace(M) + 2 * n * (m @ m) * m
+    return _from_sums(len(d), np.ones(len(d)) @ d, d.T @ d, d.T @ q)
+
+
+def _from_sums(n, S1, S2, S3):
+    """Mean (3,), M2 (3, 3) and M3 (3,) about the mean of n samples with raw sums S1 = sum x,
+    S2 = sum x x^T, S3 = sum x |x|^2."""
+    m = S1 / n
+    M2 = S2 - n * np.outer(m, m)
+    M3 = S3 - 2 * S2 @ m - m * np.trace(S2) + 2 * n * (m @ m) * m
     return m, M2, M3
 
 
@@ -582,8 +585,8 @@ def _leave_one_out(points, blocks, K):
     """Per block k of one marker's samples: how many it holds, and the Moments of all the others.
 
     Raw sums per block (about the marker's mean, so they do not cancel) are accumulated in one
-    pass; each leave-one-out set is the total less its block, its central moments by the
-    identities of :func:`_central`."""
+    pass; each leave-one-out set is the total less its block, its central moments by
+    :func:`_from_sums`."""
     p, b = np.asarray(points, np.float64), np.asarray(blocks)
     keep = np.isfinite(p).all(axis=1)
     p, b = p[keep], b[keep].astype(np.intp)
@@ -604,9 +607,7 @@ def _leave_one_out(points, blocks, K):
         if n[k] == 0:
             rest.append(Moments())
             continue
-        m = T1[k] / n[k]
-        M2 = T2[k] - n[k] * np.outer(m, m)
-        M3 = T3[k] - 2 * T2[k] @ m - m * np.trace(T2[k]) + 2 * n[k] * (m @ m) * m
+        m, M2, M3 = _from_sums(n[k], T1[k], T2[k], T3[k])
         rest.append(Moments(int(n[k]), m0 + m, M2, M3))
     return counts, rest
 
