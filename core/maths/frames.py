@@ -11,6 +11,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import tolerances as tol
+from ..errors import CoreError
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,6 +88,80 @@ def frame_axes(a, b, c):
     n2 = np.linalg.norm(e2, axis=-1, keepdims=True)
     e2 = e2 / np.where(n2 > tol.MIN_FRAME_EDGE, n2, np.nan)
     return np.stack([e1, e2, np.cross(e1, e2)], axis=-1)
+
+
+def joint_frame(centre, markers, axis=None):
+    """The frame of a segment with fewer than three markers, from its joint centre: axes by
+    Gram-Schmidt from the centre towards the first marker and the second (or, with one marker,
+    along the hinge axis and towards the marker), the origin at the markers' mean. A point near
+    the markers then moves with them, not with the joint centre's error times its distance from it.
+
+    Parameters
+    ----------
+    centre : (F, 3) array_like
+        The joint centre, world metres.
+    markers : list of (F, 3) array_like
+        One or two markers, world metres, NaN in gaps.
+    axis : (F, 3) array_like or None
+        The hinge axis's world direction, needed with one marker.
+
+    Returns
+    -------
+    (origins (F, 3), axes (F, 3, 3)) ndarrays
+        NaN where a point is missing or the points are collinear.
+
+    Raises
+    ------
+    CoreError
+        One marker without an axis, or more than two markers.
+    """
+    centre = np.asarray(centre, np.float64)
+    markers = [np.asarray(m, np.float64) for m in markers]
+    if len(markers) == 2:
+        axes = frame_axes(centre, markers[0], markers[1])
+    elif len(markers) == 1 and axis is not None:
+        axes = frame_axes(centre, centre + np.asarray(axis, np.float64), markers[0])
+    else:
+        raise CoreError(f"a joint frame takes one marker and an axis or two markers, not {len(markers)} "
+                         f"marker(s){' without an axis' if len(markers) == 1 else ''}")
+    return np.mean(markers, axis=0), axes
+
+
+def centre_sensitivity(centre, markers, point, axis=None, step=1e-4):
+    """How a point fixed in the world moves in a :func:`joint_frame` when its joint centre moves:
+    the (3, 3) Jacobian d(local point) / d(centre), everything given in that frame at rest.
+
+    Parameters
+    ----------
+    centre : (3,) array_like
+        The joint centre, metres, in the segment's frame.
+    markers : (n, 3) array_like
+        Its one or two markers there.
+    point : (3,) array_like
+        The point (the next joint's estimate).
+    axis : (3,) array_like or None
+        The hinge axis there (one marker).
+    step : float
+        Central-difference step, metres.
+
+    Returns
+    -------
+    (3, 3) ndarray
+        Metres per metre; a covariance C of the centre moves the point by ``J @ C @ J.T``.
+    """
+    centre, markers, point = (np.asarray(x, np.float64) for x in (centre, markers, point))
+    direction = None if axis is None else np.asarray(axis, np.float64)[None]
+
+    def local(c):
+        origin, A = joint_frame(c[None], [m[None] for m in markers], direction)
+        return A[0].T @ (point - origin[0])
+
+    J = np.empty((3, 3))
+    for k in range(3):
+        h = np.zeros(3)
+        h[k] = step
+        J[:, k] = (local(centre + h) - local(centre - h)) / (2 * step)
+    return J
 
 
 def best_triple(tracks, prefer=None):

@@ -22,7 +22,7 @@ from ..errors import CoreError, FitError
 from ..model.solution import BALL, FIXED, HINGE, UNSOLVED, JointSolution, Solution, Take
 from . import anatomy, estimates, fusion, priors, symmetry
 from . import tracks as tracksmod
-from .frames import SegmentFrames, best_triple, cluster_frames, frame_axes, rigid_fill
+from .frames import SegmentFrames, best_triple, centre_sensitivity, cluster_frames, frame_axes, joint_frame, rigid_fill
 
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
 
@@ -72,7 +72,8 @@ class _Solver:
         self.rest_origins = np.full((S, 3), np.nan)
         self.framed_by = {}          # segment index -> the tracks its frame is built from
         self.own_centre = {}         # segment index -> its joint centre (3,) in its own frame
-        self.origin_cov = {}         # segment index -> (3, 3) m^2 of its frame origin, in its frame
+        self.origin_cov = {}         # segment index -> (3, 3) m^2 of its joint centre, in its frame
+        self.frame_geometry = {}     # segment index -> its joint centre, markers (n, 3) and axis, in its frame
         self.independent = set()     # segments whose frame does not depend on their joint
         self._pairs = {}             # marker pairs' slow distance variances, shared by the joints
 
@@ -135,31 +136,49 @@ class _Solver:
 
     def _child_frame(self, seg, entries, center, axis):
         """The frame of a segment with fewer than 3 markers, from its joint centre (in the
-        parent's frame) and its markers; returns the centre in that frame."""
+        parent's frame) and its markers (:func:`core.maths.frames.joint_frame`); returns the
+        centre in that frame."""
         P = seg.parent
         n = len(entries)
+        chain_start = P in self.independent
         for c in range(len(self.captures)):
             f = self.frames[c]
             o = f.to_world(P, center)
-            f.origins[:, seg.index] = o
-            if n == 2:
-                f.axes[:, seg.index] = frame_axes(o, entries[0].positions(c), entries[1].positions(c))
-                seen = np.isfinite(entries[0].raw[c]).all(axis=1) & np.isfinite(entries[1].raw[c]).all(axis=1)
-            else:
-                f.axes[:, seg.index] = frame_axes(o, o + f.direction(P, axis), entries[0].positions(c))
-                seen = np.isfinite(entries[0].raw[c]).all(axis=1)
+            origins, f.axes[:, seg.index] = joint_frame(
+                o, [e.positions(c) for e in entries], f.direction(P, axis) if n == 1 else None)
+            f.origins[:, seg.index] = o if chain_start else origins
+            seen = np.logical_and.reduce([np.isfinite(e.raw[c]).all(axis=1) for e in entries])
             f.measured[:, seg.index] = seen & f.measured[:, P] & np.isfinite(f.axes[:, seg.index]).all(axis=(1, 2))
         rest = [self._rest_marker(seg, e) for e in entries]
         B = self.rest_axes[P]
         if seg.joint is not None and all(r is not None for r in rest) and np.isfinite(B).all():
-            o = seg.joint.center
-            self.rest_origins[seg.index] = o
-            if n == 2:
-                self.rest_axes[seg.index] = frame_axes(o[None], rest[0][None], rest[1][None])[0]
-            else:
-                self.rest_axes[seg.index] = frame_axes(o[None], (o + B @ axis)[None], rest[0][None])[0]
+            o = seg.joint.center[None]
+            origin, axes = joint_frame(o, [r[None] for r in rest], (B @ axis)[None] if n == 1 else None)
+            self.rest_origins[seg.index], self.rest_axes[seg.index] = (o if chain_start else origin)[0], axes[0]
         self.framed_by[seg.index] = entries
-        return np.zeros(3)
+        own = self._centre_in_child(seg, center)
+        markers = np.array([self._median_local(seg, e) for e in entries])
+        self.frame_geometry[seg.index] = (own, markers, np.array([1.0, 0.0, 0.0]) if n == 1 else None)
+        return own
+
+    def _median_local(self, seg, entry):
+        """(3,) a marker's median position in its segment's frame, metres."""
+        local = np.concatenate([self.frames[c].to_local(seg.index, entry.positions(c))
+                                for c in range(len(self.captures))])
+        local = local[np.isfinite(local).all(axis=1)]
+        return np.median(local, axis=0) if len(local) else _NAN3.copy()
+
+    def _chained(self, P, point):
+        """(3, 3) m^2 the error of segment P's own joint centre gives a point fixed in P's frame
+        (P framed from that centre), or None where P has its own markers' frame."""
+        cov, geometry = self.origin_cov.get(P), self.frame_geometry.get(P)
+        if cov is None or geometry is None or not np.isfinite(point).all():
+            return None
+        own, markers, axis = geometry
+        if not (np.isfinite(own).all() and np.isfinite(markers).all()):
+            return cov
+        J = centre_sensitivity(own, markers, point, axis)
+        return J @ cov @ J.T
 
     def _pooled_frame(self, P):
         """Segment P's frame over all captures: origins (F, 3) m and axes (F, 3, 3), F the
@@ -357,10 +376,9 @@ class _Solver:
                 reasons.append(str(exc))
         if not candidates:
             return [], motion, sta2, f"not solved: {'; '.join(reasons)}"
-        chained = self.origin_cov.get(P)
-        if chained is not None:
-            # the parent's frame hangs on its own joint centre: that centre's error moves this one
-            candidates = [replace(e, covariance=estimates.in_plane(e, e.covariance + chained)) for e in candidates]
+        # the parent's frame hangs on its own joint centre: that centre's error moves this one
+        candidates = [e if (chained := self._chained(P, e.center)) is None else
+                      replace(e, covariance=estimates.in_plane(e, e.covariance + chained)) for e in candidates]
         return candidates, motion, sta2, None
 
     def _unsolved(self, seg, entries, name, parent, frames_used, reason):
@@ -454,7 +472,7 @@ class _Solver:
         if not far:
             return center
         b = max(far, key=lambda v: np.linalg.norm(v - center))
-        a = np.zeros(3)
+        a = np.zeros(3) if P in self.independent else self.own_centre.get(P, np.zeros(3))
         u = (b - a) / max(np.linalg.norm(b - a), 1e-12)
         w0 = center - a
         ab, ad, bd = axis @ u, axis @ w0, u @ w0

@@ -1,7 +1,9 @@
 """Segment frames: rigid cluster fits, rigid and temporal gap filling, rigidity residuals."""
 
 import numpy as np
+import pytest
 
+from core.errors import CoreError
 from core.maths import frames
 from core.maths.rotations import rotvec_to_matrix
 from core.synthetic import synth
@@ -82,3 +84,37 @@ def test_segment_frames_carry_points_to_the_world_and_back():
     assert np.isnan(segs.to_world(0, local)).all()       # segment 0 not framed yet
     segs.copy_from(0, 1)
     np.testing.assert_array_equal(segs.to_world(0, local), world)
+
+
+def test_joint_frame_hangs_on_the_markers_and_turns_about_the_centre():
+    rng = np.random.default_rng(4)
+    centre, a, b = rng.normal(size=(3, 50, 3))
+    origins, axes = frames.joint_frame(centre, [a, b])
+    np.testing.assert_allclose(origins, (a + b) / 2)
+    np.testing.assert_allclose(axes, frames.frame_axes(centre, a, b))
+    axis = rng.normal(size=(50, 3))
+    origins, axes = frames.joint_frame(centre, [a], axis)
+    np.testing.assert_allclose(origins, a)
+    np.testing.assert_allclose(axes, frames.frame_axes(centre, centre + axis, a))
+
+
+def test_joint_frame_refuses_one_marker_without_an_axis():
+    with pytest.raises(CoreError) as info:
+        frames.joint_frame(np.zeros((1, 3)), [np.ones((1, 3))])
+    assert str(info.value) == ("a joint frame takes one marker and an axis or two markers, "
+                               "not 1 marker(s) without an axis")
+    with pytest.raises(CoreError) as info:
+        frames.joint_frame(np.zeros((1, 3)), [np.ones((1, 3))] * 3)
+    assert str(info.value) == "a joint frame takes one marker and an axis or two markers, not 3 marker(s)"
+
+
+def test_centre_sensitivity_matches_the_rotation_it_causes():
+    # one marker at d across the hinge axis (x): moving the centre along x or towards the marker
+    # leaves the frame as it is; moving it by h along z turns the frame about x by h / d, so a
+    # point (x, y, z) from the marker moves by (0, -z, y) h / d
+    d = 0.12
+    centre, marker, point = np.array([0.0, -d, 0.0]), np.zeros((1, 3)), np.array([0.05, 0.3, -0.2])
+    J = frames.centre_sensitivity(centre, marker, point, axis=[1.0, 0.0, 0.0])
+    expected = np.zeros((3, 3))
+    expected[:, 2] = [0.0, -point[2] / d, point[1] / d]
+    np.testing.assert_allclose(J, expected, atol=1e-6)

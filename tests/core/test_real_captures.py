@@ -100,10 +100,12 @@ def test_a_static_trial_lends_the_subjects_measurements(figure):
         k = solution.joint_names.index("LeftKnee")
         errors.append(_distance(solution.takes[0].centres[:, k], _lab(walk, "L", "Knee")))
     assert errors[1] < errors[0] and errors[1] < 0.012
-    # the static frames make the right ankle's cloud nearly flat: solved in-plane, never metres away
+    # the static frames add a still cloud to a walk's flat one: the ankle still lands inside the
+    # sanity bound of the lab's centre, never metres away
     ankle = pooled.joint("RightAnkle")
-    assert ankle.solved and any(w.startswith("the samples lie nearly on a plane") for w in ankle.warnings)
-    assert not ankle.implausible
+    assert ankle.solved and not ankle.implausible
+    k = pooled.joint_names.index("RightAnkle")
+    assert _distance(pooled.takes[0].centres[:, k], _lab(walk, "R", "Ankle")) < 0.015
     assert "marker 'LKAX' is seen in under 20% of the frames of a take; left out of the solve" in pooled.warnings
 
 

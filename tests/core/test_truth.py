@@ -90,6 +90,27 @@ def test_soft_tissue_fused_is_never_worse_than_data_or_prior_alone(figure, marke
     assert RATIO[0] < _ratio_rms(fused) < RATIO[1]
 
 
+def test_a_chain_hands_its_distal_joint_no_more_than_its_own_markers_move(figure, marker_set):
+    """The shank is framed from the knee centre and two markers; the knee wobbles with the thigh's
+    soft tissue. The ankle, fixed in that frame, must move in it by no more than twice what the
+    shank markers' own soft tissue moves them (a frame carried by its markers moves with them; the
+    knee's error enters only through the frame's turn), not by the knee's wobble."""
+    subject = subjects.make_subject(figure, marker_set, seed=12, proportions=0.08)
+    capture, truth = subjects.subject_capture(subject, frames=2000, seed=12, thigh_sta=0.008, gaps=0.02)
+    solution = skeleton.solve(capture, figure, marker_set)
+    take = solution.takes[0]
+    for side in ("Left", "Right"):
+        shank, foot = subject.figure.segment(side + "Shin"), subject.figure.segment(side + "Foot")
+        cols = [k for k, m in enumerate(m for m in subject.markerset.markers if m.position is not None)
+                if m.segment == shank.name]
+        artefact = float(np.sqrt(np.mean(np.sum(truth["artefact"][:, cols] ** 2, axis=2))))
+        local = np.einsum("fji,fj->fi", take.axes[:, shank.index],
+                          truth["centres"][:, foot.index] - take.origins[:, shank.index])
+        local = local[np.isfinite(local).all(axis=1)]
+        wobble = float(np.sqrt(np.mean(np.sum((local - local.mean(axis=0)) ** 2, axis=1))))
+        assert 0 < wobble < 2 * artefact, (side, wobble, artefact)
+
+
 def test_an_unknown_fusion_mode_is_refused(figure, marker_set):
     subject = subjects.make_subject(figure, marker_set, seed=1)
     capture, _ = subjects.subject_capture(subject, frames=300, seed=1)
