@@ -254,6 +254,34 @@ def _information(stats):
     return info
 
 
+def _geometric_normal(tracks, center, radii):
+    """The Gauss-Newton normal equations of sum (|x - c| - r_k)^2 over (c, r_1..r_K), summed per
+    track (no (N, 3 + K) Jacobian): J^T J (3 + K, 3 + K), -J^T res (3 + K,) and the cost."""
+    K = len(tracks)
+    JTJ, g, cost = np.zeros((3 + K, 3 + K)), np.zeros(3 + K), 0.0
+    for k, (p, r) in enumerate(zip(tracks, radii)):
+        d = p - center
+        dist = np.sqrt(np.einsum("ij,ij->i", d, d))
+        res = dist - r
+        d /= np.where(dist > 0, dist, 1.0)[:, None]
+        JTJ[:3, :3] += d.T @ d
+        JTJ[:3, 3 + k] = JTJ[3 + k, :3] = d.sum(axis=0)
+        JTJ[3 + k, 3 + k] = len(p)
+        g[:3] += res @ d
+        g[3 + k] = res.sum()
+        cost += float(res @ res)
+    return JTJ, g, cost
+
+
+def _cost(tracks, center, radii):
+    total = 0.0
+    for p, r in zip(tracks, radii):
+        d = p - center
+        res = np.sqrt(np.einsum("ij,ij->i", d, d)) - r
+        total += float(res @ res)
+    return total
+
+
 def _gauss_newton(tracks, center, radii, steps):
     """Damped Gauss-Newton on sum (|x - c| - r_k)^2 over (c, r_1..r_K), from the closed form.
 
@@ -261,28 +289,17 @@ def _gauss_newton(tracks, center, radii, steps):
     radius (at most GAUSS_NEWTON_MAX_STEPS); a step that raises the error is halved, so a poor
     start (a shallow cap) cannot run away.
     """
-    K = len(tracks)
-
-    def cost(c, r):
-        res, _, _ = _geometric(tracks, c, r)
-        return float(res @ res)
-
-    current = cost(center, radii)
     for it in range(tol.GAUSS_NEWTON_MAX_STEPS):
-        res, normals, owner = _geometric(tracks, center, radii)
-        J = np.zeros((len(res), 3 + K))
-        J[:, :3] = -normals
-        J[np.arange(len(res)), 3 + owner] = -1.0
-        step, *_ = np.linalg.lstsq(J, -res, rcond=None)
+        JTJ, g, current = _geometric_normal(tracks, center, radii)
+        step, *_ = np.linalg.lstsq(JTJ, g, rcond=None)
         for _ in range(tol.GAUSS_NEWTON_HALVINGS):
             trial_c, trial_r = center + step[:3], radii + step[3:]
-            trial = cost(trial_c, trial_r)
-            if trial <= current:
+            if _cost(tracks, trial_c, trial_r) <= current:
                 break
             step = step / 2
         else:
             break
-        center, radii, current = trial_c, trial_r, trial
+        center, radii = trial_c, trial_r
         if it + 1 >= steps and np.linalg.norm(step[:3]) < tol.GAUSS_NEWTON_TOLERANCE * max(radii.max(), 1e-9):
             break
     return center, radii

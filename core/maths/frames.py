@@ -233,18 +233,115 @@ def cluster_frames(tracks, triple, shape=None):
         rc = (w.T @ ref) / count[:, None]                                                 # (F, 3)
     dp = (p - pc[None]) * w[..., None]
     dr = (ref[:, None, :] - rc[None]) * w[..., None]
-    H = np.matmul(dr.transpose(1, 2, 0), dp.transpose(1, 0, 2))                          # (F, 3, 3)
+    K = np.matmul(dp.transpose(1, 2, 0), dr.transpose(1, 0, 2))                          # (F, 3, 3)
     ok = count >= 3
-    H[~ok] = np.eye(3)
-    U, S, Vt = np.linalg.svd(H)
-    V = np.swapaxes(Vt, 1, 2)
-    V[:, :, 2] *= np.sign(np.linalg.det(V) * np.linalg.det(U))[:, None]
-    R = np.matmul(V, np.swapaxes(U, 1, 2))                                                # V D U^T
+    K[~ok] = np.eye(3)
+    i, j, k = triple
+    start = np.matmul(frame_axes(tracks[i], tracks[j], tracks[k]),
+                      frame_axes(*ref[[i, j, k]][:, None]).transpose(0, 2, 1))
+    R, S = best_rotations(K, start)
     ok &= S[:, 1] > tol.CLUSTER_MIN_SPREAD * np.maximum(S[:, 0], 1e-300)
     origins = pc - np.einsum("fij,fj->fi", R, rc)
     origins[~ok] = np.nan
     R[~ok] = np.nan
     return origins, R, shape
+
+
+def best_rotations(K, start, steps=3):
+    """The rotations R maximising tr(R^T K) (Kabsch: K = sum of data x reference^T over a
+    cluster's centred markers, so that data = R reference), by Newton steps on SO(3) from a nearby
+    start (the Gram-Schmidt frame of three of the markers); rows without a start or that do not
+    settle are solved by SVD. The nine entries are handled as separate (F,) arrays: far faster
+    than a batched SVD of 3 x 3 matrices.
+
+    Parameters
+    ----------
+    K : (F, 3, 3) ndarray
+    start : (F, 3, 3) ndarray
+        Rotations near the answer, NaN where unknown.
+    steps : int
+
+    Returns
+    -------
+    (R (F, 3, 3), S (F, 3)) ndarrays
+        The rotations and K's singular values, largest first (the smallest signed as the
+        rotation's fit leaves it).
+    """
+    known = np.isfinite(start).all(axis=(1, 2))
+    R0 = np.where(known[:, None, None], start, np.eye(3))
+    k = [[np.ascontiguousarray(K[:, i, j]) for j in range(3)] for i in range(3)]
+    r = [[np.ascontiguousarray(R0[:, i, j]) for j in range(3)] for i in range(3)]
+    for _ in range(steps):
+        g = _product(r, k, transpose_first=True)
+        a = (0.5 * (g[2][1] - g[1][2]), 0.5 * (g[0][2] - g[2][0]), 0.5 * (g[1][0] - g[0][1]))
+        s01, s02, s12 = 0.5 * (g[0][1] + g[1][0]), 0.5 * (g[0][2] + g[2][0]), 0.5 * (g[1][2] + g[2][1])
+        t = g[0][0] + g[1][1] + g[2][2]
+        # M = t I - sym(G) = [[a, d, e], [d, b, f], [e, f, c]]: its adjugate and determinant, then
+        # omega = 2 M^-1 a
+        ma, mb, mc = t - g[0][0], t - g[1][1], t - g[2][2]
+        md, me, mf = -s01, -s02, -s12
+        c00, c11, c22 = mb * mc - mf * mf, ma * mc - me * me, ma * mb - md * md
+        c01, c02, c12 = me * mf - md * mc, md * mf - mb * me, md * me - ma * mf
+        det = ma * c00 + md * c01 + me * c02
+        with np.errstate(all="ignore"):
+            f = 2.0 / det
+        omega = (f * (c00 * a[0] + c01 * a[1] + c02 * a[2]), f * (c01 * a[0] + c11 * a[1] + c12 * a[2]),
+                 f * (c02 * a[0] + c12 * a[1] + c22 * a[2]))
+        r = _product(r, _rodrigues(omega))
+    g = _product(r, k, transpose_first=True)
+    R = np.stack([np.stack(row, axis=1) for row in r], axis=1)
+    six = (g[0][0], g[1][1], g[2][2], 0.5 * (g[0][1] + g[1][0]), 0.5 * (g[0][2] + g[2][0]), 0.5 * (g[1][2] + g[2][1]))
+    scale = np.maximum(np.abs(g[0][0]) + np.abs(g[1][1]) + np.abs(g[2][2]), 1e-300)
+    skew = np.maximum(np.maximum(np.abs(g[0][1] - g[1][0]), np.abs(g[0][2] - g[2][0])), np.abs(g[1][2] - g[2][1]))
+    S = _symmetric_eigenvalues(*six)
+    known &= skew < 1e-10 * scale
+    rows = np.flatnonzero(~(known & np.isfinite(R).all(axis=(1, 2))))
+    if len(rows):
+        U, sv, Vt = np.linalg.svd(K[rows].transpose(0, 2, 1))
+        V = np.swapaxes(Vt, 1, 2)
+        V[:, :, 2] *= np.sign(np.linalg.det(V) * np.linalg.det(U))[:, None]
+        R[rows] = np.matmul(V, np.swapaxes(U, 1, 2))
+        S[rows] = sv
+    return R, S
+
+
+def _product(a, b, transpose_first=False):
+    """The product of two 3 x 3 matrices given as nested lists of (F,) arrays (a^T b with
+    ``transpose_first``)."""
+    at = (lambda i, m: a[m][i]) if transpose_first else (lambda i, m: a[i][m])
+    return [[at(i, 0) * b[0][j] + at(i, 1) * b[1][j] + at(i, 2) * b[2][j] for j in range(3)] for i in range(3)]
+
+
+def _rodrigues(omega):
+    """The rotation matrices (nested lists of (F,) arrays) of rotation vectors given as three (F,)
+    arrays, radians."""
+    x, y, z = omega
+    theta2 = x * x + y * y + z * z
+    theta = np.sqrt(theta2)
+    small = theta < 1e-8
+    with np.errstate(all="ignore"):
+        s = np.where(small, 1.0 - theta2 / 6, np.sin(theta) / theta)
+        c = np.where(small, 0.5 - theta2 / 24, (1 - np.cos(theta)) / theta2)
+    return [[1 - c * (y * y + z * z), c * x * y - s * z, c * x * z + s * y],
+            [c * x * y + s * z, 1 - c * (x * x + z * z), c * y * z - s * x],
+            [c * x * z - s * y, c * y * z + s * x, 1 - c * (x * x + y * y)]]
+
+
+def _symmetric_eigenvalues(a, b, c, d, e, f):
+    """(F, 3) eigenvalues of the symmetric matrices [[a, d, e], [d, b, f], [e, f, c]] (entries (F,)
+    arrays), largest first, by the trigonometric closed form."""
+    q = (a + b + c) / 3
+    p1 = d * d + e * e + f * f
+    a, b, c = a - q, b - q, c - q
+    p = np.sqrt((a * a + b * b + c * c + 2 * p1) / 6)
+    with np.errstate(all="ignore"):
+        det = a * (b * c - f * f) - d * (d * c - f * e) + e * (d * f - b * e)
+        r = np.clip(det / (2 * p ** 3), -1.0, 1.0)
+    r = np.where(p > 0, r, 1.0)
+    phi = np.arccos(r) / 3
+    first = q + 2 * p * np.cos(phi)
+    third = q + 2 * p * np.cos(phi + 2 * np.pi / 3)
+    return np.stack([first, 3 * q - first - third, third], axis=1)
 
 
 def rigid_fill(tracks, origins, axes, shape):

@@ -13,6 +13,7 @@ Frames: origin (3,) and axes A (3, 3) whose columns are the frame's unit axes in
 coordinates; world -> local is ``A.T @ (p - o)``.
 """
 
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -221,10 +222,11 @@ class _Solver:
         solved = {}
         level = [fig.segments[c] for c in root.children]
         while level:
-            measured = {}
             for seg in level:
                 self.progress(f"segment {seg.name}")
-                measured[seg.index] = self._measure(seg, self.tracks[seg.index])
+            with ThreadPoolExecutor(max_workers=2) as pool:
+                measured = dict(zip([s.index for s in level],
+                                    pool.map(lambda seg: self._measure(seg, self.tracks[seg.index]), level)))
             fused = {s: m for s, m in measured.items() if isinstance(m, _Fused)}
             if self.fusion == "fused":       # data alone and prior alone stay as they are
                 fused.update(symmetry.agree(fig, fused, self.own_centre, self.origin_cov))

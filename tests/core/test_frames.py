@@ -118,3 +118,28 @@ def test_centre_sensitivity_matches_the_rotation_it_causes():
     expected = np.zeros((3, 3))
     expected[:, 2] = [0.0, -point[2] / d, point[1] / d]
     np.testing.assert_allclose(J, expected, atol=1e-6)
+
+
+def test_best_rotations_agree_with_the_svd_kabsch(monkeypatch):
+    """A second method: the batched SVD solution (Kabsch with the reflection fixed), on clusters
+    of three coplanar markers and of four, from starts a few degrees off, with no start, and on a
+    cross-covariance whose best fit is a reflection (the best proper rotation is kept)."""
+    rng = np.random.default_rng(7)
+    F = 400
+    truth = rotvec_to_matrix(rng.normal(size=(F, 3)))
+    K = truth @ np.diag([3.0, 2.0, 0.0])                     # three coplanar markers: rank 2
+    K[: F // 2] = truth[: F // 2] @ np.diag([3.0, 2.0, 0.5])
+    K[-5:] = truth[-5:] @ np.diag([3.0, 2.0, -0.4])          # noise past the plane: a reflection fits best
+    start = truth @ rotvec_to_matrix(rng.normal(scale=0.05, size=(F, 3)))
+    start[:10] = np.nan
+    svd, rows = np.linalg.svd, []
+    monkeypatch.setattr(np.linalg, "svd", lambda M, *a, **k: rows.append(len(M)) or svd(M, *a, **k))
+    R, S = frames.best_rotations(K, start)
+    monkeypatch.undo()
+    assert rows == [10]                 # only the rows without a start fall back to the SVD
+    U, sv, Vt = np.linalg.svd(np.swapaxes(K, 1, 2))
+    V = np.swapaxes(Vt, 1, 2)
+    V[:, :, 2] *= np.sign(np.linalg.det(V) * np.linalg.det(U))[:, None]
+    np.testing.assert_allclose(R, V @ np.swapaxes(U, 1, 2), atol=1e-9)
+    np.testing.assert_allclose(R, truth, atol=1e-9)
+    np.testing.assert_allclose(S[:, :2], sv[:, :2], rtol=1e-9)
