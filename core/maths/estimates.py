@@ -101,6 +101,31 @@ def _pair_slow(a, b):
     return out
 
 
+def distance_variance(group):
+    """Mean over a segment's marker pairs of the variance (m^2) of their distance, soft tissue and
+    noise together, each take about its own mean.
+
+    Parameters
+    ----------
+    group : sequence of list
+        Per marker, its (F, 3) world tracks per take.
+
+    Returns
+    -------
+    float
+        NaN with fewer than two markers or no frame where a pair is seen.
+    """
+    out = []
+    for a in range(len(group)):
+        for b in range(a + 1, len(group)):
+            for ta, tb in zip(group[a], group[b]):
+                d = np.linalg.norm(ta - tb, axis=1)
+                d = d[np.isfinite(d)]
+                if len(d) >= tol.MIN_JOINT_FRAMES:
+                    out.append(float(np.var(d)))
+    return float(np.mean(out)) if out else float("nan")
+
+
 def data_covariance(cr, jk, per_sample, sta2):
     """An estimate's covariance: the larger of the Cramer-Rao and jackknife covariances, plus the
     soft-tissue artefact that moves with the joint and so shifts the centre systematically (sta2

@@ -127,6 +127,54 @@ def joint_frame(centre, markers, axis=None):
     return np.mean(markers, axis=0), axes
 
 
+def meeting_point(centre, markers, weight, steps=5):
+    """A joint centre per frame where its two segments meet: fixed in the parent's frame
+    (``centre``, which wobbles with the parent markers' soft tissue), moved to keep the child's
+    markers at their distances from it, by ``weight``. Minimises per frame
+    ``sum_k (|c - m_k| - r_k)^2 + weight |c - centre|^2`` (r_k each marker's median distance from
+    ``centre``) by Gauss-Newton steps; markers missing in a frame drop out of it.
+
+    Parameters
+    ----------
+    centre : (F, 3) array_like
+        The centre fixed in the parent's frame, world metres, NaN where unknown.
+    markers : list of (F, 3) array_like
+        The child's markers, world metres, NaN where missing.
+    weight : float
+        The child markers' soft-tissue variance over the parent's (> 0): the smaller, the more the
+        child's markers decide.
+    steps : int
+
+    Returns
+    -------
+    (F, 3) ndarray
+        World metres; ``centre`` where it is unknown.
+    """
+    centre = np.asarray(centre, np.float64)
+    markers = [np.asarray(m, np.float64) for m in markers]
+    radii = []
+    for m in markers:
+        d = np.linalg.norm(m - centre, axis=1)
+        d = d[np.isfinite(d)]
+        radii.append(float(np.median(d)) if len(d) else np.nan)
+    c = centre.copy()
+    known = np.isfinite(centre).all(axis=1)
+    for _ in range(steps):
+        JTJ = np.zeros((len(c), 3, 3)) + weight * np.eye(3)
+        g = weight * (centre - c)
+        for m, r in zip(markers, radii):
+            d = c - m
+            n = np.linalg.norm(d, axis=1)
+            seen = np.isfinite(n) & (n > tol.MIN_FRAME_EDGE) & np.isfinite(r)
+            u = np.where(seen[:, None], d / np.where(seen, n, 1.0)[:, None], 0.0)
+            JTJ += u[:, :, None] * u[:, None, :]
+            g -= u * np.where(seen, n - r, 0.0)[:, None]
+        step = np.linalg.solve(np.where(known[:, None, None], JTJ, np.eye(3)),
+                               np.where(known[:, None], g, 0.0)[..., None])[..., 0]
+        c = c + step
+    return np.where(known[:, None], c, centre)
+
+
 def centre_sensitivity(centre, markers, point, axis=None, step=1e-4):
     """How a point fixed in the world moves in a :func:`joint_frame` when its joint centre moves:
     the (3, 3) Jacobian d(local point) / d(centre), everything given in that frame at rest.

@@ -23,7 +23,16 @@ from ..errors import CoreError, FitError
 from ..model.solution import BALL, FIXED, HINGE, UNSOLVED, JointSolution, Solution, Take
 from . import anatomy, estimates, fusion, priors, symmetry
 from . import tracks as tracksmod
-from .frames import SegmentFrames, best_triple, centre_sensitivity, cluster_frames, frame_axes, joint_frame, rigid_fill
+from .frames import (
+    SegmentFrames,
+    best_triple,
+    centre_sensitivity,
+    cluster_frames,
+    frame_axes,
+    joint_frame,
+    meeting_point,
+    rigid_fill,
+)
 
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
 
@@ -75,6 +84,7 @@ class _Solver:
         self.own_centre = {}         # segment index -> its joint centre (3,) in its own frame
         self.origin_cov = {}         # segment index -> (3, 3) m^2 of its joint centre, in its frame
         self.frame_geometry = {}     # segment index -> its joint centre, markers (n, 3) and axis, in its frame
+        self.meeting = {}            # segment index -> its joint centre per take, (F, 3) world, where refined
         self.independent = set()     # segments whose frame does not depend on their joint
         self._pairs = {}             # marker pairs' slow distance variances, shared by the joints
 
@@ -142,9 +152,14 @@ class _Solver:
         P = seg.parent
         n = len(entries)
         chain_start = P in self.independent
+        weight = self._meeting_weight(P, entries)
+        worlds = []
         for c in range(len(self.captures)):
             f = self.frames[c]
             o = f.to_world(P, center)
+            if weight is not None:
+                o = meeting_point(o, [e.raw[c] for e in entries], weight)
+            worlds.append(o)
             origins, f.axes[:, seg.index] = joint_frame(
                 o, [e.positions(c) for e in entries], f.direction(P, axis) if n == 1 else None)
             f.origins[:, seg.index] = o if chain_start else origins
@@ -157,7 +172,9 @@ class _Solver:
             origin, axes = joint_frame(o, [r[None] for r in rest], (B @ axis)[None] if n == 1 else None)
             self.rest_origins[seg.index], self.rest_axes[seg.index] = (o if chain_start else origin)[0], axes[0]
         self.framed_by[seg.index] = entries
-        own = self._centre_in_child(seg, center)
+        if weight is not None:
+            self.meeting[seg.index] = worlds
+        own = self._mean_in_frame(seg, worlds)
         markers = np.array([self._median_local(seg, e) for e in entries])
         self.frame_geometry[seg.index] = (own, markers, np.array([1.0, 0.0, 0.0]) if n == 1 else None)
         return own
@@ -200,13 +217,29 @@ class _Solver:
 
     def _centre_in_child(self, seg, center):
         """Mean position of the parent-frame ``center`` in the segment's own (marker) frame."""
-        P = seg.parent
+        return self._mean_in_frame(seg, [f.to_world(seg.parent, center) for f in self.frames])
+
+    def _mean_in_frame(self, seg, worlds):
+        """(3,) mean position in segment ``seg``'s frame of world points, (F, 3) per take."""
         acc = []
-        for c in range(len(self.captures)):
-            local = self.frames[c].to_local(seg.index, self.frames[c].to_world(P, center))
+        for f, world in zip(self.frames, worlds):
+            local = f.to_local(seg.index, world)
             acc.append(local[np.isfinite(local).all(axis=1)])
         acc = np.concatenate(acc)
         return acc.mean(axis=0) if len(acc) else _NAN3.copy()
+
+    def _meeting_weight(self, P, entries):
+        """The weight of a joint's fixed place in its parent's frame against its two child markers'
+        distances (:func:`core.maths.frames.meeting_point`): how much the child's marker distance
+        varies (soft tissue and noise) over how much the parent's does; None where the child has
+        not two markers, the parent has a frame of three or more markers, or either is unmeasured."""
+        frame = self.framed_by.get(P, [])
+        if len(entries) != 2 or P in self.independent or len(frame) != 2:
+            return None
+        parent = estimates.distance_variance([e.raw for e in frame])
+        child = estimates.distance_variance([e.raw for e in entries])
+        ok = np.isfinite(parent) and np.isfinite(child) and parent > 0 and child > 0
+        return child / parent if ok else None
 
     # ------------------------------------------------------------------------------- solve
 
@@ -261,7 +294,8 @@ class _Solver:
                 if not j.solved or not np.isfinite(j.center_in_parent).all():
                     continue
                 f = self.frames[c]
-                world = f.to_world(seg.parent, j.center_in_parent)
+                world = self.meeting[seg.index][c] if seg.index in self.meeting else \
+                    f.to_world(seg.parent, j.center_in_parent)
                 if seg.index in self.independent and np.isfinite(j.center_in_child).all():
                     # the centre is fixed in both segments: average the two estimates, or take
                     # the one that exists

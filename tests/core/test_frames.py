@@ -143,3 +143,32 @@ def test_best_rotations_agree_with_the_svd_kabsch(monkeypatch):
     np.testing.assert_allclose(R, V @ np.swapaxes(U, 1, 2), atol=1e-9)
     np.testing.assert_allclose(R, truth, atol=1e-9)
     np.testing.assert_allclose(S[:, :2], sv[:, :2], rtol=1e-9)
+
+
+def test_meeting_point_keeps_the_child_markers_at_their_distances():
+    """A centre that wobbles in its parent's frame, two child markers at exact distances from the
+    true centre: the wobble along the markers' directions goes; across them (where two distances
+    say nothing) it stays; with one marker seen the centre lands at its distance; with none it
+    keeps the wobbling centre."""
+    rng = np.random.default_rng(3)
+    F = 500
+    truth = rng.normal(scale=0.05, size=(F, 3))
+    directions = [rotvec_to_matrix(rng.normal(scale=0.3, size=(F, 3))) @ v for v in ([0, 0, -1.0], [0.3, 0, -1.0])]
+    markers = [truth + r * d / np.linalg.norm(d, axis=1, keepdims=True) for r, d in zip((0.2, 0.4), directions)]
+    wobble = rng.normal(scale=0.01, size=(F, 3))
+    markers[1][:20] = np.nan
+    markers[0][-10:] = markers[1][-10:] = np.nan
+    met = frames.meeting_point(truth + wobble, markers, weight=1e-4)
+    np.testing.assert_array_equal(met[-10:], (truth + wobble)[-10:])
+    radius = np.nanmedian(np.linalg.norm(truth + wobble - markers[0], axis=1))
+    np.testing.assert_allclose(np.linalg.norm(met[:20] - markers[0][:20], axis=1), radius, atol=1e-5)
+    truth, wobble, met, markers = truth[:-10], wobble[:-10], met[:-10], [m[:-10] for m in markers]
+    u = [(m - truth) / np.linalg.norm(m - truth, axis=1, keepdims=True) for m in markers]
+    normal = np.cross(u[0][20:], u[1][20:])
+    normal /= np.linalg.norm(normal, axis=1, keepdims=True)
+    before, after = wobble[20:], (met - truth)[20:]
+    inplane = lambda e: e - np.sum(e * normal, axis=1, keepdims=True) * normal  # noqa: E731
+    # the radii are the medians of the wobbling distances: a second-order bias stays
+    assert np.sqrt(np.mean(inplane(after) ** 2)) < 0.1 * np.sqrt(np.mean(inplane(before) ** 2))
+    across = [np.sqrt(np.mean(np.sum(e * normal, axis=1) ** 2)) for e in (before, after)]
+    assert abs(across[1] / across[0] - 1) < 0.15, across

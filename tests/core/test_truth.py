@@ -26,6 +26,11 @@ FUNCTIONAL_SKIN_HIP = 0.011 + 2 * 0.0033
 # The issue's goals: on a clean subject unlike the figure every centre within 4 mm (here the hinge
 # centres across their axes, which the motion measures; along them, 15 mm); error over the
 # reported standard error with an RMS between 0.5 and 2 per capture.
+# Walking sweeps the hip too little for a functional centre (about 40 degrees of flexion and a
+# few of abduction, where functional methods need 20-30 degrees in every plane): its hip is the
+# prior's, bounded as the regressions are: Davis 25.0 +- 6.7 mm from CT (Mantovani et al. 2016),
+# at two standard deviations (docs/METHOD.md section 16).
+REGRESSION_HIP = 0.025 + 2 * 0.0067
 CLEAN_WORST = 0.004
 HINGE_ALONG = 0.015
 RATIO = (0.5, 2.0)
@@ -78,16 +83,23 @@ def test_a_clean_subject_unlike_the_figure_is_solved_by_its_motion(figure, marke
     assert _mean(fused) <= _mean(scores["data"]) + NOISE
 
 
-@pytest.mark.parametrize("motion", ["random", "gait"])
-def test_soft_tissue_fused_is_never_worse_than_data_or_prior_alone(figure, marker_set, motion):
+@pytest.mark.parametrize("motion, hip_bound", [("random", FUNCTIONAL_SKIN_HIP), ("gait", REGRESSION_HIP)])
+def test_soft_tissue_fused_is_never_worse_than_data_or_prior_alone(figure, marker_set, motion, hip_bound):
     """Thigh markers 8 mm RMS over the bone, moving with the hip and knee angles, mostly as a
-    cluster: the hips stay within functional methods' skin-marker accuracy, the fusion is no
-    worse than the better of its parts, and the reported uncertainty covers the error."""
-    scores = _scores(figure, marker_set, 12, 0.008, motion)
-    fused = scores["fused"]
-    assert max(fused[n].error for n in ("LeftHip", "RightHip")) < FUNCTIONAL_SKIN_HIP
-    assert _mean(fused) <= min(_mean(scores["data"]), _mean(scores["prior"])) + NOISE
-    assert RATIO[0] < _ratio_rms(fused) < RATIO[1]
+    cluster: the hips stay within functional methods' skin-marker accuracy (walking: the
+    regressions'), the fusion is no
+    worse than the better of its parts over three subjects (as the benchmark's cells compare them:
+    on any one subject a fusion can lose to a part that happens to be right), and the reported
+    uncertainty covers the error."""
+    means = {mode: [] for mode in fusion.MODES}
+    for seed in (12, 13, 14):
+        scores = _scores(figure, marker_set, seed, 0.008, motion)
+        fused = scores["fused"]
+        assert max(fused[n].error for n in ("LeftHip", "RightHip")) < hip_bound, seed
+        assert RATIO[0] < _ratio_rms(fused) < RATIO[1], seed
+        for mode in fusion.MODES:
+            means[mode].append(_mean(scores[mode]))
+    assert np.mean(means["fused"]) <= min(np.mean(means["data"]), np.mean(means["prior"])) + NOISE
 
 
 def test_a_chain_hands_its_distal_joint_no_more_than_its_own_markers_move(figure, marker_set):
