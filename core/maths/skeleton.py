@@ -33,6 +33,7 @@ from .frames import (
     meeting_point,
     rigid_fill,
 )
+from .rotations import rotvec_to_matrix
 
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
 
@@ -84,7 +85,6 @@ class _Solver:
         self.own_centre = {}         # segment index -> its joint centre (3,) in its own frame
         self.origin_cov = {}         # segment index -> (3, 3) m^2 of its joint centre, in its frame
         self.frame_geometry = {}     # segment index -> its joint centre, markers (n, 3) and axis, in its frame
-        self.meeting = {}            # segment index -> its joint centre per take, (F, 3) world, where refined
         self.independent = set()     # segments whose frame does not depend on their joint
         self._pairs = {}             # marker pairs' slow distance variances, shared by the joints
 
@@ -153,13 +153,12 @@ class _Solver:
         n = len(entries)
         chain_start = P in self.independent
         weight = self._meeting_weight(P, entries)
-        worlds = []
         for c in range(len(self.captures)):
             f = self.frames[c]
             o = f.to_world(P, center)
             if weight is not None:
-                o = meeting_point(o, [e.raw[c] for e in entries], weight)
-            worlds.append(o)
+                self._turn_towards(P, f, o, meeting_point(o, [e.raw[c] for e in entries], weight))
+                o = f.to_world(P, center)
             origins, f.axes[:, seg.index] = joint_frame(
                 o, [e.positions(c) for e in entries], f.direction(P, axis) if n == 1 else None)
             f.origins[:, seg.index] = o if chain_start else origins
@@ -172,9 +171,7 @@ class _Solver:
             origin, axes = joint_frame(o, [r[None] for r in rest], (B @ axis)[None] if n == 1 else None)
             self.rest_origins[seg.index], self.rest_axes[seg.index] = (o if chain_start else origin)[0], axes[0]
         self.framed_by[seg.index] = entries
-        if weight is not None:
-            self.meeting[seg.index] = worlds
-        own = self._mean_in_frame(seg, worlds)
+        own = self._centre_in_child(seg, center)
         markers = np.array([self._median_local(seg, e) for e in entries])
         self.frame_geometry[seg.index] = (own, markers, np.array([1.0, 0.0, 0.0]) if n == 1 else None)
         return own
@@ -216,17 +213,28 @@ class _Solver:
         return M @ cov @ M.T
 
     def _centre_in_child(self, seg, center):
-        """Mean position of the parent-frame ``center`` in the segment's own (marker) frame."""
-        return self._mean_in_frame(seg, [f.to_world(seg.parent, center) for f in self.frames])
-
-    def _mean_in_frame(self, seg, worlds):
-        """(3,) mean position in segment ``seg``'s frame of world points, (F, 3) per take."""
+        """Mean position of the parent-frame ``center`` in the segment's own frame."""
         acc = []
-        for f, world in zip(self.frames, worlds):
-            local = f.to_local(seg.index, world)
+        for f in self.frames:
+            local = f.to_local(seg.index, f.to_world(seg.parent, center))
             acc.append(local[np.isfinite(local).all(axis=1)])
         acc = np.concatenate(acc)
         return acc.mean(axis=0) if len(acc) else _NAN3.copy()
+
+    def _turn_towards(self, P, f, fixed, met):
+        """Turn segment P's frame in take frames ``f`` about its own joint centre, per frame by
+        the least rotation that carries its distal joint from ``fixed`` towards ``met`` (both
+        (F, 3) world): the bone then points where its two segments meet, its length kept."""
+        pivot = f.to_world(P, self.own_centre.get(P, np.zeros(3)))
+        a, b = fixed - pivot, met - pivot
+        axis = np.cross(a, b)
+        angle = np.arctan2(np.linalg.norm(axis, axis=1), np.sum(a * b, axis=1))
+        with np.errstate(all="ignore"):
+            rotvec = axis / np.linalg.norm(axis, axis=1, keepdims=True) * angle[:, None]
+        rotvec = np.where(np.isfinite(rotvec).all(axis=1, keepdims=True), rotvec, 0.0)
+        R = rotvec_to_matrix(rotvec)
+        f.axes[:, P] = np.matmul(R, f.axes[:, P])
+        f.origins[:, P] = pivot + np.einsum("fij,fj->fi", R, f.origins[:, P] - pivot)
 
     def _meeting_weight(self, P, entries):
         """The weight of a joint's fixed place in its parent's frame against its two child markers'
@@ -294,8 +302,7 @@ class _Solver:
                 if not j.solved or not np.isfinite(j.center_in_parent).all():
                     continue
                 f = self.frames[c]
-                world = self.meeting[seg.index][c] if seg.index in self.meeting else \
-                    f.to_world(seg.parent, j.center_in_parent)
+                world = f.to_world(seg.parent, j.center_in_parent)
                 if seg.index in self.independent and np.isfinite(j.center_in_child).all():
                     # the centre is fixed in both segments: average the two estimates, or take
                     # the one that exists
