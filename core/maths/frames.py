@@ -157,22 +157,23 @@ def meeting_point(centre, markers, weight, steps=5):
         d = np.linalg.norm(m - centre, axis=1)
         d = d[np.isfinite(d)]
         radii.append(float(np.median(d)) if len(d) else np.nan)
-    c = centre.copy()
     known = np.isfinite(centre).all(axis=1)
+    fixed = np.where(known[:, None], centre, 0.0).T
+    c = fixed.copy()
     for _ in range(steps):
-        JTJ = np.zeros((len(c), 3, 3)) + weight * np.eye(3)
-        g = weight * (centre - c)
+        jtj = [np.full(len(known), weight) for _ in range(3)] + [np.zeros(len(known)) for _ in range(3)]
+        g = list(weight * (fixed - c))
         for m, r in zip(markers, radii):
-            d = c - m
-            n = np.linalg.norm(d, axis=1)
+            d = c - m.T
+            n = np.sqrt(np.sum(d * d, axis=0))
             seen = np.isfinite(n) & (n > tol.MIN_FRAME_EDGE) & np.isfinite(r)
-            u = np.where(seen[:, None], d / np.where(seen, n, 1.0)[:, None], 0.0)
-            JTJ += u[:, :, None] * u[:, None, :]
-            g -= u * np.where(seen, n - r, 0.0)[:, None]
-        step = np.linalg.solve(np.where(known[:, None, None], JTJ, np.eye(3)),
-                               np.where(known[:, None], g, 0.0)[..., None])[..., 0]
-        c = c + step
-    return np.where(known[:, None], c, centre)
+            u = np.where(seen, d / np.where(seen, n, 1.0), 0.0)
+            res = np.where(seen, n - r, 0.0)
+            for k, (i, j) in enumerate(((0, 0), (1, 1), (2, 2), (0, 1), (0, 2), (1, 2))):
+                jtj[k] = jtj[k] + u[i] * u[j]
+            g = [g[i] - u[i] * res for i in range(3)]
+        c = c + np.array(_symmetric_solve(jtj, g))
+    return np.where(known[:, None], c.T, centre)
 
 
 def centre_sensitivity(centre, markers, point, axis=None, step=1e-4):
@@ -324,17 +325,9 @@ def best_rotations(K, start, steps=3):
         a = (0.5 * (g[2][1] - g[1][2]), 0.5 * (g[0][2] - g[2][0]), 0.5 * (g[1][0] - g[0][1]))
         s01, s02, s12 = 0.5 * (g[0][1] + g[1][0]), 0.5 * (g[0][2] + g[2][0]), 0.5 * (g[1][2] + g[2][1])
         t = g[0][0] + g[1][1] + g[2][2]
-        # M = t I - sym(G) = [[a, d, e], [d, b, f], [e, f, c]]: its adjugate and determinant, then
-        # omega = 2 M^-1 a
-        ma, mb, mc = t - g[0][0], t - g[1][1], t - g[2][2]
-        md, me, mf = -s01, -s02, -s12
-        c00, c11, c22 = mb * mc - mf * mf, ma * mc - me * me, ma * mb - md * md
-        c01, c02, c12 = me * mf - md * mc, md * mf - mb * me, md * me - ma * mf
-        det = ma * c00 + md * c01 + me * c02
-        with np.errstate(all="ignore"):
-            f = 2.0 / det
-        omega = (f * (c00 * a[0] + c01 * a[1] + c02 * a[2]), f * (c01 * a[0] + c11 * a[1] + c12 * a[2]),
-                 f * (c02 * a[0] + c12 * a[1] + c22 * a[2]))
+        # omega = 2 M^-1 a with M = t I - sym(G)
+        omega = _symmetric_solve((t - g[0][0], t - g[1][1], t - g[2][2], -s01, -s02, -s12),
+                                 (2 * a[0], 2 * a[1], 2 * a[2]))
         r = _product(r, _rodrigues(omega))
     g = _product(r, k, transpose_first=True)
     R = np.stack([np.stack(row, axis=1) for row in r], axis=1)
@@ -351,6 +344,19 @@ def best_rotations(K, start, steps=3):
         R[rows] = np.matmul(V, np.swapaxes(U, 1, 2))
         S[rows] = sv
     return R, S
+
+
+def _symmetric_solve(m, rhs):
+    """x = M^-1 rhs for symmetric 3 x 3 matrices M = [[a, d, e], [d, b, f], [e, f, c]] given as
+    m = (a, b, c, d, e, f) and rhs as three (F,) arrays, by the adjugate (inf or NaN where M is
+    singular)."""
+    a, b, c, d, e, f = m
+    c00, c11, c22 = b * c - f * f, a * c - e * e, a * b - d * d
+    c01, c02, c12 = e * f - d * c, d * f - b * e, d * e - a * f
+    with np.errstate(all="ignore"):
+        k = 1.0 / (a * c00 + d * c01 + e * c02)
+    x, y, z = rhs
+    return (k * (c00 * x + c01 * y + c02 * z), k * (c01 * x + c11 * y + c12 * z), k * (c02 * x + c12 * y + c22 * z))
 
 
 def _product(a, b, transpose_first=False):
