@@ -146,16 +146,19 @@ def skeleton_scaling():
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "take5000.c3d"
         c3d.write(path, cap)
-        t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "core", "solve", str(path)], cwd=ROOT, check=True, capture_output=True)
-        print(f"python -m core solve (5000-frame full-body take): {time.perf_counter() - t:.3f} s wall, "
-              "interpreter start included")
+        cli_wall("5000-frame full-body take", path)
     cmu = ROOT.parent / "shared" / "data" / "c3d" / "cmu_85_12.c3d"
     if cmu.exists():
-        t = time.perf_counter()
-        subprocess.run([sys.executable, "-m", "core", "solve", str(cmu)], cwd=ROOT, check=True,
-                       capture_output=True)
-        print(f"python -m core solve cmu_85_12.c3d: {time.perf_counter() - t:.3f} s wall, interpreter start included")
+        cli_wall("cmu_85_12.c3d", cmu)
+
+
+def cli_wall(name, path, runs=7):
+    """``python -m core solve`` wall time, interpreter start included: best and median of ``runs``
+    (a shared machine's timings scatter by a third from run to run)."""
+    best, median = best_of(lambda: subprocess.run([sys.executable, "-m", "core", "solve", str(path)], cwd=ROOT,
+                                                  check=True, capture_output=True), runs)
+    print(f"python -m core solve ({name}): best {best:.3f} s, median {median:.3f} s of {runs} runs wall, "
+          "interpreter start included")
 
 
 if __name__ == "__main__":
