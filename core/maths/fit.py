@@ -220,19 +220,6 @@ def _radii(moments, center, Sigma):
     return np.array(radii)
 
 
-def _geometric(tracks, center, radii):
-    """Residuals |x - c| - r_k (all tracks, concatenated), unit normals (N, 3) and owners (N,)."""
-    res, normals, owner = [], [], []
-    for k, (p, r) in enumerate(zip(tracks, radii)):
-        d = p - center
-        dist = np.sqrt(np.einsum("ij,ij->i", d, d))
-        res.append(dist - r)
-        d /= np.where(dist > 0, dist, 1.0)[:, None]
-        normals.append(d)
-        owner.append(np.full(len(p), k))
-    return np.concatenate(res), np.concatenate(normals), np.concatenate(owner)
-
-
 def _stats(tracks, center, radii):
     """Per track: (sum of squared residuals, normal sum (3,), normal scatter (3, 3), count),
     in one pass without keeping per-sample arrays across tracks."""
@@ -274,6 +261,7 @@ def _geometric_normal(tracks, center, radii):
 
 
 def _cost(tracks, center, radii):
+    """sum_k sum_i (|x_i - c| - r_k)^2, metres squared."""
     total = 0.0
     for p, r in zip(tracks, radii):
         d = p - center
@@ -484,7 +472,6 @@ def _plane_basis(axis):
 def _circles_fit(tracks, moments, Sigma, ball_center, ball_radii):
     """True when in-plane circles explain the samples about as well as spheres (a hinge)."""
     hinge_center, _, axis, _ = _solve(moments, Sigma, 0.0, force_hinge=True)
-    ball_res, _, _ = _geometric(tracks, ball_center, ball_radii)
     inplane = []
     for p in tracks:
         d = p - hinge_center
@@ -492,7 +479,7 @@ def _circles_fit(tracks, moments, Sigma, ball_center, ball_radii):
         rho = np.linalg.norm(d, axis=1)
         inplane.append(rho - rho.mean())
     inplane = np.concatenate(inplane)
-    return float(inplane @ inplane) < tol.HINGE_RESIDUAL_RATIO * float(ball_res @ ball_res)
+    return float(inplane @ inplane) < tol.HINGE_RESIDUAL_RATIO * _cost(tracks, ball_center, ball_radii)
 
 
 def _solve(moments, Sigma, scale, force_hinge=False, allow_hinge=True):
