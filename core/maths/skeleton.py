@@ -178,10 +178,14 @@ class _Solver:
 
     def _median_local(self, seg, entry):
         """(3,) a marker's median position in its segment's frame, metres."""
-        local = np.concatenate([self.frames[c].to_local(seg.index, entry.positions(c))
-                                for c in range(len(self.captures))])
-        local = local[np.isfinite(local).all(axis=1)]
+        local = self._in_own_frame(seg, [entry.positions(c) for c in range(len(self.captures))])
         return np.median(local, axis=0) if len(local) else _NAN3.copy()
+
+    def _in_own_frame(self, seg, worlds):
+        """(N, 3) world points, (F, 3) per take, in segment ``seg``'s frame over every frame that
+        has both, the takes end to end."""
+        local = np.concatenate([f.to_local(seg.index, w) for f, w in zip(self.frames, worlds)])
+        return local[np.isfinite(local).all(axis=1)]
 
     def _chained(self, P, point):
         """(3, 3) m^2 the error of segment P's own joint centre gives a point fixed in P's frame
@@ -214,12 +218,8 @@ class _Solver:
 
     def _centre_in_child(self, seg, center):
         """Mean position of the parent-frame ``center`` in the segment's own frame."""
-        acc = []
-        for f in self.frames:
-            local = f.to_local(seg.index, f.to_world(seg.parent, center))
-            acc.append(local[np.isfinite(local).all(axis=1)])
-        acc = np.concatenate(acc)
-        return acc.mean(axis=0) if len(acc) else _NAN3.copy()
+        local = self._in_own_frame(seg, [f.to_world(seg.parent, center) for f in self.frames])
+        return local.mean(axis=0) if len(local) else _NAN3.copy()
 
     def _turn_towards(self, P, f, fixed, met):
         """Turn segment P's frame in take frames ``f`` about its own joint centre, per frame by
