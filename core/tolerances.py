@@ -213,10 +213,14 @@ PROCESSING_METRES_BELOW = 5.0
 # below a tenth of a millimetre nothing is physically known.
 COVARIANCE_FLOOR = 1e-4
 
-# Plausibility: a bone longer than IMPLAUSIBLE_LENGTH times its figure length (or shorter than
-# its inverse), or a centre farther from its nearest marker than IMPLAUSIBLE_DEPTH metres plus
-# twice the figure's depth, is flagged.
-IMPLAUSIBLE_LENGTH = 2.0
+# Plausibility: a bone outside IMPLAUSIBLE_SHORT..IMPLAUSIBLE_LONG times its figure length, or
+# a centre farther from its nearest marker than IMPLAUSIBLE_DEPTH metres plus twice the figure's
+# depth, is flagged. Adults' statures span 1.45-2.05 m against the figure's 1.75 m (+-17%) and a
+# segment's share of stature varies by +-15% (Winter's anthropometric tables): 0.7-1.4; the bounds
+# leave a margin beyond that (every lab capture in the real-captures benchmark lies within
+# 0.75-1.35).
+IMPLAUSIBLE_SHORT = 0.6
+IMPLAUSIBLE_LONG = 1.6
 IMPLAUSIBLE_DEPTH = 0.05
 
 # Orientation sanity at import: markers whose median height is under minus this (m) are well
@@ -226,3 +230,90 @@ IMPLAUSIBLE_DEPTH = 0.05
 UPSIDE_DOWN_DEPTH = 0.2
 SIDEWAYS_RATIO = 1.5
 SIDEWAYS_MIN_EXTENT = 0.5
+
+# Segments from the motion (core.maths.segmentation, docs/METHOD.md section 18). Distance spreads
+# are taken over SEGMENT_FRAMES evenly spaced frames (a 5000-frame take's spread differs from the
+# full take's by under 0.2 mm on the truth benchmark's subjects), needing SEGMENT_MIN_FRAMES of them
+# with both markers seen. A pair's spread is half its distance's central 90% range. On the truth
+# benchmark's subjects (1 mm noise) markers of one segment stay under 2.5 mm clean and 5.7 mm with
+# 8 mm thigh soft tissue: SEGMENT_TIGHT merges stand without a further test. Real technical
+# clusters deform more (the Eb015 pelvis cluster's fourth marker: 15 mm; synthetic upper arms at
+# 15 mm thigh soft tissue: 12 mm): up to SEGMENT_LOOSE a merge also needs the two clusters not to
+# turn against each other by more than SEGMENT_TURN degrees (half the central 90% range of the
+# angle between one marker pair of each; a rigid pair 10 cm apart with 5 mm of skin motion turns
+# by under 3 degrees, a walking ankle or knee by 10 or more) and to span under SEGMENT_EXTENT
+# metres (a body segment's skin markers lie within 0.35 m of each other: trunk, thigh, foot); a
+# lone marker joining three or more must stray from its place in their frame by under
+# SEGMENT_SCATTER (90th percentile; bone-pin studies measure thigh skin markers moving up to
+# 30 mm; the Eb015 pelvis cluster's wobbling fourth marker: 21 mm, a hand marker beside the
+# forearm on the truth benchmark: 100 mm).
+SEGMENT_FRAMES = 400
+SEGMENT_MIN_FRAMES = 40
+SEGMENT_TIGHT = 0.006
+SEGMENT_LOOSE = 0.020
+SEGMENT_TURN = 6.0
+SEGMENT_EXTENT = 0.45
+SEGMENT_SCATTER = 0.030
+# The tree of clusters (core.maths.articulation): joint fits over JOINT_FRAMES evenly spaced frames;
+# a joint's geometric RMS residual is its cost, and a cluster joins only under JOINT_COST metres
+# (the truth benchmark's joints: under 12 mm RMS with 15 mm thigh soft tissue; a box or a chair
+# moved by the subject: over 40 mm) with its centre within JOINT_REACH of the markers (a hip
+# centre lies 0.1-0.2 m from the pelvis and thigh markers).
+JOINT_FRAMES = 1200
+JOINT_COST = 0.025
+JOINT_REACH = 0.30
+# Onto the figure (core.maths.mapping): each cluster's median height above the floor (the
+# FLOOR_PERCENTILE-th percentile of the person's marker heights) and distance from the trunk's
+# vertical against its segment's at the figure's rest, in units of PLACE_SCALE metres (segment
+# centres of adults 1.5-1.9 m tall lie within 0.15 m of a 1.75 m figure's), each at most
+# PLACE_CAP (under EXTRA_CLUSTER: hands and feet move far from their rest, and a cluster the
+# topology places is better used than left out); a leaf segment's
+# place is LEAF_REACH beyond its joint. Each figure segment with no cluster costs EMPTY_SEGMENT
+# where its children still find theirs (a neck without markers) and MISSING_SEGMENT where its
+# whole branch is missing (a lower-body set's arms); each of the person's clusters no segment
+# takes costs EXTRA_CLUSTER, and BETWEEN_CLUSTER where it sits between two segments (a scapula
+# between chest and upper arm): more than two capped places, so that a limb's chain is never
+# shifted by one to spare a poor fit. The trunk travelling over WALK_TRAVEL metres gives the forward
+# direction where no feet or forearms do.
+FLOOR_PERCENTILE = 1.0
+PLACE_SCALE = 0.15
+PLACE_CAP = 1.5
+LEAF_REACH = 0.10
+EMPTY_SEGMENT = 0.5
+MISSING_SEGMENT = 1.0
+EXTRA_CLUSTER = 2.0
+BETWEEN_CLUSTER = 4.0
+WALK_TRAVEL = 1.0
+
+# A bundled set's labels decide a capture's segments where they name at least LABELLED_SHARE of its
+# markers (the real-captures benchmark's lab captures: 0.78-1.0; captures of other sets that a
+# bundled set happens to name in part: 0.18-0.27); elsewhere the motion decides. A person is
+# found when the figure's layout puts at least MIN_PERSON_SEGMENTS segments on clusters (a pelvis
+# and one leg's thigh and shank; a chest, upper arm and forearm).
+LABELLED_SHARE = 0.6
+MIN_PERSON_SEGMENTS = 3
+# A found layout is trusted ('high' confidence) when the next layout scores CONFIDENT_MARGIN
+# worse and geometry, not labels, decided the sides (the truth benchmark's wide-range subjects:
+# margins 7.8-14; a quarter of it is 'medium', below that 'low').
+CONFIDENT_MARGIN = 4.0
+# Placement (core.maths.placement): a segment's found markers take a bundled set's labels and
+# positions where the median distances among them and the segment's joints match the set's
+# within PLACEMENT_RMS metres RMS (the truth benchmark's wide-range subjects, placed 10 mm off
+# the set, proportions 5-10% off the figure, 0-15 mm thigh soft tissue, 108 subject-cases: the
+# right assignment misfits by 8.6 mm median, 17.8 mm at the 95th percentile, over 30 mm for one
+# subject's upper arm under soft tissue, which then keeps the motion's estimate alone) with no
+# quadruple of points whose signed volume exceeds PLACEMENT_VOLUME m^3 (edges of 6 cm; a
+# centimetre of misplacement flips smaller ones) flipping its handedness, weighted by volume,
+# over PLACEMENT_FLIPS (a mirror image flips them all; the truth benchmark's correct assignments
+# flip under 10%) where PLACEMENT_QUADRUPLES or more are that large (two markers and two joints
+# give one: too few to tell a mirror from misplacement). Each assignment is scored at the scale
+# that fits it best within PLACEMENT_SCALE times the subject's limb-to-figure ratio (segments'
+# proportions vary by +-15% around stature's). Assignments are scored for up to PLACEMENT_MAX
+# markers per segment, the PLACEMENT_CANDIDATES best checked for handedness.
+PLACEMENT_RMS = 0.030
+PLACEMENT_VOLUME = 2e-4
+PLACEMENT_FLIPS = 0.25
+PLACEMENT_QUADRUPLES = 3
+PLACEMENT_SCALE = 1.25
+PLACEMENT_MAX = 8
+PLACEMENT_CANDIDATES = 20

@@ -61,7 +61,7 @@ class _Fused:
 
 class _Solver:
     def __init__(self, captures, figure, markerset, correlation, frames, sigma, refine,
-                 min_samples, stable, progress, mode="fused"):
+                 min_samples, stable, progress, mode="fused", segments="auto"):
         if mode not in fusion.MODES:
             raise CoreError(f"fusion must be one of {', '.join(fusion.MODES)}, not {mode!r}")
         self.fusion = mode
@@ -71,9 +71,9 @@ class _Solver:
         self.warnings = []
         self.captures = [self._window(c, frames) for c in captures]
         self.parameters = _subject_parameters(self.captures)
-        match = tracksmod.match_takes(self.captures, markerset, correlation)
+        match = tracksmod.match_takes(self.captures, markerset, correlation, figure, segments)
         built = tracksmod.build(self.captures, figure, match, stable, join_unnamed=correlation is None)
-        self.markerset, self.matched = match.markerset, match.summary
+        self.markerset, self.matched, self.discovery = match.markerset, match.summary, match.discovery
         self.tracks, self.named, self.ignored = built.tracks, built.named, built.ignored
         self.warnings += list(built.warnings)
         self.offsets = np.cumsum([0] + [c.n_frames for c in self.captures])
@@ -288,7 +288,8 @@ class _Solver:
                         segment_markers=seg_markers, rest_origins=self.rest_origins,
                         warnings=tuple(self.warnings + [w for j in joints for w in
                                                         (f"{j.name}: {x}" for x in j.warnings)]),
-                        markerset=self.markerset.name, ignored_labels=tuple(self.ignored), matched=self.matched)
+                        markerset=self.markerset.name, ignored_labels=tuple(self.ignored), matched=self.matched,
+                        found=self.discovery.as_dict() if self.discovery is not None else None)
 
     def _takes(self, joints):
         takes = []
@@ -558,7 +559,7 @@ class _Solver:
                 figure_length = float(np.linalg.norm(seg.joint.center - parent.joint.center))
                 if len(length) and figure_length > 0:
                     got = float(np.median(length))
-                    if not 1 / tol.IMPLAUSIBLE_LENGTH <= got / figure_length <= tol.IMPLAUSIBLE_LENGTH:
+                    if not tol.IMPLAUSIBLE_SHORT <= got / figure_length <= tol.IMPLAUSIBLE_LONG:
                         reasons.append(f"implausible: the bone from {parent.joint.name} is {got * 1000:.0f} mm, "
                                        f"the figure's {figure_length * 1000:.0f} mm")
             depth, figure_depth = self._depth(seg, takes[0].centres[:, k])
@@ -581,6 +582,13 @@ class _Solver:
                 r = self._rest_marker(s, e)
                 if r is not None:
                     figure_best = min(figure_best, float(np.linalg.norm(r - seg.joint.center)))
+        if not np.isfinite(figure_best) and best is not None:
+            # markers with no place on the figure (found from the motion) may sit anywhere along
+            # either segment: half the longer bone
+            fig = self.figure
+            bones = [np.linalg.norm(fig.segments[s.children[0]].joint.center - s.joint.center)
+                     for s in (seg, fig.segments[seg.parent]) if s.children]
+            figure_best = float(max(bones, default=0.0)) / 2
         return best, (figure_best if np.isfinite(figure_best) else 0.0)
 
     def _reference_frame(self):
@@ -599,7 +607,7 @@ def _subject_parameters(captures):
 
 
 def solve(captures, figure, markerset=None, correlation=None, *, frames=None, sigma=None,
-          refine="auto", min_samples=30, stable=True, progress=None, fusion="fused"):
+          refine="auto", min_samples=30, stable=True, progress=None, fusion="fused", segments="auto"):
     """Solve every joint of ``figure`` from one or more captures of one actor.
 
     Parameters
@@ -609,7 +617,8 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     figure : core.formats.atm.Figure
     markerset : core.formats.markerset.MarkerSet or None
         None: the bundled set that names most of the first take's labels (:func:`core.
-        markerset.detect`). Model outputs stored as points are never used as markers.
+        markerset.detect`), or the segments the motion finds (``segments``). Model outputs stored
+        as points are never used as markers.
     correlation : core.formats.correlation.Correlation or None
         Overrides the label matching entirely.
     frames : (start, stop) or None
@@ -620,6 +629,12 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
         'fused': the data merged with the anatomical priors; 'data': the data alone (a hinge
         centre on its mechanical axis); 'prior': each joint's prior alone where it has one (for
         the truth benchmark's columns).
+    segments : {'auto', 'labels', 'motion'}
+        Without ``markerset`` or ``correlation``: 'labels' a bundled set's labels only; 'motion'
+        the segments, their tree and their place in the figure found from the motion
+        (:mod:`core.maths.discovery`); 'auto' the labels where a bundled set names at least
+        LABELLED_SHARE of the markers and its skeleton is plausible, else the motion (a warning
+        says why), and a refusal where neither gives a plausible skeleton.
 
     Returns
     -------
@@ -630,7 +645,9 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     ------
     CoreError
         No capture; a marker set naming a segment the figure lacks; ``markerset.NoMarkerSet``
-        when no bundled set names the labels (the message lists them and how to map them).
+        when no bundled set names the labels and the motion finds no person (the message lists
+        them and how to map them); ``discovery.NoPerson`` ('motion'); :class:`Implausible`
+        ('auto': neither the labels nor the motion give a plausible skeleton).
     """
     if not isinstance(captures, (list, tuple)):
         captures = [captures]
@@ -638,6 +655,34 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
         raise CoreError("no capture given")
     if markerset is None and correlation is not None:
         raise CoreError("a correlation needs the marker set it names")
-    solver = _Solver(captures, figure, markerset, correlation, frames, sigma, refine, min_samples,
-                     stable, progress, fusion)
-    return solver.solve()
+    args = (captures, figure, markerset, correlation, frames, sigma, refine, min_samples, stable, progress, fusion)
+    solution = _Solver(*args, segments).solve()
+    if segments != "auto" or markerset is not None:
+        return solution
+    bad = _implausible(solution)
+    if not bad:
+        return solution
+    if solution.found is not None:
+        raise Implausible(f"the segments found from the motion give an implausible skeleton ({bad}); "
+                          f"{solution.matched}. Map the labels in a correlation file (python -m core correlate "
+                          "CAPTURE.c3d --auto -o corr.txt writes what was found, to edit), or see the flagged "
+                          "result with --segments motion")
+    why = f"marker set {solution.markerset!r} gives an implausible skeleton ({bad})"
+    (progress or (lambda message: None))(f"{why}; finding the segments from the motion")
+    try:
+        motion = _Solver(*args, "motion").solve()
+    except CoreError as exc:
+        raise Implausible(f"{why}, and the motion gives none: {exc}") from None
+    worse = _implausible(motion)
+    if worse:
+        raise Implausible(f"{why}, and so does the motion ({worse})")
+    return replace(motion, warnings=(f"{why}: the segments were found from the motion",) + motion.warnings)
+
+
+class Implausible(CoreError):
+    """Neither the labels nor the motion give a plausible skeleton."""
+
+
+def _implausible(solution):
+    """The implausible joints' reasons in one line, or ''."""
+    return "; ".join(f"{j.name}: {', '.join(j.implausible)}" for j in solution.joints if j.implausible)

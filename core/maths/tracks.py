@@ -4,7 +4,7 @@ markers as tracks (as measured, gaps bridged, and the samples the joint fits may
 Positions are world metres, (F, 3) per take, NaN where missing.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +13,8 @@ from .. import tolerances as tol
 from ..errors import CoreError
 from ..formats import correlation as corrmod
 from ..formats import markerset as msmod
+from ..model import points
+from . import discovery
 from .frames import fill_gaps, rigidity_residual
 
 
@@ -59,9 +61,13 @@ class Track:
         return self._pooled[key]
 
 
+SEGMENTS = ("auto", "labels", "motion")
+
+
 @dataclass(frozen=True, eq=False)
 class TakeMatch:
-    """The takes' labels matched to one marker set (or mapped by a correlation file).
+    """The takes' labels matched to one marker set (or mapped by a correlation file, or laid on the
+    figure from the motion).
 
     Attributes
     ----------
@@ -73,7 +79,9 @@ class TakeMatch:
     summary : str
         One line for the user.
     notes : tuple of str
-        Warnings from applying a correlation file.
+        Warnings from applying a correlation file, or why the motion decided.
+    discovery : Discovery or None
+        What the motion found, where it decided the segments (:mod:`core.maths.discovery`).
     """
 
     markerset: object
@@ -81,11 +89,13 @@ class TakeMatch:
     ignored: tuple
     summary: str
     notes: tuple = ()
+    discovery: object = None
 
 
-def match_takes(captures, markerset=None, correlation=None):
-    """Match every take's labels once: to ``markerset``, to the bundled set naming most of the first
-    take's labels (``markerset`` None), or through a correlation file.
+def match_takes(captures, markerset=None, correlation=None, figure=None, segments="auto"):
+    """Match every take's labels once: to ``markerset``, through a correlation file, or (neither
+    given) to the bundled set naming most of the first take's labels or, where no set names at
+    least LABELLED_SHARE of them, to the segments the motion finds.
 
     Parameters
     ----------
@@ -93,6 +103,11 @@ def match_takes(captures, markerset=None, correlation=None):
     markerset : MarkerSet or None
     correlation : Correlation or None
         Needs ``markerset``.
+    figure : Figure or None
+        Needed where the motion decides.
+    segments : {'auto', 'labels', 'motion'}
+        Without a marker set or correlation: 'labels' only a bundled set's labels, 'motion' only
+        the motion, 'auto' the labels where a set names enough of them.
 
     Returns
     -------
@@ -100,9 +115,16 @@ def match_takes(captures, markerset=None, correlation=None):
 
     Raises
     ------
+    CoreError
+        An unknown ``segments``.
     core.formats.markerset.NoMarkerSet
-        When no bundled set names the first take's labels.
+        'labels': no bundled set names the first take's labels; 'auto': nor does the motion find
+        a person (both reasons given).
+    core.maths.discovery.NoPerson
+        'motion': no person found.
     """
+    if segments not in SEGMENTS:
+        raise CoreError(f"segments must be one of {', '.join(SEGMENTS)}, not {segments!r}")
     first = captures[0]
     if correlation is not None:
         mappings, notes = [], []
@@ -111,14 +133,72 @@ def match_takes(captures, markerset=None, correlation=None):
             mappings.append(mapping)
             notes += [f"take {c + 1}: {n}" for n in found]
         return TakeMatch(markerset, mappings, (), f"correlation {correlation.path or '(given)'}", tuple(notes))
-    if markerset is None:
-        m = msmod.detect(first.labels, first.point_kinds, source=Path(first.source).name or "take 1",
-                         descriptions=first.point_descriptions)
-    else:
+    if markerset is not None:
         m = msmod.match(first.labels, markerset, first.point_kinds, first.point_descriptions)
+        return _by_labels(captures, m)
+    if segments == "motion":
+        return from_motion(captures, figure)
+    source = Path(first.source).name or "take 1"
+    try:
+        m = msmod.detect(first.labels, first.point_kinds, source=source, descriptions=first.point_descriptions)
+    except msmod.NoMarkerSet as exc:
+        if segments == "labels":
+            raise
+        try:
+            return from_motion(captures, figure, (f"{exc.args[0].split('; the bundled sets')[0]}: "
+                                                  "the motion decides the segments",))
+        except discovery.NoPerson as none:
+            raise msmod.NoMarkerSet(f"{exc}. Nor does the motion decide: {none}") from None
+    markers = sum(k == points.MARKER for k in first.point_kinds)
+    share = len(m.mapping) / max(markers, 1)
+    if segments == "auto" and share < tol.LABELLED_SHARE:
+        why = (f"marker set {m.markerset.name!r} names only {len(m.mapping)} of the {markers} markers "
+               f"(under {tol.LABELLED_SHARE:.0%}): the motion decides the segments")
+        try:
+            return from_motion(captures, figure, (why,))
+        except discovery.NoPerson as none:
+            return replace(_by_labels(captures, m), notes=(f"{none}; solved with the {len(m.mapping)} labels "
+                                                           f"marker set {m.markerset.name!r} names",))
+    return _by_labels(captures, m)
+
+
+def _by_labels(captures, m):
     mappings = [m.mapping] + [msmod.match(cap.labels, m.markerset, cap.point_kinds, cap.point_descriptions).mapping
                               for cap in captures[1:]]
     return TakeMatch(m.markerset, mappings, tuple(m.ignored), m.summary())
+
+
+def from_motion(captures, figure, notes=()):
+    """Match the takes to the segments the motion finds in the first (:func:`core.maths.discovery.
+    discover`); the other takes by the same labels.
+
+    Parameters
+    ----------
+    captures : list of Capture
+    figure : Figure
+    notes : tuple of str
+        Why the motion decides (for the warnings).
+
+    Returns
+    -------
+    TakeMatch
+
+    Raises
+    ------
+    core.maths.discovery.NoPerson
+    CoreError
+        No figure given.
+    """
+    if figure is None:
+        raise CoreError("finding segments from the motion needs the figure")
+    found = discovery.discover(captures[0], figure)
+    by_label = {captures[0].labels[col]: marker for col, marker in found.columns.items()}
+    mappings = [found.columns] + [{i: by_label[lbl] for i, lbl in enumerate(cap.labels) if lbl in by_label}
+                                  for cap in captures[1:]]
+    placed = {captures[0].labels[col] for col in found.columns}
+    ignored = tuple(lbl for lbl, k in zip(captures[0].labels, captures[0].point_kinds)
+                    if k == points.MARKER and lbl not in placed)
+    return TakeMatch(found.markerset, mappings, ignored, found.summary(), tuple(notes), found)
 
 
 @dataclass(frozen=True, eq=False)

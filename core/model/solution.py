@@ -185,6 +185,9 @@ class Solution:
         Capture labels it left out.
     matched : str
         How the labels were matched, in words.
+    found : dict or None
+        Where the motion decided the segments: what it found
+        (:meth:`core.maths.discovery.Discovery.as_dict`).
     """
 
     joints: tuple
@@ -198,6 +201,7 @@ class Solution:
     markerset: str = ""
     ignored_labels: tuple = ()
     matched: str = ""
+    found: dict = None
 
     @property
     def joint_names(self):
@@ -212,7 +216,7 @@ class Solution:
     def as_dict(self):
         return plain({"segments": list(self.segment_names), "reference_frame": self.reference_frame,
                        "markerset": self.markerset, "matched": self.matched,
-                       "ignored_labels": list(self.ignored_labels),
+                       "ignored_labels": list(self.ignored_labels), "found": self.found,
                        "joints": [j.as_dict() for j in self.joints], "warnings": list(self.warnings),
                        "takes": [{"frames": len(t.origins), "rate": t.rate, "first_frame": t.first_frame}
                                  for t in self.takes]})

@@ -155,7 +155,9 @@ def test_helen_hayes_labels_solve_by_their_descriptions(figure):
     assert abs(thighs[0] - thighs[1]) < 0.01
 
 
-def test_an_unknown_marker_set_is_an_error_naming_the_labels(tmp_path):
+def test_an_unknown_marker_set_without_motion_is_an_error_naming_the_labels_and_why(tmp_path):
+    """54 numbered markers over 29 frames (about one second of standing): no set names them, and
+    too few frames move for the motion to decide."""
     path = shared_or_skip("c3d", "ezc3dtf_Optotrak.c3d")
     run = subprocess.run([sys.executable, "-m", "core", "solve", str(path)], cwd=ROOT, capture_output=True,
                          text=True)
@@ -165,7 +167,9 @@ def test_an_unknown_marker_set_is_an_error_naming_the_labels(tmp_path):
         f"error: ezc3dtf_Optotrak.c3d: no marker set names its markers (found 54: {labels} and 14 more); "
         "the bundled sets are cmu41, pig_lowerbody, pig_fullbody, helen_hayes, landmarks_lowerbody. Map the labels "
         "in a correlation file: python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' "
-        "line, then solve with --correlation corr.txt (or give --markerset)")
+        "line, then solve with --correlation corr.txt (or give --markerset). Nor does the motion decide: "
+        "ezc3dtf_Optotrak.c3d: no person found: 29 frames are too few to tell segments apart from the motion "
+        "(at least 40)")
 
 
 def test_json_is_strict_and_carries_the_new_fields(tmp_path):

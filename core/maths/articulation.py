@@ -1,0 +1,180 @@
+"""The tree of rigid clusters: for clusters that move against each other, the closed-form joint of
+one in the other's frame (the better of the two ways where both have frames of their own: a
+pelvis that barely turns in the thigh looks like a hinge there). Its geometric residual and its
+centre's standard error (a joint the motion barely turns is a poor one) are the cost of joining
+them, and the skeleton is the minimum spanning tree of those costs (Prim's, docs/METHOD.md
+section 18). A cluster with no joint under :data:`core.tolerances.JOINT_COST` within
+``JOINT_REACH`` of both clusters' markers belongs to another body (a box, a chair, a probe): it
+starts a tree of its own, and the trees that are not the person's are reported and left out.
+
+Positions are world metres, (F, M, 3), NaN where missing; frames are those of
+:mod:`core.maths.frames` (columns of ``axes`` are the frame's unit axes).
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..errors import CoreError
+from .fit import fit_joint
+from .frames import best_triple, cluster_frames, joint_frame
+from .segmentation import sample_frames
+
+
+@dataclass(frozen=True, eq=False)
+class Link:
+    """One joint of the tree.
+
+    Attributes
+    ----------
+    parent, child : int
+        Cluster indices.
+    centre : (f, 3) ndarray
+        The joint centre in the world over the sampled frames, metres.
+    cost : float
+        The fit's geometric RMS residual and its centre's standard error in quadrature, metres.
+    """
+
+    parent: int
+    child: int
+    centre: np.ndarray
+    cost: float
+
+
+@dataclass(frozen=True, eq=False)
+class Articulation:
+    """Rigid clusters joined into trees.
+
+    Attributes
+    ----------
+    clusters : tuple of tuple of int
+        Marker columns per cluster.
+    links : tuple of Link
+        Parent before child, from each tree's root.
+    trees : tuple of tuple of int
+        The clusters of each tree, its root first; the person's tree (the one with most markers)
+        first.
+    frames : (f,) ndarray of int
+        The sampled frames of ``Link.centre``.
+    """
+
+    clusters: tuple
+    links: tuple
+    trees: tuple
+    frames: np.ndarray
+
+    def children(self, c):
+        """Clusters hanging on cluster ``c``."""
+        return [link.child for link in self.links if link.parent == c]
+
+    def parent(self, c):
+        """The cluster ``c`` hangs on, or None for a root."""
+        return next((link.parent for link in self.links if link.child == c), None)
+
+    def link(self, c):
+        """The Link whose child is ``c``, or None."""
+        return next((link for link in self.links if link.child == c), None)
+
+
+class _Frames:
+    """Cluster frames over the sampled frames: own markers (three or more) or, once joined, two
+    markers and the joint centre."""
+
+    def __init__(self, X, clusters):
+        self.X, self.clusters = X, clusters
+        self.frames = {}
+        for c, members in enumerate(clusters):
+            if len(members) >= 3:
+                tracks = X[:, list(members)].transpose(1, 0, 2)
+                origins, axes, _ = cluster_frames(tracks, best_triple(tracks))
+                self.frames[c] = (origins, axes)
+
+    def join(self, c, centre):
+        members = self.clusters[c]
+        if c not in self.frames and len(members) == 2:
+            self.frames[c] = joint_frame(centre, [self.X[:, m] for m in members])
+
+    def local(self, parent, columns):
+        origins, axes = self.frames[parent]
+        return [np.einsum("fji,fj->fi", axes, self.X[:, m] - origins) for m in columns]
+
+
+def _cost(F, parent, child):
+    """(cost metres, world centre (f, 3)) of joining ``child`` to ``parent``; inf where the fit
+    fails or the centre lies beyond JOINT_REACH of either cluster's nearest marker."""
+    columns = list(F.clusters[child])
+    tracks = F.local(parent, columns)
+    try:
+        fit = fit_joint(tracks, refine="never")
+    except CoreError:
+        return np.inf, None
+    origins, axes = F.frames[parent]
+    centre = origins + np.einsum("fij,j->fi", axes, fit.center)
+    near = 0.0
+    for side in (F.clusters[parent], columns):
+        d = np.fmin.reduce([np.linalg.norm(F.X[:, m] - centre, axis=1) for m in side], axis=0)
+        d = d[np.isfinite(d)]
+        near = max(near, float(np.median(d)) if d.size else np.inf)
+    cost = float(np.hypot(fit.rms, fit.std_error))
+    if not np.isfinite(cost) or not near <= tol.JOINT_REACH:
+        return np.inf, None
+    return cost, centre
+
+
+def articulate(positions, clusters, frames=None):
+    """Join rigid clusters into trees by the cost of their joints.
+
+    Parameters
+    ----------
+    positions : (F, M, 3) array_like
+        World metres, NaN in gaps.
+    clusters : sequence of sequence of int
+        Marker columns per cluster (:func:`core.maths.segmentation.rigid_clusters`).
+    frames : (f,) array_like of int or None
+        Frames the fits use (default: :data:`core.tolerances.JOINT_FRAMES` evenly spaced).
+
+    Returns
+    -------
+    Articulation
+
+    Raises
+    ------
+    CoreError
+        No cluster has the three markers a frame needs.
+    """
+    positions = np.asarray(positions, np.float64)
+    frames = sample_frames(len(positions), tol.JOINT_FRAMES) if frames is None else np.asarray(frames, int)
+    clusters = tuple(tuple(int(m) for m in c) for c in clusters)
+    F = _Frames(positions[frames], clusters)
+    if not F.frames:
+        raise CoreError(f"no rigid cluster of three or more markers among {len(clusters)} clusters "
+                        f"({sum(map(len, clusters))} markers): a tree needs one to start from")
+    left = set(range(len(clusters)))
+    links, trees, costs = [], [], {}
+    while any(c in F.frames for c in left):
+        root = max((c for c in left if c in F.frames), key=lambda c: (len(clusters[c]), -c))
+        left.discard(root)
+        tree = [root]
+        while True:
+            best = (np.inf, None, None, None)
+            for p in tree:
+                if p not in F.frames:
+                    continue
+                for c in left:
+                    if (p, c) not in costs:
+                        costs[p, c] = min(_cost(F, p, c), _cost(F, c, p) if c in F.frames else (np.inf, None),
+                                          key=lambda x: x[0])
+                    if costs[p, c][0] < best[0]:
+                        best = (costs[p, c][0], p, c, costs[p, c][1])
+            cost, p, c, centre = best
+            if not cost <= tol.JOINT_COST:
+                break
+            F.join(c, centre)
+            links.append(Link(p, c, centre, cost))
+            tree.append(c)
+            left.discard(c)
+        trees.append(tuple(tree))
+    trees += [(c,) for c in sorted(left)]
+    trees.sort(key=lambda t: -sum(len(clusters[c]) for c in t))
+    return Articulation(clusters, tuple(links), tuple(trees), frames)

@@ -1,0 +1,196 @@
+"""The labels-free stage of the solve: segments, their tree and their place in the figure found
+from the motion (docs/METHOD.md section 18), as the same marker set and column matching that
+labels give.
+
+Positions are world metres, +Z up, (F, M, 3), NaN where missing.
+"""
+
+from dataclasses import dataclass
+
+from .. import tolerances as tol
+from ..errors import CoreError
+from ..model import points
+from ..model.markerset import Marker, MarkerSet
+from . import articulation, mapping, placement, segmentation
+
+AUTO_DESCRIPTION = "found from the motion"
+
+
+class NoPerson(CoreError):
+    """A capture in which no articulated person is found."""
+
+
+@dataclass(frozen=True, eq=False)
+class Discovery:
+    """What the motion says of a capture's markers.
+
+    Attributes
+    ----------
+    markerset : MarkerSet
+        The capture's labels on the figure's segments (no positions: where on a segment a marker
+        sits is not known from the motion).
+    columns : dict
+        {capture point index: Marker} of the first take.
+    segments : dict
+        {segment name: tuple of capture labels}, in figure order.
+    objects : tuple of tuple of str
+        The labels of each rigid body that is not the person (no joint to it).
+    left_out : tuple of str
+        Markers of the person's tree no segment took, and markers that move with nothing.
+    unseen : tuple of str
+        Markers seen in too few frames to tell.
+    cost, margin : float
+        The winning layout's score and how much worse the next one is (dimensionless).
+    sides : str
+        What decided left and right (:class:`core.maths.mapping.Mapping`).
+    placed_as : dict
+        {segment: marker-set name} of the segments whose markers took a bundled set's labels
+        and positions (:mod:`core.maths.placement`).
+    """
+
+    markerset: MarkerSet
+    columns: dict
+    segments: dict
+    objects: tuple
+    left_out: tuple
+    unseen: tuple
+    cost: float
+    margin: float
+    sides: str
+    placed_as: dict
+
+    @property
+    def confidence(self):
+        """'high', 'medium' or 'low': from the margin to the next layout and what decided the sides."""
+        if self.margin >= tol.CONFIDENT_MARGIN and self.sides not in ("none", "labels"):
+            return "high"
+        return "medium" if self.margin >= tol.CONFIDENT_MARGIN / 4 else "low"
+
+    def summary(self):
+        """One line for a report."""
+        n = sum(len(v) for v in self.segments.values())
+        text = (f"segments found from the motion: {n} markers on {len(self.segments)} segments "
+                f"(confidence {self.confidence}; sides from {self.sides})")
+        if self.placed_as:
+            text += (f"; placed as {', '.join(sorted(set(self.placed_as.values())))}'s on "
+                     f"{len(self.placed_as)} segments")
+        if self.objects:
+            text += "; left out " + "; ".join(f"an object of {len(o)} markers ({', '.join(o[:4])}"
+                                              f"{' ...' if len(o) > 4 else ''})" for o in self.objects)
+        if self.left_out:
+            text += f"; {len(self.left_out)} marker(s) moving with no segment: {', '.join(self.left_out)}"
+        return text
+
+    def as_dict(self):
+        """The found mapping as plain data (the solution's JSON ``found``)."""
+        return {"segments": {k: list(v) for k, v in self.segments.items()},
+                "objects": [list(o) for o in self.objects], "left_out": list(self.left_out),
+                "unseen": list(self.unseen), "confidence": self.confidence, "sides": self.sides,
+                "cost": self.cost, "margin": self.margin, "placed_as": dict(self.placed_as)}
+
+    def lines(self):
+        """The mapping a person reads: one line per segment, then what was left out."""
+        out = [f"{seg}: {', '.join(labels)}" + (f" (placed as {self.placed_as[seg]}'s)" * (seg in self.placed_as))
+               for seg, labels in self.segments.items()]
+        out += [f"object (left out): {', '.join(o)}" for o in self.objects]
+        if self.left_out:
+            out.append(f"moving with no segment (left out): {', '.join(self.left_out)}")
+        if self.unseen:
+            out.append(f"seen too rarely to tell (left out): {', '.join(self.unseen)}")
+        return out
+
+
+def _unique(labels):
+    """Capture labels made unique for a marker set (a repeated label gets ``#column``)."""
+    seen, out = set(), []
+    for i, label in enumerate(labels):
+        name = label if label not in seen else f"{label}#{i + 1}"
+        seen.add(name)
+        out.append(name)
+    return out
+
+
+def discover(capture, figure, name=None, candidates=None):
+    """Find a capture's segments, their tree and their place in the figure from the motion.
+
+    Parameters
+    ----------
+    capture : Capture
+        Positions (F, M, 3) world metres, +Z up, NaN in gaps.
+    figure : Figure
+    name : str or None
+        The marker set's name (default: the capture file's stem + '_auto').
+    candidates : sequence of MarkerSet or None
+        Sets whose placement the found markers may take (default: the bundled sets).
+
+    Returns
+    -------
+    Discovery
+
+    Raises
+    ------
+    NoPerson
+        No markers; markers that do not move (:class:`core.maths.segmentation.NoMotion`'s
+        reason); no rigid cluster of three markers; fewer than MIN_PERSON_SEGMENTS segments laid.
+    """
+    source = capture.source.rsplit("/", 1)[-1] if capture.source else "the capture"
+    cols = [i for i, k in enumerate(capture.point_kinds) if k == points.MARKER]
+    if not cols:
+        raise NoPerson(f"{source}: no markers to find segments in ({len(capture.labels)} points, none a marker)")
+    P = capture.positions[:, cols]
+    labels = [capture.labels[i] for i in cols]
+    s = segmentation.spreads(P)
+    try:
+        segmentation.check_motion(P, s)
+    except segmentation.NoMotion as exc:
+        raise NoPerson(f"{source}: no person found: {exc}") from None
+    clusters = segmentation.rigid_clusters(P, s)
+    clustered = {m for c in clusters for m in c}
+    unseen = tuple(labels[m] for m in range(len(cols)) if m not in clustered)
+    try:
+        art = articulation.articulate(P, clusters)
+    except CoreError as exc:
+        raise NoPerson(f"{source}: no person found: {exc}") from None
+    found = mapping.onto_figure(P, art, figure, labels)
+    placed_by, placed = placement.place(P[art.frames], art, found.segments, figure,
+                                        [ms for ms in (candidates if candidates is not None else _bundled())
+                                         if ms.figure in ("", figure.name)])
+    transferred = {m: marker for p in placed for m, marker in p.labels.items()}
+    if len(found.segments) < tol.MIN_PERSON_SEGMENTS:
+        raise NoPerson(f"{source}: no person found: the motion joins {len(found.segments)} segment(s) of "
+                       f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
+                       f"{len(clusters)} rigid clusters)")
+    unique = _unique(labels)
+    taken = {marker.label for marker in transferred.values()}
+    unique = [u if u not in taken else f"{u}#{i + 1}" for i, u in enumerate(unique)]
+    order = {s.name: s.index for s in figure.segments}
+    by_segment = {}
+    for c, seg in found.segments.items():
+        by_segment.setdefault(seg, []).extend(sorted(art.clusters[c]))
+    markers, columns, segments = [], {}, {}
+    for seg in sorted(by_segment, key=order.get):
+        segments[seg] = tuple(labels[m] for m in by_segment[seg])
+        for m in by_segment[seg]:
+            marker = transferred.get(m) or Marker(unique[m], seg, None, AUTO_DESCRIPTION)
+            markers.append(marker)
+            columns[cols[m]] = marker
+    objects = tuple(tuple(labels[m] for c in tree for m in art.clusters[c]) for tree in art.trees[1:]
+                    if sum(len(art.clusters[c]) for c in tree) >= 2)
+    lone = [labels[m] for tree in art.trees[1:] for c in tree for m in art.clusters[c]
+            if sum(len(art.clusters[x]) for x in tree) < 2]
+    left_out = tuple(labels[m] for c in found.left_out for m in art.clusters[c]) + tuple(lone)
+    stem = source.rsplit(".", 1)[0] or "capture"
+    description = f"{AUTO_DESCRIPTION} of {source}"
+    if placed_by is not None:
+        description += f"; {len(transferred)} markers placed as {placed_by.name}'s"
+    ms = MarkerSet(name=name or f"{stem}_auto", markers=tuple(markers), figure=figure.name, description=description,
+                   priors=placed_by.priors if placed_by is not None else ())
+    placed_as = {p.segment: placed_by.name for p in placed}
+    return Discovery(ms, columns, segments, objects, left_out, unseen, found.cost, found.margin, found.sides,
+                     placed_as)
+
+
+def _bundled():
+    from ..formats import markerset as msmod
+    return msmod.bundled()
+

@@ -1,0 +1,442 @@
+"""The person's tree of clusters onto the figure's tree (docs/METHOD.md section 18).
+
+By topology and geometry: every way of laying the figure's segments on the clusters (a segment on
+a cluster, a segment with no cluster that its children pass through, as the neck between chest and
+head, a cluster between two segments that the figure lacks, as a scapula between chest and upper
+arm, or a branch of the figure missing from the capture, as the arms of a lower-body set) is
+scored by how far each cluster's median height above the floor and distance from the trunk's
+vertical (in the trunk's frame) lie from its segment's at the figure's rest, capped so that the
+topology decides where the pose misleads, plus a penalty per segment left empty or missing and per
+cluster left out; the least score wins. A segment whose joint does not turn (a fixed neck) takes no
+cluster: a cluster joined by a moving joint is not on it. Sides come last: a knee or elbow flexes
+one way only, so a limb's bone, the way its child swings and its offset from the midline have the
+handedness of its side (compared with the figure's at mid-range); without a hinge, left is up x
+forward, forward from where the feet point, else the forearms, else where the subject walks;
+labels that name sides are evidence where the geometry has none, and the report says which decided.
+
+Positions are world metres, +Z up, (F, M, 3), NaN where missing.
+"""
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import tolerances as tol
+from ..errors import CoreError
+from .frames import best_triple, cluster_frames
+from .rotations import rotvec_to_matrix
+
+
+@dataclass(frozen=True, eq=False)
+class Mapping:
+    """Clusters laid on figure segments.
+
+    Attributes
+    ----------
+    segments : dict
+        {cluster index: figure segment name}.
+    cost : float
+        The winning layout's score (dimensionless).
+    margin : float
+        How much worse the next layout is (0: a tie).
+    sides : str
+        What decided left and right: 'feet', 'forearms', 'walking', 'labels' or 'none'.
+    left_out : dict
+        {cluster index: reason} of the person's clusters no segment took.
+    """
+
+    segments: dict
+    cost: float
+    margin: float
+    sides: str
+    left_out: dict
+
+
+def _words(name):
+    return {"Left": "Right", "Right": "Left"}.get(name, name)
+
+
+def mirror(name):
+    """A segment name with Left and Right (and a leading L/R before a capital) swapped.
+
+    Parameters
+    ----------
+    name : str
+
+    Returns
+    -------
+    str
+
+    Examples
+    --------
+    >>> mirror("LeftThigh"), mirror("RightHand"), mirror("Chest")
+    ('RightThigh', 'LeftHand', 'Chest')
+    """
+    swapped = re.sub(r"Left|Right", lambda m: _words(m.group(0)), name)
+    if swapped != name:
+        return swapped
+    return re.sub(r"^([LR])(?=[A-Z_.])", lambda m: "R" if m.group(1) == "L" else "L", name)
+
+
+def _figure_places(figure):
+    """Per segment (height m, distance from the root's vertical m) at rest: the middle of its joint
+    and its first child's, or for a leaf LEAF_REACH beyond its joint away from its parent's."""
+    root = figure.root.joint.center
+    places = {}
+    for seg in figure.segments:
+        j = seg.joint.center
+        if seg.children:
+            p = (j + figure.segments[seg.children[0]].joint.center) / 2
+        elif seg.parent is not None:
+            d = j - figure.segments[seg.parent].joint.center
+            p = j + tol.LEAF_REACH * d / max(np.linalg.norm(d), 1e-9)
+        else:
+            p = j
+        places[seg.index] = (float(p[2]), float(np.hypot(*(p[:2] - root[:2]))))
+    return places
+
+
+def _centroids(X, clusters):
+    """(f, C, 3) each cluster's marker mean per sampled frame (NaN where none is seen)."""
+    out = np.full((len(X), len(clusters), 3), np.nan)
+    for c, members in enumerate(clusters):
+        seen = np.isfinite(X[:, list(members)]).all(axis=2)
+        total = np.where(seen[..., None], X[:, list(members)], 0.0).sum(axis=1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            out[:, c] = total / seen.sum(axis=1)[:, None]
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class _Body:
+    """The person at a standstill in the trunk cluster's frame: medians over the sampled frames.
+
+    place (C, 3) each cluster's mean, swing {(a, b): (3,)} cluster b's mean from the centre of
+    its joint with a, up (3,) the world's up, in that frame, metres."""
+
+    place: np.ndarray
+    swing: dict
+    up: np.ndarray
+    floor: float
+    travel: np.ndarray
+
+
+def _body(X, art, tree):
+    clusters = art.clusters
+    trunk = list(clusters[tree[0]])
+    tracks = X[:, trunk].transpose(1, 0, 2)
+    origins, axes, _ = cluster_frames(tracks, best_triple(tracks))
+    local = lambda p: np.einsum("fji,f...j->f...i", axes, p - origins.reshape(-1, *([1] * (p.ndim - 2)), 3))  # noqa: E731
+    with np.errstate(invalid="ignore"):
+        cent = local(_centroids(X, clusters))
+        place = np.nanmedian(cent, axis=0)
+        swing = {}
+        for link in art.links:
+            for a, b in ((link.parent, link.child), (link.child, link.parent)):
+                swing[a, b] = np.nanmedian(cent[:, b] - local(link.centre), axis=0)
+        up = np.nanmedian(axes[:, 2, :], axis=0)
+        up /= np.linalg.norm(up)
+        members = [m for c in tree for m in clusters[c]]
+        floor = min(0.0, float(np.nanpercentile(X[:, members, 2], tol.FLOOR_PERCENTILE)))
+        trunk_height = float(np.nanmedian(_centroids(X, [clusters[tree[0]]])[:, 0, 2])) - floor
+        floor = float(place[tree[0]] @ up) - trunk_height                  # the floor's height in the trunk frame
+        fin = np.isfinite(origins).all(axis=1)
+        travel = np.zeros(3)
+        if fin.sum() >= 2:
+            step = origins[fin][-1] - origins[fin][0]
+            step[2] = 0.0
+            if np.linalg.norm(step) > tol.WALK_TRAVEL:
+                travel = np.nanmedian(np.einsum("fji,j->fi", axes[fin], step / np.linalg.norm(step)), axis=0)
+    return _Body(place, swing, up, floor, travel)
+
+
+def _data_places(body, tree):
+    """Per cluster of ``tree`` (height above the floor m, distance from the trunk's vertical m):
+    in the trunk's frame, the trunk at its median height above the lab's floor (z = 0, or the
+    person's lowest markers where they are lower), so that a capture without feet keeps its
+    heights."""
+    places = {}
+    for c in tree:
+        p = body.place[c] - body.place[tree[0]]
+        h = float(body.place[c] @ body.up - body.floor)
+        places[c] = (h, float(np.linalg.norm(p - (p @ body.up) * body.up)))
+    return places
+
+
+class _Layout:
+    """The recursive search: best(s, c, up) lays figure segment ``s`` on cluster ``c`` entered from
+    cluster ``up``, returning (score, {cluster: segment index})."""
+
+    def __init__(self, figure, adjacency, fplace, dplace):
+        self.figure, self.adj, self.fplace, self.dplace = figure, adjacency, fplace, dplace
+        self.memo = {}
+
+    def geo(self, s, c):
+        (hf, rf), (hd, rd) = self.fplace[s], self.dplace[c]
+        return min(((hf - hd) ** 2 + (rf - rd) ** 2) / tol.PLACE_SCALE ** 2, tol.PLACE_CAP)
+
+    def subtree(self, s):
+        seg = self.figure.segments[s]
+        return 1 + sum(self.subtree(k) for k in seg.children)
+
+    def data_size(self, c, up):
+        return 1 + sum(self.data_size(k, c) for k in self.adj[c] if k != up)
+
+    def best(self, s, c, up):
+        key = (s, c, up)
+        if key not in self.memo:
+            rest, chosen = self.assign(list(self.figure.segments[s].children), [k for k in self.adj[c] if k != up], c)
+            self.memo[key] = (self.geo(s, c) + rest, {c: s, **chosen})
+        return self.memo[key]
+
+    def assign(self, slots, data, c):
+        """Lay figure segments ``slots`` on clusters ``data`` (children of cluster ``c``)."""
+        if not slots:
+            return sum(tol.EXTRA_CLUSTER * self.data_size(d, c) for d in data), {}
+        s, others = slots[0], slots[1:]
+        options = [(tol.MISSING_SEGMENT * self.subtree(s), {}, data, others)]
+        kids = list(self.figure.segments[s].children)
+        if kids:
+            options.append((tol.EMPTY_SEGMENT, {}, data, kids + others))
+        for d in data if self.figure.segments[s].joint.rotations else ():
+            score, chosen = self.best(s, d, c)
+            options.append((score, chosen, [x for x in data if x != d], others))
+            for g in self.adj[d]:                    # d between the figure's segments (a scapula)
+                if g == c:
+                    continue
+                score, chosen = self.best(s, g, d)
+                rest = sum(self.data_size(x, d) for x in self.adj[d] if x not in (c, g))
+                options.append((score + tol.BETWEEN_CLUSTER + tol.EXTRA_CLUSTER * rest, chosen,
+                                [x for x in data if x != d], others))
+        best = (np.inf, {})
+        for score, chosen, left, slots_left in options:
+            if score >= best[0]:
+                continue
+            more, extra = self.assign(slots_left, left, c)
+            if score + more < best[0]:
+                best = (score + more, {**chosen, **extra})
+        return best
+
+
+def _layouts(figure, art, tree, dplace):
+    """Every (score, {cluster: segment index}) worth comparing, best first."""
+    members = set(tree)
+    adjacency = {c: [] for c in tree}
+    for link in art.links:
+        if link.parent in members and link.child in members:
+            adjacency[link.parent].append(link.child)
+            adjacency[link.child].append(link.parent)
+    layout = _Layout(figure, adjacency, _figure_places(figure), dplace)
+    out = []
+    for seg in figure.segments:
+        above = len(figure.segments) - layout.subtree(seg.index)
+        for c in tree:
+            score, chosen = layout.best(seg.index, c, None)
+            out.append((score + tol.MISSING_SEGMENT * above, chosen))
+    out.sort(key=lambda x: x[0])
+    return out
+
+
+def _figure_parent(named, figure, c):
+    """The cluster laid on the nearest figure ancestor of cluster c's segment that has one, or None."""
+    by_segment = {s: x for x, s in named.items()}
+    seg = figure.segments[named[c]]
+    while seg.parent is not None:
+        seg = figure.segments[seg.parent]
+        if seg.index in by_segment:
+            return by_segment[seg.index]
+    return None
+
+
+def _forward(body, named, figure):
+    """(3,) forward in the trunk's frame and what gave it, or (None, 'none')."""
+    for word, source in (("Foot", "feet"), ("Forearm", "forearms")):
+        pairs = [(_figure_parent(named, figure, c), c) for c, s in named.items() if word in figure.segments[s].name]
+        vs = [body.swing[pair] for pair in pairs if pair in body.swing and np.isfinite(body.swing[pair]).all()]
+        if vs:
+            v = np.mean(vs, axis=0)
+            v -= (v @ body.up) * body.up
+            if np.linalg.norm(v) > 0:
+                return v / np.linalg.norm(v), source
+    if np.linalg.norm(body.travel) > 0:
+        v = body.travel - (body.travel @ body.up) * body.up
+        return v / np.linalg.norm(v), "walking"
+    return None, "none"
+
+
+_SIDE = re.compile(r"^(?:[^:]*:)?\s*(L|R|left|right|l|r|gauche|droite?)(?=[^a-z]|$|[A-Z])", re.IGNORECASE)
+
+
+def label_side(label):
+    """+1 for a label that names the left side, -1 the right, 0 neither ('LTH1', 'r knee 1',
+    'Jim:RASI', 'STYLr' -> 0: only a leading side word counts).
+
+    Parameters
+    ----------
+    label : str
+
+    Returns
+    -------
+    int
+    """
+    m = _SIDE.match(label)
+    if not m:
+        return 0
+    word = m.group(1).lower()
+    return 1 if word in ("l", "left", "gauche") else -1
+
+
+def _mirror_limbs(named, figure, roots):
+    """Mirror the segment of every cluster laid in the figure subtrees of segments ``roots`` (in
+    place)."""
+    index = {s.name: s.index for s in figure.segments}
+    below, stack = set(), list(roots)
+    while stack:
+        s = stack.pop()
+        below.add(s)
+        stack += list(figure.segments[s].children)
+    for c, s in list(named.items()):
+        if s in below:
+            named[c] = index.get(mirror(figure.segments[s].name), s)
+
+
+def _limb_pairs(figure):
+    """(left segment index, right segment index) at the root of each mirrored limb."""
+    index = {s.name: s.index for s in figure.segments}
+    pairs = []
+    for seg in figure.segments:
+        other = index.get(mirror(seg.name))
+        if other is None or other == seg.index or not (seg.name.startswith("Left") or seg.name.startswith("L")):
+            continue
+        parent = figure.segments[seg.parent] if seg.parent is not None else None
+        if parent is None or mirror(parent.name) == parent.name:
+            pairs.append((seg.index, other))
+    return pairs
+
+
+def _hinge_turn(figure, seg):
+    """For a limb's root segment: (distal, flexed) at rest in the figure, the bone's direction and
+    where its child swings when its one-sided hinge is at mid-range, across the bone; or None."""
+    kids = [figure.segments[k] for k in seg.children]
+    hinge = next((k for k in kids if len(k.joint.rotations) == 1), None)
+    if hinge is None:
+        return None
+    dof = hinge.joint.rotations[0]
+    if not dof.lower * dof.upper >= 0 or dof.lower == dof.upper:
+        return None
+    end = hinge.joint.center
+    nxt = figure.segments[hinge.children[0]].joint.center if hinge.children else end + (end - seg.joint.center)
+    distal = (end - seg.joint.center) / np.linalg.norm(end - seg.joint.center)
+    swung = rotvec_to_matrix(np.radians((dof.lower + dof.upper) / 2) * dof.axis) @ (nxt - end)
+    flexed = swung - (swung @ distal) * distal
+    return distal, flexed / np.linalg.norm(flexed)
+
+
+def _between(art, a, b):
+    """The Link joining clusters a and b either way, or None."""
+    return next((k for k in art.links if {k.parent, k.child} == {a, b}), None)
+
+
+def _hinge_vote(art, cent, parent, root, child, middle):
+    """The handedness of a found limb (cluster ``root`` between ``parent`` and ``child`` in the
+    figure's order) whose child flexes one way: the sum over frames of the lateral offset (its
+    proximal joint from ``middle``) along distal x flexed, weighted by the flexion; None where a
+    joint is missing."""
+    hip, knee = _between(art, parent, root), _between(art, root, child)
+    if hip is None or knee is None:
+        return None
+    knee = knee.centre
+    distal = knee - hip.centre
+    distal /= np.linalg.norm(distal, axis=1, keepdims=True)
+    swing = cent[:, child] - knee
+    flexed = swing - np.einsum("fi,fi->f", swing, distal)[:, None] * distal
+    lateral = hip.centre - middle
+    v = np.einsum("fi,fi->f", lateral, np.cross(distal, flexed))
+    v = v[np.isfinite(v)]
+    return float(np.sum(v)) if v.size else None
+
+
+def _hinge_child(named, figure, c):
+    """The cluster laid on the child of cluster c's segment whose joint is a one-sided hinge."""
+    by_segment = {s: x for x, s in named.items()}
+    kids = [k for k in figure.segments[named[c]].children if len(figure.segments[k].joint.rotations) == 1]
+    return next((by_segment[k] for k in kids if k in by_segment), None)
+
+
+def _decide_sides(X, body, art, named, figure, labels):
+    """Put each limb on its side (in place); returns what decided: 'hinges' (knees and elbows
+    flex one way), 'feet', 'forearms' or 'walking' (left is up x forward), 'labels' or 'none'."""
+    clusters = art.clusters
+    cent = _centroids(X, clusters)
+    forward, source = _forward(body, named, figure)
+    by_segment = {s: c for c, s in named.items()}
+    ref = body.place[art.trees[0][0]]
+    used = set()
+    for left_seg, right_seg in _limb_pairs(figure):
+        a, b = by_segment.get(left_seg), by_segment.get(right_seg)
+        if a is None and b is None:
+            continue
+        vote = np.nan
+        turn = _hinge_turn(figure, figure.segments[left_seg])
+        if turn is not None:
+            distal, flexed = turn
+            fig_side = np.sign((figure.segments[left_seg].joint.center - figure.segments[right_seg].joint.center)
+                               @ np.cross(distal, flexed))
+            limbs = [(c, sign, _figure_parent(named, figure, c), _hinge_child(named, figure, c))
+                     for c, sign in ((a, 1), (b, -1)) if c is not None]
+            ends = [_between(art, p, c) for c, _, p, _ in limbs]
+            ends = [e.centre for e in ends if e is not None]
+            middle = np.mean(ends, axis=0) if len(ends) == 2 else cent[:, art.trees[0][0]]
+            votes = [(_hinge_vote(art, cent, p, c, k, middle), sign) for c, sign, p, k in limbs]
+            votes = [v * sign for v, sign in votes if v is not None]
+            if votes and sum(votes) != 0:
+                vote = float(sum(votes)) * fig_side
+                used.add("hinges")
+        if not np.isfinite(vote) and forward is not None:
+            lateral = (body.place[a] if a is not None else ref) - (body.place[b] if b is not None else ref)
+            vote = float(lateral @ np.cross(body.up, forward))
+            used.add(source)
+        if not np.isfinite(vote) or vote == 0.0:
+            vote = float(sum(label_side(labels[m]) for m in (clusters[a] if a is not None else ()))
+                         - sum(label_side(labels[m]) for m in (clusters[b] if b is not None else ())))
+            used.add("labels" if vote else "none")
+        if vote < 0:
+            _mirror_limbs(named, figure, (left_seg, right_seg))
+    return "+".join(sorted(used)) or "none"
+
+
+def onto_figure(positions, art, figure, labels):
+    """Lay the person's clusters on the figure's segments.
+
+    Parameters
+    ----------
+    positions : (F, M, 3) array_like
+        World metres, +Z up.
+    art : Articulation
+    figure : Figure
+    labels : sequence of str
+        The capture's labels (evidence for sides only).
+
+    Returns
+    -------
+    Mapping
+
+    Raises
+    ------
+    CoreError
+        No layout lays a segment on any cluster.
+    """
+    X = np.asarray(positions, np.float64)[art.frames]
+    tree = art.trees[0]
+    body = _body(X, art, tree)
+    layouts = _layouts(figure, art, tree, _data_places(body, tree))
+    if not layouts or not layouts[0][1]:
+        raise CoreError("no segment of the figure fits the clusters found")
+    score, chosen = layouts[0]
+    second = next((s for s, ch in layouts[1:] if ch != chosen), np.inf)
+    named = dict(chosen)
+    sides = _decide_sides(X, body, art, named, figure, labels)
+    left_out = {c: "no segment of the figure fits it" for c in tree if c not in named}
+    return Mapping({c: figure.segments[s].name for c, s in named.items()}, float(score),
+                   float(second - score), sides, left_out)

@@ -1,0 +1,214 @@
+"""Where on its segment each found marker sits: a bundled marker set's placement matched to the
+found clusters by geometry (docs/METHOD.md section 18).
+
+A segment's found markers and the joint centres at its ends (from the tree's fits) are compared
+with a set's markers on that segment and the figure's joints, scaled by the segment's bone: every
+assignment of found markers to the set's is scored by how far the median distances between all
+of those points (markers and joints) differ at the scale that fits it best, and by the quadruples
+whose handedness it flips (a mirror image keeps every distance). Distances and handedness do not
+depend on the pose, so no rest frame of the capture is needed. Where the best assignment fits within PLACEMENT_RMS, the
+markers take the set's labels and positions, and the segment's priors work as with labels.
+
+Positions are world metres, (F, M, 3), NaN where missing.
+"""
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import tolerances as tol
+
+
+@dataclass(frozen=True, eq=False)
+class Placed:
+    """One segment's markers matched to a set's.
+
+    Attributes
+    ----------
+    segment : str
+    labels : dict
+        {found marker column: the set's Marker}.
+    rms : float
+        The distances' RMS misfit, metres.
+    """
+
+    segment: str
+    labels: dict
+    rms: float
+
+
+def _distances(points):
+    """(n, n) median distances between (f, n, 3) points over the frames (NaN where never both seen)."""
+    d = np.linalg.norm(points[:, :, None] - points[:, None], axis=-1)
+    out = np.full(d.shape[1:], np.nan)
+    seen = np.isfinite(d).sum(axis=0) > 0
+    if seen.any():
+        out[seen] = np.nanmedian(d[:, seen], axis=0)
+    return out
+
+
+def _volume(p, t):
+    """Signed volume of points t = (o, a, b, c) of ``p`` (..., n, 3) about the first."""
+    o, a, b, c = (p[..., x, :] for x in t)
+    return np.einsum("...i,...i->...", np.cross(a - o, b - o), c - o)
+
+
+def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0):
+    """The best assignment of a segment's found markers to a set's markers on it.
+
+    Parameters
+    ----------
+    markers : (f, k, 3) ndarray
+        The found markers over sampled frames, world metres.
+    anchors : (f, a, 3) ndarray
+        The segment's joint centres over the same frames.
+    set_markers : (n, 3) ndarray
+        The set's markers on the segment, figure metres at rest.
+    figure_anchors : (a, 3) ndarray
+        The figure's joint centres matching ``anchors``.
+    scale : float
+        The subject's segment over the figure's, roughly: each assignment takes the scale that
+        fits it best within PLACEMENT_SCALE times of it.
+
+    Returns
+    -------
+    (tuple of int, float) or None
+        The set marker index per found marker and the RMS misfit (m); None where no assignment
+        fits within PLACEMENT_RMS without flipping a triple's handedness, or there are more found
+        markers than the set has (or over PLACEMENT_MAX).
+    """
+    k, n, a = markers.shape[1], len(set_markers), anchors.shape[1]
+    if not 1 <= k <= min(n, tol.PLACEMENT_MAX) or k + a < 2:
+        return None
+    points = np.concatenate([markers, anchors], axis=1)
+    D = _distances(points)
+    fpoints = np.concatenate([np.asarray(set_markers, float), np.asarray(figure_anchors, float)])
+    fD = np.linalg.norm(fpoints[:, None] - fpoints[None], axis=-1)
+    perms = np.array(list(itertools.permutations(range(n), k)), dtype=int).reshape(-1, k)
+    found, rest = [], []
+    for i in range(k):
+        for j in [*range(i + 1, k), *range(k, k + a)]:
+            if np.isfinite(D[i, j]):
+                found.append(D[i, j])
+                rest.append(fD[perms[:, i], perms[:, j] if j < k else n + j - k])
+    if not found:
+        return None
+    d, f = np.array(found), np.stack(rest, axis=1)                                  # (T,), (N, T)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        best_scale = np.clip((f @ d) / np.einsum("nt,nt->n", f, f), scale / tol.PLACEMENT_SCALE,
+                             scale * tol.PLACEMENT_SCALE)
+    cost = np.einsum("nt,nt->n", d - best_scale[:, None] * f, d - best_scale[:, None] * f)
+    terms = len(d)
+    order = np.argsort(cost)[:tol.PLACEMENT_CANDIDATES]
+    total = k + a
+    triples = [t for t in itertools.combinations(range(total), 4) if min(t) < k]
+    vols = {t: np.nanmedian(_volume(points, t)) for t in triples}
+    for row in order:
+        rms = float(np.sqrt(cost[row] / terms))
+        if rms > tol.PLACEMENT_RMS:
+            return None
+        if not _mirrored(vols, fpoints * best_scale[row], np.concatenate([perms[row], n + np.arange(a)])):
+            return tuple(int(x) for x in perms[row]), rms
+    return None
+
+
+def _mirrored(vols, fpoints, index):
+    """Whether an assignment flips the handedness of the point quadruples: more than
+    PLACEMENT_FLIPS of the volume of those over PLACEMENT_VOLUME in both (a mirror image flips
+    them all; a centimetre of misplacement, the odd flat one)."""
+    flipped = total = 0.0
+    count = 0
+    for t, v in vols.items():
+        fv = _volume(fpoints, [index[x] for x in t])
+        size = min(abs(v), abs(fv))
+        if size > tol.PLACEMENT_VOLUME:
+            count += 1
+            total += size
+            flipped += size * (np.sign(v) != np.sign(fv))
+    return count >= tol.PLACEMENT_QUADRUPLES and flipped > tol.PLACEMENT_FLIPS * total
+
+
+def _ancestors(figure, seg):
+    out = set()
+    while seg.parent is not None:
+        seg = figure.segments[seg.parent]
+        out.add(seg.index)
+    return out
+
+
+def _anchors(art, cluster, segments, figure):
+    """The joint centres at a found segment's ends: ((f, a, 3) found, (a, 3) figure at rest). A
+    tree's link joins two clusters whichever way the figure's tree runs: its figure joint is the
+    one of the segment further from the figure's root."""
+    seg = figure.segment(segments[cluster])
+    found, rest = [], []
+    links = [art.link(cluster)] + [art.link(child) for child in art.children(cluster)]
+    for link in links:
+        if link is None:
+            continue
+        other = link.parent if link.child == cluster else link.child
+        if other not in segments:
+            continue
+        oseg = figure.segment(segments[other])
+        deeper = oseg if seg.index in _ancestors(figure, oseg) else seg
+        found.append(link.centre)
+        rest.append(deeper.joint.center)
+    if not found:
+        return np.zeros((len(art.frames), 0, 3)), np.zeros((0, 3))
+    return np.stack(found, axis=1), np.array(rest)
+
+
+def _scale(found, rest):
+    """A limb's length over the figure's, from its two joints (a trunk's joints, fitted to several
+    limbs, scale with the subject's median limb instead)."""
+    if len(rest) < 2:
+        return None
+    d = np.linalg.norm(found[:, 0] - found[:, 1], axis=1)
+    d = d[np.isfinite(d)]
+    figure_d = float(np.linalg.norm(rest[0] - rest[1]))
+    return float(np.median(d)) / figure_d if d.size and figure_d > 0 else None
+
+
+def place(X, art, segments, figure, candidates):
+    """Give found markers a bundled set's labels and positions where its placement fits.
+
+    Parameters
+    ----------
+    X : (f, M, 3) ndarray
+        The capture's markers over the tree's sampled frames (``art.frames``), world metres.
+    art : Articulation
+    segments : dict
+        {cluster: figure segment name} (:class:`core.maths.mapping.Mapping`).
+    figure : Figure
+    candidates : sequence of MarkerSet
+        Sets with positions on this figure's segments.
+
+    Returns
+    -------
+    (MarkerSet or None, list of Placed)
+        The set whose placement fits most markers and each segment it fits; (None, []) where
+        none fits a segment.
+    """
+    ends = {c: _anchors(art, c, segments, figure) for c in segments}
+    scales = {c: _scale(*ends[c]) if len(ends[c][1]) == 2 else None for c in segments}
+    known = [v for v in scales.values() if v is not None]
+    overall = float(np.median(known)) if known else 1.0
+    best, best_key = (None, []), (0, 0.0)
+    for ms in candidates:
+        placed = []
+        for c, name in segments.items():
+            on = [m for m in ms.on_segment(name) if m.position is not None]
+            if not on:
+                continue
+            seg = figure.segment(name)
+            columns = list(art.clusters[c])
+            found = place_segment(X[:, columns], ends[c][0], np.array([seg.joint.center + m.position for m in on]),
+                                  ends[c][1], scales[c] or overall)
+            if found is not None:
+                perm, rms = found
+                placed.append(Placed(name, {columns[i]: on[j] for i, j in enumerate(perm)}, rms))
+        key = (sum(len(p.labels) for p in placed), -sum(p.rms for p in placed))
+        if key > best_key:
+            best, best_key = (ms, placed), key
+    return best
