@@ -36,6 +36,10 @@ def parser():
     solve.add_argument("captures", nargs="+", help="C3D files (takes of one actor pool)")
     _figure_args(solve)
     solve.add_argument("--correlation", help="marker association file (default: match labels)")
+    solve.add_argument("--segments", choices=("auto", "labels", "motion"), default="auto",
+                       help="without --markerset or --correlation: a bundled set's labels ('labels'), the "
+                            "segments found from the motion ('motion'), or the labels where a set names at "
+                            "least 60%% of the markers and gives a plausible skeleton ('auto', the default)")
     solve.add_argument("--json", help="write the joints here")
     solve.add_argument("--npz", help="write per-frame centres and segment frames here")
     solve.add_argument("--frames", help="A:B frame indices of each take (Python slice)")
@@ -46,6 +50,9 @@ def parser():
     corr = sub.add_parser("correlate", help="write a correlation template for a capture")
     corr.add_argument("capture")
     corr.add_argument("--markerset", help="marker set (default: the bundled set that fits the labels)")
+    corr.add_argument("--auto", action="store_true",
+                      help="the segments found from the motion, written with the marker set beside it")
+    corr.add_argument("--figure", default=str(ASSETS / "human16.atm"), help="the figure --auto lays them on")
     corr.add_argument("-o", "--out", required=True)
     return p
 
@@ -130,7 +137,12 @@ def _solve(args):
     if corr is not None and ms is None:
         own = "" if (ASSETS / corr.markerset).is_file() else Path(args.correlation).parent   # bundled first
         ms = markerset.read(correlation.markerset_path(corr, own))
-    solution = skeleton.solve(caps, fig, ms, corr, frames=_frames(args.frames), progress=progress)
+    solution = skeleton.solve(caps, fig, ms, corr, frames=_frames(args.frames), progress=progress,
+                              segments=args.segments)
+    if solution.found is not None:
+        from .maths import discovery
+        for line in discovery.lines(solution.found):
+            progress(line)
     _print_joints(solution)
     _write_outputs(solution, fig, args)
     return _status(solution)
@@ -179,12 +191,32 @@ def _demo(args):
 def _correlate(args):
     from .formats import c3d, correlation, markerset
     cap = c3d.read(args.capture)
+    if args.auto:
+        return _correlate_found(args, cap)
     ms = markerset.read(args.markerset) if args.markerset else markerset.detect(
         cap.labels, cap.point_kinds, source=args.capture, descriptions=cap.point_descriptions).markerset
     corr = correlation.template(cap.labels, ms, descriptions=cap.point_descriptions)
     correlation.write(args.out, corr)
     matched = sum(1 for _, right, _ in corr.pairs if right)
     progress(f"wrote {args.out}: {matched} of {len(cap.labels)} labels matched to {ms.name}")
+
+
+def _correlate_found(args, cap):
+    """``correlate --auto``: what the motion finds, as a correlation and the marker set it names."""
+    from .formats import atm, correlation, markerset
+    from .maths import discovery
+    if args.markerset:
+        raise CoreError("correlate: --auto finds the segments from the motion; it takes no --markerset")
+    found = discovery.discover(cap, atm.read(args.figure))
+    out = Path(args.out)
+    ms_path = out.with_name(f"{out.stem}.markerset.txt")
+    corr = correlation.found(cap.labels, found.columns, ms_path.name, found.reasons())
+    markerset.write(ms_path, found.markerset)
+    correlation.write(out, corr)
+    for line in found.lines():
+        progress(line)
+    progress(f"wrote {out} and {ms_path}: {len(found.columns)} of {len(cap.labels)} labels on "
+             f"{len(found.segments)} segments ({found.summary()})")
 
 
 def _build_assets(args):

@@ -259,7 +259,7 @@ SEGMENT_SCATTER = 0.030
 # (the truth benchmark's joints: under 12 mm RMS with 15 mm thigh soft tissue; a box or a chair
 # moved by the subject: over 40 mm) with its centre within JOINT_REACH of the markers (a hip
 # centre lies 0.1-0.2 m from the pelvis and thigh markers).
-JOINT_FRAMES = 1200
+JOINT_FRAMES = 600
 JOINT_COST = 0.025
 JOINT_REACH = 0.30
 # Onto the figure (core.maths.mapping): each cluster's median height above the floor (the
@@ -309,7 +309,8 @@ CONFIDENT_MARGIN = 4.0
 # give one: too few to tell a mirror from misplacement). Each assignment is scored at the scale
 # that fits it best within PLACEMENT_SCALE times the subject's limb-to-figure ratio (segments'
 # proportions vary by +-15% around stature's). Assignments are scored for up to PLACEMENT_MAX
-# markers per segment, the PLACEMENT_CANDIDATES best checked for handedness.
+# markers per segment, the PLACEMENT_CANDIDATES best checked for handedness, on the medians of
+# PLACEMENT_FRAMES of the tree's frames.
 PLACEMENT_RMS = 0.030
 PLACEMENT_VOLUME = 2e-4
 PLACEMENT_FLIPS = 0.25
@@ -317,3 +318,4 @@ PLACEMENT_QUADRUPLES = 3
 PLACEMENT_SCALE = 1.25
 PLACEMENT_MAX = 8
 PLACEMENT_CANDIDATES = 20
+PLACEMENT_FRAMES = 200

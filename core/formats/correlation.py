@@ -204,6 +204,34 @@ def template(labels, markerset, markerset_file=None, kinds=None, descriptions=No
     return Correlation(len(labels), name, tuple(pairs))
 
 
+def found(labels, columns, markerset_file, reasons=None):
+    """A correlation of what the motion found (:class:`core.maths.discovery.Discovery`): each
+    capture label the marker-set label it was given, with its segment; the rest 'unknown' with
+    why.
+
+    Parameters
+    ----------
+    labels : sequence of str
+        The capture's point labels.
+    columns : dict
+        {capture point index: Marker}.
+    markerset_file : str
+        The marker-set file written beside it (line 2).
+    reasons : dict or None
+        {capture label: why it was left out}.
+
+    Returns
+    -------
+    Correlation
+    """
+    reasons = reasons or {}
+    pairs = []
+    for i, label in enumerate(labels):
+        m = columns.get(i)
+        pairs.append((label, m.label, f"on {m.segment}") if m else (label, None, reasons.get(label, "")))
+    return Correlation(len(labels), markerset_file, tuple(pairs))
+
+
 def resolve(corr, labels, markerset):
     """Which capture marker a correlation makes each marker-set marker.
 

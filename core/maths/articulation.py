@@ -1,6 +1,6 @@
 """The tree of rigid clusters: for clusters that move against each other, the closed-form joint of
-one in the other's frame (the better of the two ways where both have frames of their own: a
-pelvis that barely turns in the thigh looks like a hinge there). Its geometric residual and its
+one in the other's frame (where that is poor and both have frames of their own, the better of the
+two ways: a pelvis that barely turns in the thigh looks like a hinge there). Its geometric residual and its
 centre's standard error (a joint the motion barely turns is a poor one) are the cost of joining
 them, and the skeleton is the minimum spanning tree of those costs (Prim's, docs/METHOD.md
 section 18). A cluster with no joint under :data:`core.tolerances.JOINT_COST` within
@@ -163,8 +163,9 @@ def articulate(positions, clusters, frames=None):
                     continue
                 for c in left:
                     if (p, c) not in costs:
-                        costs[p, c] = min(_cost(F, p, c), _cost(F, c, p) if c in F.frames else (np.inf, None),
-                                          key=lambda x: x[0])
+                        costs[p, c] = _cost(F, p, c)
+                        if c in F.frames and not costs[p, c][0] <= tol.JOINT_COST / 2:
+                            costs[p, c] = min(costs[p, c], _cost(F, c, p), key=lambda x: x[0])
                     if costs[p, c][0] < best[0]:
                         best = (costs[p, c][0], p, c, costs[p, c][1])
             cost, p, c, centre = best

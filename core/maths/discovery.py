@@ -5,6 +5,7 @@ labels give.
 Positions are world metres, +Z up, (F, M, 3), NaN where missing.
 """
 
+import re
 from dataclasses import dataclass
 
 from .. import tolerances as tol
@@ -81,6 +82,13 @@ class Discovery:
             text += f"; {len(self.left_out)} marker(s) moving with no segment: {', '.join(self.left_out)}"
         return text
 
+    def reasons(self):
+        """{capture label: why it was left out} of the markers no segment took."""
+        out = {label: "an object (no joint to the person)" for o in self.objects for label in o}
+        out.update({label: "moves with no segment" for label in self.left_out})
+        out.update({label: "seen too rarely to tell" for label in self.unseen})
+        return out
+
     def as_dict(self):
         """The found mapping as plain data (the solution's JSON ``found``)."""
         return {"segments": {k: list(v) for k, v in self.segments.items()},
@@ -89,22 +97,43 @@ class Discovery:
                 "cost": self.cost, "margin": self.margin, "placed_as": dict(self.placed_as)}
 
     def lines(self):
-        """The mapping a person reads: one line per segment, then what was left out."""
-        out = [f"{seg}: {', '.join(labels)}" + (f" (placed as {self.placed_as[seg]}'s)" * (seg in self.placed_as))
-               for seg, labels in self.segments.items()]
-        out += [f"object (left out): {', '.join(o)}" for o in self.objects]
-        if self.left_out:
-            out.append(f"moving with no segment (left out): {', '.join(self.left_out)}")
-        if self.unseen:
-            out.append(f"seen too rarely to tell (left out): {', '.join(self.unseen)}")
-        return out
+        """The mapping a person reads (:func:`lines`)."""
+        return lines(self.as_dict())
 
 
-def _unique(labels):
-    """Capture labels made unique for a marker set (a repeated label gets ``#column``)."""
-    seen, out = set(), []
-    for i, label in enumerate(labels):
-        name = label if label not in seen else f"{label}#{i + 1}"
+def lines(found):
+    """What the motion found, one line per segment, then what was left out.
+
+    Parameters
+    ----------
+    found : dict
+        :meth:`Discovery.as_dict` (a solution's ``found``).
+
+    Returns
+    -------
+    list of str
+    """
+    placed = found.get("placed_as", {})
+    out = [f"{seg}: {', '.join(labels)}" + (f" (placed as {placed[seg]}'s)" if seg in placed else "")
+           for seg, labels in found["segments"].items()]
+    out += [f"object (left out): {', '.join(o)}" for o in found["objects"]]
+    if found["left_out"]:
+        out.append(f"moving with no segment (left out): {', '.join(found['left_out'])}")
+    if found["unseen"]:
+        out.append(f"seen too rarely to tell (left out): {', '.join(found['unseen'])}")
+    return out
+
+
+def _tokens(labels, taken=()):
+    """Capture labels as marker-set labels: one word with no ``# | / = "`` or backslash
+    (``r knee 1`` -> ``r_knee_1``), one repeated or among ``taken`` numbered (``RKNE_2``)."""
+    seen, out = set(taken), []
+    for label in labels:
+        base = re.sub(r'[\s|#/="\\]+', "_", label).strip("_") or "marker"
+        name, k = base, 1
+        while name in seen:
+            k += 1
+            name = f"{base}_{k}"
         seen.add(name)
         out.append(name)
     return out
@@ -160,9 +189,8 @@ def discover(capture, figure, name=None, candidates=None):
         raise NoPerson(f"{source}: no person found: the motion joins {len(found.segments)} segment(s) of "
                        f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
                        f"{len(clusters)} rigid clusters)")
-    unique = _unique(labels)
     taken = {marker.label for marker in transferred.values()}
-    unique = [u if u not in taken else f"{u}#{i + 1}" for i, u in enumerate(unique)]
+    unique = _tokens(labels, taken)
     order = {s.name: s.index for s in figure.segments}
     by_segment = {}
     for c, seg in found.segments.items():

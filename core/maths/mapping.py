@@ -170,45 +170,56 @@ class _Layout:
 
     def __init__(self, figure, adjacency, fplace, dplace):
         self.figure, self.adj, self.fplace, self.dplace = figure, adjacency, fplace, dplace
-        self.memo = {}
+        self.turns = [bool(seg.joint.rotations) for seg in figure.segments]
+        self.memo, self.assigned, self.sizes, self.subtrees = {}, {}, {}, {}
 
     def geo(self, s, c):
         (hf, rf), (hd, rd) = self.fplace[s], self.dplace[c]
         return min(((hf - hd) ** 2 + (rf - rd) ** 2) / tol.PLACE_SCALE ** 2, tol.PLACE_CAP)
 
     def subtree(self, s):
-        seg = self.figure.segments[s]
-        return 1 + sum(self.subtree(k) for k in seg.children)
+        if s not in self.subtrees:
+            self.subtrees[s] = 1 + sum(self.subtree(k) for k in self.figure.segments[s].children)
+        return self.subtrees[s]
 
     def data_size(self, c, up):
-        return 1 + sum(self.data_size(k, c) for k in self.adj[c] if k != up)
+        if (c, up) not in self.sizes:
+            self.sizes[c, up] = 1 + sum(self.data_size(k, c) for k in self.adj[c] if k != up)
+        return self.sizes[c, up]
 
     def best(self, s, c, up):
         key = (s, c, up)
         if key not in self.memo:
-            rest, chosen = self.assign(list(self.figure.segments[s].children), [k for k in self.adj[c] if k != up], c)
+            rest, chosen = self.assign(tuple(self.figure.segments[s].children),
+                                       tuple(k for k in self.adj[c] if k != up), c)
             self.memo[key] = (self.geo(s, c) + rest, {c: s, **chosen})
         return self.memo[key]
 
     def assign(self, slots, data, c):
         """Lay figure segments ``slots`` on clusters ``data`` (children of cluster ``c``)."""
+        key = (slots, data, c)
+        if key not in self.assigned:
+            self.assigned[key] = self._assign(slots, data, c)
+        return self.assigned[key]
+
+    def _assign(self, slots, data, c):
         if not slots:
             return sum(tol.EXTRA_CLUSTER * self.data_size(d, c) for d in data), {}
         s, others = slots[0], slots[1:]
         options = [(tol.MISSING_SEGMENT * self.subtree(s), {}, data, others)]
-        kids = list(self.figure.segments[s].children)
+        kids = tuple(self.figure.segments[s].children)
         if kids:
             options.append((tol.EMPTY_SEGMENT, {}, data, kids + others))
-        for d in data if self.figure.segments[s].joint.rotations else ():
+        for d in data if self.turns[s] else ():
+            left = tuple(x for x in data if x != d)
             score, chosen = self.best(s, d, c)
-            options.append((score, chosen, [x for x in data if x != d], others))
+            options.append((score, chosen, left, others))
             for g in self.adj[d]:                    # d between the figure's segments (a scapula)
                 if g == c:
                     continue
                 score, chosen = self.best(s, g, d)
                 rest = sum(self.data_size(x, d) for x in self.adj[d] if x not in (c, g))
-                options.append((score + tol.BETWEEN_CLUSTER + tol.EXTRA_CLUSTER * rest, chosen,
-                                [x for x in data if x != d], others))
+                options.append((score + tol.BETWEEN_CLUSTER + tol.EXTRA_CLUSTER * rest, chosen, left, others))
         best = (np.inf, {})
         for score, chosen, left, slots_left in options:
             if score >= best[0]:

@@ -190,7 +190,10 @@ def place(X, art, segments, figure, candidates):
         The set whose placement fits most markers and each segment it fits; (None, []) where
         none fits a segment.
     """
+    pick = np.unique(np.linspace(0, len(X) - 1, min(len(X), tol.PLACEMENT_FRAMES)).astype(int))
+    X = X[pick]
     ends = {c: _anchors(art, c, segments, figure) for c in segments}
+    ends = {c: (found[pick], rest) for c, (found, rest) in ends.items()}
     scales = {c: _scale(*ends[c]) if len(ends[c][1]) == 2 else None for c in segments}
     known = [v for v in scales.values() if v is not None]
     overall = float(np.median(known)) if known else 1.0
