@@ -33,7 +33,8 @@ from ..model.markerset import Prior as Prior
 from ..model.markerset import normalise as normalise
 from .atomic import write_text
 
-BUNDLED = ("cmu41", "pig_lowerbody", "pig_fullbody", "helen_hayes", "landmarks_lowerbody")
+BUNDLED = ("cmu41", "pig_lowerbody", "pig_fullbody", "helen_hayes", "landmarks_lowerbody", "pig_kad", "qualisys_ior",
+           "optitrack_baseline", "optitrack_conventional", "shogun_frontwaist", "bts_davis")
 # A set is taken for a capture only when this many of its labels are found: fewer cannot frame
 # a root segment and one limb.
 MIN_DETECTED = 4

@@ -9,6 +9,7 @@ from pathlib import Path
 import numpy as np
 
 from ..formats import atm, markerset, medit
+from .vendor_sets import VENDOR_SETS
 
 # name, parent, joint name, joint centre, DOFs, mass kg, box (start, end, half-widths start, end)
 # DOFs: (kind, axis, lower, upper); rotations in degrees, translations in metres.
@@ -273,6 +274,20 @@ for _p, _side_name, _s in (("L", "Left", 1.0), ("R", "Right", -1.0)):
         (f"{_p}TOE", *_PIG[_p + "TOE"], f"{_side_name} distal second metatarsal"),
         (f"{_p}DFT", f"{_side_name}Foot", (_s * 0.09, -0.20, 0.02), f"{_side_name} distal foot tip"),
     ]
+# Plug-in Gait with a knee alignment device placed (its axis marker on the lateral epicondyle,
+# its arms 70 mm in front of and behind it, 40 mm out) and medial malleoli also named MAL.
+_KAD = {"KAX": ((0.067, 0.0, 0.50), "knee alignment device, axis (on the lateral epicondyle)"),
+        "KD1": ((0.10, -0.07, 0.52), "knee alignment device, front arm"),
+        "KD2": ((0.10, 0.07, 0.52), "knee alignment device, back arm")}
+PIG_KAD = []
+for _lbl, _seg, _pos, _d in PIG_LOWER:
+    _side_name, _s = ("Left", 1.0) if _lbl[0] == "L" else ("Right", -1.0)
+    if _lbl[1:] in _KAD and _seg.endswith("Thigh"):
+        (_x, _y, _z), _what = _KAD[_lbl[1:]]
+        _pos, _d = (_s * (0.09 + _x), _y, _z), f"{_side_name} {_what}"
+    elif _lbl[1:] == "MED" and _seg.endswith("Shin"):
+        _lbl = f"{_lbl}|{_lbl[0]}MAL"
+    PIG_KAD.append((_lbl, _seg, _pos, _d))
 # name, description, markers, priors
 MARKER_SETS = (
     ("cmu41", "CMU 41-marker Vicon set (also HDM05's labels)", CMU41, ()),
@@ -283,7 +298,9 @@ MARKER_SETS = (
      "ankle markers", HELEN_HAYES, VSAC_PRIORS),
     ("landmarks_lowerbody", "Lower body by anatomical landmarks: trochanters, femoral condyles, tibial "
      "tuberosities, malleoli, calcanei, metatarsals, with thigh and shank wands", LANDMARKS, VSAC_PRIORS),
-)
+    ("pig_kad", "Plug-in Gait lower body with a knee alignment device (KAX, KD1, KD2) and medial malleoli "
+     "named MED, MMA or MAL", PIG_KAD, PIG_PRIORS),
+) + tuple((name, desc, table, priors or ()) for name, desc, table, priors in VENDOR_SETS)
 
 
 def figure_and_meshes(folder="."):

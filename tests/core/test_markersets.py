@@ -19,7 +19,9 @@ def bundled():
 
 def test_every_bundled_set_fits_the_figure(bundled):
     fig = atm.read(ASSETS / "human16.atm")
-    assert sorted(bundled) == ["cmu41", "helen_hayes", "landmarks_lowerbody", "pig_fullbody", "pig_lowerbody"]
+    assert sorted(bundled) == ["bts_davis", "cmu41", "helen_hayes", "landmarks_lowerbody", "optitrack_baseline",
+                               "optitrack_conventional", "pig_fullbody", "pig_kad", "pig_lowerbody", "qualisys_ior",
+                               "shogun_frontwaist"]
     for ms in bundled.values():
         markerset.check_against(ms, fig)
         joints = {s.joint.name for s in fig.segments}
@@ -115,7 +117,8 @@ def test_no_set_names_the_labels():
         markerset.detect(["Marker_1", "Marker_2", "LHipAngles"], source="lab.c3d")
     assert str(info.value) == (
         "lab.c3d: no marker set names its markers (found 2: Marker_1, Marker_2); the bundled sets are "
-        "cmu41, pig_lowerbody, pig_fullbody, helen_hayes, landmarks_lowerbody. Map the labels in a correlation "
+        "cmu41, pig_lowerbody, pig_fullbody, helen_hayes, landmarks_lowerbody, pig_kad, qualisys_ior, "
+        "optitrack_baseline, optitrack_conventional, shogun_frontwaist, bts_davis. Map the labels in a correlation "
         "file: python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve "
         "with --correlation corr.txt (or give --markerset)")
 
@@ -212,3 +215,22 @@ def test_bundled_sets_are_read_once_per_version_of_their_files(tmp_path):
     again = markerset.bundled(tmp_path)
     assert again[0] is not first[0] and again[0].description.startswith("Edited 41-marker")
     assert all(a is b for a, b in zip(first[1:], again[1:]))
+
+
+@pytest.mark.parametrize("name", ["qualisys_ior", "optitrack_baseline", "optitrack_conventional", "shogun_frontwaist",
+                                  "bts_davis", "pig_kad"])
+def test_each_vendor_set_is_detected_by_its_own_labels(bundled, name):
+    """Each set's labels as captures write them (the ISB names for Qualisys's pelvis, BTS's
+    lowercase names with spaces, a subject prefix for Motive's) detect that set, and every label
+    is matched."""
+    ms = bundled[name]
+    labels = [(m.aliases[0] if m.aliases else m.label) for m in ms.markers]
+    if name == "bts_davis":
+        labels = [lb.replace("_", " ") for lb in labels]
+    if name.startswith("optitrack"):
+        labels = ["Skeleton_001:" + lb for lb in labels]
+    if name == "pig_kad":
+        labels = [lb for lb in labels if not lb.endswith("MMA")]
+    found = markerset.detect(labels)
+    assert found.markerset.name == name
+    assert len(found.mapping) == len(labels) and found.ignored == ()

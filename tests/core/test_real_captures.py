@@ -165,7 +165,8 @@ def test_an_unknown_marker_set_without_motion_is_an_error_naming_the_labels_and_
     labels = ", ".join(f"Marker_{i}" for i in range(1, 41))
     assert run.stderr.splitlines()[-1] == (
         f"error: ezc3dtf_Optotrak.c3d: no marker set names its markers (found 54: {labels} and 14 more); "
-        "the bundled sets are cmu41, pig_lowerbody, pig_fullbody, helen_hayes, landmarks_lowerbody. Map the labels "
+        "the bundled sets are cmu41, pig_lowerbody, pig_fullbody, helen_hayes, landmarks_lowerbody, pig_kad, "
+        "qualisys_ior, optitrack_baseline, optitrack_conventional, shogun_frontwaist, bts_davis. Map the labels "
         "in a correlation file: python -m core correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' "
         "line, then solve with --correlation corr.txt (or give --markerset). Nor does the motion decide: "
         "ezc3dtf_Optotrak.c3d: no person found: 29 frames are too few to tell segments apart from the motion "

@@ -1,0 +1,230 @@
+"""Segments, their tree and their place in the figure found from the motion (core.maths.discovery
+and its stages), against synthetic subjects with known segments and centres and real captures
+whose labels name sides and segments (evidence the motion never uses beyond a tie)."""
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from conftest import shared_or_skip
+
+from core import tolerances as tol
+from core.formats import c3d
+from core.maths import discovery, mapping, placement, segmentation, skeleton
+from core.synthetic import scoring, subjects, synth
+
+
+def _take(figure, marker_set, seed=3, sta=0.0, frames=3000, motion="random"):
+    subject = subjects.make_subject(figure, marker_set, seed=seed, proportions=0.05, placement=0.01)
+    cap, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta, gaps=0.02, motion=motion)
+    return subject, cap, truth
+
+
+def _numbered(cap, seed):
+    """The same take with its labels replaced by M01..Mnn in random order."""
+    order = np.random.default_rng(seed).permutation(len(cap.labels))
+    return replace(cap, labels=tuple(f"M{order[i] + 1:02d}" for i in range(len(cap.labels))), source="numbered.c3d")
+
+
+def _with_points(cap, labels, tracks):
+    """A capture with markers (F, 3) world metres added."""
+    positions = np.concatenate([cap.positions, np.stack(tracks, axis=1)], axis=1)
+    extra = len(tracks)
+    return replace(cap, positions=positions, labels=cap.labels + tuple(labels),
+                   residuals=np.concatenate([cap.residuals, np.zeros((cap.n_frames, extra))], axis=1),
+                   camera_masks=np.concatenate([cap.camera_masks, np.zeros((cap.n_frames, extra), cap.camera_masks.dtype)],
+                                               axis=1))
+
+
+def _box(rng, frames, rate, centre=(2.5, 0.0, 0.8), size=0.3):
+    """Eight corners of a box turning and drifting on smooth paths, away from the subject."""
+    turn = synth.smooth_path(rng, frames, rate, 3, np.radians(60))
+    drift = synth.smooth_path(rng, frames, rate, 3, 0.3)
+    from core.maths.rotations import rotvec_to_matrix
+    R = rotvec_to_matrix(turn)
+    corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * size / 2
+    return [np.asarray(centre) + drift + np.einsum("fij,j->fi", R, k) for k in corners]
+
+
+@pytest.mark.parametrize("sta", [0.0, 0.008])
+def test_numbered_labels_in_random_order_solve_as_the_labelled_take(figure, marker_set, sta):
+    """The issue's goal: every segment found, every joint within 1.2x (+0.5 mm) of the labelled
+    solve's error from the truth."""
+    subject, cap, truth = _take(figure, marker_set, seed=3, sta=sta)
+    labelled = skeleton.solve(cap, figure)
+    numbered = skeleton.solve(_numbered(cap, 3), figure)
+    assert numbered.found is not None and labelled.found is None
+    by_number = dict(zip(_numbered(cap, 3).labels, cap.labels))
+    truth_segment = {m.label: m.segment for m in marker_set.markers}
+    found = {by_number[label]: seg for seg, labels in numbered.found["segments"].items() for label in labels}
+    assert found == truth_segment
+    a, b = scoring.score(labelled, truth, subject.figure), scoring.score(numbered, truth, subject.figure)
+    assert set(a) == set(b)
+    for name in a:
+        assert b[name].error <= 1.2 * a[name].error + 0.0005, name
+
+
+def test_a_box_and_a_wandering_marker_are_reported_and_left_out(figure, marker_set):
+    _, cap, _ = _take(figure, marker_set, seed=4)
+    rng = np.random.default_rng(1)
+    wander = synth.smooth_path(rng, cap.n_frames, cap.rate, 3, 0.4) + [0.0, 2.0, 1.0]
+    box = _box(rng, cap.n_frames, cap.rate)
+    labels = tuple(f"box{k}" for k in range(8)) + ("stray",)
+    scene = _with_points(_numbered(cap, 4), labels, box + [wander])
+    found = discovery.discover(scene, figure)
+    assert found.objects == (labels[:8],)
+    assert found.left_out == ("stray",)
+    assert sum(len(v) for v in found.segments.values()) == len(cap.labels)
+    assert found.reasons() == {**{k: "an object (no joint to the person)" for k in labels[:8]},
+                               "stray": "moves with no segment"}
+    solution = skeleton.solve(scene, figure)
+    assert all(j.solved for j in solution.joints if j.kind != "fixed")
+    assert not any(j.implausible for j in solution.joints)
+    assert solution.found["objects"] == [list(labels[:8])]
+
+
+def test_swaps_and_ghosts_never_merge_two_segments(figure, marker_set):
+    """A knee marker swapped with the ankle marker in three bursts, and a ghost that sits on the
+    left thigh's marker for a tenth of the take and on the right shin's for another."""
+    _, cap, _ = _take(figure, marker_set, seed=5)
+    P = cap.positions.copy()
+    L = list(cap.labels)
+    knee, ankle = L.index("LKNE"), L.index("LANK")
+    for start in (400, 1400, 2400):
+        sl = slice(start, start + 20)
+        P[sl, [knee, ankle]] = P[sl, [ankle, knee]]
+    ghost = np.full((cap.n_frames, 3), np.nan)
+    ghost[500:800] = P[500:800, L.index("LTHI")] + 0.002
+    ghost[1500:1800] = P[1500:1800, L.index("RSHN")] + 0.002
+    scene = _with_points(replace(cap, positions=P), ("ghost",), [ghost])
+    clusters = segmentation.rigid_clusters(scene.positions)
+    segment = {m.label: m.segment for m in marker_set.markers}
+    for members in clusters:
+        named = {segment[scene.labels[m]] for m in members if scene.labels[m] in segment}
+        assert len(named) <= 1, [scene.labels[m] for m in members]
+
+
+def test_a_capture_without_a_person_says_so(figure, marker_set):
+    _, cap, _ = _take(figure, marker_set, seed=6, frames=600)
+    rng = np.random.default_rng(2)
+    empty = replace(cap, positions=cap.positions[:, :0], labels=(), residuals=cap.residuals[:, :0],
+                    camera_masks=cap.camera_masks[:, :0])
+    two = _box(rng, cap.n_frames, cap.rate) + _box(rng, cap.n_frames, cap.rate, centre=(-2.0, 1.0, 0.5))
+    boxes = replace(_with_points(empty, [f"b{k}" for k in range(16)], two), source="/lab/boxes.c3d")
+    with pytest.raises(discovery.NoPerson) as err:
+        discovery.discover(boxes, figure)
+    assert str(err.value) == ("boxes.c3d: no person found: the motion joins 1 segment(s) of figure 'human16', "
+                              "a person needs 3 (markers in 2 rigid clusters)")
+    with pytest.raises(discovery.NoPerson) as err:
+        discovery.discover(replace(empty, source="/lab/boxes.c3d"), figure)
+    assert str(err.value) == "boxes.c3d: no markers to find segments in (0 points, none a marker)"
+    still = replace(cap, positions=np.repeat(cap.positions[:1], cap.n_frames, axis=0), source="still.c3d")
+    with pytest.raises(discovery.NoPerson) as err:
+        discovery.discover(still, figure)
+    assert str(err.value) == ("still.c3d: no person found: no two markers change their distance by more than "
+                              "0.0 mm over 600 frames; telling segments apart from the motion needs joints that "
+                              "move (distances that change by over 20 mm)")
+
+
+def test_a_set_naming_under_the_labelled_share_lets_the_motion_decide(figure, marker_set):
+    _, cap, truth = _take(figure, marker_set, seed=3)
+    labels = list(cap.labels)
+    for k in range(20):
+        labels[k] = f"X{k:02d}"
+    partial = replace(cap, labels=tuple(labels))
+    solution = skeleton.solve(partial, figure)
+    assert solution.found is not None
+    assert solution.warnings[0] == ("marker set 'cmu41' names only 21 of the 41 markers (under 60%): the motion "
+                                    "decides the segments")
+    with pytest.raises(Exception) as err:
+        skeleton.solve(partial, figure, segments="sideways")
+    assert str(err.value) == "segments must be one of auto, labels, motion, not 'sideways'"
+    labelled_only = skeleton.solve(partial, figure, segments="labels")
+    assert labelled_only.found is None and labelled_only.markerset == "cmu41"
+
+
+def test_an_implausible_labelled_skeleton_gives_way_to_the_motion(figure, marker_set):
+    """The left and right thigh and shank labels swapped: the labels' thighs cross the pelvis."""
+    subject, cap, truth = _take(figure, marker_set, seed=3)
+    swap = {"LTHI": "RTHI", "RTHI": "LTHI", "LKNE": "RKNE", "RKNE": "LKNE", "LSHN": "RSHN", "RSHN": "LSHN",
+            "LANK": "RANK", "RANK": "LANK"}
+    crossed = replace(cap, labels=tuple(swap.get(label, label) for label in cap.labels))
+    flagged = skeleton.solve(crossed, figure, segments="labels")
+    reasons = "; ".join(f"{j.name}: {', '.join(j.implausible)}" for j in flagged.joints if j.implausible)
+    assert reasons
+    solution = skeleton.solve(crossed, figure)
+    assert solution.warnings[0] == (f"marker set 'cmu41' gives an implausible skeleton ({reasons}): the segments "
+                                    "were found from the motion")
+    assert not any(j.implausible for j in solution.joints)
+    right = scoring.score(skeleton.solve(cap, figure), truth, subject.figure)
+    got = scoring.score(solution, truth, subject.figure)
+    assert all(got[name].error <= 1.2 * right[name].error + 0.0005 for name in right)
+
+
+def test_mirror_and_label_sides():
+    assert [mapping.mirror(n) for n in ("LeftThigh", "RightHand", "Chest", "L_Arm", "Lung")] == \
+        ["RightThigh", "LeftHand", "Chest", "R_Arm", "Lung"]
+    assert [mapping.label_side(n) for n in ("LTH1", "r knee 1", "Jim:RASI", "STYLr", "left_toe", "Head")] == \
+        [1, -1, -1, 0, 1, 0]
+
+
+def test_placement_finds_a_rotated_set_and_refuses_its_mirror():
+    rng = np.random.default_rng(0)
+    rest = np.array([[0.05, -0.08, -0.15], [0.06, 0.02, -0.40], [-0.04, 0.07, -0.25]])
+    joints = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -0.42]])
+    from core.maths.rotations import rotvec_to_matrix
+    R = rotvec_to_matrix(rng.normal(size=(50, 3)))
+    order = [2, 0, 1]
+    found = np.einsum("fij,kj->fki", R, rest[order]) * 1.1 + rng.normal(scale=0.002, size=(50, 3, 3))
+    anchors = np.einsum("fij,kj->fki", R, joints) * 1.1
+    perm, rms = placement.place_segment(found, anchors, rest, joints, 1.1)
+    assert perm == tuple(order) and rms < 0.004
+    mirrored = found * [1, 1, -1]
+    assert placement.place_segment(mirrored, anchors * [1, 1, -1], rest, joints, 1.1) is None
+    assert placement.place_segment(found[:, :1] + 0.2, anchors, rest, joints, 1.1) is None
+
+
+def test_eb015_technical_clusters_solve_from_the_motion_on_their_sides():
+    """Four-marker clusters RTH1-4, RSK1-4, three-marker feet and a pelvis cluster, named by no
+    bundled set: the labels' side letters and segment words agree with what the motion found, the
+    bones are plausible and left and right agree."""
+    from core.formats import atm
+    from conftest import ROOT
+    figure = atm.read(ROOT / "assets" / "human16.atm")
+    words = {"PV": "Hips", "TH": "Thigh", "SK": "Shin", "FT": "Foot"}
+    for name in ("ioanim_sample01_Eb015sr.c3d", "ktk_Sample01_Eb015vr.c3d"):
+        cap = c3d.read(shared_or_skip("c3d", name))
+        solution = skeleton.solve(cap, figure)
+        assert solution.found is not None
+        for seg, labels in solution.found["segments"].items():
+            for label in labels:
+                side = {"L": "Left", "R": "Right"}.get(label[0].upper(), "") if label[:2].upper() != "PV" else ""
+                assert seg == side + words[label[-3:-1].upper() if label[:2].upper() != "PV" else "PV"], label
+        assert not any(j.implausible for j in solution.joints)
+        take = solution.takes[0]
+        index = {j.name: k for k, j in enumerate(solution.joints)}
+        length = {}
+        for side in ("Left", "Right"):
+            for a, b in (("Hip", "Knee"), ("Knee", "Ankle")):
+                d = np.linalg.norm(take.centres[:, index[side + a]] - take.centres[:, index[side + b]], axis=1)
+                length[side, a] = float(np.nanmedian(d))
+                figure_length = np.linalg.norm(figure.segment(f"{side}{'Thigh' if a == 'Hip' else 'Shin'}").joint.center
+                                               - figure.segment(f"{side}{'Shin' if a == 'Hip' else 'Foot'}").joint.center)
+                assert tol.IMPLAUSIBLE_SHORT < length[side, a] / figure_length < tol.IMPLAUSIBLE_LONG
+        for a in ("Hip", "Knee"):
+            assert abs(length["Left", a] - length["Right", a]) < 0.015, (name, a)
+
+
+def test_a_shoulder_study_finds_the_box_and_refuses_an_implausible_skeleton(figure):
+    cap = c3d.read(shared_or_skip("c3d", "ezc3dtf_Vicon.c3d"))
+    found = discovery.discover(cap, figure)
+    assert found.objects == tuple(tuple(label for label in cap.labels if label.startswith("boite:")) for _ in (0,))
+    flagged = skeleton.solve(cap, figure, segments="motion")
+    bad = "; ".join(f"{j.name}: {', '.join(j.implausible)}" for j in flagged.joints if j.implausible)
+    assert bad
+    with pytest.raises(skeleton.Implausible) as err:
+        skeleton.solve(cap, figure)
+    assert str(err.value) == (
+        f"the segments found from the motion give an implausible skeleton ({bad}); {flagged.matched}. Map the "
+        "labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was "
+        "found, to edit), or see the flagged result with --segments motion")
