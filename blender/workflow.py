@@ -102,7 +102,7 @@ def solve(context, progress=None, figure="", markerset="", markerset_dir="", cor
     if not any(j.solved for j in solution.joints if j.kind != "fixed"):
         raise CoreError("no joint could be solved: " + "; ".join(solution.warnings[:5]))
     if ms is None:
-        ms = markerset_file.read(ASSETS / f"{solution.markerset}.txt")
+        ms = solution.used_markerset
     solved = Solved(solution, figure, ms, [c.name for c in colls], list(frames), list(captures))
     build_data_skeleton(context, solved)
     _store_results(scene, solution)       # last: nothing after it can fail and leave it half-done
@@ -144,6 +144,11 @@ def _store_results(scene, solution):
         item.implausible = bool(j.implausible)
         item.warnings = "; ".join(j.warnings)
     scene["rotation_points_solution"] = json.dumps(solution.as_dict(), allow_nan=False)
+    if solution.found is not None:
+        from ..core.maths import discovery
+        scene["rotation_points_found"] = "\n".join([solution.matched] + discovery.lines(solution.found))
+    elif "rotation_points_found" in scene:
+        del scene["rotation_points_found"]
 
 
 def _remove_data_skeleton(scene):

@@ -203,19 +203,15 @@ def _correlate(args):
 
 def _correlate_found(args, cap):
     """``correlate --auto``: what the motion finds, as a correlation and the marker set it names."""
-    from .formats import atm, correlation, markerset
+    from .formats import atm, correlation
     from .maths import discovery
     if args.markerset:
         raise CoreError("correlate: --auto finds the segments from the motion; it takes no --markerset")
     found = discovery.discover(cap, atm.read(args.figure))
-    out = Path(args.out)
-    ms_path = out.with_name(f"{out.stem}.markerset.txt")
-    corr = correlation.found(cap.labels, found.columns, ms_path.name, found.reasons())
-    markerset.write(ms_path, found.markerset)
-    correlation.write(out, corr)
+    _, ms_path = correlation.write_found(args.out, cap.labels, found.columns, found.markerset, found.reasons())
     for line in found.lines():
         progress(line)
-    progress(f"wrote {out} and {ms_path}: {len(found.columns)} of {len(cap.labels)} labels on "
+    progress(f"wrote {args.out} and {ms_path}: {len(found.columns)} of {len(cap.labels)} labels on "
              f"{len(found.segments)} segments ({found.summary()})")
 
 

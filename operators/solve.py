@@ -1,7 +1,7 @@
 """Analyze: solve the scene's takes; Save Temp Correlation / Get Correlation."""
 
 import bpy
-from bpy.props import StringProperty
+from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..blender import workflow
@@ -39,13 +39,18 @@ class ROTATION_POINTS_OT_solve(requires.Requires, bpy.types.Operator):
                              f"of {len(s.solution.joints)} joints ({s.solution.matched})")
 
 
-def _save_correlation(context, filepath, markerset=""):
+def _save_correlation(context, filepath, markerset="", from_motion=False):
     from ..blender.markers import scene_capture
     from ..core.formats import markerset as markerset_file
     colls = workflow.takes(context.scene)
     if not colls:
         raise CoreError("no capture in the scene to correlate")
     capture, _ = scene_capture(colls[0])
+    if from_motion:
+        from ..core.maths import discovery
+        found = discovery.discover(capture, workflow.inputs(context)[0])
+        corr, _ = correlation.write_found(filepath, capture.labels, found.columns, found.markerset, found.reasons())
+        return corr
     path = workflow.markerset_path(markerset)
     if path is None:
         ms = markerset_file.detect(capture.labels, capture.point_kinds, source=colls[0].name,
@@ -71,7 +76,8 @@ def _load_correlation(context, filepath, markerset_dir=""):
 
 
 class ROTATION_POINTS_OT_save_correlation(requires.Requires, bpy.types.Operator, ExportHelper):
-    """Save Temp Correlation: a correlation file for the first take, labels matched to the marker set"""
+    """Save Temp Correlation: a correlation file for the first take, labels matched to the marker set (or the
+    segments found from the motion)"""
 
     bl_idname = "rotation_points.save_correlation"
     bl_label = "Save Temp Correlation"
@@ -81,9 +87,13 @@ class ROTATION_POINTS_OT_save_correlation(requires.Requires, bpy.types.Operator,
     filter_glob: StringProperty(default="*.txt", options={'HIDDEN'})
     markerset: StringProperty(name="Marker Set", subtype='FILE_PATH',
                               description="Marker-set file (default: the bundled set that names most labels)")
+    from_motion: BoolProperty(name="From Motion", default=False,
+                              description="The segments found from the motion, with their marker set written "
+                                          "beside the file as <name>.markerset.txt")
 
     def execute(self, context):
-        return run(self, context, _save_correlation, {"filepath": self.filepath, "markerset": self.markerset},
+        return run(self, context, _save_correlation,
+                   {"filepath": self.filepath, "markerset": self.markerset, "from_motion": self.from_motion},
                    lambda c: f"Wrote {self.filepath}: {sum(1 for p in c.pairs if p[1])} of {c.count} matched")
 
 

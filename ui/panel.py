@@ -71,6 +71,7 @@ def _analysis(layout, settings, scene):
     op = box.operator("rotation_points.solve", text="Solve", icon='PLAY')
     op.figure, op.markerset = settings.figure_path, panel_markerset(settings)
     op.markerset_dir, op.correlation = settings.markerset_dir, settings.correlation_path
+    _found(box, scene)
     box.template_list("ROTATION_POINTS_UL_joints", "", settings, "joints", settings, "joint_index", rows=5)
     if 0 <= settings.joint_index < len(settings.joints):
         j = settings.joints[settings.joint_index]
@@ -106,6 +107,20 @@ def _analysis(layout, settings, scene):
     row = box.row(align=True)
     row.operator("rotation_points.bake", text="Bake Figure").target = 'FIGURE'
     row.operator("rotation_points.bake", text="Bake New").target = 'NEW'
+
+
+def _found(layout, scene):
+    """Which markers the motion put on which segment, and what it left out (the last solve's)."""
+    text = scene.get("rotation_points_found")
+    if not text:
+        return
+    summary, *lines = text.split("\n")
+    col = layout.box().column(align=True)
+    col.label(text="Segments found from the motion", icon='OUTLINER_OB_ARMATURE')
+    col.label(text=summary.split(";")[0].replace("segments found from the motion: ", ""))
+    for line in lines:
+        col.label(text=line, icon='ERROR' if "left out" in line else 'BONE_DATA')
+    col.operator("rotation_points.save_correlation", text="Save Correlation (From Motion)").from_motion = True
 
 
 def _export(layout):

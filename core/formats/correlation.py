@@ -232,6 +232,42 @@ def found(labels, columns, markerset_file, reasons=None):
     return Correlation(len(labels), markerset_file, tuple(pairs))
 
 
+def write_found(path, labels, columns, markerset, reasons=None):
+    """Write what the motion found: the marker set as ``<stem>.markerset.txt`` beside ``path``,
+    then the correlation naming it (:func:`found`).
+
+    Parameters
+    ----------
+    path : str or Path
+        The correlation file.
+    labels : sequence of str
+        The capture's point labels.
+    columns : dict
+        {capture point index: Marker}.
+    markerset : MarkerSet
+        The found marker set.
+    reasons : dict or None
+        {capture label: why it was left out}.
+
+    Returns
+    -------
+    (Correlation, Path)
+        The correlation and the marker-set file written.
+
+    Raises
+    ------
+    WriteError
+        When a file cannot be written (old files of those names are kept).
+    """
+    from .markerset import write as write_markerset
+    path = Path(path)
+    ms_path = path.with_name(f"{path.stem}.markerset.txt")
+    corr = found(labels, columns, ms_path.name, reasons)
+    write_markerset(ms_path, markerset)
+    write(path, corr)
+    return corr, ms_path
+
+
 def resolve(corr, labels, markerset):
     """Which capture marker a correlation makes each marker-set marker.
 

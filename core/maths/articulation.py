@@ -1,6 +1,7 @@
 """The tree of rigid clusters: for clusters that move against each other, the closed-form joint of
-one in the other's frame (where that is poor and both have frames of their own, the better of the
-two ways: a pelvis that barely turns in the thigh looks like a hinge there). Its geometric residual and its
+one in the other's frame (where that is poor or impossible and the other has a frame of its own,
+the better of the two ways: a pelvis that barely turns in the thigh looks like a hinge there, a
+lone upper-arm marker has no frame for the forearm to turn in). Its geometric residual and its
 centre's standard error (a joint the motion barely turns is a poor one) are the cost of joining
 them, and the skeleton is the minimum spanning tree of those costs (Prim's, docs/METHOD.md
 section 18). A cluster with no joint under :data:`core.tolerances.JOINT_COST` within
@@ -159,11 +160,9 @@ def articulate(positions, clusters, frames=None):
         while True:
             best = (np.inf, None, None, None)
             for p in tree:
-                if p not in F.frames:
-                    continue
                 for c in left:
                     if (p, c) not in costs:
-                        costs[p, c] = _cost(F, p, c)
+                        costs[p, c] = _cost(F, p, c) if p in F.frames else (np.inf, None)
                         if c in F.frames and not costs[p, c][0] <= tol.JOINT_COST / 2:
                             costs[p, c] = min(costs[p, c], _cost(F, c, p), key=lambda x: x[0])
                     if costs[p, c][0] < best[0]:

@@ -6,7 +6,9 @@ Positions are world metres, +Z up, (F, M, 3), NaN where missing.
 """
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
+
+import numpy as np
 
 from .. import tolerances as tol
 from ..errors import CoreError
@@ -124,6 +126,28 @@ def lines(found):
     return out
 
 
+def _on_the_axis(s, art, segments, figure):
+    """The clusters with each marker that keeps its distances to the markers of its segment's
+    parent as well (a lateral epicondyle on the knee's axis moves with thigh and shank alike) on
+    that parent, as labelled sets put it; a segment keeps at least one marker."""
+    by_segment = {figure.segment(name).index: c for c, name in segments.items()}
+    clusters = [list(c) for c in art.clusters]
+    for c, name in segments.items():
+        seg = figure.segment(name)
+        parent = seg.parent
+        while parent is not None and parent not in by_segment:
+            parent = figure.segments[parent].parent
+        if parent is None:
+            continue
+        p = by_segment[parent]
+        for m in list(art.clusters[c]):
+            mates = s.spread[m, list(art.clusters[p])]
+            if len(clusters[c]) > 1 and np.isfinite(mates).all() and mates.max() <= tol.SEGMENT_TIGHT:
+                clusters[c].remove(m)
+                clusters[p].append(m)
+    return tuple(tuple(sorted(c)) for c in clusters)
+
+
 def _tokens(labels, taken=()):
     """Capture labels as marker-set labels: one word with no ``# | / = "`` or backslash
     (``r knee 1`` -> ``r_knee_1``), one repeated or among ``taken`` numbered (``RKNE_2``)."""
@@ -181,6 +205,7 @@ def discover(capture, figure, name=None, candidates=None):
     except CoreError as exc:
         raise NoPerson(f"{source}: no person found: {exc}") from None
     found = mapping.onto_figure(P, art, figure, labels)
+    art = replace(art, clusters=_on_the_axis(s, art, found.segments, figure))
     placed_by, placed = placement.place(P[art.frames], art, found.segments, figure,
                                         [ms for ms in (candidates if candidates is not None else _bundled())
                                          if ms.figure in ("", figure.name)])

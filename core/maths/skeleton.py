@@ -289,7 +289,8 @@ class _Solver:
                         warnings=tuple(self.warnings + [w for j in joints for w in
                                                         (f"{j.name}: {x}" for x in j.warnings)]),
                         markerset=self.markerset.name, ignored_labels=tuple(self.ignored), matched=self.matched,
-                        found=self.discovery.as_dict() if self.discovery is not None else None)
+                        found=self.discovery.as_dict() if self.discovery is not None else None,
+                        used_markerset=self.markerset)
 
     def _takes(self, joints):
         takes = []

@@ -188,6 +188,8 @@ class Solution:
     found : dict or None
         Where the motion decided the segments: what it found
         (:meth:`core.maths.discovery.Discovery.as_dict`).
+    used_markerset : MarkerSet or None
+        The marker set the solve used (bundled, given, or found from the motion).
     """
 
     joints: tuple
@@ -202,6 +204,7 @@ class Solution:
     ignored_labels: tuple = ()
     matched: str = ""
     found: dict = None
+    used_markerset: object = None
 
     @property
     def joint_names(self):

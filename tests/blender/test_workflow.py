@@ -603,3 +603,38 @@ def test_a_fit_that_fails_leaves_the_bake_shown_and_no_expansions(ext, scene_wit
     assert str(err.value) == "Error: the window 0-0.00833333 s holds 2 valid samples; order 3 needs 4\n"
     assert arm.animation_data.action == bake and sorted(a.name for a in bpy.data.actions) == actions
     assert ext.blender.expansions.stored_expansions(bpy.context.scene) == []
+
+
+def test_numbered_markers_solve_from_the_motion_and_save_what_was_found(ext, core_mods, tmp_path):
+    """A take whose labels are M01..M41 in random order: Solve finds the segments from the motion,
+    the panel's text lists them, Save Correlation (From Motion) writes the correlation and its
+    marker set, and solving through that file gives the same centres; Bake Figure follows."""
+    from dataclasses import replace
+    fig = core_mods["atm"].read(ASSETS / "human16.atm")
+    ms = core_mods["markerset"].read(ASSETS / "cmu41.txt")
+    cap, _ = core_mods["synth"].figure_capture(fig, ms, frames=1500, seed=5)
+    order = np.random.default_rng(5).permutation(len(cap.labels))
+    numbered = replace(cap, labels=tuple(f"M{order[i] + 1:02d}" for i in range(len(cap.labels))))
+    core_mods["c3d"].write(tmp_path / "numbered.c3d", numbered)
+    import_both(tmp_path / "numbered.c3d")
+    bpy.ops.rotation_points.solve()
+    solved = _solved(ext)
+    assert solved.solution.found is not None and solved.markerset is solved.solution.used_markerset
+    text = bpy.context.scene["rotation_points_found"].split("\n")
+    assert text[0] == solved.solution.matched
+    assert text[1:] == ext.core.maths.discovery.lines(solved.solution.found)
+    truth = {m.label: m.segment for m in ms.markers}
+    by_number = dict(zip(numbered.labels, cap.labels))
+    assert {by_number[lbl]: seg for seg, lbls in solved.solution.found["segments"].items() for lbl in lbls} == truth
+    first = {j.name: np.array(j.center) for j in bpy.context.scene.rotation_points.joints if j.solved}
+    bpy.ops.rotation_points.save_correlation(filepath=str(tmp_path / "found.txt"), from_motion=True)
+    assert (tmp_path / "found.txt").read_text().startswith("41 WANDS\nMARKERSET found.markerset.txt\n")
+    assert (tmp_path / "found.markerset.txt").is_file()
+    bpy.ops.rotation_points.load_correlation(filepath=str(tmp_path / "found.txt"), markerset_dir=str(tmp_path))
+    bpy.context.scene.rotation_points.markerset_dir = str(tmp_path)
+    bpy.ops.rotation_points.solve(correlation=str(tmp_path / "found.txt"), markerset_dir=str(tmp_path))
+    again = {j.name: np.array(j.center) for j in bpy.context.scene.rotation_points.joints if j.solved}
+    assert again.keys() == first.keys()
+    assert all(np.allclose(again[k], first[k], atol=1e-9) for k in first)
+    assert "rotation_points_found" not in bpy.context.scene
+    bpy.ops.rotation_points.bake(target='FIGURE')

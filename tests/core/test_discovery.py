@@ -30,10 +30,10 @@ def _with_points(cap, labels, tracks):
     """A capture with markers (F, 3) world metres added."""
     positions = np.concatenate([cap.positions, np.stack(tracks, axis=1)], axis=1)
     extra = len(tracks)
+    masks = np.zeros((cap.n_frames, extra), cap.camera_masks.dtype)
     return replace(cap, positions=positions, labels=cap.labels + tuple(labels),
                    residuals=np.concatenate([cap.residuals, np.zeros((cap.n_frames, extra))], axis=1),
-                   camera_masks=np.concatenate([cap.camera_masks, np.zeros((cap.n_frames, extra), cap.camera_masks.dtype)],
-                                               axis=1))
+                   camera_masks=np.concatenate([cap.camera_masks, masks], axis=1))
 
 
 def _box(rng, frames, rate, centre=(2.5, 0.0, 0.8), size=0.3):
@@ -184,13 +184,10 @@ def test_placement_finds_a_rotated_set_and_refuses_its_mirror():
     assert placement.place_segment(found[:, :1] + 0.2, anchors, rest, joints, 1.1) is None
 
 
-def test_eb015_technical_clusters_solve_from_the_motion_on_their_sides():
+def test_eb015_technical_clusters_solve_from_the_motion_on_their_sides(figure):
     """Four-marker clusters RTH1-4, RSK1-4, three-marker feet and a pelvis cluster, named by no
     bundled set: the labels' side letters and segment words agree with what the motion found, the
     bones are plausible and left and right agree."""
-    from core.formats import atm
-    from conftest import ROOT
-    figure = atm.read(ROOT / "assets" / "human16.atm")
     words = {"PV": "Hips", "TH": "Thigh", "SK": "Shin", "FT": "Foot"}
     for name in ("ioanim_sample01_Eb015sr.c3d", "ktk_Sample01_Eb015vr.c3d"):
         cap = c3d.read(shared_or_skip("c3d", name))
@@ -208,8 +205,9 @@ def test_eb015_technical_clusters_solve_from_the_motion_on_their_sides():
             for a, b in (("Hip", "Knee"), ("Knee", "Ankle")):
                 d = np.linalg.norm(take.centres[:, index[side + a]] - take.centres[:, index[side + b]], axis=1)
                 length[side, a] = float(np.nanmedian(d))
-                figure_length = np.linalg.norm(figure.segment(f"{side}{'Thigh' if a == 'Hip' else 'Shin'}").joint.center
-                                               - figure.segment(f"{side}{'Shin' if a == 'Hip' else 'Foot'}").joint.center)
+                near, far = ("Thigh", "Shin") if a == "Hip" else ("Shin", "Foot")
+                figure_length = np.linalg.norm(figure.segment(side + near).joint.center
+                                               - figure.segment(side + far).joint.center)
                 assert tol.IMPLAUSIBLE_SHORT < length[side, a] / figure_length < tol.IMPLAUSIBLE_LONG
         for a in ("Hip", "Knee"):
             assert abs(length["Left", a] - length["Right", a]) < 0.015, (name, a)
