@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Benchmarks (figures printed, nothing asserted): C3D reading against ezc3d and the c3d package,
 # fits against the MLE and their speed, the truth table (synthetic subjects unlike the figure, with
-# soft tissue, fused beside data alone and prior alone), the real-captures table, then Blender import time and Bake Figure against the solve on bpy 4.5.
+# soft tissue, fused beside data alone and prior alone), the real-captures table, segments found
+# from the motion (numbered labels, other marker sets), then Blender import time and Bake Figure
+# against the solve on bpy 4.5.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source tools/matrix.sh
@@ -11,5 +13,6 @@ ensure_env "$DEMO_ENV"
 .venv/bench/bin/python benchmarks/fit_accuracy_speed.py
 .venv/bench/bin/python benchmarks/truth.py
 .venv/bench/bin/python benchmarks/real_captures.py
+.venv/bench/bin/python benchmarks/any_markerset.py
 .venv/bpy-4.5/bin/python benchmarks/blender_bench.py "$@"
 .venv/bpy-4.5/bin/python benchmarks/retarget.py

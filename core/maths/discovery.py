@@ -128,8 +128,9 @@ def lines(found):
 
 def _on_the_axis(s, art, segments, figure):
     """The clusters with each marker that keeps its distances to the markers of its segment's
-    parent as well (a lateral epicondyle on the knee's axis moves with thigh and shank alike) on
-    that parent, as labelled sets put it; a segment keeps at least one marker."""
+    parent as well, while the segment's other markers move against them (a lateral epicondyle on
+    the knee's axis moves with thigh and shank alike), on that parent, as labelled sets put it; a
+    segment keeps at least one marker."""
     by_segment = {figure.segment(name).index: c for c, name in segments.items()}
     clusters = [list(c) for c in art.clusters]
     for c, name in segments.items():
@@ -140,9 +141,10 @@ def _on_the_axis(s, art, segments, figure):
         if parent is None:
             continue
         p = by_segment[parent]
-        for m in list(art.clusters[c]):
-            mates = s.spread[m, list(art.clusters[p])]
-            if len(clusters[c]) > 1 and np.isfinite(mates).all() and mates.max() <= tol.SEGMENT_TIGHT:
+        apart = s.spread[np.ix_(list(art.clusters[c]), list(art.clusters[p]))].max(axis=1)
+        for k, m in enumerate(art.clusters[c]):
+            moving = np.delete(apart, k)
+            if len(clusters[c]) > 1 and apart[k] <= tol.SEGMENT_TIGHT and np.nanmax(moving) > tol.SEGMENT_LOOSE:
                 clusters[c].remove(m)
                 clusters[p].append(m)
     return tuple(tuple(sorted(c)) for c in clusters)

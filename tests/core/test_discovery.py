@@ -226,3 +226,17 @@ def test_a_shoulder_study_finds_the_box_and_refuses_an_implausible_skeleton(figu
         f"the segments found from the motion give an implausible skeleton ({bad}); {flagged.matched}. Map the "
         "labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was "
         "found, to edit), or see the flagged result with --segments motion")
+
+
+def test_markers_on_a_hinge_axis_go_to_the_proximal_segment(figure, marker_set):
+    """On the bundled figure itself the lateral knee and elbow markers sit exactly on the hinge
+    axes, so they keep their distances to the shank and forearm as well as to the thigh and upper
+    arm; the motion puts them where labelled sets do, on the proximal segment."""
+    cap, _ = synth.figure_capture(figure, marker_set, frames=1500, seed=5)
+    found = discovery.discover(_numbered(cap, 5), figure)
+    back = dict(zip(_numbered(cap, 5).labels, cap.labels))
+    placed = {back[label]: seg for seg, labels in found.segments.items() for label in labels}
+    assert placed == {m.label: m.segment for m in marker_set.markers}
+    s = segmentation.spreads(cap.positions)
+    knee, shin = cap.labels.index("LKNE"), [cap.labels.index(x) for x in ("LSHN", "LANK")]
+    assert s.spread[knee, shin].max() < tol.SEGMENT_TIGHT

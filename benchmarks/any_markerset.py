@@ -1,0 +1,141 @@
+"""Any marker set benchmark (printed, never asserted): segments found from the motion.
+
+1. Synthetic subjects unlike the figure (CMU 41 labels, 5000 frames at 120 Hz, 1 mm noise, 2% gaps),
+   thigh soft tissue 0 / 8 / 15 mm, wide-range and walking motions: the same take with its labels
+   replaced by M01..M41 in random order. Per cell: the markers laid on their true segment, the
+   joints within 1.2x (+0.5 mm) of the labelled solve's error from the truth, the worst joint, and
+   the wall time of the labels-free and the labelled solves.
+2. The real captures in ../shared: what decided the segments (a bundled set's labels or the motion),
+   and whether the skeleton is plausible (every bone 0.6-1.6x the figure's, left and right thighs and
+   shanks within 15 mm, nothing flagged), or why it was refused.
+
+    python benchmarks/any_markerset.py [--seeds 2] [--frames 5000]
+"""
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(ROOT))
+
+from core.errors import CoreError  # noqa: E402
+from core.files import ASSETS  # noqa: E402
+from core.formats import atm, c3d, markerset  # noqa: E402
+from core.maths import skeleton  # noqa: E402
+from core.synthetic import scoring, subjects  # noqa: E402
+
+SHARED = ROOT.parent / "shared" / "data" / "c3d"
+# the issue's goals: a joint counts as kept when within this factor (+ margin, metres) of the labelled
+KEEP_FACTOR, KEEP_MARGIN = 1.2, 0.0005
+LEFT_RIGHT = 0.015
+
+
+def numbered(cap, seed):
+    order = np.random.default_rng(seed).permutation(len(cap.labels))
+    return replace(cap, labels=tuple(f"M{order[i] + 1:02d}" for i in range(len(cap.labels))), source="numbered.c3d")
+
+
+def synthetic(figure, ms, seeds, frames):
+    truth_segment = {m.label: m.segment for m in ms.markers}
+    print(f"{'motion':7s} {'sta mm':>6s} {'seed':>4s} {'on segment':>11s} {'joints kept':>12s} {'worst':>24s} "
+          f"{'free s':>7s} {'labels s':>8s}")
+    times = []
+    for motion in ("random", "gait"):
+        for sta in (0.0, 0.008, 0.015):
+            for seed in seeds:
+                subject = subjects.make_subject(figure, ms, seed=seed, proportions=0.05, placement=0.01)
+                cap, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta, gaps=0.02,
+                                                      motion=motion)
+                anon = numbered(cap, seed)
+                t0 = time.perf_counter()
+                labelled = skeleton.solve(cap, figure)
+                t1 = time.perf_counter()
+                try:
+                    free = skeleton.solve(anon, figure)
+                except CoreError as exc:
+                    print(f"{motion:7s} {sta * 1000:6.0f} {seed:4d} refused: {str(exc)[:90]}")
+                    continue
+                t2 = time.perf_counter()
+                times.append(t2 - t1)
+                back = dict(zip(anon.labels, cap.labels))
+                placed = {back[lbl]: seg for seg, lbls in (free.found or {"segments": {}})["segments"].items()
+                          for lbl in lbls}
+                right = sum(placed.get(lbl) == seg for lbl, seg in truth_segment.items())
+                a, b = scoring.score(labelled, truth, subject.figure), scoring.score(free, truth, subject.figure)
+                kept = [n for n in a if n in b and b[n].error <= KEEP_FACTOR * a[n].error + KEEP_MARGIN]
+                worst = max(a, key=lambda n: (b[n].error if n in b else np.inf) - a[n].error)
+                wb = b[worst].error * 1000 if worst in b else np.nan
+                print(f"{motion:7s} {sta * 1000:6.0f} {seed:4d} {right:5d}/{len(truth_segment):<5d} "
+                      f"{len(kept):6d}/{len(a):<5d} {worst:>12s} {wb:5.1f}/{a[worst].error * 1000:5.1f} mm "
+                      f"{t2 - t1:7.2f} {t1 - t0:8.2f}")
+    if times:
+        print(f"labels-free solve, {frames} frames x 41 markers: median {np.median(times):.2f} s, "
+              f"worst {max(times):.2f} s")
+
+
+def _plausible(solution, figure):
+    take = solution.takes[0]
+    index = {j.name: k for k, j in enumerate(solution.joints)}
+    lengths, problems = {}, [f"{j.name} flagged" for j in solution.joints if j.implausible]
+    for k, j in enumerate(solution.joints):
+        seg = figure.segment(j.segment)
+        parent = figure.segments[seg.parent]
+        if parent.joint.name not in index or not j.solved:
+            continue
+        d = np.linalg.norm(take.centres[:, k] - take.centres[:, index[parent.joint.name]], axis=1)
+        d = d[np.isfinite(d)]
+        if d.size:
+            lengths[j.name] = float(np.median(d)) / float(np.linalg.norm(seg.joint.center - parent.joint.center))
+            if not 0.6 <= lengths[j.name] <= 1.6:
+                problems.append(f"{j.name} bone {lengths[j.name]:.2f}x")
+    for joint in ("Knee", "Ankle", "Elbow", "Wrist"):
+        a, b = lengths.get("Left" + joint), lengths.get("Right" + joint)
+        if a is not None and b is not None:
+            seg = figure.segment(solution.joint("Left" + joint).segment)
+            bone = float(np.linalg.norm(seg.joint.center - figure.segments[seg.parent].joint.center))
+            if abs(a - b) * bone > LEFT_RIGHT:
+                problems.append(f"{joint}s {abs(a - b) * bone * 1000:.0f} mm apart")
+    return problems
+
+
+def real(figure):
+    if not SHARED.is_dir():
+        print(f"(real captures skipped: {SHARED} not found)")
+        return
+    print(f"\n{'capture':46s} {'decided by':24s} {'joints':>6s}  result")
+    counts = {"plausible": 0, "refused": 0, "implausible": 0}
+    for path in sorted(SHARED.glob("*.c3d")):
+        try:
+            cap = c3d.read(path)
+            solution = skeleton.solve(cap, figure)
+        except CoreError as exc:
+            counts["refused"] += 1
+            print(f"{path.name:46s} {'-':24s} {'-':>6s}  refused: {str(exc)[:110]}")
+            continue
+        by = "motion" if solution.found is not None else solution.markerset
+        solved = sum(j.solved for j in solution.joints if j.kind != "fixed")
+        problems = _plausible(solution, figure)
+        counts["implausible" if problems else "plausible"] += 1
+        extra = f"; objects {len(solution.found['objects'])}" if solution.found and solution.found["objects"] else ""
+        print(f"{path.name:46s} {by:24s} {solved:6d}  {'; '.join(problems) or 'plausible'}{extra}")
+    print(f"{counts['plausible']} plausible, {counts['implausible']} implausible, {counts['refused']} refused")
+
+
+def main(argv=None):
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--seeds", type=int, default=2)
+    p.add_argument("--frames", type=int, default=5000)
+    args = p.parse_args(argv)
+    figure = atm.read(ASSETS / "human16.atm")
+    ms = markerset.read(ASSETS / "cmu41.txt")
+    synthetic(figure, ms, list(range(3, 3 + args.seeds)), args.frames)
+    real(figure)
+
+
+if __name__ == "__main__":
+    main()
