@@ -231,7 +231,7 @@ UPSIDE_DOWN_DEPTH = 0.2
 SIDEWAYS_RATIO = 1.5
 SIDEWAYS_MIN_EXTENT = 0.5
 
-# Segments from the motion (core.maths.segmentation, docs/METHOD.md section 18). Distance spreads
+# Segments from the motion (core.maths.segmentation, docs/METHOD.md section 17). Distance spreads
 # are taken over SEGMENT_FRAMES evenly spaced frames (a 5000-frame take's spread differs from the
 # full take's by under 0.2 mm on the truth benchmark's subjects), needing SEGMENT_MIN_FRAMES of them
 # with both markers seen. A pair's spread is half its distance's central 90% range. On the truth

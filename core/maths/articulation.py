@@ -4,7 +4,7 @@ the better of the two ways: a pelvis that barely turns in the thigh looks like a
 lone upper-arm marker has no frame for the forearm to turn in). Its geometric residual and its
 centre's standard error (a joint the motion barely turns is a poor one) are the cost of joining
 them, and the skeleton is the minimum spanning tree of those costs (Prim's, docs/METHOD.md
-section 18). A cluster with no joint under :data:`core.tolerances.JOINT_COST` within
+section 17). A cluster with no joint under :data:`core.tolerances.JOINT_COST` within
 ``JOINT_REACH`` of both clusters' markers belongs to another body (a box, a chair, a probe): it
 starts a tree of its own, and the trees that are not the person's are reported and left out.
 

@@ -1,5 +1,5 @@
 """The labels-free stage of the solve: segments, their tree and their place in the figure found
-from the motion (docs/METHOD.md section 18), as the same marker set and column matching that
+from the motion (docs/METHOD.md section 17), as the same marker set and column matching that
 labels give.
 
 Positions are world metres, +Z up, (F, M, 3), NaN where missing.

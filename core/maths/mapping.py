@@ -1,4 +1,4 @@
-"""The person's tree of clusters onto the figure's tree (docs/METHOD.md section 18).
+"""The person's tree of clusters onto the figure's tree (docs/METHOD.md section 17).
 
 By topology and geometry: every way of laying the figure's segments on the clusters (a segment on
 a cluster, a segment with no cluster that its children pass through, as the neck between chest and

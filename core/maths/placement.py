@@ -1,5 +1,5 @@
 """Where on its segment each found marker sits: a bundled marker set's placement matched to the
-found clusters by geometry (docs/METHOD.md section 18).
+found clusters by geometry (docs/METHOD.md section 17).
 
 A segment's found markers and the joint centres at its ends (from the tree's fits) are compared
 with a set's markers on that segment and the figure's joints, scaled by the segment's bone: every

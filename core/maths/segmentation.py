@@ -1,5 +1,5 @@
 """Segments from the motion alone: markers that keep their mutual distances form a rigid cluster
-(Kirk, O'Brien & Forsyth 2005; docs/METHOD.md section 18).
+(Kirk, O'Brien & Forsyth 2005; docs/METHOD.md section 17).
 
 A pair's spread is half the central 90% range of its distance over the frames both markers are
 seen: robust to the few frames of a swap or a ghost, yet it sees a joint that moves in a tenth of

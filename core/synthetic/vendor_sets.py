@@ -1,6 +1,6 @@
 """Marker sets users have, bundled from their published label lists, on the human16 figure: world
 rest positions (metres) of each label on its segment, by analogy with Plug-in Gait's and CMU's
-places for the same landmarks (docs/METHOD.md section 18). Written into assets/ by
+places for the same landmarks (docs/METHOD.md section 17). Written into assets/ by
 :func:`core.synthetic.humanoid.write_assets`; the Plug-in Gait variant with a knee alignment device
 is derived there from Plug-in Gait's own table."""
 
