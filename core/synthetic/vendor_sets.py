@@ -1,6 +1,7 @@
 """Marker sets users have, bundled from their published label lists, on the human16 figure: world
 rest positions (metres) of each label on its segment, by analogy with Plug-in Gait's and CMU's
-places for the same landmarks (docs/METHOD.md section 17). Written into assets/ by
+places for the same landmarks (docs/METHOD.md section 17). Each table lists the trunk's markers and
+the left limbs' (x > 0), which :func:`_both_sides` mirrors. Written into assets/ by
 :func:`core.synthetic.humanoid.write_assets`; the Plug-in Gait variant with a knee alignment device
 is derived there from Plug-in Gait's own table."""
 
@@ -11,7 +12,24 @@ def _davis():
     return (Prior("LeftHip", "DAVIS"), Prior("RightHip", "DAVIS"))
 
 
-QUALISYS_IOR = [
+def _right(label):
+    """The right side's label of a left one: L_FLE -> R_FLE, l_knee_1 -> r_knee_1, LKneeOut -> RKneeOut."""
+    parts = [("R_" + p[2:]) if p[:2] == "L_" else ("r_" + p[2:]) if p[:2] == "l_" else "R" + p[1:]
+             for p in label.split("|")]
+    return "|".join(parts)
+
+
+def _both_sides(rows):
+    """Each left-limb row (segment Left...) followed by its mirror on the right; trunk rows as they are."""
+    out = []
+    for label, segment, (x, y, z), description in rows:
+        out.append((label, segment, (x, y, z), description))
+        if segment.startswith("Left"):
+            out.append((_right(label), "Right" + segment[4:], (-x, y, z), "Right" + description[4:]))
+    return out
+
+
+QUALISYS_IOR = _both_sides([
     ('LASI|L_IAS', 'Hips', (0.12, -0.09, 1), 'Left anterior superior iliac spine'),
     ('RASI|R_IAS', 'Hips', (-0.12, -0.09, 1), 'Right anterior superior iliac spine'),
     ('LPSI|L_IPS', 'Hips', (0.045, 0.1, 1.03), 'Left posterior superior iliac spine'),
@@ -28,12 +46,6 @@ QUALISYS_IOR = [
     ('L_USP', 'LeftForearm', (0.2, 0.03, 0.87), 'Left ulnar styloid'),
     ('L_HM2', 'LeftHand', (0.2, -0.03, 0.77), 'Left second metacarpal head'),
     ('L_HM5', 'LeftHand', (0.2, 0.03, 0.78), 'Left fifth metacarpal head'),
-    ('R_HLE', 'RightUpperArm', (-0.225, 0, 1.12), 'Right humeral lateral epicondyle'),
-    ('R_HME', 'RightUpperArm', (-0.155, 0, 1.12), 'Right humeral medial epicondyle'),
-    ('R_RSP', 'RightForearm', (-0.195, -0.03, 0.87), 'Right radial styloid'),
-    ('R_USP', 'RightForearm', (-0.2, 0.03, 0.87), 'Right ulnar styloid'),
-    ('R_HM2', 'RightHand', (-0.2, -0.03, 0.77), 'Right second metacarpal head'),
-    ('R_HM5', 'RightHand', (-0.2, 0.03, 0.78), 'Right fifth metacarpal head'),
     ('L_FTC', 'LeftThigh', (0.17, 0, 0.9), 'Left greater trochanter'),
     ('L_FLE', 'LeftThigh', (0.147, 0, 0.5), 'Left femoral lateral epicondyle'),
     ('L_FME', 'LeftThigh', (0.033, 0, 0.5), 'Left femoral medial epicondyle'),
@@ -45,19 +57,8 @@ QUALISYS_IOR = [
     ('L_FM1', 'LeftFoot', (0.05, -0.1, 0.02), 'Left first metatarsal head'),
     ('L_FM2', 'LeftFoot', (0.09, -0.15, 0.02), 'Left second metatarsal head'),
     ('L_FM5', 'LeftFoot', (0.135, -0.1, 0.02), 'Left fifth metatarsal head'),
-    ('R_FTC', 'RightThigh', (-0.17, 0, 0.9), 'Right greater trochanter'),
-    ('R_FLE', 'RightThigh', (-0.147, 0, 0.5), 'Right femoral lateral epicondyle'),
-    ('R_FME', 'RightThigh', (-0.033, 0, 0.5), 'Right femoral medial epicondyle'),
-    ('R_TTC', 'RightShin', (-0.09, -0.05, 0.44), 'Right tibial tuberosity'),
-    ('R_FAX', 'RightShin', (-0.14, 0, 0.47), 'Right fibula head'),
-    ('R_FAL', 'RightShin', (-0.132, 0, 0.08), 'Right lateral malleolus'),
-    ('R_TAM', 'RightShin', (-0.048, 0, 0.08), 'Right medial malleolus'),
-    ('R_FCC', 'RightFoot', (-0.09, 0.06, 0.03), 'Right calcaneus'),
-    ('R_FM1', 'RightFoot', (-0.05, -0.1, 0.02), 'Right first metatarsal head'),
-    ('R_FM2', 'RightFoot', (-0.09, -0.15, 0.02), 'Right second metatarsal head'),
-    ('R_FM5', 'RightFoot', (-0.135, -0.1, 0.02), 'Right fifth metatarsal head'),
-]
-OPTITRACK_BASELINE = [
+])
+OPTITRACK_BASELINE = _both_sides([
     ('WaistLFront', 'Hips', (0.12, -0.08, 1), 'front waist'),
     ('WaistRFront', 'Hips', (-0.12, -0.08, 1), 'Right front waist'),
     ('WaistLBack', 'Hips', (0.08, 0.1, 1), 'back waist'),
@@ -72,31 +73,19 @@ OPTITRACK_BASELINE = [
     ('HeadFront', 'Head', (0, -0.1, 1.67), 'Forehead'),
     ('HeadSide', 'Head', (0.08, 0, 1.67), 'Head, left side'),
     ('LUArmHigh', 'LeftUpperArm', (0.24, 0.02, 1.32), 'Left upper arm, high'),
-    ('RUArmHigh', 'RightUpperArm', (-0.24, 0.02, 1.32), 'Right upper arm, high'),
     ('LElbowOut', 'LeftUpperArm', (0.23, 0, 1.12), 'Left elbow, lateral'),
-    ('RElbowOut', 'RightUpperArm', (-0.23, 0, 1.12), 'Right elbow, lateral'),
     ('LWristOut', 'LeftForearm', (0.2, 0.03, 0.87), 'Left wrist, little-finger side'),
-    ('RWristOut', 'RightForearm', (-0.2, 0.03, 0.87), 'Right wrist, little-finger side'),
     ('LWristIn', 'LeftForearm', (0.195, -0.03, 0.87), 'Left wrist, thumb side'),
-    ('RWristIn', 'RightForearm', (-0.195, -0.03, 0.87), 'Right wrist, thumb side'),
     ('LHandOut', 'LeftHand', (0.21, 0.03, 0.78), 'Left hand, outer'),
-    ('RHandOut', 'RightHand', (-0.21, 0.03, 0.78), 'Right hand, outer'),
     ('LThigh', 'LeftThigh', (0.16, -0.02, 0.72), 'Left thigh, lateral'),
-    ('RThigh', 'RightThigh', (-0.16, -0.02, 0.72), 'Right thigh, lateral'),
     ('LKneeOut', 'LeftThigh', (0.147, 0, 0.5), 'Left knee, lateral'),
-    ('RKneeOut', 'RightThigh', (-0.147, 0, 0.5), 'Right knee, lateral'),
     ('LShin', 'LeftShin', (0.12, -0.07, 0.3), 'Left shin'),
-    ('RShin', 'RightShin', (-0.12, -0.07, 0.3), 'Right shin'),
     ('LAnkleOut', 'LeftShin', (0.132, 0, 0.08), 'Left ankle, lateral malleolus'),
-    ('RAnkleOut', 'RightShin', (-0.132, 0, 0.08), 'Right ankle, lateral malleolus'),
     ('LToeOut', 'LeftFoot', (0.135, -0.1, 0.02), 'Left toe, outer (fifth metatarsal)'),
-    ('RToeOut', 'RightFoot', (-0.135, -0.1, 0.02), 'Right toe, outer (fifth metatarsal)'),
     ('LToeIn', 'LeftFoot', (0.06, -0.12, 0.02), 'Left toe, inner (first metatarsal)'),
-    ('RToeIn', 'RightFoot', (-0.06, -0.12, 0.02), 'Right toe, inner (first metatarsal)'),
     ('LHeel', 'LeftFoot', (0.09, 0.06, 0.03), 'Left heel'),
-    ('RHeel', 'RightFoot', (-0.09, 0.06, 0.03), 'Right heel'),
-]
-OPTITRACK_CONVENTIONAL = [
+])
+OPTITRACK_CONVENTIONAL = _both_sides([
     ('WaistLFront', 'Hips', (0.12, -0.08, 1), 'front waist'),
     ('WaistRFront', 'Hips', (-0.12, -0.08, 1), 'Right front waist'),
     ('WaistLBack', 'Hips', (0.08, 0.1, 1), 'back waist'),
@@ -108,44 +97,28 @@ OPTITRACK_CONVENTIONAL = [
     ('HeadTop', 'Head', (0, 0, 1.75), 'Top of the head'),
     ('HeadFront', 'Head', (0, -0.1, 1.67), 'Forehead'),
     ('LUArmHigh', 'LeftUpperArm', (0.24, 0.02, 1.32), 'Left upper arm, high'),
-    ('RUArmHigh', 'RightUpperArm', (-0.24, 0.02, 1.32), 'Right upper arm, high'),
     ('LElbowOut', 'LeftUpperArm', (0.23, 0, 1.12), 'Left elbow, lateral'),
-    ('RElbowOut', 'RightUpperArm', (-0.23, 0, 1.12), 'Right elbow, lateral'),
     ('LWristOut', 'LeftForearm', (0.2, 0.03, 0.87), 'Left wrist, little-finger side'),
-    ('RWristOut', 'RightForearm', (-0.2, 0.03, 0.87), 'Right wrist, little-finger side'),
     ('LWristIn', 'LeftForearm', (0.195, -0.03, 0.87), 'Left wrist, thumb side'),
-    ('RWristIn', 'RightForearm', (-0.195, -0.03, 0.87), 'Right wrist, thumb side'),
     ('LHandOut', 'LeftHand', (0.21, 0.03, 0.78), 'Left hand, outer'),
-    ('RHandOut', 'RightHand', (-0.21, 0.03, 0.78), 'Right hand, outer'),
     ('LKneeOut', 'LeftThigh', (0.147, 0, 0.5), 'Left knee, lateral'),
-    ('RKneeOut', 'RightThigh', (-0.147, 0, 0.5), 'Right knee, lateral'),
     ('LShin', 'LeftShin', (0.12, -0.07, 0.3), 'Left shin'),
-    ('RShin', 'RightShin', (-0.12, -0.07, 0.3), 'Right shin'),
     ('LAnkleOut', 'LeftShin', (0.132, 0, 0.08), 'Left ankle, lateral malleolus'),
-    ('RAnkleOut', 'RightShin', (-0.132, 0, 0.08), 'Right ankle, lateral malleolus'),
     ('LToeOut', 'LeftFoot', (0.135, -0.1, 0.02), 'Left toe, outer (fifth metatarsal)'),
-    ('RToeOut', 'RightFoot', (-0.135, -0.1, 0.02), 'Right toe, outer (fifth metatarsal)'),
     ('LToeIn', 'LeftFoot', (0.06, -0.12, 0.02), 'Left toe, inner (first metatarsal)'),
-    ('RToeIn', 'RightFoot', (-0.06, -0.12, 0.02), 'Right toe, inner (first metatarsal)'),
     ('LHeel', 'LeftFoot', (0.09, 0.06, 0.03), 'Left heel'),
-    ('RHeel', 'RightFoot', (-0.09, 0.06, 0.03), 'Right heel'),
     ('WaistCBack', 'Hips', (0, 0.11, 1.01), 'Back waist, centre'),
     ('ChestTop', 'Chest', (0, -0.07, 1.43), 'Chest, top (jugular notch)'),
     ('ChestLow', 'Chest', (0, -0.1, 1.25), 'Chest, low (xiphoid)'),
     ('HeadLeft', 'Head', (0.08, 0, 1.67), 'Head, left side'),
     ('HeadRight', 'Head', (-0.08, 0, 1.67), 'Head, right side'),
     ('LFArm', 'LeftForearm', (0.235, 0.02, 1), 'Left forearm'),
-    ('RFArm', 'RightForearm', (-0.235, 0.02, 1), 'Right forearm'),
     ('LHandIn', 'LeftHand', (0.19, -0.03, 0.78), 'Left hand, inner'),
-    ('RHandIn', 'RightHand', (-0.19, -0.03, 0.78), 'Right hand, inner'),
     ('LThighFront', 'LeftThigh', (0.12, -0.08, 0.72), 'Left thigh, front'),
-    ('RThighFront', 'RightThigh', (-0.12, -0.08, 0.72), 'Right thigh, front'),
     ('LThighSide', 'LeftThigh', (0.17, 0, 0.64), 'Left thigh, side'),
-    ('RThighSide', 'RightThigh', (-0.17, 0, 0.64), 'Right thigh, side'),
     ('LToeTip', 'LeftFoot', (0.09, -0.18, 0.03), 'Left toe tip'),
-    ('RToeTip', 'RightFoot', (-0.09, -0.18, 0.03), 'Right toe tip'),
-]
-SHOGUN_FRONTWAIST = [
+])
+SHOGUN_FRONTWAIST = _both_sides([
     ('ARIEL', 'Head', (0, 0, 1.75), 'Top of the head'),
     ('LFHD', 'Head', (0.06, -0.09, 1.68), 'front head'),
     ('LBHD', 'Head', (0.06, 0.08, 1.7), 'back head'),
@@ -156,45 +129,28 @@ SHOGUN_FRONTWAIST = [
     ('LFSH', 'Chest', (0.17, -0.04, 1.46), 'shoulder, front'),
     ('LBSH', 'Chest', (0.16, 0.06, 1.46), 'shoulder, back'),
     ('LUPA', 'LeftUpperArm', (0.24, 0.08, 1.28), 'Left upper arm'),
-    ('RUPA', 'RightUpperArm', (-0.24, 0.08, 1.28), 'Right upper arm'),
     ('LELB', 'LeftUpperArm', (0.23, 0, 1.12), 'Left elbow, lateral'),
-    ('RELB', 'RightUpperArm', (-0.23, 0, 1.12), 'Right elbow, lateral'),
     ('LIEL', 'LeftUpperArm', (0.155, 0, 1.12), 'Left elbow, medial'),
-    ('RIEL', 'RightUpperArm', (-0.155, 0, 1.12), 'Right elbow, medial'),
     ('LFRM', 'LeftForearm', (0.235, 0.02, 0.98), 'Left forearm'),
-    ('RFRM', 'RightForearm', (-0.235, 0.02, 0.98), 'Right forearm'),
     ('LOWR', 'LeftForearm', (0.2, 0.035, 0.87), 'Left wrist, outer'),
-    ('ROWR', 'RightForearm', (-0.2, 0.035, 0.87), 'Right wrist, outer'),
     ('LIWR', 'LeftForearm', (0.195, -0.035, 0.87), 'Left wrist, inner'),
-    ('RIWR', 'RightForearm', (-0.195, -0.035, 0.87), 'Right wrist, inner'),
     ('LOHAND', 'LeftHand', (0.21, 0.03, 0.78), 'Left hand, outer'),
-    ('ROHAND', 'RightHand', (-0.21, 0.03, 0.78), 'Right hand, outer'),
     ('LIHAND', 'LeftHand', (0.19, -0.03, 0.78), 'Left hand, inner'),
-    ('RIHAND', 'RightHand', (-0.19, -0.03, 0.78), 'Right hand, inner'),
     ('LFWT', 'Hips', (0.12, -0.08, 1), 'front waist'),
     ('RFWT', 'Hips', (-0.12, -0.08, 1), 'Right front waist'),
     ('LBWT', 'Hips', (0.08, 0.1, 1), 'back waist'),
     ('RBWT', 'Hips', (-0.08, 0.1, 1), 'Right back waist'),
     ('LTHI', 'LeftThigh', (0.15, -0.1, 0.72), 'Left thigh'),
-    ('RTHI', 'RightThigh', (-0.15, -0.1, 0.72), 'Right thigh'),
     ('LKNE', 'LeftThigh', (0.14, 0, 0.5), 'Left knee, lateral'),
-    ('RKNE', 'RightThigh', (-0.14, 0, 0.5), 'Right knee, lateral'),
     ('LKNI', 'LeftThigh', (0.04, 0, 0.5), 'Left knee, medial'),
-    ('RKNI', 'RightThigh', (-0.04, 0, 0.5), 'Right knee, medial'),
     ('LSHN', 'LeftShin', (0.12, -0.09, 0.3), 'Left shin'),
-    ('RSHN', 'RightShin', (-0.12, -0.09, 0.3), 'Right shin'),
     ('LANK', 'LeftShin', (0.13, 0, 0.08), 'Left ankle, lateral'),
-    ('RANK', 'RightShin', (-0.13, 0, 0.08), 'Right ankle, lateral'),
     ('LHEL', 'LeftFoot', (0.09, 0.06, 0.03), 'Left heel'),
-    ('RHEL', 'RightFoot', (-0.09, 0.06, 0.03), 'Right heel'),
     ('LMT5', 'LeftFoot', (0.135, -0.1, 0.02), 'Left fifth metatarsal head'),
-    ('RMT5', 'RightFoot', (-0.135, -0.1, 0.02), 'Right fifth metatarsal head'),
     ('LMT1', 'LeftFoot', (0.06, -0.11, 0.02), 'Left first metatarsal head'),
-    ('RMT1', 'RightFoot', (-0.06, -0.11, 0.02), 'Right first metatarsal head'),
     ('LTOE', 'LeftFoot', (0.09, -0.16, 0.02), 'Left toe'),
-    ('RTOE', 'RightFoot', (-0.09, -0.16, 0.02), 'Right toe'),
-]
-BTS_DAVIS = [
+])
+BTS_DAVIS = _both_sides([
     ('c7', 'Chest', (0, 0.08, 1.48), 'Seventh cervical vertebra'),
     ('l_should', 'Chest', (0.17, 0.01, 1.47), 'Left shoulder (acromion)'),
     ('r_should', 'Chest', (-0.17, 0.01, 1.47), 'Right shoulder (acromion)'),
@@ -202,18 +158,12 @@ BTS_DAVIS = [
     ('LASI|l_asis', 'Hips', (0.12, -0.09, 1), 'Left anterior superior iliac spine'),
     ('SACR|sacrum', 'Hips', (0, 0.11, 1.02), 'Sacrum'),
     ('l_bar_1', 'LeftThigh', (0.21, -0.02, 0.7), 'Left thigh wand tip'),
-    ('r_bar_1', 'RightThigh', (-0.21, -0.02, 0.7), 'Right thigh wand tip'),
     ('l_knee_1', 'LeftThigh', (0.147, 0, 0.5), 'Left knee, lateral femoral condyle'),
-    ('r_knee_1', 'RightThigh', (-0.147, 0, 0.5), 'Right knee, lateral femoral condyle'),
     ('l_bar_2', 'LeftShin', (0.2, -0.02, 0.28), 'Left shank wand tip'),
-    ('r_bar_2', 'RightShin', (-0.2, -0.02, 0.28), 'Right shank wand tip'),
     ('l_mall', 'LeftShin', (0.132, 0, 0.08), 'Left lateral malleolus'),
-    ('r_mall', 'RightShin', (-0.132, 0, 0.08), 'Right lateral malleolus'),
     ('l_heel', 'LeftFoot', (0.09, 0.06, 0.03), 'Left heel'),
-    ('r_heel', 'RightFoot', (-0.09, 0.06, 0.03), 'Right heel'),
     ('l_met', 'LeftFoot', (0.135, -0.1, 0.02), 'Left fifth metatarsal head'),
-    ('r_met', 'RightFoot', (-0.135, -0.1, 0.02), 'Right fifth metatarsal head'),
-]
+])
 
 # name, description, markers, priors (the Davis hip where the set has both anterior spines and the
 # sacrum or posterior spines)

@@ -198,7 +198,7 @@ def test_the_marker_set_field_suggests_the_folders_sets(ext, tmp_path):
     settings = bpy.context.scene.rotation_points
     names = ext.blender.workflow.markerset_names
     assert names(settings) == sorted(p.name for p in ASSETS.glob("*.txt"))
-    assert names(settings, "PIG") == ["pig_fullbody.txt", "pig_lowerbody.txt"]
+    assert names(settings, "PIG") == ["pig_fullbody.txt", "pig_kad.txt", "pig_lowerbody.txt"]
     (tmp_path / "lab.txt").write_text("MARKERSET lab\n")
     (tmp_path / "notes.csv").write_text("x")
     settings.markerset_dir = str(tmp_path)
