@@ -48,6 +48,12 @@ def _distances(points):
     return out
 
 
+def _median(values):
+    """The median of the finite values, 0 where there are none (a quadruple never seen whole)."""
+    values = values[np.isfinite(values)]
+    return float(np.median(values)) if values.size else 0.0
+
+
 def _volume(p, t):
     """Signed volume of points t = (o, a, b, c) of ``p`` (..., n, 3) about the first."""
     o, a, b, c = (p[..., x, :] for x in t)
@@ -103,7 +109,7 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0):
     order = np.argsort(cost)[:tol.PLACEMENT_CANDIDATES]
     total = k + a
     triples = [t for t in itertools.combinations(range(total), 4) if min(t) < k]
-    vols = {t: np.nanmedian(_volume(points, t)) for t in triples}
+    vols = {t: _median(_volume(points, t)) for t in triples}
     for row in order:
         rms = float(np.sqrt(cost[row] / terms))
         if rms > tol.PLACEMENT_RMS:
