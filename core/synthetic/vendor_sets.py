@@ -1,7 +1,7 @@
 """Marker sets users have, bundled from their published label lists, on the human16 figure: world
 rest positions (metres) of each label on its segment, by analogy with Plug-in Gait's and CMU's
 places for the same landmarks (docs/METHOD.md section 17). Each table lists the trunk's markers and
-the left limbs' (x > 0), which :func:`_both_sides` mirrors. Written into assets/ by
+the left side's (x > 0), which :func:`_both_sides` mirrors. Written into assets/ by
 :func:`core.synthetic.humanoid.write_assets`; the Plug-in Gait variant with a knee alignment device
 is derived there from Plug-in Gait's own table."""
 
@@ -20,12 +20,14 @@ def _right(label):
 
 
 def _both_sides(rows):
-    """Each left-limb row (segment Left...) followed by its mirror on the right; trunk rows as they are."""
-    out = []
+    """Each left row (its description starting 'Left') followed by its mirror on the right (on the
+    right limb, or on the same trunk segment) unless the table lists it; central rows as they are."""
+    out, listed = [], {row[0] for row in rows}
     for label, segment, (x, y, z), description in rows:
         out.append((label, segment, (x, y, z), description))
-        if segment.startswith("Left"):
-            out.append((_right(label), "Right" + segment[4:], (-x, y, z), "Right" + description[4:]))
+        if description.startswith("Left ") and _right(label) not in listed:
+            side = "Right" + segment[4:] if segment.startswith("Left") else segment
+            out.append((_right(label), side, (-x, y, z), "Right" + description[4:]))
     return out
 
 
@@ -59,16 +61,14 @@ QUALISYS_IOR = _both_sides([
     ('L_FM5', 'LeftFoot', (0.135, -0.1, 0.02), 'Left fifth metatarsal head'),
 ])
 OPTITRACK_BASELINE = _both_sides([
-    ('WaistLFront', 'Hips', (0.12, -0.08, 1), 'front waist'),
-    ('WaistRFront', 'Hips', (-0.12, -0.08, 1), 'Right front waist'),
-    ('WaistLBack', 'Hips', (0.08, 0.1, 1), 'back waist'),
-    ('WaistRBack', 'Hips', (-0.08, 0.1, 1), 'Right back waist'),
+    ('WaistLFront', 'Hips', (0.12, -0.08, 1), 'Left front waist'),
+    ('WaistLBack', 'Hips', (0.08, 0.1, 1), 'Left back waist'),
     ('BackTop', 'Chest', (0, 0.1, 1.43), 'Upper back'),
     ('BackLeft', 'Chest', (0.08, 0.11, 1.3), 'Back, left'),
     ('BackRight', 'Chest', (-0.08, 0.11, 1.27), 'Back, right'),
     ('Chest', 'Chest', (0, -0.1, 1.3), 'Sternum'),
-    ('LShoulderBack', 'Chest', (0.15, 0.07, 1.43), 'shoulder, back'),
-    ('LShoulderTop', 'Chest', (0.17, 0.01, 1.48), 'shoulder, top'),
+    ('LShoulderBack', 'Chest', (0.15, 0.07, 1.43), 'Left shoulder, back'),
+    ('LShoulderTop', 'Chest', (0.17, 0.01, 1.48), 'Left shoulder, top'),
     ('HeadTop', 'Head', (0, 0, 1.75), 'Top of the head'),
     ('HeadFront', 'Head', (0, -0.1, 1.67), 'Forehead'),
     ('HeadSide', 'Head', (0.08, 0, 1.67), 'Head, left side'),
@@ -86,14 +86,12 @@ OPTITRACK_BASELINE = _both_sides([
     ('LHeel', 'LeftFoot', (0.09, 0.06, 0.03), 'Left heel'),
 ])
 OPTITRACK_CONVENTIONAL = _both_sides([
-    ('WaistLFront', 'Hips', (0.12, -0.08, 1), 'front waist'),
-    ('WaistRFront', 'Hips', (-0.12, -0.08, 1), 'Right front waist'),
-    ('WaistLBack', 'Hips', (0.08, 0.1, 1), 'back waist'),
-    ('WaistRBack', 'Hips', (-0.08, 0.1, 1), 'Right back waist'),
+    ('WaistLFront', 'Hips', (0.12, -0.08, 1), 'Left front waist'),
+    ('WaistLBack', 'Hips', (0.08, 0.1, 1), 'Left back waist'),
     ('BackTop', 'Chest', (0, 0.1, 1.43), 'Upper back'),
     ('BackLeft', 'Chest', (0.08, 0.11, 1.3), 'Back, left'),
     ('BackRight', 'Chest', (-0.08, 0.11, 1.27), 'Back, right'),
-    ('LShoulderTop', 'Chest', (0.17, 0.01, 1.48), 'shoulder, top'),
+    ('LShoulderTop', 'Chest', (0.17, 0.01, 1.48), 'Left shoulder, top'),
     ('HeadTop', 'Head', (0, 0, 1.75), 'Top of the head'),
     ('HeadFront', 'Head', (0, -0.1, 1.67), 'Forehead'),
     ('LUArmHigh', 'LeftUpperArm', (0.24, 0.02, 1.32), 'Left upper arm, high'),
@@ -120,14 +118,14 @@ OPTITRACK_CONVENTIONAL = _both_sides([
 ])
 SHOGUN_FRONTWAIST = _both_sides([
     ('ARIEL', 'Head', (0, 0, 1.75), 'Top of the head'),
-    ('LFHD', 'Head', (0.06, -0.09, 1.68), 'front head'),
-    ('LBHD', 'Head', (0.06, 0.08, 1.7), 'back head'),
+    ('LFHD', 'Head', (0.06, -0.09, 1.68), 'Left front head'),
+    ('LBHD', 'Head', (0.06, 0.08, 1.7), 'Left back head'),
     ('C7', 'Chest', (0, 0.08, 1.48), 'Seventh cervical vertebra'),
     ('T10', 'Chest', (0, 0.11, 1.22), 'Tenth thoracic vertebra'),
     ('CLAV', 'Chest', (0, -0.07, 1.43), 'Clavicle notch'),
     ('STRN', 'Chest', (0, -0.1, 1.28), 'Sternum'),
-    ('LFSH', 'Chest', (0.17, -0.04, 1.46), 'shoulder, front'),
-    ('LBSH', 'Chest', (0.16, 0.06, 1.46), 'shoulder, back'),
+    ('LFSH', 'Chest', (0.17, -0.04, 1.46), 'Left shoulder, front'),
+    ('LBSH', 'Chest', (0.16, 0.06, 1.46), 'Left shoulder, back'),
     ('LUPA', 'LeftUpperArm', (0.24, 0.08, 1.28), 'Left upper arm'),
     ('LELB', 'LeftUpperArm', (0.23, 0, 1.12), 'Left elbow, lateral'),
     ('LIEL', 'LeftUpperArm', (0.155, 0, 1.12), 'Left elbow, medial'),
@@ -136,10 +134,8 @@ SHOGUN_FRONTWAIST = _both_sides([
     ('LIWR', 'LeftForearm', (0.195, -0.035, 0.87), 'Left wrist, inner'),
     ('LOHAND', 'LeftHand', (0.21, 0.03, 0.78), 'Left hand, outer'),
     ('LIHAND', 'LeftHand', (0.19, -0.03, 0.78), 'Left hand, inner'),
-    ('LFWT', 'Hips', (0.12, -0.08, 1), 'front waist'),
-    ('RFWT', 'Hips', (-0.12, -0.08, 1), 'Right front waist'),
-    ('LBWT', 'Hips', (0.08, 0.1, 1), 'back waist'),
-    ('RBWT', 'Hips', (-0.08, 0.1, 1), 'Right back waist'),
+    ('LFWT', 'Hips', (0.12, -0.08, 1), 'Left front waist'),
+    ('LBWT', 'Hips', (0.08, 0.1, 1), 'Left back waist'),
     ('LTHI', 'LeftThigh', (0.15, -0.1, 0.72), 'Left thigh'),
     ('LKNE', 'LeftThigh', (0.14, 0, 0.5), 'Left knee, lateral'),
     ('LKNI', 'LeftThigh', (0.04, 0, 0.5), 'Left knee, medial'),
