@@ -60,7 +60,7 @@ QUALISYS_IOR = _both_sides([
     ('L_FM2', 'LeftFoot', (0.09, -0.15, 0.02), 'Left second metatarsal head'),
     ('L_FM5', 'LeftFoot', (0.135, -0.1, 0.02), 'Left fifth metatarsal head'),
 ])
-OPTITRACK_BASELINE = _both_sides([
+_BASELINE = [
     ('WaistLFront', 'Hips', (0.12, -0.08, 1), 'Left front waist'),
     ('WaistLBack', 'Hips', (0.08, 0.1, 1), 'Left back waist'),
     ('BackTop', 'Chest', (0, 0.1, 1.43), 'Upper back'),
@@ -84,27 +84,11 @@ OPTITRACK_BASELINE = _both_sides([
     ('LToeOut', 'LeftFoot', (0.135, -0.1, 0.02), 'Left toe, outer (fifth metatarsal)'),
     ('LToeIn', 'LeftFoot', (0.06, -0.12, 0.02), 'Left toe, inner (first metatarsal)'),
     ('LHeel', 'LeftFoot', (0.09, 0.06, 0.03), 'Left heel'),
-])
-OPTITRACK_CONVENTIONAL = _both_sides([
-    ('WaistLFront', 'Hips', (0.12, -0.08, 1), 'Left front waist'),
-    ('WaistLBack', 'Hips', (0.08, 0.1, 1), 'Left back waist'),
-    ('BackTop', 'Chest', (0, 0.1, 1.43), 'Upper back'),
-    ('BackLeft', 'Chest', (0.08, 0.11, 1.3), 'Back, left'),
-    ('BackRight', 'Chest', (-0.08, 0.11, 1.27), 'Back, right'),
-    ('LShoulderTop', 'Chest', (0.17, 0.01, 1.48), 'Left shoulder, top'),
-    ('HeadTop', 'Head', (0, 0, 1.75), 'Top of the head'),
-    ('HeadFront', 'Head', (0, -0.1, 1.67), 'Forehead'),
-    ('LUArmHigh', 'LeftUpperArm', (0.24, 0.02, 1.32), 'Left upper arm, high'),
-    ('LElbowOut', 'LeftUpperArm', (0.23, 0, 1.12), 'Left elbow, lateral'),
-    ('LWristOut', 'LeftForearm', (0.2, 0.03, 0.87), 'Left wrist, little-finger side'),
-    ('LWristIn', 'LeftForearm', (0.195, -0.03, 0.87), 'Left wrist, thumb side'),
-    ('LHandOut', 'LeftHand', (0.21, 0.03, 0.78), 'Left hand, outer'),
-    ('LKneeOut', 'LeftThigh', (0.147, 0, 0.5), 'Left knee, lateral'),
-    ('LShin', 'LeftShin', (0.12, -0.07, 0.3), 'Left shin'),
-    ('LAnkleOut', 'LeftShin', (0.132, 0, 0.08), 'Left ankle, lateral malleolus'),
-    ('LToeOut', 'LeftFoot', (0.135, -0.1, 0.02), 'Left toe, outer (fifth metatarsal)'),
-    ('LToeIn', 'LeftFoot', (0.06, -0.12, 0.02), 'Left toe, inner (first metatarsal)'),
-    ('LHeel', 'LeftFoot', (0.09, 0.06, 0.03), 'Left heel'),
+]
+OPTITRACK_BASELINE = _both_sides(_BASELINE)
+# Conventional: Baseline's markers but its lateral thigh, sternum, head side and back shoulder, and more
+OPTITRACK_CONVENTIONAL = _both_sides([row for row in _BASELINE if row[0] not in ("LThigh", "Chest", "HeadSide",
+                                                                                "LShoulderBack")] + [
     ('WaistCBack', 'Hips', (0, 0.11, 1.01), 'Back waist, centre'),
     ('ChestTop', 'Chest', (0, -0.07, 1.43), 'Chest, top (jugular notch)'),
     ('ChestLow', 'Chest', (0, -0.1, 1.25), 'Chest, low (xiphoid)'),
