@@ -8,6 +8,8 @@
 2. The real captures in ../shared: what decided the segments (a bundled set's labels or the motion),
    and whether the skeleton is plausible (every bone 0.6-1.6x the figure's, left and right thighs and
    shanks within 15 mm, nothing flagged), or why it was refused.
+3. Labelled real captures with their labels removed: the markers laid on the segment their labels
+   name, and the centres' distance from the labelled solve's.
 
     python benchmarks/any_markerset.py [--seeds 2] [--frames 5000]
 """
@@ -126,6 +128,41 @@ def real(figure):
     print(f"{counts['plausible']} plausible, {counts['implausible']} implausible, {counts['refused']} refused")
 
 
+def unlabelled(figure):
+    """The labelled real captures with their labels replaced by M01..Mnn: the markers the motion
+    lays on the segment their labels name, and how far its centres lie from the labelled solve's."""
+    if not SHARED.is_dir():
+        return
+    from core.model import points
+    print(f"\n{'labels removed':46s} {'on segment':>11s}  centres from the labelled solve (median mm)")
+    for name in ("cmu_85_02", "cmu_85_12", "tsal_MH_MH_Dynamic_BF08", "c3dio_Sample03_gait-pig-nz",
+                 "ioanim_sample00_Vicon_pyCGM2_CGM24_Walking01", "ioanim_sample00_IST_Gait_with_EMG"):
+        path = SHARED / f"{name}.c3d"
+        if not path.is_file():
+            continue
+        cap = c3d.read(path)
+        labelled = skeleton.solve(cap, figure)
+        markers = [i for i, k in enumerate(cap.point_kinds) if k == points.MARKER]
+        order = np.random.default_rng(0).permutation(len(cap.labels))
+        labels = tuple(f"M{order[i] + 1:02d}" if i in markers else cap.labels[i] for i in range(len(cap.labels)))
+        try:
+            free = skeleton.solve(replace(cap, labels=labels), figure)
+        except CoreError as exc:
+            print(f"{path.name:46s} {'-':>11s}  refused: {str(exc)[:90]}")
+            continue
+        back = dict(zip(labels, cap.labels))
+        truth = {lbl: seg for seg, lbls in labelled.segment_markers.items() for lbl in lbls}
+        found = {back[lbl]: seg for seg, lbls in (free.found or {"segments": {}})["segments"].items() for lbl in lbls}
+        right = sum(found.get(lbl) == seg for lbl, seg in truth.items())
+        index = {j.name: k for k, j in enumerate(free.joints)}
+        far = []
+        for k, j in enumerate(labelled.joints):
+            if j.solved and j.kind != "fixed" and free.joints[index[j.name]].solved:
+                d = np.linalg.norm(labelled.takes[0].centres[:, k] - free.takes[0].centres[:, index[j.name]], axis=1)
+                far.append(f"{j.name} {np.nanmedian(d) * 1000:.0f}")
+        print(f"{path.name:46s} {right:5d}/{len(truth):<5d}  {', '.join(far) or 'no joint in common'}")
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--seeds", type=int, default=2)
@@ -135,6 +172,7 @@ def main(argv=None):
     ms = markerset.read(ASSETS / "cmu41.txt")
     synthetic(figure, ms, list(range(3, 3 + args.seeds)), args.frames)
     real(figure)
+    unlabelled(figure)
 
 
 if __name__ == "__main__":

@@ -635,7 +635,8 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
         the segments, their tree and their place in the figure found from the motion
         (:mod:`core.maths.discovery`); 'auto' the labels where a bundled set names at least
         LABELLED_SHARE of the markers and its skeleton is plausible, else the motion (a warning
-        says why), and a refusal where neither gives a plausible skeleton.
+        says why), and a refusal where neither gives a plausible skeleton or the motion's layout
+        has low confidence.
 
     Returns
     -------
@@ -648,7 +649,8 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
         No capture; a marker set naming a segment the figure lacks; ``markerset.NoMarkerSet``
         when no bundled set names the labels and the motion finds no person (the message lists
         them and how to map them); ``discovery.NoPerson`` ('motion'); :class:`Implausible`
-        ('auto': neither the labels nor the motion give a plausible skeleton).
+        ('auto': neither the labels nor the motion give a plausible skeleton); :class:`Uncertain`
+        ('auto': the motion's layout has low confidence).
     """
     if not isinstance(captures, (list, tuple)):
         captures = [captures]
@@ -661,6 +663,8 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     if segments != "auto" or markerset is not None:
         return solution
     bad = _implausible(solution)
+    if solution.found is not None and not bad:
+        _check_certain(solution)
     if not bad:
         return solution
     if solution.found is not None:
@@ -677,11 +681,26 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     worse = _implausible(motion)
     if worse:
         raise Implausible(f"{why}, and so does the motion ({worse})")
+    _check_certain(motion)
     return replace(motion, warnings=(f"{why}: the segments were found from the motion",) + motion.warnings)
 
 
 class Implausible(CoreError):
     """Neither the labels nor the motion give a plausible skeleton."""
+
+
+class Uncertain(CoreError):
+    """The segments found from the motion are laid on the figure with low confidence."""
+
+
+def _check_certain(solution):
+    """Refuse a layout the motion found with low confidence (another scores almost as well)."""
+    found = solution.found
+    if found["confidence"] == "low":
+        raise Uncertain(f"the segments found from the motion are uncertain (confidence low: the next layout scores "
+                        f"{found['margin']:.2f} worse; sides from {found['sides']}); {solution.matched}. Map the "
+                        "labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt "
+                        "writes what was found, to edit), or see the result with --segments motion")
 
 
 def _implausible(solution):

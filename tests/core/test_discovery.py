@@ -240,3 +240,20 @@ def test_markers_on_a_hinge_axis_go_to_the_proximal_segment(figure, marker_set):
     s = segmentation.spreads(cap.positions)
     knee, shin = cap.labels.index("LKNE"), [cap.labels.index(x) for x in ("LSHN", "LANK")]
     assert s.spread[knee, shin].max() < tol.SEGMENT_TIGHT
+
+
+def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure):
+    """89 frames of a lower body with arm and trunk clusters: the legs are found but the next
+    layout scores almost as well; 'auto' refuses with the margin and what decided the sides,
+    'motion' returns it."""
+    cap = c3d.read(shared_or_skip("c3d", "ktk_Sample02_dec_real.c3d"))
+    shown = skeleton.solve(cap, figure, segments="motion")
+    found = shown.found
+    assert found["confidence"] == "low" and found["margin"] < tol.CONFIDENT_MARGIN / 4
+    with pytest.raises(skeleton.Uncertain) as err:
+        skeleton.solve(cap, figure)
+    assert str(err.value) == (
+        f"the segments found from the motion are uncertain (confidence low: the next layout scores "
+        f"{found['margin']:.2f} worse; sides from {found['sides']}); {shown.matched}. Map the labels in a "
+        "correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was found, to "
+        "edit), or see the result with --segments motion")
