@@ -9,7 +9,7 @@ import pytest
 from conftest import shared_or_skip
 
 from core import tolerances as tol
-from core.formats import c3d
+from core.formats import c3d, markerset
 from core.maths import discovery, mapping, placement, segmentation, skeleton
 from core.synthetic import scoring, subjects, synth
 
@@ -257,3 +257,41 @@ def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure):
         f"{found['margin']:.2f} worse; sides from {found['sides']}); {shown.matched}. Map the labels in a "
         "correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was found, to "
         "edit), or see the result with --segments motion")
+
+
+def test_cli_correlate_auto_round_trips_through_solve(tmp_path, figure, marker_set, capsys):
+    """`correlate --auto` writes the correlation and its marker set; `solve --correlation` with them
+    gives the same centres as the labels-free solve; `--segments labels` refuses numbered labels
+    with the exact message; `--auto` takes no marker set."""
+    import json
+
+    from core import cli
+    from core.formats import correlation
+    _, cap, _ = _take(figure, marker_set, seed=3, frames=2000)
+    c3d.write(tmp_path / "numbered.c3d", _numbered(cap, 3))
+    take = str(tmp_path / "numbered.c3d")
+    assert cli.main(["correlate", take, "--auto", "-o", str(tmp_path / "found.txt")]) == 0
+    corr = correlation.read(tmp_path / "found.txt")
+    assert corr.markerset == "found.markerset.txt" and (tmp_path / "found.markerset.txt").is_file()
+    assert all(right is not None for _, right, _ in corr.pairs)
+    assert cli.main(["solve", take, "--json", str(tmp_path / "free.json")]) == 0
+    assert cli.main(["solve", take, "--correlation", str(tmp_path / "found.txt"), "--json",
+                     str(tmp_path / "again.json")]) == 0
+    free, again = (json.loads((tmp_path / f"{n}.json").read_text()) for n in ("free", "again"))
+    assert free["found"] is not None and again["found"] is None
+    for a, b in zip(free["joints"], again["joints"]):
+        assert a["name"] == b["name"] and a["solved"] == b["solved"]
+        if a["solved"]:
+            np.testing.assert_allclose(a["center_in_parent"], b["center_in_parent"], atol=1e-9)
+    capsys.readouterr()
+    assert cli.main(["solve", take, "--segments", "labels"]) == 2
+    labels = _numbered(cap, 3).labels
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        f"error: numbered.c3d: no marker set names its markers (found 41: {', '.join(labels[:40])} and 1 more); "
+        f"the bundled sets are {', '.join(markerset.BUNDLED)}. Map the labels in a correlation file: python -m core "
+        "correlate CAPTURE.c3d -o corr.txt, edit each 'label = unknown' line, then solve with --correlation "
+        "corr.txt (or give --markerset)")
+    assert cli.main(["correlate", take, "--auto", "--markerset", "x.txt", "-o", str(tmp_path / "x.txt")]) == 2
+    assert capsys.readouterr().err.splitlines()[-1] == (
+        "error: correlate: --auto finds the segments from the motion; it takes no --markerset")
+    assert not (tmp_path / "x.txt").exists()
