@@ -12,6 +12,7 @@ import numpy as np
 
 from .. import tolerances as tol
 from ..errors import CoreError
+from ..formats import markerset as msmod
 from ..model import points
 from ..model.markerset import Marker, MarkerSet
 from . import articulation, mapping, placement, segmentation
@@ -209,7 +210,7 @@ def discover(capture, figure, name=None, candidates=None):
     found = mapping.onto_figure(P, art, figure, labels)
     art = replace(art, clusters=_on_the_axis(s, art, found.segments, figure))
     placed_by, placed = placement.place(P[art.frames], art, found.segments, figure,
-                                        [ms for ms in (candidates if candidates is not None else _bundled())
+                                        [ms for ms in (candidates if candidates is not None else msmod.bundled())
                                          if ms.figure in ("", figure.name)])
     transferred = {m: marker for p in placed for m, marker in p.labels.items()}
     if len(found.segments) < tol.MIN_PERSON_SEGMENTS:
@@ -243,9 +244,4 @@ def discover(capture, figure, name=None, candidates=None):
     placed_as = {p.segment: placed_by.name for p in placed}
     return Discovery(ms, columns, segments, objects, left_out, unseen, found.cost, found.margin, found.sides,
                      placed_as)
-
-
-def _bundled():
-    from ..formats import markerset as msmod
-    return msmod.bundled()
 

@@ -145,8 +145,8 @@ def match_takes(captures, markerset=None, correlation=None, figure=None, segment
         if segments == "labels":
             raise
         try:
-            return from_motion(captures, figure, (f"{exc.args[0].split('; the bundled sets')[0]}: "
-                                                  "the motion decides the segments",))
+            return from_motion(captures, figure, (f"{source}: no marker set names its markers: the motion "
+                                                  "decides the segments",))
         except discovery.NoPerson as none:
             raise msmod.NoMarkerSet(f"{exc}. Nor does the motion decide: {none}") from None
     markers = sum(k == points.MARKER for k in first.point_kinds)
