@@ -169,8 +169,8 @@ def _by_labels(captures, m):
 
 
 def from_motion(captures, figure, notes=()):
-    """Match the takes to the segments the motion finds in the first (:func:`core.maths.discovery.
-    discover`); the other takes by the same labels.
+    """Match the takes to the segments the motion finds in the longest (:func:`core.maths.discovery.
+    discover`; a static trial pooled with a walk tells nothing); the other takes by the same labels.
 
     Parameters
     ----------
@@ -191,13 +191,13 @@ def from_motion(captures, figure, notes=()):
     """
     if figure is None:
         raise CoreError("finding segments from the motion needs the figure")
-    found = discovery.discover(captures[0], figure)
-    by_label = {captures[0].labels[col]: marker for col, marker in found.columns.items()}
-    mappings = [found.columns] + [{i: by_label[lbl] for i, lbl in enumerate(cap.labels) if lbl in by_label}
-                                  for cap in captures[1:]]
-    placed = {captures[0].labels[col] for col in found.columns}
-    ignored = tuple(lbl for lbl, k in zip(captures[0].labels, captures[0].point_kinds)
-                    if k == points.MARKER and lbl not in placed)
+    k = max(range(len(captures)), key=lambda c: captures[c].n_frames)
+    found = discovery.discover(captures[k], figure)
+    by_label = {captures[k].labels[col]: marker for col, marker in found.columns.items()}
+    mappings = [found.columns if c == k else {i: by_label[lbl] for i, lbl in enumerate(cap.labels) if lbl in by_label}
+                for c, cap in enumerate(captures)]
+    ignored = tuple(lbl for lbl, kind in zip(captures[k].labels, captures[k].point_kinds)
+                    if kind == points.MARKER and lbl not in by_label)
     return TakeMatch(found.markerset, mappings, ignored, found.summary(), tuple(notes), found)
 
 

@@ -295,3 +295,17 @@ def test_cli_correlate_auto_round_trips_through_solve(tmp_path, figure, marker_s
     assert capsys.readouterr().err.splitlines()[-1] == (
         "error: correlate: --auto finds the segments from the motion; it takes no --markerset")
     assert not (tmp_path / "x.txt").exists()
+
+
+def test_pooled_takes_find_their_segments_in_the_longest(figure, marker_set):
+    """A one-second still take pooled before a numbered walk: the segments are found in the walk
+    and the still take is matched by the same labels."""
+    _, cap, _ = _take(figure, marker_set, seed=3, frames=2000)
+    walk = _numbered(cap, 3)
+    still = replace(walk, positions=np.repeat(walk.positions[:1], 120, axis=0), residuals=walk.residuals[:120],
+                    camera_masks=walk.camera_masks[:120], source="still.c3d")
+    pooled = skeleton.solve([still, walk], figure)
+    alone = skeleton.solve(walk, figure)
+    assert pooled.found["segments"] == alone.found["segments"]
+    assert [j.solved for j in pooled.joints] == [j.solved for j in alone.joints]
+    assert len(pooled.takes) == 2 and pooled.takes[0].centres.shape[0] == 120
