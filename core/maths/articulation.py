@@ -69,10 +69,6 @@ class Articulation:
         """Clusters hanging on cluster ``c``."""
         return [link.child for link in self.links if link.parent == c]
 
-    def parent(self, c):
-        """The cluster ``c`` hangs on, or None for a root."""
-        return next((link.parent for link in self.links if link.child == c), None)
-
     def link(self, c):
         """The Link whose child is ``c``, or None."""
         return next((link for link in self.links if link.child == c), None)

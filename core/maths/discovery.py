@@ -7,6 +7,7 @@ Positions are world metres, +Z up, (F, M, 3), NaN where missing.
 
 import re
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -132,16 +133,12 @@ def _on_the_axis(s, art, segments, figure):
     parent as well, while the segment's other markers move against them (a lateral epicondyle on
     the knee's axis moves with thigh and shank alike), on that parent, as labelled sets put it; a
     segment keeps at least one marker."""
-    by_segment = {figure.segment(name).index: c for c, name in segments.items()}
+    named = {c: figure.segment(name).index for c, name in segments.items()}
     clusters = [list(c) for c in art.clusters]
-    for c, name in segments.items():
-        seg = figure.segment(name)
-        parent = seg.parent
-        while parent is not None and parent not in by_segment:
-            parent = figure.segments[parent].parent
-        if parent is None:
+    for c in segments:
+        p = mapping.figure_parent(named, figure, c)
+        if p is None:
             continue
-        p = by_segment[parent]
         apart = s.spread[np.ix_(list(art.clusters[c]), list(art.clusters[p]))].max(axis=1)
         for k, m in enumerate(art.clusters[c]):
             moving = np.delete(apart, k)
@@ -189,7 +186,7 @@ def discover(capture, figure, name=None, candidates=None):
         No markers; markers that do not move (:class:`core.maths.segmentation.NoMotion`'s
         reason); no rigid cluster of three markers; fewer than MIN_PERSON_SEGMENTS segments laid.
     """
-    source = capture.source.rsplit("/", 1)[-1] if capture.source else "the capture"
+    source = Path(capture.source).name or "the capture"
     cols = [i for i, k in enumerate(capture.point_kinds) if k == points.MARKER]
     if not cols:
         raise NoPerson(f"{source}: no markers to find segments in ({len(capture.labels)} points, none a marker)")
@@ -208,15 +205,15 @@ def discover(capture, figure, name=None, candidates=None):
     except CoreError as exc:
         raise NoPerson(f"{source}: no person found: {exc}") from None
     found = mapping.onto_figure(P, art, figure, labels)
+    if len(found.segments) < tol.MIN_PERSON_SEGMENTS:
+        raise NoPerson(f"{source}: no person found: the motion joins {len(found.segments)} segment(s) of "
+                       f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
+                       f"{len(clusters)} rigid clusters)")
     art = replace(art, clusters=_on_the_axis(s, art, found.segments, figure))
     placed_by, placed = placement.place(P[art.frames], art, found.segments, figure,
                                         [ms for ms in (candidates if candidates is not None else msmod.bundled())
                                          if ms.figure in ("", figure.name)])
     transferred = {m: marker for p in placed for m, marker in p.labels.items()}
-    if len(found.segments) < tol.MIN_PERSON_SEGMENTS:
-        raise NoPerson(f"{source}: no person found: the motion joins {len(found.segments)} segment(s) of "
-                       f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
-                       f"{len(clusters)} rigid clusters)")
     taken = {marker.label for marker in transferred.values()}
     unique = _tokens(labels, taken)
     order = {s.name: s.index for s in figure.segments}

@@ -41,7 +41,8 @@ class Mapping:
     margin : float
         How much worse the next layout is (0: a tie).
     sides : str
-        What decided left and right: 'feet', 'forearms', 'walking', 'labels' or 'none'.
+        What decided left and right: 'hinges', 'feet', 'forearms', 'walking', 'labels' or 'none',
+        joined by '+' where limbs differ.
     left_out : dict
         {cluster index: reason} of the person's clusters no segment took.
     """
@@ -113,8 +114,10 @@ class _Body:
     """The person at a standstill in the trunk cluster's frame: medians over the sampled frames.
 
     place (C, 3) each cluster's mean, swing {(a, b): (3,)} cluster b's mean from the centre of
-    its joint with a, up (3,) the world's up, in that frame, metres."""
+    its joint with a, up (3,) the world's up, in that frame, metres; centroids (f, C, 3) each
+    cluster's mean per sampled frame, world metres."""
 
+    centroids: np.ndarray
     place: np.ndarray
     swing: dict
     up: np.ndarray
@@ -128,8 +131,9 @@ def _body(X, art, tree):
     tracks = X[:, trunk].transpose(1, 0, 2)
     origins, axes, _ = cluster_frames(tracks, best_triple(tracks))
     local = lambda p: np.einsum("fji,f...j->f...i", axes, p - origins.reshape(-1, *([1] * (p.ndim - 2)), 3))  # noqa: E731
+    world = _centroids(X, clusters)
     with np.errstate(invalid="ignore"):
-        cent = local(_centroids(X, clusters))
+        cent = local(world)
         place = np.nanmedian(cent, axis=0)
         swing = {}
         for link in art.links:
@@ -139,7 +143,7 @@ def _body(X, art, tree):
         up /= np.linalg.norm(up)
         members = [m for c in tree for m in clusters[c]]
         floor = min(0.0, float(np.nanpercentile(X[:, members, 2], tol.FLOOR_PERCENTILE)))
-        trunk_height = float(np.nanmedian(_centroids(X, [clusters[tree[0]]])[:, 0, 2])) - floor
+        trunk_height = float(np.nanmedian(world[:, tree[0], 2])) - floor
         floor = float(place[tree[0]] @ up) - trunk_height                  # the floor's height in the trunk frame
         fin = np.isfinite(origins).all(axis=1)
         travel = np.zeros(3)
@@ -148,7 +152,7 @@ def _body(X, art, tree):
             step[2] = 0.0
             if np.linalg.norm(step) > tol.WALK_TRAVEL:
                 travel = np.nanmedian(np.einsum("fji,j->fi", axes[fin], step / np.linalg.norm(step)), axis=0)
-    return _Body(place, swing, up, floor, travel)
+    return _Body(world, place, swing, up, floor, travel)
 
 
 def _data_places(body, tree):
@@ -249,8 +253,21 @@ def _layouts(figure, art, tree, dplace):
     return out
 
 
-def _figure_parent(named, figure, c):
-    """The cluster laid on the nearest figure ancestor of cluster c's segment that has one, or None."""
+def figure_parent(named, figure, c):
+    """The cluster laid on the nearest figure ancestor of cluster c's segment that has one.
+
+    Parameters
+    ----------
+    named : dict
+        {cluster: figure segment index}.
+    figure : Figure
+    c : int
+        A cluster of ``named``.
+
+    Returns
+    -------
+    int or None
+    """
     by_segment = {s: x for x, s in named.items()}
     seg = figure.segments[named[c]]
     while seg.parent is not None:
@@ -263,7 +280,7 @@ def _figure_parent(named, figure, c):
 def _forward(body, named, figure):
     """(3,) forward in the trunk's frame and what gave it, or (None, 'none')."""
     for word, source in (("Foot", "feet"), ("Forearm", "forearms")):
-        pairs = [(_figure_parent(named, figure, c), c) for c, s in named.items() if word in figure.segments[s].name]
+        pairs = [(figure_parent(named, figure, c), c) for c, s in named.items() if word in figure.segments[s].name]
         vs = [body.swing[pair] for pair in pairs if pair in body.swing and np.isfinite(body.swing[pair]).all()]
         if vs:
             v = np.mean(vs, axis=0)
@@ -318,7 +335,7 @@ def _limb_pairs(figure):
     pairs = []
     for seg in figure.segments:
         other = index.get(mirror(seg.name))
-        if other is None or other == seg.index or not (seg.name.startswith("Left") or seg.name.startswith("L")):
+        if other is None or other == seg.index or not seg.name.startswith("L"):
             continue
         parent = figure.segments[seg.parent] if seg.parent is not None else None
         if parent is None or mirror(parent.name) == parent.name:
@@ -375,11 +392,11 @@ def _hinge_child(named, figure, c):
     return next((by_segment[k] for k in kids if k in by_segment), None)
 
 
-def _decide_sides(X, body, art, named, figure, labels):
+def _decide_sides(body, art, named, figure, labels):
     """Put each limb on its side (in place); returns what decided: 'hinges' (knees and elbows
     flex one way), 'feet', 'forearms' or 'walking' (left is up x forward), 'labels' or 'none'."""
     clusters = art.clusters
-    cent = _centroids(X, clusters)
+    cent = body.centroids
     forward, source = _forward(body, named, figure)
     by_segment = {s: c for c, s in named.items()}
     ref = body.place[art.trees[0][0]]
@@ -394,7 +411,7 @@ def _decide_sides(X, body, art, named, figure, labels):
             distal, flexed = turn
             fig_side = np.sign((figure.segments[left_seg].joint.center - figure.segments[right_seg].joint.center)
                                @ np.cross(distal, flexed))
-            limbs = [(c, sign, _figure_parent(named, figure, c), _hinge_child(named, figure, c))
+            limbs = [(c, sign, figure_parent(named, figure, c), _hinge_child(named, figure, c))
                      for c, sign in ((a, 1), (b, -1)) if c is not None]
             ends = [_between(art, p, c) for c, _, p, _ in limbs]
             ends = [e.centre for e in ends if e is not None]
@@ -447,7 +464,7 @@ def onto_figure(positions, art, figure, labels):
     score, chosen = layouts[0]
     second = next((s for s, ch in layouts[1:] if ch != chosen), np.inf)
     named = dict(chosen)
-    sides = _decide_sides(X, body, art, named, figure, labels)
+    sides = _decide_sides(body, art, named, figure, labels)
     left_out = {c: "no segment of the figure fits it" for c in tree if c not in named}
     return Mapping({c: figure.segments[s].name for c, s in named.items()}, float(score),
                    float(second - score), sides, left_out)
