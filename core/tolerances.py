@@ -309,13 +309,16 @@ CONFIDENT_MARGIN = 4.0
 # give one: too few to tell a mirror from misplacement). Each assignment is scored at the scale
 # that fits it best within PLACEMENT_SCALE times the subject's limb-to-figure ratio (segments'
 # proportions vary by +-15% around stature's). Assignments are scored for up to PLACEMENT_MAX
-# markers per segment, the PLACEMENT_CANDIDATES best checked for handedness, on the medians of
-# PLACEMENT_FRAMES of the tree's frames.
+# markers per segment and PLACEMENT_ASSIGNMENTS ways to assign them (the bundled sets' most:
+# 9 markers on one segment, 9! = 362,880; a user's set with more is not tried), the
+# PLACEMENT_CANDIDATES best checked for handedness, on the medians of PLACEMENT_FRAMES of the
+# tree's frames.
 PLACEMENT_RMS = 0.030
 PLACEMENT_VOLUME = 2e-4
 PLACEMENT_FLIPS = 0.25
 PLACEMENT_QUADRUPLES = 3
 PLACEMENT_SCALE = 1.25
 PLACEMENT_MAX = 8
+PLACEMENT_ASSIGNMENTS = 400_000
 PLACEMENT_CANDIDATES = 20
 PLACEMENT_FRAMES = 200

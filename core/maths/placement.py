@@ -13,6 +13,7 @@ Positions are world metres, (F, M, 3), NaN where missing.
 """
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -81,11 +82,12 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0):
     -------
     (tuple of int, float) or None
         The set marker index per found marker and the RMS misfit (m); None where no assignment
-        fits within PLACEMENT_RMS without flipping a triple's handedness, or there are more found
-        markers than the set has (or over PLACEMENT_MAX).
+        fits within PLACEMENT_RMS without flipping the quadruples' handedness, or there are more
+        found markers than the set has (or over PLACEMENT_MAX, or over PLACEMENT_ASSIGNMENTS ways
+        to assign them: a marker-set file is the user's).
     """
     k, n, a = markers.shape[1], len(set_markers), anchors.shape[1]
-    if not 1 <= k <= min(n, tol.PLACEMENT_MAX) or k + a < 2:
+    if not 1 <= k <= min(n, tol.PLACEMENT_MAX) or k + a < 2 or math.perm(n, k) > tol.PLACEMENT_ASSIGNMENTS:
         return None
     points = np.concatenate([markers, anchors], axis=1)
     D = _distances(points)
@@ -108,8 +110,8 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0):
     terms = len(d)
     order = np.argsort(cost)[:tol.PLACEMENT_CANDIDATES]
     total = k + a
-    triples = [t for t in itertools.combinations(range(total), 4) if min(t) < k]
-    vols = {t: _median(_volume(points, t)) for t in triples}
+    quadruples = [t for t in itertools.combinations(range(total), 4) if min(t) < k]
+    vols = {t: _median(_volume(points, t)) for t in quadruples}
     for row in order:
         rms = float(np.sqrt(cost[row] / terms))
         if rms > tol.PLACEMENT_RMS:

@@ -309,3 +309,11 @@ def test_pooled_takes_find_their_segments_in_the_longest(figure, marker_set):
     assert pooled.found["segments"] == alone.found["segments"]
     assert [j.solved for j in pooled.joints] == [j.solved for j in alone.joints]
     assert len(pooled.takes) == 2 and pooled.takes[0].centres.shape[0] == 120
+
+
+def test_placement_refuses_more_assignments_than_it_scores():
+    """A user's set with 30 markers on a segment and eight found ones: 30!/22! ways, not tried."""
+    found = np.zeros((10, 8, 3)) + np.arange(8)[None, :, None] * 0.01
+    anchors = np.zeros((10, 1, 3))
+    assert placement.place_segment(found, anchors, np.random.default_rng(0).normal(size=(30, 3)) * 0.1,
+                                   np.zeros((1, 3))) is None
