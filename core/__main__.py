@@ -4,4 +4,5 @@ import sys
 
 from .cli import main
 
-sys.exit(main(sys.argv[1:]))
+if __name__ == "__main__":   # a Dask worker process imports this module as __mp_main__
+    sys.exit(main(sys.argv[1:]))

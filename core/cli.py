@@ -34,15 +34,21 @@ def parser():
     build.add_argument("--out", default=str(ASSETS), help="folder (default: the bundled assets/)")
     solve = sub.add_parser("solve", help="joint centres and axes of captures of one actor")
     solve.add_argument("captures", nargs="+", help="C3D files (takes of one actor pool)")
-    _figure_args(solve)
-    solve.add_argument("--correlation", help="marker association file (default: match labels)")
-    solve.add_argument("--segments", choices=("auto", "labels", "motion"), default="auto",
-                       help="without --markerset or --correlation: a bundled set's labels ('labels'), the "
-                            "segments found from the motion ('motion'), or the labels where a set names at "
-                            "least 60%% of the markers and gives a plausible skeleton ('auto', the default)")
+    _solve_args(solve)
     solve.add_argument("--json", help="write the joints here")
     solve.add_argument("--npz", help="write per-frame centres and segment frames here")
-    solve.add_argument("--frames", help="A:B frame indices of each take (Python slice)")
+    batch = sub.add_parser("batch", help="solve a library of takes on Dask, one result and a summary row each")
+    batch.add_argument("inputs", nargs="+", help="C3D files or folders (searched recursively for .c3d)")
+    batch.add_argument("--out", required=True, help="folder of the results, summary.csv and summary.html")
+    batch.add_argument("--workers", type=int, help="worker processes of the local cluster (default: one per core)")
+    batch.add_argument("--scheduler", help="address of a running Dask scheduler (tcp://host:8786) instead")
+    batch.add_argument("--resume", action="store_true",
+                       help="skip inputs whose results exist and are newer than the input")
+    batch.add_argument("--npz", action="store_true", help="also write each result's per-frame .npz")
+    batch.add_argument("--group", help="pool a subject's takes into one solve: 'folder' (the takes in one "
+                                       "folder), or a regular expression whose match in the file name (its "
+                                       "first group, if any) names the subject")
+    _solve_args(batch)
     demo = sub.add_parser("demo", help="synthetic capture of the bundled figure, solved, errors")
     demo.add_argument("--out", help="folder for the capture, JSON and NPZ")
     demo.add_argument("--frames", type=int, default=2400)
@@ -57,9 +63,16 @@ def parser():
     return p
 
 
-def _figure_args(p):
+def _solve_args(p):
+    from .solving import SEGMENTS
     p.add_argument("--figure", default=str(ASSETS / "human16.atm"))
     p.add_argument("--markerset", help="marker set (default: the bundled set that fits the labels)")
+    p.add_argument("--correlation", help="marker association file (default: match labels)")
+    p.add_argument("--segments", choices=SEGMENTS, default="auto",
+                   help="without --markerset or --correlation: a bundled set's labels ('labels'), the "
+                        "segments found from the motion ('motion'), or the labels where a set names at "
+                        "least 60%% of the markers and gives a plausible skeleton ('auto', the default)")
+    p.add_argument("--frames", help="A:B frame indices of each take (Python slice)")
 
 
 def progress(message):
@@ -76,46 +89,19 @@ def progress(message):
     print(f"rotation_points: {message}", file=sys.stderr, flush=True)
 
 
-def _frames(text):
-    if not text:
-        return None
-    a, sep, b = text.partition(":")
-    try:
-        if not sep:
-            raise ValueError
-        return (int(a) if a else None, int(b) if b else None)
-    except ValueError:
-        raise CoreError(f"--frames takes A:B frame indices, got {text!r}") from None
+def _options(args):
+    from .solving import SolveOptions, parse_frames
+    return SolveOptions(figure=args.figure, markerset=args.markerset, correlation=args.correlation,
+                        frames=parse_frames(args.frames), segments=args.segments)
 
 
-def _load(args):
-    from .formats import atm, c3d, markerset
-    fig = atm.read(args.figure)
-    ms = markerset.read(args.markerset) if args.markerset else None
-    if ms is not None:
-        markerset.check_against(ms, fig)
-    caps = [c3d.read(p) for p in args.captures]
-    for cap in caps:
-        for w in cap.warnings:
-            progress(f"warning: {Path(cap.source).name}: {w}")
-    return fig, ms, caps
-
-
-def _write_outputs(solution, figure, args):
-    import json
-
-    import numpy as np
-
-    from .formats.atomic import atomic_open, write_text
+def _write_outputs(solution, args):
+    from . import solving
     if args.json:
-        write_text(args.json, json.dumps(solution.as_dict(), indent=1, allow_nan=False) + "\n")
+        solving.write_json(args.json, solution)
         progress(f"wrote {args.json}")
     if args.npz:
-        take = solution.takes[0]
-        with atomic_open(args.npz, "wb") as fh:
-            np.savez(fh, joint_names=np.array(solution.joint_names), centres=take.centres,
-                     segment_names=np.array(solution.segment_names), origins=take.origins,
-                     axes=take.axes)
+        solving.write_npz(args.npz, solution)
         progress(f"wrote {args.npz}")
 
 
@@ -130,30 +116,26 @@ def _print_joints(solution):
 
 
 def _solve(args):
-    from .formats import correlation, markerset
-    from .maths import skeleton
-    fig, ms, caps = _load(args)
-    corr = correlation.read(args.correlation) if args.correlation else None
-    if corr is not None and ms is None:
-        own = "" if (ASSETS / corr.markerset).is_file() else Path(args.correlation).parent   # bundled first
-        ms = markerset.read(correlation.markerset_path(corr, own))
-    solution = skeleton.solve(caps, fig, ms, corr, frames=_frames(args.frames), progress=progress,
-                              segments=args.segments)
+    from . import solving
+    options = _options(args)
+    fig, ms, _ = inputs = solving.read_inputs(options)
+    caps = solving.read_captures(args.captures, lambda warning: progress(f"warning: {warning}"))
+    solution = solving.solve(caps, inputs, options, progress)
     if solution.found is not None:
         from .maths import discovery
         for line in discovery.lines(solution.found):
             progress(line)
     _print_joints(solution)
-    _write_outputs(solution, fig, args)
+    _write_outputs(solution, args)
     return _status(solution)
 
 
 def _status(solution):
-    solvable = [j for j in solution.joints if j.kind != "fixed"]
+    from .solving import unsolved
     for w in solution.warnings:
         progress(f"warning: {w}")
-    if solvable and not any(j.solved for j in solvable):
-        progress("error: no joint could be solved")
+    if unsolved(solution):
+        progress(f"error: {unsolved(solution)}")
         return 2
     return 0
 
@@ -184,7 +166,7 @@ def _demo(args):
     print(f"mean {np.mean(list(errors.values())) * 1000:.2f} mm, worst {max(errors.values()) * 1000:.2f} mm")
     if args.out:
         args.json, args.npz = str(Path(args.out) / "solution.json"), str(Path(args.out) / "solution.npz")
-        _write_outputs(solution, fig, args)
+        _write_outputs(solution, args)
     return _status(solution)
 
 
@@ -221,7 +203,13 @@ def _build_assets(args):
     print(f"wrote {fig.path} and {len(fig.segments)} meshes", file=sys.stderr)
 
 
-COMMANDS = {"build-assets": _build_assets, "solve": _solve, "demo": _demo, "correlate": _correlate}
+def _batch(args):
+    from .batch import run
+    return run.main(args, _options(args))
+
+
+COMMANDS = {"build-assets": _build_assets, "solve": _solve, "batch": _batch, "demo": _demo,
+            "correlate": _correlate}
 
 
 def main(argv):

@@ -322,3 +322,12 @@ PLACEMENT_MAX = 8
 PLACEMENT_ASSIGNMENTS = 400_000
 PLACEMENT_CANDIDATES = 20
 PLACEMENT_FRAMES = 200
+# The batch report (core.batch.report) marks a take's bone as an outlier among its subject's
+# takes when its modified z-score, 0.6745 |x - median| / MAD, exceeds BONE_OUTLIER_Z (Iglewicz &
+# Hoaglin 1993's recommended 3.5) and it is over BONE_OUTLIER_FLOOR metres from the median
+# (functional hip centres on skin markers are 11 +- 3 mm from dual fluoroscopy, Fiorentino et al.
+# 2016: a difference under a centimetre says nothing of a take), among BONE_OUTLIER_TAKES or more
+# takes (a median and its deviation need three).
+BONE_OUTLIER_Z = 3.5
+BONE_OUTLIER_FLOOR = 0.010
+BONE_OUTLIER_TAKES = 3

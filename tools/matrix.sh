@@ -1,7 +1,7 @@
 # The environments of the test matrix, sourced by tools/test.sh and tools/demo.sh.
 # name|python version|packages
-CORE_ENV="core|3.11|numpy scipy trimesh==5.2.4 pytest hypothesis ruff"
-CORE_NP1_ENV="core-np1|3.11|numpy==1.26.4 scipy trimesh==5.2.4 pytest hypothesis"
+CORE_ENV="core|3.11|numpy scipy trimesh==5.2.4 dask[distributed] matplotlib pytest hypothesis ruff"
+CORE_NP1_ENV="core-np1|3.11|numpy==1.26.4 scipy trimesh==5.2.4 dask[distributed] pytest hypothesis"
 BLENDER_ENVS=(
   "bpy-4.2|3.11|bpy==4.2.23 numpy==1.26.4 pytest hypothesis"
   "bpy-4.5|3.11|bpy==4.5.15 numpy>=1.26,<2 pytest hypothesis"
