@@ -15,6 +15,7 @@ from core.formats import c3d  # noqa: E402
 
 
 def median_time(fn, runs):
+    fn()                    # warm: imports, caches and the allocator's first growth are not the read
     times = []
     for _ in range(runs):
         t = time.perf_counter()

@@ -290,7 +290,8 @@ def _read(path, *, units=None, rate=None, rate_scale=1.0, zero_gaps=True):
                                         units, warnings)
     coord_scale = scale * factor if integer else factor
     positions = np.empty((n_frames, n_markers, 3))
-    np.multiply(pts[..., :3], coord_scale, out=positions)
+    for k in range(3):      # a coordinate at a time: strided casts of all three run three times slower
+        np.multiply(pts[..., k], coord_scale, out=positions[..., k])
     last = pts[..., 3]
     if integer:
         invalid, iw = last < 0, last

@@ -26,10 +26,22 @@ def _sigma_matrix(sigma):
     return (s + s.T) / 2
 
 
+def _raw_sums(d):
+    """S1 = sum x (3,), S2 = sum x x^T (3, 3), S3 = sum x |x|^2 (3,) and q = |x|^2 (N,) of (N, 3)
+    samples, by vector products (BLAS dot products over the columns: twice as fast as d.T @ d)."""
+    one = np.ones(len(d))
+    sq = d * d
+    q = sq @ np.ones(3)
+    x, y, z = d[:, 0], d[:, 1], d[:, 2]
+    xx, yy, zz = one @ sq
+    xy, yz, xz = np.dot(x, y), np.dot(y, z), np.dot(x, z)
+    return one @ d, np.array([[xx, xy, xz], [xy, yy, yz], [xz, yz, zz]]), q @ d, q
+
+
 def _central(d):
     """Mean (3,), M2 (3, 3) and M3 (3,) about the mean, from raw sums of (N, 3) samples."""
-    q = np.einsum("ij,ij->i", d, d)
-    return _from_sums(len(d), np.ones(len(d)) @ d, d.T @ d, d.T @ q)
+    S1, S2, S3, _ = _raw_sums(d)
+    return _from_sums(len(d), S1, S2, S3)
 
 
 def _from_sums(n, S1, S2, S3):
@@ -552,10 +564,84 @@ def fit_sphere(points, sigma=None, *, refine="auto"):
         keep = np.isfinite(p).all(axis=1)
         warnings = (f"{int((~keep).sum())} non-finite samples ignored",)
         p = p[keep]
-    fit, _ = _fit([p], sigma, refine, detect_hinges=False, allow_hinge=False)
+    if refine not in ("auto", "never", "always"):
+        raise FitError(f"refine must be 'auto', 'never' or 'always', got {refine!r}")
+    fit = None if refine == "always" else _sphere_from_moments(p, sigma, refine)
+    if fit is None:
+        fit, _ = _fit([p], sigma, refine, detect_hinges=False, allow_hinge=False)
     return SphereFit(center=fit.center, radius=float(fit.radii[0]), rms=fit.rms,
                      std_error=fit.std_error, covariance=fit.covariance, n=fit.n,
                      condition=fit.condition, sigma=fit.sigma, warnings=warnings + fit.warnings)
+
+
+def _sphere_from_moments(p, sigma, refine):
+    """fit_sphere in one pass over the (N, 3) points: the centre, radius, noise, residual and
+    Cramer-Rao covariance all from n, mean, M2, M3 and M4 = sum |d|^4 (docs/METHOD.md section 3).
+    None where Gauss-Newton steps are due (a small cap, refine 'auto'): the caller takes the
+    per-sample path."""
+    moments, M4 = _with_fourth(p)
+    n, scale = _check_spread([moments], "joint fit")
+    warnings = []
+    Sigma = _sigma_matrix(sigma)
+    estimate = Sigma is None
+    if estimate:
+        Sigma = np.zeros((3, 3))
+    else:
+        s2, capped = _capped([moments], float(np.max(np.linalg.eigvalsh(Sigma))), 0)
+        if capped:
+            Sigma = np.eye(3) * s2
+            warnings.append("the noise exceeds the spread of the samples across the cap: its correction "
+                            "is limited and the centre is poorly determined")
+    capped = False
+    for _ in range(3 if estimate else 1):
+        center, _, axis, cond = _solve([moments], Sigma, scale, allow_hinge=False)
+        radius = _radii([moments], center, Sigma)[0]
+        squares = _squares(moments, M4, center, radius)
+        if not estimate:
+            break
+        s2, capped = _capped([moments], squares / max(n - 4, 1), 0)
+        Sigma = np.eye(3) * s2
+    if capped:
+        warnings.append("the estimated noise exceeds the spread across the cap: its correction is limited")
+    sig2 = float(np.trace(Sigma)) / 3.0
+    nbar = float(np.linalg.norm(moments.mean - center)) / max(radius, 1e-300)   # mean unit normal's length
+    stats = [(squares, nbar * n, None, n)]
+    if refine == "auto" and _inefficient(stats, [radius], np.sqrt(sig2)):
+        return None
+    corrected = moments.M2 - (n - 1) * Sigma      # times 1/r^2: the true normals' scatter (information)
+    cov = np.linalg.inv(corrected) * (radius * radius * sig2)
+    if cond > tol.HINGE_RATIO:                    # the information's condition: the corrected scatter's
+        warnings.append("the centre is poorly determined (little range of motion)")
+    return JointFit(center=center, radii=np.array([radius]), kind="ball", axis=axis,
+                    rms=float(np.sqrt(squares / n)), std_error=float(np.sqrt(max(np.trace(cov), 0.0))),
+                    covariance=cov, n=n, sigma=float(np.sqrt(sig2)), condition=cond, warnings=tuple(warnings))
+
+
+def _with_fourth(p):
+    """Moments of (N, 3) finite points and M4 = sum |x - mean|^4 (m^4), from one pass of raw sums
+    (about the first sample when they would cancel)."""
+    def central(d):
+        S1, S2, S3, q = _raw_sums(d)
+        m, M2, M3 = _from_sums(len(d), S1, S2, S3)
+        mm = m @ m
+        M4 = float(q @ q) - 4 * m @ S3 + 4 * m @ S2 @ m + 2 * mm * np.trace(S2) - 3 * len(d) * mm * mm
+        return m, M2, M3, max(M4, 0.0)
+    if not len(p):
+        return Moments(), 0.0
+    shift, (m, M2, M3, M4) = np.zeros(3), central(p)
+    if len(p) > 1 and m @ m > tol.RAW_MOMENT_CANCELLATION * max(np.trace(M2) / len(p), 1e-300):
+        shift = p[0].copy()
+        m, M2, M3, M4 = central(p - shift)
+    return Moments(len(p), shift + m, M2, M3), M4
+
+
+def _squares(moments, M4, center, radius):
+    """sum (|x - c| - r)^2 (m^2) from moments: sum q^2 / (4 r^2), q = |x - c|^2 - r^2, exact to
+    first order in the residual over the radius."""
+    e = moments.mean - center
+    k = e @ e - radius * radius
+    q2 = M4 + 4 * e @ moments.M2 @ e + moments.n * k * k + 4 * e @ moments.M3 + 2 * k * np.trace(moments.M2)
+    return max(float(q2), 0.0) / max(4 * radius * radius, 1e-300)
 
 
 def fit_moments(moments, sigma):

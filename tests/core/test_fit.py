@@ -214,3 +214,19 @@ def test_a_flat_cloud_is_solved_in_plane():
     f = fit.fit_joint([p])
     assert f.kind == "hinge" and abs(f.axis[2]) > 0.999
     assert np.linalg.norm(f.center - p.mean(axis=0)) < 0.5
+
+
+@pytest.mark.parametrize("degrees, sigma", [(45, 0.001), (60, 0.003), (90, None), (120, 0.002)])
+def test_the_one_pass_sphere_fit_agrees_with_the_per_sample_fit(degrees, sigma):
+    """fit_sphere's moments (M4 for the residuals, the corrected scatter for the information)
+    against fit_joint's per-sample residuals and unit normals on the same points."""
+    rng = np.random.default_rng(degrees)
+    p, _ = synth.sphere_cap(rng, 5000, 0.25, degrees, 0.002)
+    fast = fit.fit_sphere(p, sigma, refine="never")
+    slow = fit.fit_joint([p], sigma, refine="never", kind="ball")
+    close = 1e-9 if sigma else 1e-6      # an estimated sigma (from other residual sums) moves the correction
+    assert np.allclose(fast.center, slow.center, atol=close) and fast.radius == pytest.approx(slow.radii[0], abs=close)
+    assert fast.rms == pytest.approx(slow.rms, rel=0.01)
+    assert fast.sigma == pytest.approx(slow.sigma, rel=0.01)
+    assert fast.std_error == pytest.approx(slow.std_error, rel=0.02)
+    assert np.allclose(fast.covariance, slow.covariance, rtol=0.05, atol=1e-3 * slow.std_error ** 2)
