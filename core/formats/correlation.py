@@ -42,10 +42,24 @@ def quote(label):
     return '"' + label.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-def _words(line):
-    """Tokens of a line: quoted labels unquoted, ``=`` on its own; a ``#`` or ``//`` outside
-    quotes ends the line. Returns (tokens, the text after the second word's end) or raises
-    ValueError for an unclosed quote."""
+def words(line):
+    """Tokens of a correlation or bone map line: quoted labels unquoted, ``=`` on its own; a
+    ``#`` or ``//`` outside quotes ends the line.
+
+    Parameters
+    ----------
+    line : str
+
+    Returns
+    -------
+    list of (str, int)
+        Each token and the index just past it in the line.
+
+    Raises
+    ------
+    ValueError
+        For an unclosed quote.
+    """
     tokens, i, n = [], 0, len(line)
     while i < n:
         ch = line[i]
@@ -76,8 +90,17 @@ def _words(line):
     return tokens
 
 
-def _strip_comment(line):
-    """The line up to a ``#`` or ``//`` outside quotes."""
+def strip_comment(line):
+    """The line up to a ``#`` or ``//`` outside quotes.
+
+    Parameters
+    ----------
+    line : str
+
+    Returns
+    -------
+    str
+    """
     inside, i = False, 0
     while i < len(line):
         ch = line[i]
@@ -111,7 +134,7 @@ def read(path):
     """
     path = Path(path)
     lines = read_text(path).splitlines()
-    body = [(n, _strip_comment(line).strip()) for n, line in enumerate(lines, start=1)]
+    body = [(n, strip_comment(line).strip()) for n, line in enumerate(lines, start=1)]
     body = [(n, line) for n, line in body if line]
     if len(body) < 2:
         raise FormatError(path, "line 1", "'N WANDS' and 'MARKERSET file' on the first two lines")
@@ -126,7 +149,7 @@ def read(path):
     expected = "'capture_label = markerset_label [description]'"
     for n, line in body[2:]:
         try:
-            tokens = _words(line)
+            tokens = words(line)
         except ValueError as exc:
             raise FormatError(path, f"line {n}", f"{expected}, got {line!r} ({exc})") from None
         if len(tokens) < 3 or tokens[1][0] != "=" or tokens[0][0] == "=" or tokens[2][0] == "=":

@@ -127,6 +127,57 @@ def joint_frame(centre, markers, axis=None):
     return np.mean(markers, axis=0), axes
 
 
+def swings(a, b):
+    """The least rotations taking unit vectors a onto b, per row.
+
+    Parameters
+    ----------
+    a, b : (F, 3) array_like
+        Unit vectors.
+
+    Returns
+    -------
+    (F, 3, 3) ndarray
+        NaN where either is missing or they are opposite (no least rotation).
+    """
+    a, b = np.asarray(a, np.float64), np.asarray(b, np.float64)
+    v, c = np.cross(a, b), np.einsum("fi,fi->f", a, b)
+    K = np.zeros((len(a), 3, 3))
+    K[:, 0, 1], K[:, 0, 2], K[:, 1, 2] = -v[:, 2], v[:, 1], -v[:, 0]
+    K[:, 1, 0], K[:, 2, 0], K[:, 2, 1] = v[:, 2], -v[:, 1], v[:, 0]
+    with np.errstate(all="ignore"):
+        R = np.eye(3) + K + (K @ K) / (1 + c)[:, None, None]
+    R[~(c > -1 + 1e-9)] = np.nan
+    return R
+
+
+def swing_frame(centre, marker, reference, parent_axes):
+    """The frame of a segment with one marker on a ball joint: the parent's axes turned the least
+    way that takes ``reference`` onto the direction from the centre to the marker. The marker
+    cannot tell the turn about that direction, so the segment keeps its parent's twist: no
+    frame flips where the marker passes a fixed axis, as a Gram-Schmidt frame on one would.
+
+    Parameters
+    ----------
+    centre, marker : (F, 3) array_like
+        World metres, NaN in gaps.
+    reference : (F, 3) array_like
+        The marker's usual direction from the centre, carried by the parent (unit, world).
+    parent_axes : (F, 3, 3) array_like
+
+    Returns
+    -------
+    (origins (F, 3), axes (F, 3, 3)) ndarrays
+        Origins at the marker; NaN where a point is missing.
+    """
+    marker = np.asarray(marker, np.float64)
+    d = marker - np.asarray(centre, np.float64)
+    n = np.linalg.norm(d, axis=1, keepdims=True)
+    with np.errstate(all="ignore"):
+        u = d / np.where(n > tol.MIN_FRAME_EDGE, n, np.nan)
+    return marker.copy(), swings(reference, u) @ np.asarray(parent_axes, np.float64)
+
+
 def meeting_point(centre, markers, weight, steps=5):
     """A joint centre per frame where its two segments meet: fixed in the parent's frame
     (``centre``, which wobbles with the parent markers' soft tissue), moved to keep the child's
@@ -188,8 +239,9 @@ def centre_sensitivity(centre, markers, point, axis=None, step=1e-4):
         Its one or two markers there.
     point : (3,) array_like
         The point (the next joint's estimate).
-    axis : (3,) array_like or None
-        The hinge axis there (one marker).
+    axis : (3,) array_like, 'swing' or None
+        The hinge axis there (one marker), or 'swing' for a :func:`swing_frame` (one marker on a
+        ball joint, its frame the identity there).
     step : float
         Central-difference step, metres.
 
@@ -199,10 +251,15 @@ def centre_sensitivity(centre, markers, point, axis=None, step=1e-4):
         Metres per metre; a covariance C of the centre moves the point by ``J @ C @ J.T``.
     """
     centre, markers, point = (np.asarray(x, np.float64) for x in (centre, markers, point))
-    direction = None if axis is None else np.asarray(axis, np.float64)[None]
+    swung = isinstance(axis, str) and axis == "swing"
+    direction = None if axis is None or swung else np.asarray(axis, np.float64)[None]
+    ref = (markers[0] - centre) / np.linalg.norm(markers[0] - centre) if swung else None
 
     def local(c):
-        origin, A = joint_frame(c[None], [m[None] for m in markers], direction)
+        if swung:
+            origin, A = swing_frame(c[None], markers[:1], ref[None], np.eye(3)[None])
+        else:
+            origin, A = joint_frame(c[None], [m[None] for m in markers], direction)
         return A[0].T @ (point - origin[0])
 
     J = np.empty((3, 3))

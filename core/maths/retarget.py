@@ -287,9 +287,19 @@ def _kabsch(P, Q):
     return U @ np.diag([1.0, 1.0, d]) @ Vt
 
 
-def _swing(a, b):
-    """(3, 3) the least rotation taking unit a (3,) onto unit b (3,) (identity if either is
-    missing or they are opposite)."""
+def swing(a, b):
+    """The least rotation taking one unit vector onto another.
+
+    Parameters
+    ----------
+    a, b : (3,) array_like
+        Unit vectors.
+
+    Returns
+    -------
+    (3, 3) ndarray
+        Identity if either is missing or they are opposite.
+    """
     v, c = np.cross(a, b), float(a @ b)
     if not (np.isfinite(v).all() and np.isfinite(c)) or c < -1 + 1e-9:
         return np.eye(3)
@@ -391,8 +401,8 @@ def calibration_rotations(figure, solution, rest, H, take=0, calibration="REFERE
     for seg in figure.segments:
         if seg.children and np.isfinite(A[t0, seg.index]).all():
             aim = A[t0, seg.index] @ _aim_in_frame(A[:, seg.index], H[:, seg.index], H[:, seg.children[0]])
-            swing = _swing(turn.T @ rest.matrices[seg.index][:, 1], aim)
-            B[seg.index] = turn @ swing.T @ A[t0, seg.index]
+            least = swing(turn.T @ rest.matrices[seg.index][:, 1], aim)
+            B[seg.index] = turn @ least.T @ A[t0, seg.index]
     if calibration == "FIGURE":
         B = np.where(np.isfinite(solution.rest_axes), solution.rest_axes, B)
     return np.einsum("fsij,skj->fsik", A, B)

@@ -32,6 +32,7 @@ from .frames import (
     joint_frame,
     meeting_point,
     rigid_fill,
+    swing_frame,
 )
 from .rotations import rotvec_to_matrix
 
@@ -145,22 +146,29 @@ class _Solver:
         self.rest_origins[seg.index] = self.rest_origins[P]
         self.framed_by[seg.index] = self.framed_by.get(P, [])
 
-    def _child_frame(self, seg, entries, center, axis):
+    def _child_frame(self, seg, entries, center, axis, swung=False):
         """The frame of a segment with fewer than 3 markers, from its joint centre (in the
-        parent's frame) and its markers (:func:`core.maths.frames.joint_frame`); returns the
+        parent's frame) and its markers (:func:`core.maths.frames.joint_frame`; one marker on a
+        ball joint: :func:`core.maths.frames.swing_frame`, twisting with the parent); returns the
         centre in that frame."""
         P = seg.parent
         n = len(entries)
+        swung = swung and n == 1
         chain_start = P in self.independent
         weight = self._meeting_weight(P, entries)
+        usual = self._usual_direction(P, entries[0], center) if swung else None
         for c in range(len(self.captures)):
             f = self.frames[c]
             o = f.to_world(P, center)
             if weight is not None:
                 self._turn_towards(P, f, o, meeting_point(o, [e.raw[c] for e in entries], weight))
                 o = f.to_world(P, center)
-            origins, f.axes[:, seg.index] = joint_frame(
-                o, [e.positions(c) for e in entries], f.direction(P, axis) if n == 1 else None)
+            if swung:
+                origins, f.axes[:, seg.index] = swing_frame(o, entries[0].positions(c), f.direction(P, usual),
+                                                            f.axes[:, P])
+            else:
+                origins, f.axes[:, seg.index] = joint_frame(
+                    o, [e.positions(c) for e in entries], f.direction(P, axis) if n == 1 else None)
             f.origins[:, seg.index] = o if chain_start else origins
             seen = np.logical_and.reduce([np.isfinite(e.raw[c]).all(axis=1) for e in entries])
             f.measured[:, seg.index] = seen & f.measured[:, P] & np.isfinite(f.axes[:, seg.index]).all(axis=(1, 2))
@@ -168,13 +176,26 @@ class _Solver:
         B = self.rest_axes[P]
         if seg.joint is not None and all(r is not None for r in rest) and np.isfinite(B).all():
             o = seg.joint.center[None]
-            origin, axes = joint_frame(o, [r[None] for r in rest], (B @ axis)[None] if n == 1 else None)
+            if swung:
+                origin, axes = swing_frame(o, rest[0][None], (B @ usual)[None], B[None])
+            else:
+                origin, axes = joint_frame(o, [r[None] for r in rest], (B @ axis)[None] if n == 1 else None)
             self.rest_origins[seg.index], self.rest_axes[seg.index] = (o if chain_start else origin)[0], axes[0]
         self.framed_by[seg.index] = entries
         own = self._centre_in_child(seg, center)
         markers = np.array([self._median_local(seg, e) for e in entries])
-        self.frame_geometry[seg.index] = (own, markers, np.array([1.0, 0.0, 0.0]) if n == 1 else None)
+        shape = "swing" if swung else np.array([1.0, 0.0, 0.0]) if n == 1 else None
+        self.frame_geometry[seg.index] = (own, markers, shape)
         return own
+
+    def _usual_direction(self, P, entry, center):
+        """(3,) unit, in parent P's frame: the median direction from the joint centre to the marker."""
+        local = np.concatenate([f.to_local(P, entry.positions(c)) for c, f in enumerate(self.frames)]) - center
+        local = local[np.isfinite(local).all(axis=1)]
+        if not len(local):
+            return _NAN3.copy()
+        m = np.median(local / np.linalg.norm(local, axis=1, keepdims=True), axis=0)
+        return m / np.linalg.norm(m)
 
     def _median_local(self, seg, entry):
         """(3,) a marker's median position in its segment's frame, metres."""
@@ -382,7 +403,7 @@ class _Solver:
         if len(entries) >= 3:
             center_child = self._centre_in_child(seg, center)
         else:
-            center_child = self._child_frame(seg, entries, center, best.axis)
+            center_child = self._child_frame(seg, entries, center, best.axis, swung=fused.kind != HINGE)
         self.own_centre[seg.index] = center_child
         if len(entries) < 3:
             self.origin_cov[seg.index] = self._to_own_frame(seg, cov)
