@@ -69,7 +69,7 @@ def bake_new(context, solved, take_index=0):
     fcurves = anim.fcurves_for(ob, f"{solved.takes[take_index]}|{name}")
     for pb, ch in zip(ob.pose.bones, channels):
         pb.rotation_mode = 'QUATERNION'
-        _write_bone(fcurves, pb, ch, frames, clamp=False)
+        write_bone(fcurves, pb, ch, frames, clamp=False)
     _replace_earlier(ob, name)
     return ob
 
@@ -203,7 +203,7 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
     shown, name = anim.action_of(arm_ob), f"{solved.takes[take_index]}|{arm_ob.name}"
     fcurves = anim.fcurves_for(arm_ob, name)
     for pb, ch in zip(pbs, channels):
-        _write_bone(fcurves, pb, ch, frames, clamp)
+        write_bone(fcurves, pb, ch, frames, clamp)
     for pb in pbs:
         for con in pb.constraints:
             if con.type in LIMIT_TYPES:
@@ -221,7 +221,8 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
     return arm_ob, report
 
 
-def _write_bone(fcurves, pb, ch, frames, clamp):
+def write_bone(fcurves, pb, ch, frames, clamp):
+    """Write one bone's channels (:func:`core.maths.retarget.pose_channels`) at ``frames`` in bulk."""
     ok = ch["keyed"]
     if not ok.any():
         return

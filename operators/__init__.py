@@ -2,9 +2,9 @@
 
 import bpy
 
-from . import bake, exports, figure_io, import_c3d, solve, taylor
+from . import bake, bone_map, exports, figure_io, import_c3d, solve, taylor
 
-_modules = (import_c3d, figure_io, solve, bake, taylor, exports)
+_modules = (import_c3d, figure_io, solve, bake, bone_map, taylor, exports)
 classes = tuple(cls for module in _modules for cls in module.classes)
 menus = tuple(entry for module in _modules for entry in getattr(module, "menus", ()))
 

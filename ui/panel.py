@@ -107,6 +107,27 @@ def _analysis(layout, settings, scene):
     row = box.row(align=True)
     row.operator("rotation_points.bake", text="Bake Figure").target = 'FIGURE'
     row.operator("rotation_points.bake", text="Bake New").target = 'NEW'
+    _rig(box, settings)
+
+
+def _rig(layout, settings):
+    """Your own armature: its bone map (each segment's bone, changeable), bake and save."""
+    col = layout.box().column(align=True)
+    col.label(text="Onto Your Rig", icon='ARMATURE_DATA')
+    col.prop(settings, "rig")
+    rig = settings.rig
+    if rig is None:
+        return
+    col.operator("rotation_points.map_bones", text="Map Bones", icon='BONE_DATA').armature = rig.name
+    if settings.rig_name == rig.name:
+        for item in settings.bone_map:
+            row = col.row(align=True)
+            row.alert = not item.bone
+            row.prop_search(item, "bone", rig.data, "bones", text=item.segment)
+    row = col.row(align=True)
+    op = row.operator("rotation_points.bake", text="Bake onto Rig")
+    op.target, op.armature = 'ARMATURE', rig.name
+    row.operator("rotation_points.save_bone_map", text="Save Bone Map").armature = rig.name
 
 
 def _found(layout, scene):

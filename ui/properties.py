@@ -40,6 +40,20 @@ class RotationPointsJoint(bpy.types.PropertyGroup):
     warnings: StringProperty(name="Warnings")
 
 
+class RotationPointsBone(bpy.types.PropertyGroup):
+    """One figure segment and the rig bone that carries it, as listed in the panel."""
+
+    segment: StringProperty(name="Segment")
+    bone: StringProperty(name="Bone", description="The rig's bone that carries the segment (empty: none)",
+                         update=lambda self, context: setattr(self, "found", "hand") if self.found != "hand" else None)
+    found: StringProperty(name="Found", description="How the bone was found: name, structure, file or by hand")
+
+
+def _armature_not_figure(self, ob):
+    from ..blender.figure import FIGURE_TAG
+    return ob.type == 'ARMATURE' and not ob.get(FIGURE_TAG)
+
+
 class RotationPointsSettings(bpy.types.PropertyGroup):
     show_takes: BoolProperty(name="Show Takes", default=True,
                              description="List the imported captures in the sidebar")
@@ -69,6 +83,10 @@ class RotationPointsSettings(bpy.types.PropertyGroup):
     show_joint_spheres: BoolProperty(name="Joint Spheres", default=True, update=_redraw_display)
     show_joint_axes: BoolProperty(name="Joint Axes", default=True, update=_redraw_display)
     joints: CollectionProperty(type=RotationPointsJoint)
+    rig: PointerProperty(type=bpy.types.Object, name="Rig", poll=_armature_not_figure,
+                         description="Your own armature to bake the motion onto")
+    rig_name: StringProperty(name="Mapped Rig", description="The armature the bone map below is for")
+    bone_map: CollectionProperty(type=RotationPointsBone)
     joint_index: IntProperty(name="Joint", default=0)
     taylor_start: IntProperty(name="Start", default=defaults.TAYLOR_START,
                               description="First scene frame of the window")
@@ -90,4 +108,4 @@ def unregister():
     del bpy.types.Scene.rotation_points
 
 
-classes = (RotationPointsJoint, RotationPointsSettings)
+classes = (RotationPointsJoint, RotationPointsBone, RotationPointsSettings)

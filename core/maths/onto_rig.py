@@ -68,6 +68,14 @@ def _uniform(rig):
     return R, float(scales[0])
 
 
+def _least_turn(a, b, across):
+    """(3, 3) the least rotation taking unit a onto unit b; half a turn about ``across`` (a unit
+    vector square to a) when they are opposite (a bone pointing the other way at rest)."""
+    if a @ b < -1 + 1e-6:
+        return 2 * np.outer(across, across) - np.eye(3)
+    return retarget.swing(a, b)
+
+
 def _leg(lengths):
     values = [v for v in lengths if np.isfinite(v) and v > 0]
     return float(np.mean(values)) if values else np.nan
@@ -151,7 +159,7 @@ def rig_pose(figure, solution, rest, rig, bone_map, take=0, calibration="REFEREN
     root = next((b for b, s in segments.items() if s == root_seg), None)
     for b, s in segments.items():
         rest_world = R @ rig.matrices[b]
-        swing = retarget.swing(rest_world[:, 1], rest.matrices[s][:, 1])
+        swing = _least_turn(rest_world[:, 1], rest.matrices[s][:, 1], rest_world[:, 0])
         world = turn[:, s] @ swing @ rest_world
         posed[:, b, :3, :3] = np.einsum("ji,fjk->fik", R, world)
         posed[:, b, :3, 3] = rig.heads[b]

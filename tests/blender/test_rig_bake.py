@@ -1,0 +1,166 @@
+"""Bake onto the user's own armature (target='ARMATURE'): a Mixamo-named rig 10% taller under a
+scaled, turned object, an Unreal-named rig in an A-pose and a Rigify metarig, against the solved
+segments as Blender evaluates them; bone maps saved, read back and changed in the panel;
+refusals that leave the scene as it was; the rig's own action and constraints kept."""
+
+import importlib
+
+import bpy
+import mathutils
+import numpy as np
+import pytest
+from helpers import reports_error, snapshot
+from rig import ASSETS
+
+
+@pytest.fixture
+def m(ext):
+    return {name.rpartition(".")[2]: importlib.import_module(f"{ext.__name__}.core.{name}")
+            for name in ("synthetic.synth", "synthetic.rigs", "formats.atm", "formats.markerset", "formats.c3d",
+                         "maths.retarget", "formats.bone_map", "maths.onto_rig")}
+
+
+@pytest.fixture
+def solved_scene(ext, m, tmp_path):
+    fig = m["atm"].read(ASSETS / "human16.atm")
+    cap, _ = m["synth"].figure_capture(fig, m["markerset"].read(ASSETS / "cmu41.txt"), frames=400, seed=3)
+    m["c3d"].write(tmp_path / "walk.c3d", cap)
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    bpy.ops.rotation_points.solve()
+    return fig
+
+
+def _make(ext, m, fig, convention, height=1.0, arms=0.0, world=None):
+    """The synthetic rig of a convention as a Blender armature (the object's transform set after)."""
+    rig, carries = m["rigs"].build(fig, convention, height=height, arms=arms)
+    bones = [(name, rig.heads[k], rig.tails[k], rig.bones[rig.parents[k]] if rig.parents[k] is not None else None,
+              rig.matrices[k][:, 2]) for k, name in enumerate(rig.bones)]
+    ob = ext.blender.armature.new_armature(bpy.context, f"{convention} rig", bpy.context.scene.collection, bones)
+    if world is not None:
+        W = np.asarray(world)
+        ob.matrix_world = mathutils.Matrix(W.tolist())
+        bpy.context.view_layer.update()
+        inv = np.linalg.inv(W)
+        with ext.blender.armature._editing(bpy.context, ob) as edit:      # keep the rig standing where it did
+            for eb in edit:
+                eb.head = list(inv[:3, :3] @ np.array(eb.head) + inv[:3, 3])
+                eb.tail = list(inv[:3, :3] @ np.array(eb.tail) + inv[:3, 3])
+    return ob, carries
+
+
+def _mixamo_world():
+    a = np.radians(90)
+    W = np.eye(4)
+    W[:3, :3] = 0.01 * np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    W[:3, 3] = [0.5, 0.2, 0.0]
+    return W
+
+
+def _directions(ext, ob, carries, fig, every=23):
+    """Degrees between each carrying bone as Blender evaluates it and its solved segment."""
+    solved = ext.blender.workflow.last(bpy.context)
+    H = ext.blender.bake.heads(solved)
+    frames = solved.frames[0]
+    out = []
+    for f in range(0, len(frames), every):
+        bpy.context.scene.frame_set(int(frames[f]))
+        for seg in fig.segments:
+            if not seg.children or seg.name not in carries:
+                continue
+            pb = ob.pose.bones[carries[seg.name]]
+            got = np.array((ob.matrix_world @ pb.tail)[:]) - np.array((ob.matrix_world @ pb.head)[:])
+            want = H[f, seg.children[0]] - H[f, seg.index]
+            c = got @ want / np.linalg.norm(got) / np.linalg.norm(want)
+            out.append(np.degrees(np.arccos(np.clip(c, -1, 1))))
+    return np.array(out)
+
+
+RIGS = {"mixamo 10% taller, scaled and turned": ("mixamo", 1.1, 90.0, _mixamo_world()),
+        "unreal in an A-pose": ("unreal", 1.0, 45.0, None), "rigify metarig": ("rigify", 0.9, 0.0, None)}
+
+
+@pytest.mark.parametrize("name", RIGS)
+def test_each_limb_points_along_its_solved_segment(ext, m, solved_scene, name):
+    convention, height, arms, world = RIGS[name]
+    ob, carries = _make(ext, m, solved_scene, convention, height, arms, world)
+    bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
+    errors = _directions(ext, ob, carries, solved_scene)
+    assert np.median(errors) <= 2.0 and np.percentile(errors, 95) <= 5.0
+    assert ob.animation_data.action.name == f"walk|{ob.name}"
+    settings = bpy.context.scene.rotation_points
+    assert settings.rig_name == ob.name
+    assert {i.segment: i.bone for i in settings.bone_map if i.bone} == carries
+
+
+def test_the_root_travels_scaled_by_the_legs(ext, m, solved_scene):
+    ob, carries = _make(ext, m, solved_scene, "mixamo", 1.1, 90.0, _mixamo_world())
+    bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
+    solved = ext.blender.workflow.last(bpy.context)
+    H = ext.blender.bake.heads(solved)
+    hips = ob.pose.bones[carries["Hips"]]
+    path = []
+    for f in solved.frames[0]:
+        bpy.context.scene.frame_set(int(f))
+        path.append(np.array((ob.matrix_world @ hips.head)[:]))
+    travel = np.linalg.norm(np.diff(path, axis=0), axis=1).sum()
+    solved_travel = np.linalg.norm(np.diff(H[:, 0], axis=0), axis=1).sum()
+    assert travel == pytest.approx(1.1 * solved_travel, rel=0.15)
+
+
+def test_a_saved_bone_map_reads_back_to_the_same_bake(ext, m, solved_scene, tmp_path):
+    ob, _ = _make(ext, m, solved_scene, "unreal", arms=45.0)
+    bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
+    first = _keys(ext, ob)
+    bpy.ops.rotation_points.save_bone_map(filepath=str(tmp_path / "map.txt"), armature=ob.name)
+    text = (tmp_path / "map.txt").read_text()
+    assert text.splitlines()[:3] == ["ROTATION_POINTS BONE MAP", 'ARMATURE "unreal rig"', "Hips = pelvis    # by name"]
+    bpy.context.scene.rotation_points.bone_map.clear()
+    bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name, bone_map=str(tmp_path / "map.txt"))
+    again = _keys(ext, ob)
+    assert again.keys() == first.keys() and all(np.array_equal(first[k], again[k]) for k in first)
+
+
+def _keys(ext, ob):
+    return {(fc.data_path, fc.array_index): ext.blender.anim.key_data(fc)["co"]
+            for fc in ext.blender.anim.fcurve_list(ob)}
+
+
+def test_a_bone_changed_in_the_panel_is_what_the_bake_uses(ext, m, solved_scene):
+    ob, carries = _make(ext, m, solved_scene, "mixamo")
+    bpy.ops.rotation_points.map_bones(armature=ob.name)
+    items = {i.segment: i for i in bpy.context.scene.rotation_points.bone_map}
+    items["LeftHand"].bone = ""
+    assert items["LeftHand"].found == "hand"
+    bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
+    paths = {fc.data_path for fc in ext.blender.anim.fcurve_list(ob)}
+    assert not any(carries["LeftHand"] in p for p in paths)
+    assert any(carries["RightHand"] in p for p in paths)
+
+
+def test_a_rig_without_legs_is_refused_and_the_scene_is_unchanged(ext, m, solved_scene):
+    ob, _ = _make(ext, m, solved_scene, "mixamo")
+    with ext.blender.armature._editing(bpy.context, ob) as edit:
+        for eb in [b for b in edit if "Leg" in b.name or "Foot" in b.name or "Toe" in b.name]:
+            edit.remove(eb)
+    before = snapshot()
+    with reports_error("armature 'mixamo rig': no legs found (no bone for LeftThigh, LeftShin, RightThigh, "
+                       "RightShin); name them as a known convention does or map them in a bone map file"):
+        bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
+    assert snapshot() == before and ob.animation_data is None
+
+
+def test_no_armature_of_that_name_is_refused(ext, solved_scene):
+    with reports_error("no armature named 'Nobody' to bake onto (give armature=<object name>)"):
+        bpy.ops.rotation_points.bake(target='ARMATURE', armature="Nobody")
+
+
+def test_the_rigs_own_action_and_constraints_are_kept(ext, m, solved_scene):
+    ob, carries = _make(ext, m, solved_scene, "mixamo")
+    own = bpy.data.actions.new("Idle")
+    ob.animation_data_create().action = own
+    con = ob.pose.bones[carries["Head"]].constraints.new('LIMIT_ROTATION')
+    con.use_limit_x = True
+    bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
+    assert bpy.data.actions.get("Idle") is own and own.use_fake_user
+    assert ob.animation_data.action is not own
+    assert con.enabled and con.use_limit_x
