@@ -31,7 +31,7 @@ def armature_object(name):
     """
     ob = bpy.data.objects.get(name) if name else None
     if ob is None or ob.type != 'ARMATURE':
-        raise CoreError(f"no armature named {name!r} to bake onto (give armature=<object name>)")
+        raise CoreError(f"no armature named {name!r} (give armature=<an armature object's name>)")
     return ob
 
 

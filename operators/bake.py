@@ -21,7 +21,7 @@ def rig_name(context, armature):
     ob = context.active_object
     if ob is not None and ob.type == 'ARMATURE' and not ob.get(FIGURE_TAG):
         return ob.name
-    raise CoreError("no armature to bake onto: give armature=<object name>, or choose the Rig in the panel")
+    raise CoreError("no armature chosen: give armature=<object name>, or choose the Rig in the panel")
 
 
 def _bake(context, target, calibration, take, limits, retarget, armature, bone_map):

@@ -139,11 +139,11 @@ def read(path):
     if len(body) < 2:
         raise FormatError(path, "line 1", "'N WANDS' and 'MARKERSET file' on the first two lines")
     (n1, first), (n2, second) = body[0], body[1]
-    words = first.split()
-    if len(words) != 2 or words[1].upper() != "WANDS" or not words[0].isdigit():
+    parts = first.split()
+    if len(parts) != 2 or parts[1].upper() != "WANDS" or not parts[0].isdigit():
         raise FormatError(path, f"line {n1}", f"'N WANDS' (the capture's marker count), got {first!r}")
-    words = second.split(maxsplit=1)
-    if len(words) != 2 or words[0].upper() != "MARKERSET":
+    parts = second.split(maxsplit=1)
+    if len(parts) != 2 or parts[0].upper() != "MARKERSET":
         raise FormatError(path, f"line {n2}", f"'MARKERSET file', got {second!r}")
     pairs, seen = [], {}
     expected = "'capture_label = markerset_label [description]'"
@@ -160,7 +160,7 @@ def read(path):
         seen[left] = n
         description = line[tokens[2][1]:].strip()
         pairs.append((left, None if right.lower() == UNKNOWN else right, description))
-    return Correlation(int(first.split()[0]), words[1].strip(), tuple(pairs), str(path))
+    return Correlation(int(first.split()[0]), parts[1].strip(), tuple(pairs), str(path))
 
 
 def dumps(corr):

@@ -29,6 +29,9 @@ CALLS = [
     ("load_correlation", {"filepath": "/nonexistent/c.txt"},
      "/nonexistent/c.txt: cannot read: No such file or directory", False),
     ("bake", {"target": 'NEW'}, NO_TAKE, True),
+    ("map_bones", {}, "no armature chosen: give armature=<object name>, or choose the Rig in the panel", False),
+    ("save_bone_map", {"filepath": "/tmp/rp_fail/b.txt"},
+     "no armature chosen: give armature=<object name>, or choose the Rig in the panel", False),
     ("fit_taylor", {"joint": "LeftKnee"}, NO_TAKE, True),
     ("show_motion", {"source": 'BAKE'}, NO_FIGURE, True),
     ("save_motion", {"filepath": "/tmp/rp_fail/m.txt"}, NO_FIGURE, True),
@@ -227,6 +230,9 @@ def _matrix_call(name, state, tmp_path):
         "save_correlation": ({"filepath": str(below)}, cannot_write),
         "load_correlation": ({"filepath": str(missing)}, cannot_read),
         "bake": ({"take": 7}, "Error: take 7 does not exist; the solve has 1\n" if solved else no_solve),
+        "map_bones": ({"armature": "Nobody"}, "Error: no armature named 'Nobody' (give armature=<an armature "
+                                              "object's name>)\n"),
+        "save_bone_map": ({"filepath": str(below), "armature": "human16"}, cannot_write),
         "fit_taylor": ({"joint": "Nope"}, "Error: no joint 'Nope' in the solution\n" if solved else no_solve),
         "show_motion": ({"source": 'TAYLOR'}, "Error: no expansions fitted over 'walk|human16': Fit Taylor first\n")
         if state == "bake" else ({"source": 'BAKE'}, "Error: the figure 'human16' shows no motion: bake or fit first\n")

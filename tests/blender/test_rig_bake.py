@@ -150,7 +150,7 @@ def test_a_rig_without_legs_is_refused_and_the_scene_is_unchanged(ext, m, solved
 
 
 def test_no_armature_of_that_name_is_refused(ext, solved_scene):
-    with reports_error("no armature named 'Nobody' to bake onto (give armature=<object name>)"):
+    with reports_error("no armature named 'Nobody' (give armature=<an armature object's name>)"):
         bpy.ops.rotation_points.bake(target='ARMATURE', armature="Nobody")
 
 
