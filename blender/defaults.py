@@ -7,3 +7,6 @@ TAYLOR_END = 60
 TAYLOR_ORDER = 3            # the expansion's order
 TAYLOR_MAX_ORDER = 10
 TAYLOR_WINDOW = 0.5         # seconds per window over a whole take
+TAYLOR_TOLERANCE = 1.0      # degrees a whole-take window may miss the bake by before it is halved: 1 mm of
+                            # marker noise over the 5-10 cm between a segment's markers turns it 0.5-1 degree,
+                            # so a tighter fit would follow the noise

@@ -187,9 +187,10 @@ def stored_expansions(scene):
 
 
 def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole_take=False, window=0.5,
-        take_index=0):
+        take_index=0, tolerance=0.0):
     """Fit expansions of each (segment name, freedom) in ``targets`` and draw them on their bone
-    channels. Returns ``(reports, warnings)``."""
+    channels; over the whole take, windows that miss the bake by more than ``tolerance`` degrees
+    are halved. Returns ``(reports, warnings)``."""
     scene = context.scene
     fps = anim.scene_fps(scene)
     times, values = series(solved, take_index, arm_ob.get("rp_calibration", "REFERENCE"))
@@ -203,7 +204,7 @@ def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole
         if not 0 <= dof < values[seg.name].shape[1]:
             raise CoreError(f"segment {seg.name!r} has {values[seg.name].shape[1]} freedoms; asked for {dof}")
         mine, skipped = _fit_one(times, values[seg.name][:, dof], seg, dof, frame_start, frame_end, order,
-                                 whole_take, window, fps, frame0)
+                                 whole_take, window, fps, frame0, tolerance)
         if skipped:
             warnings.append(f"{seg.name} freedom {dof}: {len(skipped)} window(s) inside gaps skipped "
                             f"({', '.join(f'{a:.2f}-{b:.2f} s' for a, b in skipped[:5])}"
@@ -218,11 +219,11 @@ def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole
     return reports, warnings
 
 
-def _fit_one(times, v, seg, dof, frame_start, frame_end, order, whole_take, window, fps, frame0):
+def _fit_one(times, v, seg, dof, frame_start, frame_end, order, whole_take, window, fps, frame0, tolerance):
     """(reports, skipped windows) of one freedom's angles v (F,) degrees."""
     skipped = []
     if whole_take:
-        reports = taylor.windows(times, v, window, order, seg.index, dof, skipped=skipped)
+        reports = taylor.windows(times, v, window, order, seg.index, dof, skipped=skipped, tolerance=tolerance)
         if not reports:
             raise CoreError(f"{seg.name} freedom {dof}: no window of {window:g} s holds the {order + 1} valid "
                             "samples an expansion needs")
@@ -231,7 +232,9 @@ def _fit_one(times, v, seg, dof, frame_start, frame_end, order, whole_take, wind
     exp, res = taylor.fit_window(times, v, start, end, order, seg.index, dof)
     inside = (times > end) & (times <= end + (end - start)) & np.isfinite(v)
     pred = float(np.sqrt(np.mean((exp(times[inside]) - v[inside]) ** 2))) if inside.any() else float("nan")
-    return [taylor.WindowReport(exp, res, pred)], skipped
+    within = (times >= start) & (times <= end) & np.isfinite(v)
+    worst = float(np.max(np.abs(exp(times[within]) - v[within])))
+    return [taylor.WindowReport(exp, res, pred, worst)], skipped
 
 
 def save_motion(context, filepath, figure, name="motion"):

@@ -19,7 +19,7 @@ def _figure(context):
     return arm
 
 
-def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window, freedoms):
+def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window, freedoms, tolerance):
     solved = workflow.last(context)
     arm = _figure(context)
     if freedoms == 'ALL':
@@ -34,14 +34,15 @@ def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window,
     if not targets:
         raise CoreError("no solved joint with rotational freedoms to expand")
     reports, warnings = expansions.fit(context, solved, arm, targets, frame_start, frame_end, order, whole_take,
-                                       window)
-    return (reports, len(targets)), warnings
+                                       window, tolerance=tolerance)
+    names = {s.index: s.joint.name if s.joint is not None else s.name for s in solved.figure.segments}
+    return (reports, len(targets), names), warnings
 
 
 def _summary(result, joint, dof, freedoms):
     """One INFO line: how many windows of which freedoms, over which times, their fit residuals
     and how well each predicts the next (RMS degrees)."""
-    reports, count = result
+    reports, count, _ = result
     what = {"ONE": f"{joint} freedom {dof}", "JOINT": f"{joint}'s {count} freedom(s)",
             "ALL": f"{count} freedom(s) of every solved joint"}[freedoms]
     if not reports:
@@ -54,7 +55,19 @@ def _summary(result, joint, dof, freedoms):
             f"{fits.min():.2f}-{fits.max():.2f} deg")
     if nexts.size:
         text += f", next-window prediction median {np.median(nexts):.2f} deg"
-    return text
+    worst = max(r.worst for r in reports)
+    return text + f", worst miss {worst:.2f} deg"
+
+
+def worst_per_joint(result):
+    """Info-log lines: each expanded joint's worst miss of the bake and its windows."""
+    reports, _, names = result
+    per = {}
+    for r in reports:
+        name = names[r.expansion.segment]
+        worst, count = per.get(name, (0.0, 0))
+        per[name] = (max(worst, r.worst), count + 1)
+    return [f"{name}: worst miss {worst:.2f} deg over {count} window(s)" for name, (worst, count) in per.items()]
 
 
 class ROTATION_POINTS_OT_fit_taylor(requires.Requires, bpy.types.Operator):
@@ -78,10 +91,13 @@ class ROTATION_POINTS_OT_fit_taylor(requires.Requires, bpy.types.Operator):
         ('ONE', "One", "The joint's freedom 'dof'"),
         ('JOINT', "Joint", "Every freedom of the joint"),
         ('ALL', "All Joints", "Every freedom of every solved joint")])
+    tolerance: FloatProperty(name="Tolerance", default=defaults.TAYLOR_TOLERANCE, min=0.0,
+                             description="Whole take: degrees a window may miss the bake by before it is halved "
+                                         "(0: fixed windows)")
 
     def execute(self, context):
         return run(self, context, _fit, self.as_keywords(),
-                   lambda r: _summary(r, self.joint, self.dof, self.freedoms))
+                   lambda r: _summary(r, self.joint, self.dof, self.freedoms), worst_per_joint)
 
 
 def _show(context, source):

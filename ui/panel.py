@@ -100,7 +100,8 @@ def _analysis(layout, settings, scene):
         row.prop(settings, "taylor_window")
         op = row.operator("rotation_points.fit_taylor", text="Whole Take")
         op.joint, op.order, op.whole_take, op.window = j.name, settings.taylor_order, True, settings.taylor_window
-        op.dof, op.freedoms = settings.taylor_dof, settings.taylor_freedoms
+        op.dof, op.freedoms, op.tolerance = settings.taylor_dof, settings.taylor_freedoms, settings.taylor_tolerance
+        box.prop(settings, "taylor_tolerance")
         row = box.row(align=True)
         row.operator("rotation_points.show_motion", text="Show Bake").source = 'BAKE'
         row.operator("rotation_points.show_motion", text="Show Taylor").source = 'TAYLOR'

@@ -98,6 +98,9 @@ class RotationPointsSettings(bpy.types.PropertyGroup):
     taylor_order: IntProperty(name="Order", default=defaults.TAYLOR_ORDER, min=0, max=defaults.TAYLOR_MAX_ORDER)
     taylor_window: FloatProperty(name="Window", default=defaults.TAYLOR_WINDOW, min=0.01, unit='TIME_ABSOLUTE',
                                  description="Seconds per window for the whole take")
+    taylor_tolerance: FloatProperty(name="Tolerance", default=defaults.TAYLOR_TOLERANCE, min=0.0,
+                                    description="Whole take: degrees a window may miss the bake by before it is "
+                                                "halved (0: fixed windows)")
 
 
 def register():

@@ -76,15 +76,20 @@ class WindowReport:
         RMS degrees inside the window.
     prediction : float
         RMS degrees of this expansion over the next window (NaN for the last).
+    worst : float
+        The largest miss inside the window, degrees.
     """
 
     expansion: Expansion
     residual: float
     prediction: float
+    worst: float = float("nan")
 
 
-def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=None, skipped=None):
-    """Cover [start, end] with consecutive windows of ``window`` seconds.
+def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=None, skipped=None,
+            tolerance=None):
+    """Cover [start, end] with consecutive windows of ``window`` seconds, halved where the
+    expansion misses the values by more than ``tolerance``.
 
     Parameters
     ----------
@@ -99,6 +104,9 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
     skipped : list or None
         Receives (start, end) seconds of each window left out because it holds fewer valid
         samples than the order needs (inside a gap).
+    tolerance : float or None
+        Degrees: a window whose expansion misses a value by more is split in two halves, again
+        while both halves hold twice the samples the order needs (None or 0: fixed windows).
 
     Returns
     -------
@@ -124,16 +132,32 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
             if skipped is not None:
                 skipped.append((float(a), float(b)))
             continue
-        fitted.append(fit_window(t, v, a, b, order, segment, dof))
+        fitted += _adapted(t, v, a, b, order, segment, dof, tolerance)
     reports = []
-    for k, (exp, res) in enumerate(fitted):
+    for k, (exp, res, worst) in enumerate(fitted):
         prediction = float("nan")
         if k + 1 < len(fitted):
             nxt = fitted[k + 1][0]
             inside = (t >= nxt.start) & (t <= nxt.end) & np.isfinite(v)
             prediction = float(np.sqrt(np.mean((exp(t[inside]) - v[inside]) ** 2)))
-        reports.append(WindowReport(exp, res, prediction))
+        reports.append(WindowReport(exp, res, prediction, worst))
     return reports
+
+
+def _adapted(t, v, a, b, order, segment, dof, tolerance):
+    """[(expansion, RMS, worst miss)] over [a, b]: one window, or its halves fitted in turn while
+    it misses by more than ``tolerance`` degrees and both halves hold 2 (order + 1) samples."""
+    exp, res = fit_window(t, v, a, b, order, segment, dof)
+    inside = (t >= a) & (t <= b) & np.isfinite(v)
+    worst = float(np.max(np.abs(exp(t[inside]) - v[inside])))
+    if not tolerance or worst <= tolerance:
+        return [(exp, res, worst)]
+    mid = (a + b) / 2
+    need = 2 * (order + 1)
+    if ((t >= a) & (t <= mid) & np.isfinite(v)).sum() < need or ((t >= mid) & (t <= b) & np.isfinite(v)).sum() < need:
+        return [(exp, res, worst)]
+    return (_adapted(t, v, a, mid, order, segment, dof, tolerance)
+            + _adapted(t, v, mid, b, order, segment, dof, tolerance))
 
 
 def bezier_keys(expansion, frames, fps, frame_at_zero):

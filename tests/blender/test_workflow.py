@@ -441,7 +441,7 @@ def test_expansions_are_exact_far_into_long_takes(ext, core_mods, tmp_path):
     bpy.ops.rotation_points.solve()
     bpy.ops.rotation_points.bake()
     arm = bpy.data.objects["human16"]
-    bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, whole_take=True, window=0.5)
+    bpy.ops.rotation_points.fit_taylor(joint="LeftKnee", dof=0, whole_take=True, window=0.5, tolerance=0.0)
     sign = ext.blender.expansions.channel(arm, fig, fig.segment("LeftShin").index, 0)[2]
 
     def worst(exps, owned):
@@ -463,6 +463,37 @@ def test_expansions_are_exact_far_into_long_takes(ext, core_mods, tmp_path):
     (five,) = [e for e in exps if e.order == 5]
     assert len(exps) == 99
     assert worst([five], ext.core.maths.taylor.owned_frames([five], 120.0, 1.0)) < 0.01
+
+
+def _misses(ext, arm, solved):
+    """Per stored expansion: its largest miss of the baked channel over the frames it owns (degrees)
+    and how many valid samples its window holds."""
+    baked = ext.blender.expansions.baked_series(arm, solved)
+    times = (np.asarray(solved.frames[0]) - solved.frames[0][0]) / 120.0
+    exps = ext.blender.expansions.stored_expansions(bpy.context.scene)
+    out = []
+    for e in exps:
+        v = baked[solved.figure.segments[e.segment].name][:, e.dof]
+        inside = (times >= e.start) & (times <= e.end) & np.isfinite(v)
+        out.append((float(np.abs(e(times[inside]) - v[inside]).max()), int(inside.sum()), e.order))
+    return out
+
+
+def test_whole_take_windows_halve_until_they_follow_the_bake(ext, scene_with_capture):
+    """Every freedom of every joint over the whole take: with a 1 degree tolerance each window
+    misses the bake by at most that, unless it is too short to halve; fixed windows miss more."""
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    arm = bpy.data.objects["human16"]
+    solved = _solved(ext)
+    bpy.ops.rotation_points.fit_taylor(freedoms='ALL', whole_take=True, window=0.5, tolerance=0.0)
+    fixed = _misses(ext, arm, solved)
+    bpy.ops.rotation_points.show_motion(source='BAKE')
+    bpy.ops.rotation_points.fit_taylor(freedoms='ALL', whole_take=True, window=0.5, tolerance=1.0)
+    adapted = _misses(ext, arm, solved)
+    assert max(m for m, _, _ in fixed) > 1.0 and len(adapted) > len(fixed)
+    assert all(m <= 1.0 or n < 4 * (order + 1) for m, n, order in adapted)
+    assert max(m for m, _, _ in adapted) <= 5.0
 
 
 def test_exports_of_the_expansions_reimport_within_a_twentieth_of_a_degree(ext, scene_with_capture, tmp_path):
