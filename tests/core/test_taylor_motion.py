@@ -138,3 +138,23 @@ def test_consecutive_windows_share_their_edge_and_the_later_owns_it():
     owned = taylor.owned_frames([a, b, other], fps=120.0, frame_at_zero=1.0)
     assert (owned[0][0], owned[0][-1]) == (1, 60) and (owned[1][0], owned[1][-1]) == (61, 121)
     assert (owned[2][0], owned[2][-1]) == (1, 61)
+
+
+def test_windows_halve_where_the_expansion_misses_by_more_than_the_tolerance():
+    """A path with a sharp turn at 0.8 s: fixed 0.5 s cubic windows miss it by over a degree; with a
+    0.5 degree tolerance the windows around the turn halve until each misses by less, the others
+    stay whole, and the windows still tile the take."""
+    t = np.arange(0, 2.0, 1 / 120)
+    v = 30 * np.abs(t - 0.8) + 5 * np.sin(3 * t)
+    fixed = taylor.windows(t, v, 0.5, order=3)
+    adapted = taylor.windows(t, v, 0.5, order=3, tolerance=0.5)
+    assert max(r.worst for r in fixed) > 1.0
+    assert max(r.worst for r in adapted) <= 0.5 or any(
+        ((t >= r.expansion.start) & (t <= r.expansion.end)).sum() < 16 for r in adapted if r.worst > 0.5)
+    assert [r.expansion.start for r in adapted][0] == 0.0 and adapted[-1].expansion.end == t[-1]
+    assert all(a.expansion.end == b.expansion.start for a, b in zip(adapted, adapted[1:]))
+    whole = [r for r in adapted if r.expansion.end - r.expansion.start == pytest.approx(0.5)]
+    assert len(whole) >= 2 and len(adapted) > len(fixed)
+    for r in adapted:
+        inside = (t >= r.expansion.start) & (t <= r.expansion.end)
+        assert r.worst == pytest.approx(float(np.abs(r.expansion(t[inside]) - v[inside]).max()))
