@@ -12,6 +12,7 @@ from ..core.maths import angles, retarget, rotations
 from . import anim
 from .armature import new_armature, set_rest
 from .figure import reshape
+from .oprun import QUIET
 
 
 def heads(solved, take_index=0):
@@ -35,7 +36,7 @@ def _new_armature(context, solved, name, head0, Q0):
     return new_armature(context, name, context.scene.collection, bones)
 
 
-def bake_new(context, solved, take_index=0):
+def bake_new(context, solved, take_index=0, progress=QUIET):
     """A new armature from the solved skeleton: every frame, each bone's world head is the
     solved joint centre (a bone holds its last pose through a gap, as in Bake Figure). Returns
     the armature object."""
@@ -67,9 +68,12 @@ def bake_new(context, solved, take_index=0):
     preorder = [pos_index[seg.index] for seg in fig.preorder()]
     channels = retarget.pose_channels(rest, posed, parents, ["QUATERNION"] * len(order), order=preorder)
     fcurves = anim.fcurves_for(ob, f"{solved.takes[take_index]}|{name}")
+    progress.steps = len(channels)
+    progress.stage(f"writing {len(channels)} bones x {len(frames)} frames")
     for pb, ch in zip(ob.pose.bones, channels):
         pb.rotation_mode = 'QUATERNION'
         write_bone(fcurves, pb, ch, frames, clamp=False)
+        progress.step()
     _replace_earlier(ob, name)
     return ob
 
@@ -161,7 +165,7 @@ def _in_armature(solution, take_index, arm_ob):
 
 
 def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", limits="KEEP",
-                retarget_figure=True):
+                retarget_figure=True, progress=QUIET):
     """Bake the solve onto the imported figure: scaled to the subject, each bone's head on its
     solved joint centre, aimed at its child's, twisted by its hinge axis or its markers.
 
@@ -179,6 +183,7 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
         raise CoreError(f"limits must be 'KEEP' or 'CLAMP', got {limits!r}")
     fig = solved.figure
     frames = solved.frames[take_index]
+    progress.stage(f"posing {len(fig.segments)} bones x {len(frames)} frames")
     sol = _in_armature(solved.solution, take_index, arm_ob)
     rest = _rest(arm_ob, fig)
     H = retarget.heads(fig, sol, take_index)
@@ -202,8 +207,11 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
     arm_ob["rp_calibration"] = calibration
     shown, name = anim.action_of(arm_ob), f"{solved.takes[take_index]}|{arm_ob.name}"
     fcurves = anim.fcurves_for(arm_ob, name)
+    progress.steps = len(channels)
+    progress.stage("writing keys")
     for pb, ch in zip(pbs, channels):
         write_bone(fcurves, pb, ch, frames, clamp)
+        progress.step()
     for pb in pbs:
         for con in pb.constraints:
             if con.type in LIMIT_TYPES:

@@ -18,6 +18,7 @@ from ..core.formats import motion
 from ..core.maths import angles, taylor
 from . import anim
 from .bake import TAYLOR_OF, keep, reference_of
+from .oprun import QUIET
 
 STORE = "rotation_points_expansions"
 HANDLE_FREE = 0
@@ -187,7 +188,7 @@ def stored_expansions(scene):
 
 
 def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole_take=False, window=0.5,
-        take_index=0, tolerance=0.0):
+        take_index=0, tolerance=0.0, progress=QUIET):
     """Fit expansions of each (segment name, freedom) in ``targets`` and draw them on their bone
     channels; over the whole take, windows that miss the bake by more than ``tolerance`` degrees
     are halved. Returns ``(reports, warnings)``."""
@@ -197,7 +198,10 @@ def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole
     values = baked_series(arm_ob, solved, take_index) or values
     frame0 = float(solved.frames[take_index][0])
     reports, warnings, drawings = [], [], []
+    progress.steps = 2 * len(targets)
+    progress.stage(f"fitting {len(targets)} freedom(s)")
     for segment, dof in targets:          # every fit first: a failure leaves the scene as it was
+        progress.step(f"fitting {segment} freedom {dof}")
         seg = solved.figure.segment(segment)
         if seg.name not in values:
             raise CoreError(f"segment {seg.name!r} has no rotational freedoms")
@@ -212,7 +216,9 @@ def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole
         drawings.append((channel(arm_ob, solved.figure, seg.index, dof), [r.expansion for r in mine]))
         reports += mine
     _taylor_action(arm_ob)
+    progress.stage("drawing the expansions")
     for (path, index, sign), exps in drawings:
+        progress.step()
         owned = taylor.owned_frames(exps, fps, frame0)
         draw(arm_ob, path, index, [(exps[i], frames) for i, frames in owned.items()], fps, frame0, sign)
     _store(scene, [r.expansion for r in reports])

@@ -17,6 +17,7 @@ from ..core.errors import CoreError
 from ..core.formats import axes, c3d
 from ..core.model import points
 from . import anim, state
+from .oprun import QUIET
 
 UNIT_ITEMS = {"AUTO": None, "MM": "mm", "CM": "cm", "M": "m", "IN": "in", "FT": "ft"}
 MARKER_SIZE = 0.01  # metres: display radius of a marker empty
@@ -156,7 +157,7 @@ def _read_take(coll):
 def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0, rate_scale=1.0,
          global_scale=1.0, axis_matrix=None, residual_limit=0.0, use_scene_rate=True,
          start_frame=1, hide_invalid=False, gaps="HIDE", import_analog=False, import_events=True,
-         height=0.0):
+         height=0.0, progress=QUIET):
     """Import C3D files; returns ``(collections, warnings)``.
 
     axis_matrix: (3, 3) lab -> Blender rotation, or None to use each file's X/Y_SCREEN.
@@ -180,6 +181,7 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
                             "delete that collection to import the file again")
     warnings, captures = [], []
     for path in paths:
+        progress.stage(f"reading {Path(path).name}")
         capture = c3d.read(path, units=UNIT_ITEMS[units], rate=rate or None, rate_scale=rate_scale)
         if residual_limit > 0:
             capture = capture.with_residual_limit(residual_limit)
@@ -191,8 +193,10 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
         _set_scene_rate(scene, captures[0][1].rate)
     fps = anim.scene_fps(scene)
     collections, last_frame = [], start_frame
+    progress.steps = sum(len(c.labels) for _, c in captures)
     for path, capture in captures:
         take = Path(path).stem
+        progress.stage(f"{take}: {len(capture.labels)} markers x {capture.n_frames} frames")
         ratio = fps / capture.rate
         if abs(ratio - 1.0) > 1e-9:
             warnings.append(f"{take}: {capture.rate:g} Hz differs from the scene's {fps:g} fps; "
@@ -243,6 +247,7 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
             shown = kind in (points.MARKER, points.MODEL)      # quantities stay hidden
             _animate_marker(ob, take, positions[:, k], frames,
                             ("HIDE" if hide_invalid else gaps) if shown else "BRIDGE")
+            progress.step()
         if import_analog and capture.analog.size:
             _animate_analog(coll, take, capture, start_frame, ratio)
         if import_events:

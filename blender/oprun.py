@@ -1,6 +1,8 @@
 """How every operator runs its loader: in a transaction, errors as reports, with progress."""
 
 import contextlib
+import inspect
+import time
 
 import bpy
 
@@ -8,24 +10,85 @@ from ..core.cli import progress as say
 from ..core.errors import CoreError
 from .transaction import rollback
 
+UPDATE_SECONDS = 0.1
+"""The progress cursor and status text are redrawn at most this often (well inside the 0.5 s a
+user waits before wondering)."""
+
+
+class Progress:
+    """One operator's progress: Blender's progress cursor and a status-bar text in the UI, a line
+    per stage on stderr in background runs.
+
+    Parameters
+    ----------
+    context : bpy.types.Context
+    label : str
+        The operator's name, first in the status text.
+    steps : int
+        Steps in all (``step`` calls); more are allowed and clamp at the end.
+    """
+
+    def __init__(self, context, label, steps=100):
+        self.wm, self.label, self.steps = context.window_manager, label, max(int(steps), 1)
+        self.workspace = getattr(context, "workspace", None)
+        self.done, self.text, self.shown = 0, "", 0.0
+        self.wm.progress_begin(0, 100)
+
+    def stage(self, text):
+        """A new stage: said at once (a stderr line in background runs)."""
+        self.text = text
+        if bpy.app.background:
+            say(f"{self.label}: {text}")
+        self._show(force=True)
+
+    def step(self, message=None, count=1):
+        """``count`` steps done; ``message`` (optional) becomes the stage text."""
+        self.done += count
+        if message is not None:
+            self.text = message
+            if bpy.app.background:
+                say(message)
+        self._show()
+
+    def _show(self, force=False):
+        now = time.monotonic()
+        if not force and now - self.shown < UPDATE_SECONDS:
+            return
+        self.shown = now
+        percent = 100 * min(self.done, self.steps) // self.steps
+        self.wm.progress_update(percent)
+        if self.workspace is not None:
+            self.workspace.status_text_set(f"{self.label}: {self.text} ({percent}%)")
+
+    def close(self):
+        self.wm.progress_end()
+        if self.workspace is not None:
+            self.workspace.status_text_set(None)
+
+
+class Quiet:
+    """A Progress that shows nothing: the default of loaders called outside an operator."""
+
+    steps = 1
+
+    def stage(self, text):
+        return None
+
+    def step(self, message=None, count=1):
+        return None
+
+
+QUIET = Quiet()
+
 
 @contextlib.contextmanager
-def progress(context, steps=100):
-    """A callable ``step(message)``: the window manager's progress in the UI, a line on stderr
-    in background runs (where the window manager's progress draws nothing)."""
-    wm = context.window_manager
-    count = [0]
-    wm.progress_begin(0, steps)
-
-    def step(message):
-        count[0] += 1
-        wm.progress_update(min(count[0], steps))
-        if bpy.app.background:
-            say(message)
+def progress(context, steps=100, label="Rotation Points"):
+    """A :class:`Progress` for the block, closed however it ends."""
+    p = Progress(context, label, steps)
     try:
-        yield step
+        yield p
     finally:
-        wm.progress_end()
+        p.close()
 
 
 # Warnings reported in background runs, in order (the command line prints them on stderr as they
@@ -61,10 +124,13 @@ def run(op, context, loader, keywords, done, details=None):
     """Call ``loader(context, **keywords)`` in a transaction; report errors and warnings.
 
     A loader returns a result, or ``(result, warnings)``; ``done(result)`` is the INFO line,
-    after the lines of ``details(result)`` (for the Info log).
+    after the lines of ``details(result)`` (for the Info log). A loader with a ``progress``
+    parameter gets the operator's :class:`Progress`.
     """
     try:
-        with rollback(context):
+        with rollback(context), progress(context, label=op.bl_label) as shown:
+            if "progress" in inspect.signature(loader).parameters:
+                keywords = dict(keywords, progress=shown)
             result = loader(context, **keywords)
     except CoreError as exc:
         op.report({'ERROR'}, str(exc))

@@ -12,6 +12,7 @@ from ..core.model.rig import BoneMap, Rig
 from . import anim
 from .bake import write_bone
 from .figure import figure_armature
+from .oprun import QUIET
 
 BAKED = "rotation_points_rig_bake"
 """Marks an action a rig bake wrote (a re-bake replaces it; the user's own actions are kept)."""
@@ -111,7 +112,7 @@ def _figure_rest(context, figure):
     return retarget.Rest(heads @ W[:3, :3].T + W[:3, 3], tails @ W[:3, :3].T + W[:3, 3], R @ G)
 
 
-def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibration="REFERENCE"):
+def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibration="REFERENCE", progress=QUIET):
     """Bake the solve onto the user's armature ``armature`` (object name).
 
     Returns ``(object, report)``: report holds 'bones' (keyed), 'frames', 'unmapped' (bone names
@@ -120,7 +121,9 @@ def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibrat
     """
     ob = armature_object(armature)
     fig = solved.figure
+    progress.stage(f"mapping {ob.name}'s bones")
     rig, found = mapping(context, fig, ob, bone_map_path)
+    progress.stage(f"posing {len(rig.bones)} bones")
     pose = onto_rig.rig_pose(fig, solved.solution, _figure_rest(context, fig), rig, found, take_index, calibration)
     rest4 = np.zeros((len(rig.bones), 4, 4))
     rest4[:, :3, :3], rest4[:, :3, 3], rest4[:, 3, 3] = rig.matrices, rig.heads, 1.0
@@ -131,8 +134,11 @@ def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibrat
     name = f"{solved.takes[take_index]}|{ob.name}"
     kept = _keep_users_action(ob)
     fcurves = anim.fcurves_for(ob, name)
+    progress.steps = len(channels)
+    progress.stage("writing keys")
     for pb, ch in zip(pbs, channels):
         write_bone(fcurves, pb, ch, frames, clamp=False)
+        progress.step()
     action = anim.action_of(ob)
     action[BAKED] = True
     action.name = name

@@ -24,20 +24,21 @@ def rig_name(context, armature):
     raise CoreError("no armature chosen: give armature=<object name>, or choose the Rig in the panel")
 
 
-def _bake(context, target, calibration, take, limits, retarget, armature, bone_map):
+def _bake(context, target, calibration, take, limits, retarget, armature, bone_map, progress):
     solved = workflow.last(context)
     if not 0 <= take < len(solved.takes):
         raise CoreError(f"take {take} does not exist; the solve has {len(solved.takes)}")
     if target == 'ARMATURE':
-        ob, report = rig.bake_rig(context, solved, rig_name(context, armature), bone_map, take, calibration)
+        ob, report = rig.bake_rig(context, solved, rig_name(context, armature), bone_map, take, calibration,
+                                  progress)
         return (ob, report), rig.warnings(report)
     if target == 'NEW':
-        ob = bake.bake_new(context, solved, take)
+        ob = bake.bake_new(context, solved, take, progress)
         return ob, [] if bake.keyed(ob) else [f"nothing baked onto {ob.name}: no segment has data"]
     arm = figure_armature(context.scene)
     if arm is None:
         raise CoreError("no imported figure to bake onto (Add Figure first, or bake to a new armature)")
-    arm, report = bake.bake_figure(context, solved, arm, take, calibration, limits, retarget)
+    arm, report = bake.bake_figure(context, solved, arm, take, calibration, limits, retarget, progress)
     return (arm, report), bake.figure_warnings(report)
 
 

@@ -6,7 +6,7 @@ from bpy_extras.io_utils import ExportHelper
 
 from ..blender import exports, workflow
 from ..blender.figure import target_armature
-from ..blender.oprun import run
+from ..blender.oprun import QUIET, run
 from ..core.errors import CoreError
 from . import requires
 
@@ -21,8 +21,9 @@ def _unanimated(arm):
 
 def _export(writer):
     """A loader calling ``writer(context, armature, filepath)``, warning when nothing is baked."""
-    def load(context, filepath):
+    def load(context, filepath, progress=QUIET):
         arm = _armature(context)
+        progress.stage(f"writing {filepath}")
         return writer(context, arm, filepath), _unanimated(arm)
     return load
 

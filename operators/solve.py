@@ -5,7 +5,7 @@ from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..blender import workflow
-from ..blender.oprun import progress, run
+from ..blender.oprun import run
 from ..core.errors import CoreError
 from ..core.formats import correlation
 from . import requires
@@ -30,9 +30,9 @@ class ROTATION_POINTS_OT_solve(requires.Requires, bpy.types.Operator):
                                 description="Marker association file (default: match the labels)")
 
     def execute(self, context):
-        def solve(context, **inputs):
-            with progress(context, 32) as step:
-                solved, warnings = workflow.solve(context, progress=step, **inputs)
+        def solve(context, progress, **inputs):
+            progress.steps = 32
+            solved, warnings = workflow.solve(context, progress=progress.step, **inputs)
             return solved, warnings
         return run(self, context, solve, self.as_keywords(),
                    lambda s: f"Solved {sum(j.solved for j in s.solution.joints)} "

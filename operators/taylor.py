@@ -19,7 +19,7 @@ def _figure(context):
     return arm
 
 
-def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window, freedoms, tolerance):
+def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window, freedoms, tolerance, progress):
     solved = workflow.last(context)
     arm = _figure(context)
     if freedoms == 'ALL':
@@ -34,7 +34,7 @@ def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window,
     if not targets:
         raise CoreError("no solved joint with rotational freedoms to expand")
     reports, warnings = expansions.fit(context, solved, arm, targets, frame_start, frame_end, order, whole_take,
-                                       window, tolerance=tolerance)
+                                       window, tolerance=tolerance, progress=progress)
     names = {s.index: s.joint.name if s.joint is not None else s.name for s in solved.figure.segments}
     return (reports, len(targets), names), warnings
 

@@ -220,16 +220,20 @@ def test_reports_a_user_can_read(ext, tmp_path):
         "4 warnings (each in the Info log): 2 x low range of motion (# degrees); 1 x nearly planar motion; "
         "1 x # Hz differs from the scene's # fps")
     taylor = importlib.import_module(f"{ext.__name__}.operators.taylor")
-    window = lambda a, b, fit, nxt: types.SimpleNamespace(  # noqa: E731
-        expansion=types.SimpleNamespace(start=a, end=b), residual=fit, prediction=nxt)
-    reports = [window(0.0, 0.5, 0.62, 7.3), window(0.5, 1.0, 0.42, 26.1), window(1.0, 1.3, 0.30, float("nan"))]
-    assert taylor._summary((reports, 1), "LeftKnee", 0, "ONE") == (
+    window = lambda a, b, fit, nxt, worst, seg=8: types.SimpleNamespace(  # noqa: E731
+        expansion=types.SimpleNamespace(start=a, end=b, segment=seg), residual=fit, prediction=nxt, worst=worst)
+    reports = [window(0.0, 0.5, 0.62, 7.3, 1.5), window(0.5, 1.0, 0.42, 26.1, 0.9),
+               window(1.0, 1.3, 0.30, float("nan"), 0.7, seg=11)]
+    names = {8: "LeftElbow", 11: "LeftKnee"}
+    assert taylor._summary((reports, 1, names), "LeftKnee", 0, "ONE") == (
         "3 expansion(s) of LeftKnee freedom 0, 0.00-1.30 s: fit RMS 0.30-0.62 deg, next-window prediction "
-        "median 16.70 deg")
-    assert taylor._summary((reports, 28), "", 0, "ALL") == (
+        "median 16.70 deg, worst miss 1.50 deg")
+    assert taylor._summary((reports, 28, names), "", 0, "ALL") == (
         "3 expansion(s) of 28 freedom(s) of every solved joint, 0.00-1.30 s: fit RMS 0.30-0.62 deg, "
-        "next-window prediction median 16.70 deg")
-    assert taylor._summary(([], 3), "LeftHip", 0, "JOINT") == "no expansion of LeftHip's 3 freedom(s)"
+        "next-window prediction median 16.70 deg, worst miss 1.50 deg")
+    assert taylor.worst_per_joint((reports, 28, names)) == [
+        "LeftElbow: worst miss 1.50 deg over 2 window(s)", "LeftKnee: worst miss 0.70 deg over 1 window(s)"]
+    assert taylor._summary(([], 3, names), "LeftHip", 0, "JOINT") == "no expansion of LeftHip's 3 freedom(s)"
     bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
     exports = importlib.import_module(f"{ext.__name__}.operators.exports")
     export = importlib.import_module(f"{ext.__name__}.blender.exports")

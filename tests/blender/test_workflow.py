@@ -304,7 +304,7 @@ def test_whole_take_motion_round_trip_and_data(ext, scene_with_capture, core_mod
     fig, cap, truth, _ = scene_with_capture
     bpy.ops.rotation_points.solve()
     bpy.ops.rotation_points.bake(target='FIGURE')
-    bpy.ops.rotation_points.fit_taylor(joint="RightElbow", dof=0, whole_take=True, window=0.5)
+    bpy.ops.rotation_points.fit_taylor(joint="RightElbow", dof=0, whole_take=True, window=0.5, tolerance=0.0)
     exps = ext.blender.expansions.stored_expansions(bpy.context.scene)
     assert len(exps) == 10 and exps[0].start == 0.0
     bpy.ops.rotation_points.save_motion(filepath=str(tmp_path / "m.txt"))
