@@ -3,6 +3,7 @@ imported figure's armature turned so each segment follows the data. Keys are wri
 """
 
 import json
+from dataclasses import dataclass, field
 
 import bpy
 import numpy as np
@@ -90,6 +91,30 @@ def _replace_earlier(ob, name):
         if action is not None and action.users == 0:
             bpy.data.actions.remove(action)
     ob.name = ob.data.name = name
+
+
+@dataclass(frozen=True)
+class BakeReport:
+    """What Bake Figure did.
+
+    Attributes
+    ----------
+    bones : int
+        Bones keyed.
+    frames : int
+    limits : str
+        'KEEP' or 'CLAMP'.
+    outside : dict of str to int
+        Segment: frames whose keys fall outside its rotation limits.
+    scaled : dict of str to (float, float)
+        Segment: (scale factor, the subject's length in metres), where the figure was scaled.
+    """
+
+    bones: int
+    frames: int
+    limits: str
+    outside: dict = field(default_factory=dict)
+    scaled: dict = field(default_factory=dict)
 
 
 LIMIT_TYPES = ('LIMIT_ROTATION', 'LIMIT_LOCATION')
@@ -218,13 +243,12 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
                 con.enabled = clamp
     outside = {seg.name: int(ch["outside"].any(axis=1).sum()) for seg, ch in zip(fig.segments, channels)
                if ch["outside"].any()}
-    report = {"bones": sum(1 for ch in channels if ch["valid"].any()), "frames": len(frames),
-              "outside": outside, "limits": limits,
-              "scaled": {} if scale is None else {
-                  seg.name: (float(scale.factors[seg.index]), float(scale.subject[seg.index]))
-                  for seg in fig.segments if scale.measured[seg.index]}}
+    report = BakeReport(sum(1 for ch in channels if ch["valid"].any()), len(frames), limits, outside,
+                        {} if scale is None else {
+                            seg.name: (float(scale.factors[seg.index]), float(scale.subject[seg.index]))
+                            for seg in fig.segments if scale.measured[seg.index]})
     arm_ob["rp_outside_limits"] = json.dumps(outside)
-    arm_ob["rp_subject_lengths"] = json.dumps({k: v[1] for k, v in report["scaled"].items()})
+    arm_ob["rp_subject_lengths"] = json.dumps({k: v[1] for k, v in report.scaled.items()})
     _replace_shown(shown, anim.action_of(arm_ob), name)
     return arm_ob, report
 
@@ -265,11 +289,11 @@ def keyed(ob):
 def figure_warnings(report):
     """A Bake Figure report's warnings: nothing baked, keys outside the figure's limits."""
     out = []
-    if not report["bones"]:
+    if not report.bones:
         out.append("nothing baked: no segment has data")
-    for name, count in report["outside"].items():
-        verb = "clamped" if report["limits"] == "CLAMP" else "kept"
-        out.append(f"{name}: {count} of {report['frames']} frames' keys outside its rotation limits ({verb})")
+    for name, count in report.outside.items():
+        verb = "clamped" if report.limits == "CLAMP" else "kept"
+        out.append(f"{name}: {count} of {report.frames} frames' keys outside its rotation limits ({verb})")
     return out
 
 
@@ -278,12 +302,12 @@ def summary(result):
     if not isinstance(result, tuple):
         return f"Baked onto {result.name}: {len(result.pose.bones)} bones"
     arm, report = result
-    line = f"Baked onto {arm.name}: {report['bones']} bones x {report['frames']} frames"
-    if report["scaled"]:
-        f = [v[0] for v in report["scaled"].values()]
+    line = f"Baked onto {arm.name}: {report.bones} bones x {report.frames} frames"
+    if report.scaled:
+        f = [v[0] for v in report.scaled.values()]
         line += f", scaled to the subject ({len(f)} segments, x{min(f):.2f} to x{max(f):.2f})"
-    if report["outside"]:
-        line += f", {len(report['outside'])} joints outside their limits"
+    if report.outside:
+        line += f", {len(report.outside)} joints outside their limits"
     return line
 
 
@@ -293,4 +317,4 @@ def details(result):
         return []
     _, report = result
     return [f"{name}: {length * 1000:.0f} mm from its parent's joint (x{factor:.3f})"
-            for name, (factor, length) in report["scaled"].items()]
+            for name, (factor, length) in report.scaled.items()]

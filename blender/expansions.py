@@ -18,7 +18,7 @@ from ..core.formats import motion
 from ..core.maths import angles, taylor
 from . import anim
 from .bake import TAYLOR_OF, keep, reference_of
-from .oprun import QUIET
+from .oprun import QUIET, Loaded
 
 STORE = "rotation_points_expansions"
 HANDLE_FREE = 0
@@ -222,7 +222,7 @@ def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole
         owned = taylor.owned_frames(exps, fps, frame0)
         draw(arm_ob, path, index, [(exps[i], frames) for i, frames in owned.items()], fps, frame0, sign)
     _store(scene, [r.expansion for r in reports])
-    return reports, warnings
+    return Loaded(reports, warnings)
 
 
 def _fit_one(times, v, seg, dof, frame_start, frame_end, order, whole_take, window, fps, frame0, tolerance):

@@ -15,6 +15,7 @@ from ..core.errors import CoreError
 from ..core.formats import atm, medit
 from ..core.formats.atomic import prepare
 from .armature import new_armature
+from .oprun import Loaded
 
 FIGURE_TAG = "rotation_points_figure"
 MESH_STORE = "rotation_points_medit"
@@ -202,7 +203,7 @@ def load(context, filepath, *, replace=False, height=0.0, collection=""):
         _set_channels(pb, ch)
         _store_segment(pb, seg)
         _segment_mesh(seg.name, geo, coll, arm_ob, spec.name, spec.head)
-    return arm_ob, warnings
+    return Loaded(arm_ob, warnings)
 
 
 # ------------------------------------------------------------------------------------- export

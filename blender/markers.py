@@ -7,7 +7,7 @@
 import json
 import math
 import os
-from dataclasses import replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import bpy
@@ -17,7 +17,45 @@ from ..core.errors import CoreError
 from ..core.formats import axes, c3d
 from ..core.model import points
 from . import anim, state
-from .oprun import QUIET
+from .oprun import QUIET, Loaded
+
+
+@dataclass(frozen=True)
+class ImportOptions:
+    """How a take was imported: what reads it again the same way after the file was reopened.
+
+    Attributes
+    ----------
+    units : str or None
+        The length unit forced on the file (None: as it states).
+    rate : float or None
+        The frame rate forced on it (Hz).
+    rate_scale : float
+    residual_limit : float
+        Metres; samples with a larger residual are gaps (0: none).
+    matrix : list of 3 lists of 3 float
+        Lab -> Blender rotation times the import's scale.
+    start_frame : int
+        The scene frame of the take's first frame.
+    frame_ratio : float
+        Scene frames per capture frame.
+    """
+
+    units: str
+    rate: float
+    rate_scale: float
+    residual_limit: float
+    matrix: list
+    start_frame: int
+    frame_ratio: float
+
+    def to_json(self):
+        return json.dumps(asdict(self))
+
+    @classmethod
+    def from_json(cls, text):
+        return cls(**json.loads(text))
+
 
 UNIT_ITEMS = {"AUTO": None, "MM": "mm", "CM": "cm", "M": "m", "IN": "in", "FT": "ft"}
 MARKER_SIZE = 0.01  # metres: display radius of a marker empty
@@ -113,7 +151,7 @@ def _add_events(scene, capture, start, ratio):
 
 def _tag_collection(coll, capture, path, units_label, options):
     coll[TAKE_TAG] = True
-    coll["rp_import"] = json.dumps(options)
+    coll["rp_import"] = options.to_json()
     coll["c3d_source"] = str(path)
     coll["c3d_rate"] = capture.rate
     coll["c3d_units"] = units_label
@@ -143,14 +181,12 @@ def scene_capture(coll):
 
 
 def _read_take(coll):
-    opts = json.loads(coll["rp_import"])
-    capture = c3d.read(coll["c3d_source"], units=opts["units"], rate=opts["rate"],
-                       rate_scale=opts["rate_scale"])
-    if opts["residual_limit"] > 0:
-        capture = capture.with_residual_limit(opts["residual_limit"])
-    matrix = np.array(opts["matrix"])
-    capture = replace(capture, positions=capture.positions @ matrix.T)
-    frames = opts["start_frame"] + np.arange(capture.n_frames) * opts["frame_ratio"]
+    opts = ImportOptions.from_json(coll["rp_import"])
+    capture = c3d.read(coll["c3d_source"], units=opts.units, rate=opts.rate, rate_scale=opts.rate_scale)
+    if opts.residual_limit > 0:
+        capture = capture.with_residual_limit(opts.residual_limit)
+    capture = replace(capture, positions=capture.positions @ np.array(opts.matrix).T)
+    frames = opts.start_frame + np.arange(capture.n_frames) * opts.frame_ratio
     return capture, frames
 
 
@@ -226,9 +262,8 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
 
         coll = bpy.data.collections.new(take)
         scene.collection.children.link(coll)
-        options = {"units": UNIT_ITEMS[units], "rate": rate or None, "rate_scale": rate_scale,
-                   "residual_limit": residual_limit, "matrix": (matrix * scale).tolist(),
-                   "start_frame": start_frame, "frame_ratio": ratio}
+        options = ImportOptions(UNIT_ITEMS[units], rate or None, rate_scale, residual_limit,
+                                (matrix * scale).tolist(), start_frame, ratio)
         _tag_collection(coll, capture, path, capture.source_units, options)
         coll["c3d_stamp"] = state.stamp(path)
         state.keep_capture(coll, replace(capture, positions=positions), frames)
@@ -257,4 +292,4 @@ def load(context, filepath="", *, files=(), directory="", units="AUTO", rate=0.0
     if use_scene_rate and first_take:
         scene.frame_start = start_frame
         scene.frame_end = last_frame
-    return collections, warnings
+    return Loaded(collections, warnings)

@@ -3,12 +3,27 @@
 import contextlib
 import inspect
 import time
+from typing import NamedTuple
 
 import bpy
 
 from ..core.cli import progress as say
 from ..core.errors import CoreError
 from .transaction import rollback
+
+
+class Loaded(NamedTuple):
+    """What a loader gives an operator: its value and the warnings to report.
+
+    Attributes
+    ----------
+    value : object
+    warnings : list of str
+    """
+
+    value: object
+    warnings: list
+
 
 UPDATE_SECONDS = 0.1
 """The progress cursor and status text are redrawn at most this often (well inside the 0.5 s a
@@ -123,7 +138,7 @@ def collapsed(warnings):
 def run(op, context, loader, keywords, done, details=None):
     """Call ``loader(context, **keywords)`` in a transaction; report errors and warnings.
 
-    A loader returns a result, or ``(result, warnings)``; ``done(result)`` is the INFO line,
+    A loader returns a result, or a :class:`Loaded` with warnings; ``done(result)`` is the INFO line,
     after the lines of ``details(result)`` (for the Info log). A loader with a ``progress``
     parameter gets the operator's :class:`Progress`.
     """
@@ -136,7 +151,7 @@ def run(op, context, loader, keywords, done, details=None):
         op.report({'ERROR'}, str(exc))
         return {'CANCELLED'}
     warnings = ()
-    if isinstance(result, tuple) and len(result) == 2 and isinstance(result[1], list):
+    if isinstance(result, Loaded):
         result, warnings = result
     many = len(warnings) > MAX_WARNING_LINES
     if many:

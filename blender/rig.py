@@ -2,6 +2,8 @@
 with :func:`core.maths.onto_rig.rig_pose`, and write the keys in bulk. The rig's constraints,
 drivers and unmapped bones are left as they were."""
 
+from dataclasses import dataclass
+
 import bpy
 import numpy as np
 
@@ -20,6 +22,36 @@ BAKED = "rotation_points_rig_bake"
 SETS_ROTATION = {'COPY_TRANSFORMS', 'COPY_ROTATION', 'CHILD_OF', 'DAMPED_TRACK', 'TRACK_TO', 'LOCKED_TRACK',
                  'ARMATURE', 'ACTION', 'STRETCH_TO'}
 """Constraint types that set a bone's rotation: a bake onto such a bone would be overridden."""
+
+
+@dataclass(frozen=True)
+class RigBakeReport:
+    """What a bake onto the user's armature did.
+
+    Attributes
+    ----------
+    bones : int
+        Bones keyed.
+    frames : int
+    leg_ratio : float
+        The rig's leg length over the subject's (the root's travel scale).
+    bone_map : BoneMap
+        The map used.
+    unmapped : list of str
+        Bones left at their rest pose.
+    segments : list of str
+        Figure segments no bone carries.
+    kept : str or None
+        The armature's own action, kept with a fake user.
+    """
+
+    bones: int
+    frames: int
+    leg_ratio: float
+    bone_map: BoneMap
+    unmapped: list
+    segments: list
+    kept: str = None
 
 
 def armature_object(name):
@@ -115,9 +147,7 @@ def _figure_rest(context, figure):
 def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibration="REFERENCE", progress=QUIET):
     """Bake the solve onto the user's armature ``armature`` (object name).
 
-    Returns ``(object, report)``: report holds 'bones' (keyed), 'frames', 'unmapped' (bone names
-    left at rest), 'segments' (figure segments with no bone), 'leg_ratio' and 'map' (the BoneMap).
-    Nothing is written when the rig cannot be mapped or posed.
+    Returns ``(object, RigBakeReport)``. Nothing is written when the rig cannot be mapped or posed.
     """
     ob = armature_object(armature)
     fig = solved.figure
@@ -144,9 +174,8 @@ def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibrat
     action.name = name
     show_map(context.scene, ob, found)
     keyed = [b for b, ch in zip(rig.bones, channels) if ch["keyed"].any()]
-    report = {"bones": len(keyed), "frames": len(frames), "leg_ratio": pose.leg_ratio, "map": found,
-              "unmapped": [b for b in rig.bones if b not in keyed],
-              "segments": [s for s, b in found.bones.items() if b is None], "kept": kept}
+    report = RigBakeReport(len(keyed), len(frames), pose.leg_ratio, found, [b for b in rig.bones if b not in keyed],
+                           [s for s, b in found.bones.items() if b is None], kept)
     return ob, report
 
 
@@ -163,25 +192,25 @@ def _keep_users_action(ob):
 def warnings(report):
     """A rig bake's warnings: segments with no bone, bones left at rest."""
     out = []
-    if report["kept"]:
-        out.append(f"the armature's action {report['kept']!r} is kept (with a fake user); the bake is a new action")
-    if report["segments"]:
-        out.append(f"no bone carries {', '.join(report['segments'])}: not baked")
-    if report["unmapped"]:
-        listed = ", ".join(report["unmapped"][:12]) + (" ..." if len(report["unmapped"]) > 12 else "")
-        out.append(f"{len(report['unmapped'])} bones keep their rest pose: {listed}")
+    if report.kept:
+        out.append(f"the armature's action {report.kept!r} is kept (with a fake user); the bake is a new action")
+    if report.segments:
+        out.append(f"no bone carries {', '.join(report.segments)}: not baked")
+    if report.unmapped:
+        listed = ", ".join(report.unmapped[:12]) + (" ..." if len(report.unmapped) > 12 else "")
+        out.append(f"{len(report.unmapped)} bones keep their rest pose: {listed}")
     return out
 
 
 def summary(ob, report):
     """The one INFO line of a rig bake."""
-    return (f"Baked onto {ob.name}: {report['bones']} bones x {report['frames']} frames, the root's travel "
-            f"x{report['leg_ratio']:.2f} (leg lengths)")
+    return (f"Baked onto {ob.name}: {report.bones} bones x {report.frames} frames, the root's travel "
+            f"x{report.leg_ratio:.2f} (leg lengths)")
 
 
 def details(report):
     """Info-log lines of a rig bake: each segment's bone and how it was found."""
-    found = report["map"]
+    found = report.bone_map
     return [f"{segment}: {bone or '-'} ({found.found.get(segment) or 'by hand'})"
             for segment, bone in found.bones.items()]
 

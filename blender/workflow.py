@@ -18,6 +18,7 @@ from ..core.maths import rotations, skeleton
 from . import anim, state
 from .figure import figure_armature, figure_from_armature
 from .markers import scene_capture, takes
+from .oprun import Loaded
 
 SKELETON_TAG = "rotation_points_data_skeleton"
 SPHERE_SIGMAS = 3.0      # a joint sphere's radius in standard errors
@@ -107,7 +108,7 @@ def solve(context, progress=None, figure="", markerset="", markerset_dir="", cor
     build_data_skeleton(context, solved)
     _store_results(scene, solution)       # last: nothing after it can fail and leave it half-done
     state.keep_solve(scene, identity, solved)
-    return solved, list(solution.warnings)
+    return Loaded(solved, list(solution.warnings))
 
 
 def last(context):

@@ -5,7 +5,7 @@ from bpy.props import BoolProperty, EnumProperty, IntProperty, StringProperty
 
 from ..blender import bake, rig, workflow
 from ..blender.figure import FIGURE_TAG, figure_armature
-from ..blender.oprun import run
+from ..blender.oprun import Loaded, run
 from ..core.errors import CoreError
 from . import requires
 
@@ -31,15 +31,15 @@ def _bake(context, target, calibration, take, limits, retarget, armature, bone_m
     if target == 'ARMATURE':
         ob, report = rig.bake_rig(context, solved, rig_name(context, armature), bone_map, take, calibration,
                                   progress)
-        return (ob, report), rig.warnings(report)
+        return Loaded((ob, report), rig.warnings(report))
     if target == 'NEW':
         ob = bake.bake_new(context, solved, take, progress)
-        return ob, [] if bake.keyed(ob) else [f"nothing baked onto {ob.name}: no segment has data"]
+        return Loaded(ob, [] if bake.keyed(ob) else [f"nothing baked onto {ob.name}: no segment has data"])
     arm = figure_armature(context.scene)
     if arm is None:
         raise CoreError("no imported figure to bake onto (Add Figure first, or bake to a new armature)")
     arm, report = bake.bake_figure(context, solved, arm, take, calibration, limits, retarget, progress)
-    return (arm, report), bake.figure_warnings(report)
+    return Loaded((arm, report), bake.figure_warnings(report))
 
 
 class ROTATION_POINTS_OT_bake(requires.Requires, bpy.types.Operator):
@@ -76,13 +76,13 @@ class ROTATION_POINTS_OT_bake(requires.Requires, bpy.types.Operator):
 
 
 def _summary(result):
-    if isinstance(result, tuple) and "map" in result[1]:
+    if isinstance(result, tuple) and isinstance(result[1], rig.RigBakeReport):
         return rig.summary(*result)
     return bake.summary(result)
 
 
 def _details(result):
-    if isinstance(result, tuple) and "map" in result[1]:
+    if isinstance(result, tuple) and isinstance(result[1], rig.RigBakeReport):
         return rig.details(result[1])
     return bake.details(result)
 

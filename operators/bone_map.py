@@ -5,7 +5,7 @@ from bpy.props import StringProperty
 from bpy_extras.io_utils import ExportHelper
 
 from ..blender import rig, workflow
-from ..blender.oprun import run
+from ..blender.oprun import Loaded, run
 from .bake import rig_name
 
 
@@ -18,7 +18,7 @@ def _map(context, armature):
     _, found = rig.mapping(context, _figure(context), ob)
     rig.show_map(context.scene, ob, found)
     missing = [s for s, b in found.bones.items() if b is None]
-    return (ob, found), ([f"no bone carries {', '.join(missing)}"] if missing else [])
+    return Loaded((ob, found), [f"no bone carries {', '.join(missing)}"] if missing else [])
 
 
 class ROTATION_POINTS_OT_map_bones(bpy.types.Operator):

@@ -6,7 +6,7 @@ from bpy_extras.io_utils import ExportHelper
 
 from ..blender import exports, workflow
 from ..blender.figure import target_armature
-from ..blender.oprun import QUIET, run
+from ..blender.oprun import QUIET, Loaded, run
 from ..core.errors import CoreError
 from . import requires
 
@@ -24,7 +24,7 @@ def _export(writer):
     def load(context, filepath, progress=QUIET):
         arm = _armature(context)
         progress.stage(f"writing {filepath}")
-        return writer(context, arm, filepath), _unanimated(arm)
+        return Loaded(writer(context, arm, filepath), _unanimated(arm))
     return load
 
 

@@ -32,8 +32,7 @@ class ROTATION_POINTS_OT_solve(requires.Requires, bpy.types.Operator):
     def execute(self, context):
         def solve(context, progress, **inputs):
             progress.steps = 32
-            solved, warnings = workflow.solve(context, progress=progress.step, **inputs)
-            return solved, warnings
+            return workflow.solve(context, progress=progress.step, **inputs)
         return run(self, context, solve, self.as_keywords(),
                    lambda s: f"Solved {sum(j.solved for j in s.solution.joints)} "
                              f"of {len(s.solution.joints)} joints ({s.solution.matched})")

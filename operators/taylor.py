@@ -7,7 +7,7 @@ from bpy_extras.io_utils import ExportHelper, ImportHelper
 
 from ..blender import defaults, expansions, workflow
 from ..blender.figure import figure_armature, figure_from_armature
-from ..blender.oprun import run
+from ..blender.oprun import Loaded, run
 from ..core.errors import CoreError
 from . import requires
 
@@ -36,7 +36,7 @@ def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window,
     reports, warnings = expansions.fit(context, solved, arm, targets, frame_start, frame_end, order, whole_take,
                                        window, tolerance=tolerance, progress=progress)
     names = {s.index: s.joint.name if s.joint is not None else s.name for s in solved.figure.segments}
-    return (reports, len(targets), names), warnings
+    return Loaded((reports, len(targets), names), warnings)
 
 
 def _summary(result, joint, dof, freedoms):
