@@ -3,7 +3,7 @@
 # fits against the MLE and their speed, the truth table (synthetic subjects unlike the figure, with
 # soft tissue, fused beside data alone and prior alone), the real-captures table, segments found
 # from the motion (numbered labels, other marker sets), the batch on Dask at 1, 2 and all cores, then Blender import time and Bake Figure
-# against the solve on bpy 4.5.
+# against the solve on bpy 4.5, and the bake onto users' rigs (Rigify, Mixamo, Unreal).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source tools/matrix.sh
@@ -18,3 +18,4 @@ ensure_env "$DEMO_ENV"
 .venv/core/bin/python benchmarks/batch.py
 .venv/bpy-4.5/bin/python benchmarks/blender_bench.py "$@"
 .venv/bpy-4.5/bin/python benchmarks/retarget.py
+.venv/bpy-4.5/bin/python benchmarks/rig_bake.py

@@ -67,9 +67,10 @@ def bake_new(context, solved, take_index=0, progress=QUIET):
     pos_index = {s: k for k, s in enumerate(order)}
     parents = [None if fig.segments[s].parent is None else pos_index[fig.segments[s].parent] for s in order]
     preorder = [pos_index[seg.index] for seg in fig.preorder()]
-    channels = retarget.pose_channels(rest, posed, parents, ["QUATERNION"] * len(order), order=preorder)
+    progress.steps = 2 * len(order)
+    channels = retarget.pose_channels(rest, posed, parents, ["QUATERNION"] * len(order), order=preorder,
+                                      step=progress.step)
     fcurves = anim.fcurves_for(ob, f"{solved.takes[take_index]}|{name}")
-    progress.steps = len(channels)
     progress.stage(f"writing {len(channels)} bones x {len(frames)} frames")
     for pb, ch in zip(ob.pose.bones, channels):
         pb.rotation_mode = 'QUATERNION'
@@ -218,11 +219,13 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
     posed = retarget.targets(fig, sol, new_rest, H, Q, take_index)
     pbs = [arm_ob.pose.bones[seg.name] for seg in fig.segments]
     clamp = limits == "CLAMP"
+    progress.steps = 2 * len(pbs)
     channels = retarget.pose_channels(
         new_rest.homogeneous(), posed, [seg.parent for seg in fig.segments], [pb.rotation_mode for pb in pbs],
         order=[seg.index for seg in fig.preorder()], limits=[_limits(pb) for pb in pbs], clamp=clamp,
         locks=[_locks(pb) for pb in pbs],
-        locations=[True if seg.parent is None else (False if clamp else "stretch") for seg in fig.segments])
+        locations=[True if seg.parent is None else (False if clamp else "stretch") for seg in fig.segments],
+        step=progress.step)
     if scale is not None:
         moved = {seg.name: (rest.heads[seg.index], new_rest.heads[seg.index], scale.maps[seg.index])
                  for seg in fig.segments}
@@ -232,7 +235,6 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
     arm_ob["rp_calibration"] = calibration
     shown, name = anim.action_of(arm_ob), f"{solved.takes[take_index]}|{arm_ob.name}"
     fcurves = anim.fcurves_for(arm_ob, name)
-    progress.steps = len(channels)
     progress.stage("writing keys")
     for pb, ch in zip(pbs, channels):
         write_bone(fcurves, pb, ch, frames, clamp)

@@ -158,13 +158,13 @@ def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibrat
     rest4 = np.zeros((len(rig.bones), 4, 4))
     rest4[:, :3, :3], rest4[:, :3, 3], rest4[:, 3, 3] = rig.matrices, rig.heads, 1.0
     pbs = [ob.pose.bones[name] for name in rig.bones]
+    progress.steps = 2 * len(pbs)
     channels = retarget.pose_channels(rest4, pose.posed, list(rig.parents), [pb.rotation_mode for pb in pbs],
-                                      locations=[b == pose.root for b in range(len(rig.bones))])
+                                      locations=[b == pose.root for b in range(len(rig.bones))], step=progress.step)
     frames = solved.frames[take_index]
     name = f"{solved.takes[take_index]}|{ob.name}"
     kept = _keep_users_action(ob)
     fcurves = anim.fcurves_for(ob, name)
-    progress.steps = len(channels)
     progress.stage("writing keys")
     for pb, ch in zip(pbs, channels):
         write_bone(fcurves, pb, ch, frames, clamp=False)

@@ -588,7 +588,7 @@ def outside(values, limits):
 
 
 def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=False, locations=None,
-                  locks=None):
+                  locks=None, step=None):
     """Per bone, the channels of Blender's ``matrix_basis`` that give ``posed``.
 
     Each bone's channels are rounded to float32 (what an F-curve stores) and its matrix rebuilt
@@ -618,6 +618,8 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
         STRETCH_KEY off its rest offset (default all True).
     locks : sequence of 3 float or None, or None
         Per bone and local axis, the value a locked channel is held at with ``clamp``.
+    step : callable() or None
+        Called after each bone (progress).
 
     Returns
     -------
@@ -663,6 +665,8 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
         actual[:, s] = ref @ m
         out[s] = {"location": loc if keep else None, "rotation": rot, "outside": count,
                   "valid": valid, "keyed": keyed}
+        if step is not None:
+            step()
     return out
 
 
