@@ -23,10 +23,10 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT / "tests" / "blender"))
 import rig  # noqa: E402
+from test_rig_bake import _make  # noqa: E402  (the rigs the tests bake, built the same way)
 
 home = rig.scratch_home()
 import bpy  # noqa: E402
-import mathutils  # noqa: E402
 
 ext = rig.enable_extension(home)
 core = {n.rpartition(".")[2]: importlib.import_module(f"{ext.__name__}.core.{n}")
@@ -34,32 +34,9 @@ core = {n.rpartition(".")[2]: importlib.import_module(f"{ext.__name__}.core.{n}"
                   "formats.c3d")}
 
 
-def _mixamo_world():
-    a = np.radians(90)
-    W = np.eye(4)
-    W[:3, :3] = 0.01 * np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-    W[:3, 3] = [0.5, 0.2, 0.0]
-    return W
-
-
-RIGS = (("rigify metarig", "rigify", 1.0, 0.0, None), ("mixamo 10% taller", "mixamo", 1.1, 90.0, _mixamo_world()),
+RIGS = (("rigify metarig", "rigify", 1.0, 0.0, None),
+        ("mixamo 10% taller", "mixamo", 1.1, 90.0, core["rigs"].mixamo_world()),
         ("unreal A-pose", "unreal", 1.0, 45.0, None))
-
-
-def make_rig(fig, convention, height, arms, world):
-    r, carries = core["rigs"].build(fig, convention, height=height, arms=arms)
-    bones = [(n, r.heads[k], r.tails[k], None if r.parents[k] is None else r.bones[r.parents[k]], r.matrices[k][:, 2])
-             for k, n in enumerate(r.bones)]
-    ob = ext.blender.armature.new_armature(bpy.context, f"{convention} rig", bpy.context.scene.collection, bones)
-    if world is not None:
-        ob.matrix_world = mathutils.Matrix(np.asarray(world).tolist())
-        bpy.context.view_layer.update()
-        inv = np.linalg.inv(world)
-        with ext.blender.armature._editing(bpy.context, ob) as edit:
-            for eb in edit:
-                eb.head = list(inv[:3, :3] @ np.array(eb.head) + inv[:3, 3])
-                eb.tail = list(inv[:3, :3] @ np.array(eb.tail) + inv[:3, 3])
-    return ob, carries
 
 
 def evaluate(ob, carries, solved, every=10):
@@ -174,7 +151,7 @@ def main():
         print(f"{'rig':20s} {'bake ms':>8s} {'dir median':>10s} {'p95':>6s} {'worst':>6s} {'root travel':>11s} "
               f"{'largest turn':>12s} {'BVH back mm':>11s}")
         for label, convention, height, arms, world in RIGS:
-            ob, carries = make_rig(fig, convention, height, arms, world)
+            ob, carries = _make(ext, core, fig, convention, height, arms, world)
             t = time.perf_counter()
             bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
             ms_taken = (time.perf_counter() - t) * 1e3
@@ -188,7 +165,7 @@ def main():
         bpy.ops.rotation_points.bake(target='FIGURE')
         waits["bake figure"] = gaps.worst()
         arm = bpy.data.objects["human16"]
-        from test_workflow import _misses  # the same measure as the test
+        from test_workflow import _misses  # the same measures as the tests
         for tolerance in (0.0, 1.0):
             bpy.ops.rotation_points.show_motion(source='BAKE')
             t = time.perf_counter()

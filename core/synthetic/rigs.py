@@ -30,6 +30,16 @@ _NAMES = {
 CONVENTIONS = tuple(_NAMES) + ("unnamed",)
 
 
+def mixamo_world():
+    """(4, 4) the world matrix of an armature as Blender's FBX importer brings Mixamo's: turned 90
+    degrees about X, scaled 0.01 (bones in centimetres), here also moved off the origin."""
+    a = np.radians(90)
+    W = np.eye(4)
+    W[:3, :3] = 0.01 * np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
+    W[:3, 3] = [0.5, 0.2, 0.0]
+    return W
+
+
 def _side_name(convention, side, word):
     return _SIDES.get(convention, _SIDES["mixamo"])[0 if side == "Left" else 1].format(word)
 

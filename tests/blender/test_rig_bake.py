@@ -48,14 +48,6 @@ def _make(ext, m, fig, convention, height=1.0, arms=0.0, world=None):
     return ob, carries
 
 
-def _mixamo_world():
-    a = np.radians(90)
-    W = np.eye(4)
-    W[:3, :3] = 0.01 * np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-    W[:3, 3] = [0.5, 0.2, 0.0]
-    return W
-
-
 def _directions(ext, ob, carries, fig, every=23):
     """Degrees between each carrying bone as Blender evaluates it and its solved segment."""
     solved = ext.blender.workflow.last(bpy.context)
@@ -75,13 +67,14 @@ def _directions(ext, ob, carries, fig, every=23):
     return np.array(out)
 
 
-RIGS = {"mixamo 10% taller, scaled and turned": ("mixamo", 1.1, 90.0, _mixamo_world()),
+RIGS = {"mixamo 10% taller, scaled and turned": ("mixamo", 1.1, 90.0, "mixamo"),
         "unreal in an A-pose": ("unreal", 1.0, 45.0, None), "rigify metarig": ("rigify", 0.9, 0.0, None)}
 
 
 @pytest.mark.parametrize("name", RIGS)
 def test_each_limb_points_along_its_solved_segment(ext, m, solved_scene, name):
     convention, height, arms, world = RIGS[name]
+    world = m["rigs"].mixamo_world() if world == "mixamo" else None
     ob, carries = _make(ext, m, solved_scene, convention, height, arms, world)
     bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
     errors = _directions(ext, ob, carries, solved_scene)
@@ -93,7 +86,7 @@ def test_each_limb_points_along_its_solved_segment(ext, m, solved_scene, name):
 
 
 def test_the_root_travels_scaled_by_the_legs(ext, m, solved_scene):
-    ob, carries = _make(ext, m, solved_scene, "mixamo", 1.1, 90.0, _mixamo_world())
+    ob, carries = _make(ext, m, solved_scene, "mixamo", 1.1, 90.0, m["rigs"].mixamo_world())
     bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
     solved = ext.blender.workflow.last(bpy.context)
     H = ext.blender.bake.heads(solved)

@@ -23,16 +23,8 @@ def rest(figure):
     return onto_rig.figure_rest(figure)
 
 
-def _mixamo_world():
-    """A Mixamo FBX import: the armature object turned 90 degrees about X, scaled 0.01, moved."""
-    a = np.radians(90)
-    W = np.eye(4)
-    W[:3, :3] = 0.01 * np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
-    W[:3, 3] = [0.5, 0.2, 0.0]
-    return W
-
-
-GOAL_RIGS = {"rigify metarig": ("rigify", 1.0, 0.0, None), "mixamo 10% taller": ("mixamo", 1.1, 90.0, _mixamo_world()),
+GOAL_RIGS = {"rigify metarig": ("rigify", 1.0, 0.0, None),
+             "mixamo 10% taller": ("mixamo", 1.1, 90.0, rigs.mixamo_world()),
              "unreal in an A-pose": ("unreal", 0.95, 45.0, None)}
 
 
