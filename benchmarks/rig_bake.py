@@ -29,6 +29,7 @@ import bpy  # noqa: E402
 
 ext = rig.enable_extension(home)
 from test_rig_bake import _make  # noqa: E402  (the rigs the tests bake, built the same way)
+
 core = {n.rpartition(".")[2]: importlib.import_module(f"{ext.__name__}.core.{n}")
         for n in ("synthetic.synth", "synthetic.subjects", "synthetic.rigs", "formats.atm", "formats.markerset",
                   "formats.c3d")}
