@@ -154,11 +154,12 @@ def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibrat
     progress.stage(f"mapping {ob.name}'s bones")
     rig, found = mapping(context, fig, ob, bone_map_path)
     progress.stage(f"posing {len(rig.bones)} bones")
-    pose = onto_rig.rig_pose(fig, solved.solution, _figure_rest(context, fig), rig, found, take_index, calibration)
+    progress.steps = 2 + len(found.mapped()) + 2 * len(rig.bones)
+    pose = onto_rig.rig_pose(fig, solved.solution, _figure_rest(context, fig), rig, found, take_index, calibration,
+                             progress.step)
     rest4 = np.zeros((len(rig.bones), 4, 4))
     rest4[:, :3, :3], rest4[:, :3, 3], rest4[:, 3, 3] = rig.matrices, rig.heads, 1.0
     pbs = [ob.pose.bones[name] for name in rig.bones]
-    progress.steps = 2 * len(pbs)
     channels = retarget.pose_channels(rest4, pose.posed, list(rig.parents), [pb.rotation_mode for pb in pbs],
                                       locations=[b == pose.root for b in range(len(rig.bones))], step=progress.step)
     frames = solved.frames[take_index]

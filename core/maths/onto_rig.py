@@ -111,7 +111,7 @@ def leg_lengths(figure, rig, bone_indices, H):
     return _leg(rig_legs), _leg(subject_legs)
 
 
-def rig_pose(figure, solution, rest, rig, bone_map, take=0, calibration="REFERENCE"):
+def rig_pose(figure, solution, rest, rig, bone_map, take=0, calibration="REFERENCE", step=None):
     """Bone matrices that carry the solved motion onto a rig.
 
     Each mapped bone's world rotation is the figure bone's turn from its rest in Bake Figure
@@ -131,6 +131,8 @@ def rig_pose(figure, solution, rest, rig, bone_map, take=0, calibration="REFEREN
         Checked (:func:`core.maths.bone_map.check`).
     take : int
     calibration : {'REFERENCE', 'FIGURE'}
+    step : callable() or None
+        Called as the work goes on (progress).
 
     Returns
     -------
@@ -141,10 +143,13 @@ def rig_pose(figure, solution, rest, rig, bone_map, take=0, calibration="REFEREN
     CoreError
         An unevenly scaled armature, or legs whose length the solve does not measure.
     """
+    step = step or (lambda: None)
     R, scale = _uniform(rig)
     H = retarget.heads(figure, solution, take)
     Q = retarget.calibration_rotations(figure, solution, rest, H, take, calibration)
+    step()
     fig_posed = retarget.targets(figure, solution, rest, H, Q, take)
+    step()
     turn = np.einsum("fsij,skj->fsik", fig_posed[..., :3, :3], rest.matrices)    # world, from rest to posed
     indices = {seg: rig.index(bone) for seg, bone in bone_map.mapped().items()}
     rig_leg, subject_leg = leg_lengths(figure, rig, indices, H)
@@ -164,6 +169,7 @@ def rig_pose(figure, solution, rest, rig, bone_map, take=0, calibration="REFEREN
         posed[:, b, :3, :3] = np.einsum("ji,fjk->fik", R, world)
         posed[:, b, :3, 3] = rig.heads[b]
         posed[:, b, 3] = [0.0, 0.0, 0.0, 1.0]
+        step()
     if root is not None:
         travel = ratio * H[:, root_seg]
         posed[:, root, :3, 3] = (travel - rig.world[:3, 3]) @ R / scale

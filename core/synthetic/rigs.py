@@ -31,8 +31,17 @@ CONVENTIONS = tuple(_NAMES) + ("unnamed",)
 
 
 def mixamo_world():
-    """(4, 4) the world matrix of an armature as Blender's FBX importer brings Mixamo's: turned 90
-    degrees about X, scaled 0.01 (bones in centimetres), here also moved off the origin."""
+    """The world matrix of an armature as Blender's FBX importer brings Mixamo's: turned 90
+    degrees about X, scaled 0.01 (bones in centimetres), here also moved off the origin.
+
+    Parameters
+    ----------
+    None
+
+    Returns
+    -------
+    (4, 4) ndarray
+    """
     a = np.radians(90)
     W = np.eye(4)
     W[:3, :3] = 0.01 * np.array([[1, 0, 0], [0, np.cos(a), -np.sin(a)], [0, np.sin(a), np.cos(a)]])
