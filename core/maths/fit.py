@@ -26,10 +26,19 @@ def _sigma_matrix(sigma):
     return (s + s.T) / 2
 
 
+COLUMN_SUMS = 700
+"""From this many samples on, raw sums are taken by dot products over the columns: at 1,000
+samples they are 15% faster than ``d.T @ d``, at 100,000 3.5 times; below, their fixed cost loses
+(20 samples: 26 against 16 us, benchmarks on this project's 2-core machine)."""
+
+
 def _raw_sums(d):
     """S1 = sum x (3,), S2 = sum x x^T (3, 3), S3 = sum x |x|^2 (3,) and q = |x|^2 (N,) of (N, 3)
-    samples, by vector products (BLAS dot products over the columns: twice as fast as d.T @ d)."""
+    samples (see COLUMN_SUMS)."""
     one = np.ones(len(d))
+    if len(d) < COLUMN_SUMS:
+        q = np.einsum("ij,ij->i", d, d)
+        return one @ d, d.T @ d, d.T @ q, q
     sq = d * d
     q = sq @ np.ones(3)
     x, y, z = d[:, 0], d[:, 1], d[:, 2]
