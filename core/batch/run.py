@@ -46,7 +46,7 @@ def main(args, options):
     options = _absolute(options)
     solving.read_inputs(options)
     todo = inputs.jobs(inputs.collect(args.inputs), args.group)
-    settings = {"options": asdict(options), "group": args.group, "npz": bool(args.npz)}
+    settings = json.loads(json.dumps({"options": asdict(options), "group": args.group, "npz": bool(args.npz)}))
     kept = _kept(out, todo, settings) if args.resume else {}
     rows = dict(kept)
     pending = [j for j in todo if j.files[0] not in kept]

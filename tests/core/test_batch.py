@@ -121,6 +121,17 @@ def test_resume_solves_again_only_what_changed(library, tmp_path):
     assert second[str(changed)]["status"] == "ok"
 
 
+def test_resume_with_the_same_frames_keeps_the_results(library, tmp_path, capsys):
+    out = tmp_path / "out"
+    args = ["batch", str(library / "s1" / "walk_01.c3d"), "--out", str(out), "--workers", "1", "--frames", "10:400"]
+    assert cli.main(args) == 0
+    first = rows(out)
+    assert first[0]["frames"] == "390"
+    capsys.readouterr()
+    assert cli.main(args + ["--resume"]) == 0
+    assert rows(out) == first and "batch: 1 input(s) kept from the earlier run in" in capsys.readouterr().err
+
+
 def test_resume_with_other_settings_is_refused_and_changes_nothing(library, tmp_path, capsys):
     out = tmp_path / "out"
     assert cli.main(["batch", str(library / "s1" / "walk_01.c3d"), "--out", str(out), "--workers", "1"]) == 0
