@@ -159,7 +159,7 @@ def _plot(takes, names, marked):
             ax.plot(k, (v - median) * 1000, "o", color="red" if t in marked[b] else "0.3", ms=4)
     ax.axhline(0, color="0.7", lw=0.8)
     ax.set_xticks(range(len(names)), names, rotation=60, ha="right", fontsize=7)
-    ax.set_ylabel("mm from the subject's median")
+    ax.set_ylabel("mm from median")
     fig.tight_layout()
     buffer = io.BytesIO()
     fig.savefig(buffer, format="png")
