@@ -300,9 +300,12 @@ def _read(path, *, units=None, rate=None, rate_scale=1.0, zero_gaps=True):
         with np.errstate(invalid="ignore"):  # NaN words are invalid samples, masked below
             iw = last.astype(np.int32)
     del pts
-    invalid |= ~_all_finite(positions)
-    residuals = np.multiply(iw & 0xFF, abs(scale) * factor, dtype=np.float64)
-    cameras = ((iw >> 8) & 0xFF).astype(np.uint8)
+    invalid |= ~np.isfinite(positions[..., 0] + positions[..., 1] + positions[..., 2])
+    low = np.bitwise_and(iw, 0xFF)
+    residuals = np.multiply(low, abs(scale) * factor, dtype=np.float64)
+    np.right_shift(iw, 8, out=low)
+    np.bitwise_and(low, 0xFF, out=low)
+    cameras = low.astype(np.uint8)
     if invalid.any():
         positions[invalid] = np.nan
         residuals[invalid] = np.nan
