@@ -150,7 +150,14 @@ def _replace_shown(shown, action, name):
     action.name = name
 
 
-def _rest(arm_ob, fig):
+def armature_rest(arm_ob, fig):
+    """The figure armature's rest (armature space) in segment order.
+
+    Raises
+    ------
+    CoreError
+        When a segment has no bone.
+    """
     bones = arm_ob.data.bones
     missing = [seg.name for seg in fig.segments if seg.name not in bones]
     if missing:
@@ -211,7 +218,7 @@ def bake_figure(context, solved, arm_ob, take_index=0, calibration="REFERENCE", 
     frames = solved.frames[take_index]
     progress.stage(f"posing {len(fig.segments)} bones x {len(frames)} frames")
     sol = _in_armature(solved.solution, take_index, arm_ob)
-    rest = _rest(arm_ob, fig)
+    rest = armature_rest(arm_ob, fig)
     H = retarget.heads(fig, sol, take_index)
     Q = retarget.calibration_rotations(fig, sol, rest, H, take_index, calibration)
     scale = retarget.subject_scale(fig, rest, H, retarget.measured_heads(fig, sol)) if retarget_figure else None

@@ -12,7 +12,7 @@ from ..core.formats import bone_map as bone_map_file
 from ..core.maths import bone_map, onto_rig, retarget
 from ..core.model.rig import BoneMap, Rig
 from . import anim
-from .bake import write_bone
+from .bake import armature_rest, write_bone
 from .figure import figure_armature
 from .oprun import QUIET
 
@@ -135,13 +135,10 @@ def _figure_rest(context, figure):
     arm = figure_armature(context.scene)
     if arm is None or any(seg.name not in arm.data.bones for seg in figure.segments):
         return onto_rig.figure_rest(figure)
+    rest = armature_rest(arm, figure)
     W = np.array(arm.matrix_world)
     R = W[:3, :3] / np.linalg.norm(W[:3, :3], axis=0)
-    bones = arm.data.bones
-    heads = np.array([bones[s.name].head_local[:] for s in figure.segments])
-    tails = np.array([bones[s.name].tail_local[:] for s in figure.segments])
-    G = np.array([np.array(bones[s.name].matrix_local.to_3x3()) for s in figure.segments])
-    return retarget.Rest(heads @ W[:3, :3].T + W[:3, 3], tails @ W[:3, :3].T + W[:3, 3], R @ G)
+    return retarget.Rest(rest.heads @ W[:3, :3].T + W[:3, 3], rest.tails @ W[:3, :3].T + W[:3, 3], R @ rest.matrices)
 
 
 def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibration="REFERENCE", progress=QUIET):

@@ -134,8 +134,9 @@ def _status(solution):
     from .solving import unsolved
     for w in solution.warnings:
         progress(f"warning: {w}")
-    if unsolved(solution):
-        progress(f"error: {unsolved(solution)}")
+    why = unsolved(solution)
+    if why:
+        progress(f"error: {why}")
         return 2
     return 0
 
