@@ -6,7 +6,9 @@ in the file (``?HJC``/``?KJC``/``?AJC``, pyCGM2's ``*_CGM_2.4``, else Plug-in Ga
 ``?FEP``/``?FEO``/``?TIO``), the knee and ankle centres' distance to the lateral knee and ankle
 markers, left/right segment lengths, the share of frames with joint centres; then the two CMU
 subject-85 takes: the change of each joint's invariants (distance from the centre to each marker of
-its two segments) and that change over the combined standard errors.
+its two segments) and that change over the combined standard errors, over every marker and again
+over the markers that kept their place on their segment between the takes (a marker re-placed
+between sessions moves its invariants by its own displacement, which no solve can undo).
 
     python benchmarks/real_captures.py [--data DIR]
 """
@@ -31,6 +33,9 @@ LATERAL = {"Knee": "KNE", "Ankle": "ANK"}
 LENGTHS = {"thigh": ("Hip", "Knee"), "shank": ("Knee", "Ankle"), "upper arm": ("Shoulder", "Elbow"),
            "forearm": ("Elbow", "Wrist")}
 SIDES = {"L": "Left", "R": "Right"}
+# a marker whose median distance to another marker of its segment changes by more than this (m)
+# between the two CMU takes was re-placed (or slid) on its segment: the invariants goal's own bound
+REPLACED = 0.010
 
 
 def marker(cap, match, label):
@@ -150,36 +155,74 @@ def invariants(solution, cap, figure, match):
     return out, se
 
 
+def replaced(solution, caps, matches):
+    """Markers whose median distance to another marker of their segment differs between the takes by
+    more than REPLACED: {label: (other label, change m)}."""
+    out = {}
+    for labels in solution.segment_markers.values():
+        for i, a in enumerate(labels):
+            for b in labels[i + 1:]:
+                d = [median_distance(marker(c, m, a), marker(c, m, b)) if marker(c, m, a) is not None
+                     and marker(c, m, b) is not None else np.nan for c, m in zip(caps, matches)]
+                change = d[0] - d[1]
+                if np.isfinite(change) and abs(change) > REPLACED:
+                    for lbl, other in ((a, b), (b, a)):
+                        if abs(change) > abs(out.get(lbl, ("", 0.0))[1]):
+                            out[lbl] = (other, change)
+    return out
+
+
 def print_cmu(data, figure):
     paths = [data / "cmu_85_02.c3d", data / "cmu_85_12.c3d"]
     if not all(p.exists() for p in paths):
         print("\nCMU 85: the takes are absent")
         return
-    res = []
+    res, caps, matches, sol = [], [], [], None
     for p in paths:
         cap = c3d.read(p)
         match = markerset.detect(cap.labels, cap.point_kinds, descriptions=cap.point_descriptions)
         sol = skeleton.solve(cap, figure, match.markerset)
         res.append(invariants(sol, cap, figure, match))
+        caps.append(cap)
+        matches.append(match)
+    moved = replaced(sol, caps, matches)
     (inv_a, se_a), (inv_b, se_b) = res
-    print("\nCMU 85_02 vs 85_12: change of the joint-to-marker distances (mm) and change / combined std error")
-    print(f"{'joint':16s}{'rms change':>11s}{'max change':>11s}{'se 02':>7s}{'se 12':>7s}{'ratio':>7s}")
-    ratios, worst = [], 0.0
+    print("\nCMU 85_02 vs 85_12: change of the joint-to-marker distances (mm) and change / combined std error; "
+          "'kept': over the markers that kept their place")
+    print(f"{'joint':16s}{'rms change':>11s}{'max change':>11s}{'se 02':>7s}{'se 12':>7s}{'ratio':>7s}"
+          f"{'kept rms':>9s}{'kept max':>9s}{'ratio':>7s}")
+    ratios, kept_ratios, worst, kept_worst = [], [], 0.0, 0.0
     for name in inv_a:
         if name not in inv_b:
             continue
-        d = np.array([inv_a[name][m] - inv_b[name][m] for m in inv_a[name] if m in inv_b[name]])
+        shared = [m for m in inv_a[name] if m in inv_b[name]]
+        d = np.array([inv_a[name][m] - inv_b[name][m] for m in shared])
+        k = np.array([inv_a[name][m] - inv_b[name][m] for m in shared if m not in moved])
         if not d.size:
             continue
-        rms = float(np.sqrt(np.mean(d ** 2)))
         combined = float(np.hypot(se_a[name], se_b[name]))
-        ratio = rms / combined if combined > 0 else np.inf
-        ratios.append(ratio)
+        line = f"{name:16s}"
+        for values, into in ((d, ratios), (k, kept_ratios)):
+            if not values.size:
+                line += f"{'-':>9s}{'-':>9s}{'-':>7s}"
+                continue
+            rms = float(np.sqrt(np.mean(values ** 2)))
+            ratio = rms / combined if combined > 0 else np.inf
+            into.append(ratio)
+            width = 11 if into is ratios else 9
+            line += f"{rms * 1000:{width}.1f}{np.abs(values).max() * 1000:{width}.1f}"
+            line += f"{se_a[name] * 1000:7.1f}{se_b[name] * 1000:7.1f}" if into is ratios else ""
+            line += f"{ratio:7.2f}"
         worst = max(worst, float(np.abs(d).max()))
-        print(f"{name:16s}{rms * 1000:11.1f}{np.abs(d).max() * 1000:11.1f}{se_a[name] * 1000:7.1f}"
-              f"{se_b[name] * 1000:7.1f}{ratio:7.2f}")
+        kept_worst = max(kept_worst, float(np.abs(k).max()) if k.size else 0.0)
+        print(line)
+    print("  re-placed between the takes: " + ", ".join(
+        f"{lbl} ({other} {change * 1000:+.0f} mm)" for lbl, (other, change) in sorted(moved.items())))
     ratio = float(np.sqrt(np.mean(np.square(ratios))))
+    kept = float(np.sqrt(np.mean(np.square(kept_ratios)))) if kept_ratios else float("nan")
     print(f"  worst invariant change {worst * 1000:.1f} mm; RMS of the ratios {ratio:.2f} (goal 0.5-2)")
+    print(f"  markers that kept their place: worst invariant change {kept_worst * 1000:.1f} mm; "
+          f"RMS of the ratios {kept:.2f}")
 
 
 def main(argv=None):

@@ -21,7 +21,7 @@ from ..errors import CoreError
 from ..model.solution import FIXED, HINGE
 from ..tolerances import HINGE_TWIST_DEGREES, LIMIT_SLACK, MIN_FRAME_EDGE, STRETCH_KEY
 from . import rotations
-from .rotations import euler, euler_matrices
+from .rotations import euler, euler_matrices, quaternions_from_matrices, quaternions_to_matrices
 
 
 @dataclass(frozen=True, eq=False)
@@ -593,9 +593,10 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
 
     Each bone's channels are rounded to float32 (what an F-curve stores) and its matrix rebuilt
     from the rounded values before its children's, so rounding does not accumulate down a chain. A
-    bone with data in some frames holds its nearest earlier pose against its parent (else the
-    next) in the others, so it stays on its parent and its children's keys are computed against
-    what Blender shows.
+    bone with data in some frames turns through each gap from its pose against its parent before
+    it to its pose after it (:func:`bridged`), and holds its nearest pose before the first and after
+    the last data, so it stays on its parent and its children's keys are computed against what
+    Blender shows.
 
     Parameters
     ----------
@@ -650,7 +651,7 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
         basis = np.broadcast_to(np.eye(4), (frames, 4, 4)).copy()
         if valid.any():
             basis[valid] = inv(ref[valid]) @ posed[valid, s]
-            basis = basis[held_frames(valid)]
+            basis = bridged(basis, valid)
         loc = basis[:, :3, 3] if locations[s] else np.zeros((frames, 3))
         keep = bool(locations[s])
         if locations[s] == "stretch" and not (np.abs(loc[keyed]) > STRETCH_KEY).any():
@@ -667,6 +668,48 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
                   "valid": valid, "keyed": keyed}
         if step is not None:
             step()
+    return out
+
+
+def bridged(basis, valid):
+    """Local matrices with each run of frames without data bridged: the rotation turned at an even
+    rate from the pose before the run to the pose after it (quaternion slerp), the location moved
+    in a straight line; before the first and after the last frame with data, the nearest pose held.
+    No frame of the run turns the bone more than the motion does across it.
+
+    Parameters
+    ----------
+    basis : (F, 4, 4) array_like
+        Rigid local matrices, meaningful where ``valid``.
+    valid : (F,) array_like of bool
+
+    Returns
+    -------
+    (F, 4, 4) ndarray
+    """
+    basis = np.asarray(basis, dtype=np.float64)
+    valid = np.asarray(valid, dtype=bool)
+    out = basis[held_frames(valid)].copy()
+    known = np.flatnonzero(valid)
+    runs = np.flatnonzero(np.diff(known) > 1)
+    if not runs.size:
+        return out
+    a, b = known[runs], known[runs + 1]
+    lengths = b - a - 1
+    frames = np.concatenate([np.arange(x + 1, y) for x, y in zip(a, b)])
+    start, end = np.repeat(a, lengths), np.repeat(b, lengths)
+    t = ((frames - start) / (end - start))[:, None]
+    qa = quaternions_from_matrices(basis[start, :3, :3])
+    qb = quaternions_from_matrices(basis[end, :3, :3])
+    dot = np.einsum("ij,ij->i", qa, qb)
+    qb = np.where(dot[:, None] < 0, -qb, qb)
+    angle = np.arccos(np.clip(np.abs(dot), -1.0, 1.0))[:, None]
+    sin = np.sin(angle)
+    near = sin[:, 0] < 1e-9
+    wa = np.where(near[:, None], 1 - t, np.sin((1 - t) * angle) / np.where(near[:, None], 1.0, sin))
+    wb = np.where(near[:, None], t, np.sin(t * angle) / np.where(near[:, None], 1.0, sin))
+    out[frames, :3, :3] = quaternions_to_matrices(wa * qa + wb * qb)
+    out[frames, :3, 3] = (1 - t) * basis[start, :3, 3] + t * basis[end, :3, 3]
     return out
 
 

@@ -114,7 +114,7 @@ class _Solver:
 
     def _frame_from_markers(self, seg, entries):
         """A segment's own frame from three or more markers (rigid least squares, gaps bridged)."""
-        raw = np.stack([e.pooled("raw") for e in entries])
+        raw = np.stack([e.pooled("framing") for e in entries])
         stacked = np.stack([np.concatenate(e.filled) for e in entries])
         triple = best_triple(raw, prefer=[self._rest_marker(seg, e) is not None for e in entries])
         origins, axes, shape = cluster_frames(raw, triple)
@@ -161,7 +161,7 @@ class _Solver:
             f = self.frames[c]
             o = f.to_world(P, center)
             if weight is not None:
-                self._turn_towards(P, f, o, meeting_point(o, [e.raw[c] for e in entries], weight))
+                self._turn_towards(P, f, o, meeting_point(o, [e.framing[c] for e in entries], weight))
                 o = f.to_world(P, center)
             if swung:
                 origins, f.axes[:, seg.index] = swing_frame(o, entries[0].positions(c), f.direction(P, usual),
@@ -170,7 +170,7 @@ class _Solver:
                 origins, f.axes[:, seg.index] = joint_frame(
                     o, [e.positions(c) for e in entries], f.direction(P, axis) if n == 1 else None)
             f.origins[:, seg.index] = o if chain_start else origins
-            seen = np.logical_and.reduce([np.isfinite(e.raw[c]).all(axis=1) for e in entries])
+            seen = np.logical_and.reduce([np.isfinite(e.framing[c]).all(axis=1) for e in entries])
             f.measured[:, seg.index] = seen & f.measured[:, P] & np.isfinite(f.axes[:, seg.index]).all(axis=(1, 2))
         rest = [self._rest_marker(seg, e) for e in entries]
         B = self.rest_axes[P]

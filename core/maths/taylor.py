@@ -10,6 +10,7 @@ from math import factorial
 
 import numpy as np
 
+from .. import tolerances as tol
 from ..errors import CoreError
 from ..model.expansion import Expansion as Expansion  # what a fit returns, re-exported
 
@@ -88,8 +89,8 @@ class WindowReport:
 
 def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=None, skipped=None,
             tolerance=None):
-    """Cover [start, end] with consecutive windows of ``window`` seconds, halved where the
-    expansion misses the values by more than ``tolerance``.
+    """Cover [start, end] with consecutive windows of ``window`` seconds, broken where the values
+    jump (:func:`jumps`) and halved where the expansion misses them by more than ``tolerance``.
 
     Parameters
     ----------
@@ -126,6 +127,10 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
     edges = list(np.arange(start, end, window)) + [end]
     if len(edges) > 2 and edges[-1] - edges[-2] < window / 2:
         edges.pop(-2)
+    breaks = jumps(t, v, start, end)
+    # an edge within a quarter window of a break gives way to it, so no window is a sliver
+    edges = sorted(set(e for e in edges if e in (start, end) or min((abs(e - b) for b in breaks), default=window)
+                       >= window / 4) | set(breaks))
     fitted = []
     for a, b in zip(edges[:-1], edges[1:]):
         if ((t >= a) & (t <= b) & np.isfinite(v)).sum() < order + 1:
@@ -142,6 +147,35 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
             prediction = float(np.sqrt(np.mean((exp(t[inside]) - v[inside]) ** 2)))
         reports.append(WindowReport(exp, res, prediction, worst))
     return reports
+
+
+def jumps(times, values, start, end):
+    """Times inside (start, end) midway between two consecutive valid samples whose values change
+    faster than TAYLOR_JUMP_DEGREES_PER_SECOND: an Euler channel swinging through gimbal lock, or a
+    flip. No polynomial follows such a step; a window edge there leaves it between two windows.
+
+    Parameters
+    ----------
+    times, values : (F,) array_like
+        Seconds and degrees (NaN in gaps).
+    start, end : float
+        Seconds.
+
+    Returns
+    -------
+    list of float
+        Seconds, ascending.
+    """
+    t = np.asarray(times, dtype=np.float64)
+    v = np.asarray(values, dtype=np.float64)
+    ok = np.isfinite(v) & np.isfinite(t)
+    t, v = t[ok], v[ok]
+    if len(t) < 2:
+        return []
+    dt = np.diff(t)
+    fast = (dt > 0) & (np.abs(np.diff(v)) > tol.TAYLOR_JUMP_DEGREES_PER_SECOND * np.where(dt > 0, dt, 1.0))
+    mids = (t[:-1] + t[1:])[fast] / 2
+    return [float(m) for m in mids if start < m < end]
 
 
 def _adapted(t, v, a, b, order, segment, dof, tolerance):

@@ -30,9 +30,13 @@ class Track:
     raw : list of (F, 3) ndarray
         As measured, per take.
     filled : list of (F, 3) ndarray
-        Short gaps bridged (for frames only).
+        Short gaps bridged, and samples most of the segment's other markers disown (swaps, ghosts)
+        bridged as gaps (for frames only).
     fit : list of (F, 3) ndarray
         The samples the joint fits use: measured, away from gap edges, rigid with the segment.
+    framing : list of (F, 3) ndarray
+        As measured, less the samples most of the segment's other markers disown (swaps, ghosts;
+        with one other marker, none): what a frame is measured from.
     rigid : list of (F, 3) ndarray or None
         Every gap put where the segment's frame places the marker (segments framed by three or
         more markers, once framed); None before.
@@ -43,6 +47,7 @@ class Track:
     raw: list
     filled: list = None
     fit: list = None
+    framing: list = None
     rigid: list = None
 
     def __post_init__(self):
@@ -53,10 +58,12 @@ class Track:
         return (self.rigid if self.rigid is not None else self.filled)[c]
 
     def pooled(self, kind="positions"):
-        """The takes end to end, (sum F, 3): ``'positions'`` (:meth:`positions`) or ``'raw'``."""
+        """The takes end to end, (sum F, 3): ``'positions'`` (:meth:`positions`), ``'raw'`` or
+        ``'framing'``."""
         key = (kind, self.rigid is not None)
         if key not in self._pooled:
-            parts = self.raw if kind == "raw" else (self.rigid if self.rigid is not None else self.filled)
+            parts = {"raw": self.raw, "framing": self.framing}.get(kind) or \
+                (self.rigid if self.rigid is not None else self.filled)
             self._pooled[key] = np.concatenate(parts)
         return self._pooled[key]
 
@@ -232,7 +239,8 @@ def build(captures, figure, match, stable=True, join_unnamed=True):
     figure : Figure
     match : TakeMatch
     stable : bool
-        Keep only stable samples for the fits (away from gap edges, no swaps, no rigidity bursts).
+        Keep only stable samples for the fits (away from gap edges, no swaps, no rigidity bursts),
+        and frame segments without the samples most of a marker's mates disown.
     join_unnamed : bool
         Join unnamed markers to the segment they keep their distances to.
 
@@ -272,19 +280,28 @@ def build(captures, figure, match, stable=True, join_unnamed=True):
                      "left out of the solve" for e in entries if e not in keep]
         out[s] = keep
     for entries in out.values():
+        framing = {id(e): [] for e in entries}
         for e in entries:
-            e.filled = [fill_gaps(r, cap.rate) for r, cap in zip(e.raw, captures)]
             e.fit = []
         for c in range(len(captures)):
             rigid = _rigid_frames(entries, c) if len(entries) >= 2 and stable else None
             for e in entries:
                 if not stable:
                     ok = np.isfinite(e.raw[c]).all(axis=1)
+                    framing[id(e)].append(e.raw[c])
                 else:
                     others = [o.raw[c] for o in entries if o is not e]
                     group = np.stack(others, axis=1) if others else np.zeros((len(e.raw[c]), 0, 3))
-                    ok = _stable(e.raw[c], group) & (rigid if rigid is not None else True)
+                    off = _mate_outliers(e.raw[c], group)
+                    ok = _away_from_gaps(e.raw[c]) & ~off.any(axis=0) & (rigid if rigid is not None else True)
+                    # a sample most of its mates disown (a ghost, a swap) frames nothing: it is bridged
+                    # as a gap is (a lone mate cannot tell which of the two moved)
+                    disowned = (2 * off.sum(axis=0) > off.shape[0]) & (off.shape[0] >= 2)
+                    framing[id(e)].append(np.where(disowned[:, None], np.nan, e.raw[c]))
                 e.fit.append(np.where(ok[:, None], e.raw[c], np.nan))
+        for e in entries:
+            e.framing = framing[id(e)]
+            e.filled = [fill_gaps(r, cap.rate) for r, cap in zip(e.framing, captures)]
     return SegmentTracks(out, named, tuple(ignored), tuple(warnings))
 
 
@@ -328,16 +345,24 @@ def _join_rigid(captures, figure, out, ignored):
     return tuple(lbl for lbl in ignored if lbl not in taken), warnings
 
 
-def _stable(track, group):
-    """(F,) usable samples of a marker: valid, away from gap edges, rigid with its segment mates.
-
-    group: (F, K, 3) the segment's other markers (may be empty)."""
+def _away_from_gaps(track):
+    """(F,) bool: valid samples at least GAP_EDGE_FRAMES from a gap (interpolated or ramping
+    reconstructions sit at its edges)."""
     valid = np.isfinite(track).all(axis=1)
     edge = valid.copy()
     for shift in range(1, tol.GAP_EDGE_FRAMES + 1):
         edge[shift:] &= valid[:-shift]
         edge[:-shift] &= valid[shift:]
-    ok = edge
+    return edge
+
+
+def _mate_outliers(track, group):
+    """(K, F) bool: the frames where a marker's distance to each of its K segment mates departs from
+    its median by more than max(SWAP_DISTANCE, SWAP_MADS median absolute deviations): a swap or a
+    ghost on one side of the pair.
+
+    group: (F, K, 3) the segment's other markers (K may be 0)."""
+    out = np.zeros((group.shape[1], len(track)), bool)
     for k in range(group.shape[1]):
         d = np.linalg.norm(track - group[:, k], axis=1)
         fin = np.isfinite(d)
@@ -345,9 +370,8 @@ def _stable(track, group):
             continue
         med = np.median(d[fin])
         mad = np.median(np.abs(d[fin] - med))
-        bad = fin & (np.abs(d - med) > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad))
-        ok &= ~bad
-    return ok
+        out[k] = fin & (np.abs(d - med) > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad))
+    return out
 
 
 def _rigid_frames(entries, c):

@@ -604,9 +604,11 @@ def test_a_whole_take_fit_skips_windows_inside_gaps(ext, core_mods, tmp_path):
     assert len(reports) >= 5 and all(not (2.0 < r.expansion.start < 3.5) for r in reports)
 
 
-def test_bake_new_holds_a_bone_through_its_gap(ext, core_mods, tmp_path):
-    """The left shin's markers missing for 1.5 s: Bake New keys every frame, the shin holding its
-    last pose through the gap, and every head with a solved centre still on it."""
+def test_bake_new_bridges_a_bone_through_its_gap(ext, core_mods, tmp_path):
+    """The left shin's markers missing for 1.5 s: Bake New keys every frame, the shin turning through
+    the gap from its last pose before it to its first after it at an even rate (Blender's own
+    Quaternion.slerp is the second method), and every head with a solved centre still on it."""
+    from mathutils import Quaternion
     fig, cap = _solved_gappy_take(core_mods, tmp_path)
     bpy.ops.rotation_points.bake(target='NEW')
     arm = bpy.data.objects["gappy Skeleton"]
@@ -614,10 +616,14 @@ def test_bake_new_holds_a_bone_through_its_gap(ext, core_mods, tmp_path):
     shin = fig.segment("LeftShin").index
     seen = np.isfinite(solved.solution.takes[0].axes[:, shin]).all(axis=(1, 2))
     gap = np.flatnonzero(~seen)
-    assert 150 < len(gap) < 200
+    assert 150 < len(gap) < 200 and np.array_equal(gap, np.arange(gap[0], gap[-1] + 1))
     q = np.stack([keys(fcurve(arm, ext, 'pose.bones["LeftShin"].rotation_quaternion', i))[:, 1] for i in range(4)], 1)
     assert len(q) == cap.n_frames
-    assert np.array_equal(q[gap], np.repeat(q[gap[0] - 1][None], len(gap), axis=0))
+    before, after = Quaternion(q[gap[0] - 1]), Quaternion(q[gap[-1] + 1])
+    span = gap[-1] + 2 - gap[0]
+    for k, f in enumerate(gap, start=1):
+        want = np.array(before.slerp(after, k / span))
+        assert min(np.abs(q[f] - want).max(), np.abs(q[f] + want).max()) < 1e-5, (f, q[f], want)
     # through the gap the shin stays on the knee the thigh carries
     worst = _evaluated(ext, arm, solved, every=23, counts=lambda f, name: seen[f] or name == "LeftShin")[0]
     assert worst < 1e-5

@@ -117,7 +117,9 @@ def test_clamping_holds_channels_within_limits_and_counts_what_it_moved():
     assert str(err.value) == "bone 0's parent 1 comes after it in the order"
 
 
-def test_a_bone_without_data_holds_its_last_pose_for_its_children():
+def test_a_bone_without_data_is_bridged_for_its_children():
+    """Through a gap the bone moves from its pose before to its pose after; its child, whose data
+    never stop, keeps its own world pose against the bridged parent."""
     rest = np.stack([np.eye(4), np.eye(4)])
     rest[1, 2, 3] = 1.0
     posed = np.tile(rest, (5, 1, 1, 1))
@@ -126,8 +128,42 @@ def test_a_bone_without_data_holds_its_last_pose_for_its_children():
     posed[2:4, 0] = np.nan
     out = retarget.pose_channels(rest, posed, [None, 0], ["XYZ", "XYZ"])
     assert out[0]["valid"].tolist() == [True, True, False, False, True] and out[0]["keyed"].all()
-    assert np.allclose(out[0]["location"][:, 0], [0, 0.1, 0.1, 0.1, 0.4])
-    assert np.allclose(out[1]["location"][:, 0], [0, 0, 0.1, 0.2, 0], atol=1e-7)
+    assert np.allclose(out[0]["location"][:, 0], [0, 0.1, 0.2, 0.3, 0.4])
+    assert np.allclose(out[1]["location"][:, 0], 0.0, atol=1e-7)
+
+
+def test_a_gap_turns_at_an_even_rate_and_the_ends_hold():
+    """The second method: a turn about one fixed axis is the angle moved in proportion to time; a
+    slerp from 10 to 90 degrees over eight frames puts frame k at 10 + 10 k degrees, whatever the
+    axis, and the location on the straight line; before the first and after the last data the
+    nearest pose holds."""
+    axis = np.array([1.0, 2.0, 2.0]) / 3.0
+    frames = 14
+    angles = np.radians(np.arange(frames) * 10.0)
+    basis = np.tile(np.eye(4), (frames, 1, 1))
+    basis[:, :3, :3] = rotvec_to_matrix(angles[:, None] * axis)
+    basis[:, :3, 3] = np.arange(frames)[:, None] * np.array([0.01, -0.02, 0.03])
+    valid = np.ones(frames, bool)
+    valid[[0, 2, 3, 4, 5, 6, 7, 8, 12, 13]] = False
+    got = retarget.bridged(np.where(valid[:, None, None], basis, np.nan), valid)
+    inside = np.arange(1, 10)
+    assert np.allclose(got[inside], basis[inside], atol=1e-12)
+    assert np.allclose(got[0], basis[1]) and np.allclose(got[12], basis[11]) and np.allclose(got[13], basis[11])
+    turn = [np.degrees(np.arccos(np.clip((np.trace(got[k, :3, :3].T @ got[k + 1, :3, :3]) - 1) / 2, -1, 1)))
+            for k in range(1, 9)]
+    assert np.allclose(turn, 10.0, atol=1e-9)
+
+
+def test_a_gap_across_a_half_turn_takes_the_shorter_way():
+    """Quaternions q and -q are one rotation: from 0 to 170 degrees and from 0 to 190 degrees the
+    bridge turns 170 degrees one way and 170 the other (the motion's own turn), never 190."""
+    for end, step in ((170.0, 170.0 / 3), (190.0, -170.0 / 3)):
+        basis = np.tile(np.eye(4), (4, 1, 1))
+        basis[3, :3, :3] = rotvec_to_matrix(np.array([0.0, 0.0, np.radians(end)]))
+        valid = np.array([True, False, False, True])
+        got = retarget.bridged(basis, valid)
+        expected = rotvec_to_matrix(np.array([[0.0, 0.0, np.radians(step * k)] for k in (1, 2)]))
+        assert np.allclose(got[1:3, :3, :3], expected, atol=1e-12)
 
 
 def test_the_most_rest_like_frame_and_its_turn(figure):

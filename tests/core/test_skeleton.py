@@ -1,6 +1,7 @@
 """The hierarchy solver on synthetic captures with known joint centres, and on real CMU takes."""
 
 import json
+from dataclasses import replace
 
 import numpy as np
 import pytest
@@ -308,3 +309,22 @@ def test_a_static_trials_medial_markers_place_a_walks_knees(figure):
     # measured: 27.7 / 27.8 mm from the walk alone, 1.3 / 1.4 mm with the static
     assert min(errors[1, "LeftKnee"], errors[1, "RightKnee"]) > 0.015
     assert max(errors[2, "LeftKnee"], errors[2, "RightKnee"]) < 0.004
+
+
+def test_a_ghost_marker_frames_nothing_and_is_bridged_as_a_gap_is(figure, marker_set):
+    """The heel marker's label taken by a reflection 3 m overhead for 20 frames (both its mates
+    disown it): the foot is framed exactly as if those samples were missing (the second method: the
+    same capture with a gap there), so the ghost turns no frame and moves no centre more than the
+    gap would."""
+    cap, _ = synth.figure_capture(figure, marker_set, frames=1200, seed=9)
+    heel = cap.labels.index("LHEE")
+    ghosted, gapped = cap.positions.copy(), cap.positions.copy()
+    ghosted[600:620, heel] = np.array([0.0, 0.0, 3.0])
+    gapped[600:620, heel] = np.nan
+    ghost = skeleton.solve(replace(cap, positions=ghosted), figure, marker_set)
+    gap = skeleton.solve(replace(cap, positions=gapped), figure, marker_set)
+    foot = figure.segment("LeftFoot").index
+    np.testing.assert_allclose(ghost.takes[0].axes[:, foot], gap.takes[0].axes[:, foot], atol=1e-12)
+    # the fits differ only by the samples beside a gap, which a gap's edges lose and a ghost's keep
+    np.testing.assert_allclose(ghost.takes[0].centres, gap.takes[0].centres, atol=2e-3)
+    assert np.isfinite(ghost.takes[0].axes[600:620, foot]).all()

@@ -158,3 +158,23 @@ def test_windows_halve_where_the_expansion_misses_by_more_than_the_tolerance():
     for r in adapted:
         inside = (t >= r.expansion.start) & (t <= r.expansion.end)
         assert r.worst == pytest.approx(float(np.abs(r.expansion(t[inside]) - v[inside]).max()))
+
+
+def test_windows_break_where_a_channel_jumps_and_nowhere_a_joint_can_turn():
+    """An Euler channel through gimbal lock steps 150 degrees between two frames: a window edge goes
+    between them, so each side is one exact cubic; a channel turning at 2,000 deg/s (faster than
+    any joint but a pitcher's elbow) is followed, not broken."""
+    t = np.arange(0, 2.0, 1 / 120)
+    step = t > 1.13
+    v = 0.5 * t ** 3 - 2 * t + 150.0 * step - 3.0 * step * t ** 2
+    breaks = taylor.jumps(t, v, t[0], t[-1])
+    assert breaks == [pytest.approx((t[~step][-1] + t[step][0]) / 2)]
+    reports = taylor.windows(t, v, 0.5, order=3)
+    assert all(not (r.expansion.start < breaks[0] < r.expansion.end) for r in reports)
+    assert any(r.expansion.end == breaks[0] for r in reports) and any(r.expansion.start == breaks[0] for r in reports)
+    assert all(a.expansion.end == b.expansion.start for a, b in zip(reports, reports[1:]))
+    assert min(r.expansion.end - r.expansion.start for r in reports) >= 0.5 / 4
+    assert max(r.worst for r in reports) < 1e-6
+    fast = 2000.0 * t - 400 * t ** 2
+    assert taylor.jumps(t, fast, t[0], t[-1]) == []
+    assert taylor.jumps(t, np.where(step, np.nan, v), t[0], t[-1]) == []
