@@ -40,8 +40,7 @@ def _new_armature(context, solved, name, head0, Q0):
 def bake_new(context, solved, take_index=0, progress=QUIET):
     """A new armature from the solved skeleton: every frame, each bone's world head is the
     solved joint centre (a bone turns through a gap from its pose before it to its pose after it,
-    as in Bake Figure). Returns
-    the armature object."""
+    as in Bake Figure). Returns the armature object."""
     sol = solved.solution
     frames = solved.frames[take_index]
     fig = solved.figure
