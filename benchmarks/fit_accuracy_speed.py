@@ -154,11 +154,20 @@ def skeleton_scaling():
 
 def cli_wall(name, path, runs=7):
     """``python -m core solve`` wall time, interpreter start included: best and median of ``runs``
-    (a shared machine's timings scatter by a third from run to run)."""
-    best, median = best_of(lambda: subprocess.run([sys.executable, "-m", "core", "solve", str(path)], cwd=ROOT,
-                                                  check=True, capture_output=True), runs)
-    print(f"python -m core solve ({name}): best {best:.3f} s, median {median:.3f} s of {runs} runs wall, "
-          "interpreter start included")
+    (a shared machine's timings scatter by a third from run to run), as the environment runs it and
+    with compiled bytecode cached (a Python installation's usual start: PYTHONDONTWRITEBYTECODE, set
+    on some machines, compiles every module on every run)."""
+    import os
+    with tempfile.TemporaryDirectory() as cache:
+        warm = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+        warm["PYTHONPYCACHEPREFIX"] = cache
+        for label, env in (("as run here", dict(os.environ)), ("bytecode cached", warm)):
+            command = [sys.executable, "-m", "core", "solve", str(path)]
+            subprocess.run(command, cwd=ROOT, check=True, capture_output=True, env=env)
+            best, median = best_of(lambda: subprocess.run(command, cwd=ROOT, check=True, capture_output=True,
+                                                          env=env), runs)
+            print(f"python -m core solve ({name}, {label}): best {best:.3f} s, median {median:.3f} s of {runs} "
+                  "runs wall, interpreter start included")
 
 
 if __name__ == "__main__":
