@@ -285,14 +285,13 @@ def build(captures, figure, match, stable=True, join_unnamed=True):
             e.fit = []
         for c in range(len(captures)):
             rigid = _rigid_frames(entries, c) if len(entries) >= 2 and stable else None
-            for e in entries:
+            pairs = _pair_outliers([e.raw[c] for e in entries]) if stable else None
+            for i, e in enumerate(entries):
                 if not stable:
                     ok = np.isfinite(e.raw[c]).all(axis=1)
                     framing[id(e)].append(e.raw[c])
                 else:
-                    others = [o.raw[c] for o in entries if o is not e]
-                    group = np.stack(others, axis=1) if others else np.zeros((len(e.raw[c]), 0, 3))
-                    off = _mate_outliers(e.raw[c], group)
+                    off = np.delete(pairs[i], i, axis=0)
                     ok = _away_from_gaps(e.raw[c]) & ~off.any(axis=0) & (rigid if rigid is not None else True)
                     # a sample most of its mates disown (a ghost, a swap) frames nothing: it is bridged
                     # as a gap is (a lone mate cannot tell which of the two moved)
@@ -356,21 +355,24 @@ def _away_from_gaps(track):
     return edge
 
 
-def _mate_outliers(track, group):
-    """(K, F) bool: the frames where a marker's distance to each of its K segment mates departs from
-    its median by more than max(SWAP_DISTANCE, SWAP_MADS median absolute deviations): a swap or a
-    ghost on one side of the pair.
+def _pair_outliers(tracks):
+    """(K, K, F) bool, symmetric: the frames where the distance between markers a and b of one
+    segment departs from its median by more than max(SWAP_DISTANCE, SWAP_MADS median absolute
+    deviations): a swap or a ghost on one side of the pair.
 
-    group: (F, K, 3) the segment's other markers (K may be 0)."""
-    out = np.zeros((group.shape[1], len(track)), bool)
-    for k in range(group.shape[1]):
-        d = np.linalg.norm(track - group[:, k], axis=1)
-        fin = np.isfinite(d)
-        if fin.sum() < 10:
-            continue
-        med = np.median(d[fin])
-        mad = np.median(np.abs(d[fin] - med))
-        out[k] = fin & (np.abs(d - med) > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad))
+    tracks: K (F, 3) arrays, world metres, NaN where missing."""
+    K = len(tracks)
+    frames = len(tracks[0]) if K else 0
+    out = np.zeros((K, K, frames), bool)
+    for a in range(K):
+        for b in range(a + 1, K):
+            d = np.linalg.norm(tracks[a] - tracks[b], axis=1)
+            fin = np.isfinite(d)
+            if fin.sum() < 10:
+                continue
+            med = np.median(d[fin])
+            mad = np.median(np.abs(d[fin] - med))
+            out[a, b] = out[b, a] = fin & (np.abs(d - med) > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad))
     return out
 
 
