@@ -164,8 +164,8 @@ def cli_wall(name, path, runs=7):
         for label, env in (("as run here", dict(os.environ)), ("bytecode cached", warm)):
             command = [sys.executable, "-m", "core", "solve", str(path)]
             subprocess.run(command, cwd=ROOT, check=True, capture_output=True, env=env)
-            best, median = best_of(lambda: subprocess.run(command, cwd=ROOT, check=True, capture_output=True,
-                                                          env=env), runs)
+            best, median = best_of(lambda command=command, env=env: subprocess.run(
+                command, cwd=ROOT, check=True, capture_output=True, env=env), runs)
             print(f"python -m core solve ({name}, {label}): best {best:.3f} s, median {median:.3f} s of {runs} "
                   "runs wall, interpreter start included")
 
