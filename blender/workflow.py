@@ -89,26 +89,66 @@ def panel_markerset(settings):
     return str(markerset_folder(settings.markerset_dir) / settings.markerset_file)
 
 
-def solve(context, progress=None, figure="", markerset="", markerset_dir="", correlation=""):
-    """Solve every imported take of the scene (they pool as one actor) with :func:`inputs`;
-    returns ``(Solved, warnings)``."""
-    scene = context.scene
-    colls = takes(scene)
+@dataclass(eq=False)
+class SolveInputs:
+    """What a solve reads from the scene before ``core`` runs (:func:`solve_inputs`): nothing in it
+    is a Blender object, so the solve itself may run on another thread."""
+
+    takes: list            # take collection names
+    identity: object       # the takes as :func:`state.takes_identity` saw them
+    captures: list
+    frames: list
+    figure: object
+    markerset: object
+    correlation: object
+
+
+def solve_inputs(context, figure="", markerset="", markerset_dir="", correlation=""):
+    """The scene's takes and the solve's :func:`inputs`, read once (a :class:`SolveInputs`)."""
+    colls = takes(context.scene)
     if not colls:
         raise CoreError("no capture in the scene: import a C3D file first")
-    figure, ms, corr = inputs(context, figure, markerset, markerset_dir, correlation)
-    identity = state.takes_identity(colls)
+    fig, ms, corr = inputs(context, figure, markerset, markerset_dir, correlation)
     captures, frames = zip(*(scene_capture(c) for c in colls))
-    solution = skeleton.solve(list(captures), figure, ms, corr, progress=progress)
+    return SolveInputs([c.name for c in colls], state.takes_identity(colls), list(captures), list(frames), fig, ms,
+                       corr)
+
+
+def compute(prepared, progress=None):
+    """``core``'s solve of prepared inputs (no Blender data touched)."""
+    return skeleton.solve(prepared.captures, prepared.figure, prepared.markerset, prepared.correlation,
+                          progress=progress)
+
+
+def store(context, prepared, solution):
+    """Show and keep a solve of :func:`solve_inputs`' takes; returns ``Loaded(Solved, warnings)``.
+
+    Raises
+    ------
+    CoreError
+        Nothing could be solved, or the scene's takes changed since they were read.
+    """
+    scene = context.scene
+    colls = takes(scene)
+    if state.takes_identity(colls) != prepared.identity:
+        raise CoreError("the scene's takes changed while they were being solved: nothing was stored; "
+                        "press Solve again")
     if not any(j.solved for j in solution.joints if j.kind != "fixed"):
         raise CoreError("no joint could be solved: " + "; ".join(solution.warnings[:5]))
-    if ms is None:
-        ms = solution.used_markerset
-    solved = Solved(solution, figure, ms, [c.name for c in colls], list(frames), list(captures))
+    ms = prepared.markerset if prepared.markerset is not None else solution.used_markerset
+    solved = Solved(solution, prepared.figure, ms, list(prepared.takes), list(prepared.frames),
+                    list(prepared.captures))
     build_data_skeleton(context, solved)
     _store_results(scene, solution)       # last: nothing after it can fail and leave it half-done
-    state.keep_solve(scene, identity, solved)
+    state.keep_solve(scene, prepared.identity, solved)
     return Loaded(solved, list(solution.warnings))
+
+
+def solve(context, progress=None, figure="", markerset="", markerset_dir="", correlation=""):
+    """Solve every imported take of the scene (they pool as one actor) with :func:`inputs`;
+    returns ``Loaded(Solved, warnings)``."""
+    prepared = solve_inputs(context, figure, markerset, markerset_dir, correlation)
+    return store(context, prepared, compute(prepared, progress))
 
 
 def last(context):

@@ -4,7 +4,7 @@ import bpy
 from bpy.props import BoolProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from ..blender import workflow
+from ..blender import jobs, workflow
 from ..blender.oprun import run
 from ..core.errors import CoreError
 from ..core.formats import correlation
@@ -31,11 +31,41 @@ class ROTATION_POINTS_OT_solve(requires.Requires, bpy.types.Operator):
 
     def execute(self, context):
         def solve(context, progress, **inputs):
-            progress.steps = 32
+            progress.steps = SOLVE_STEPS
             return workflow.solve(context, progress=progress.step, **inputs)
-        return run(self, context, solve, self.as_keywords(),
-                   lambda s: f"Solved {sum(j.solved for j in s.solution.joints)} "
-                             f"of {len(s.solution.joints)} joints ({s.solution.matched})")
+        return run(self, context, solve, self.as_keywords(), _solved)
+
+    def invoke(self, context, event):
+        """From the interface the solve runs on a thread while Blender stays live; Esc cancels it."""
+        if not jobs.modal_allowed(context):
+            return self.execute(context)
+        try:
+            prepared = workflow.solve_inputs(context, **self.as_keywords())
+        except CoreError as exc:
+            self.report({'ERROR'}, str(exc))
+            return {'CANCELLED'}
+        self._run = jobs.ModalRun(self, SOLVE_STEPS, workflow.compute,
+                                  lambda context, solution: run(self, context, lambda context: workflow.store(
+                                      context, prepared, solution), {}, _solved))
+        self._run.start(context, prepared)
+        self._timer = context.window_manager.event_timer_add(jobs.TICK_SECONDS, window=context.window)
+        context.window_manager.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def modal(self, context, event):
+        answer = self._run.event(context, event.type)
+        if answer & {'FINISHED', 'CANCELLED'}:
+            context.window_manager.event_timer_remove(self._timer)
+        return answer
+
+
+SOLVE_STEPS = 32
+"""Progress reports of a solve: one per segment and stage of the bundled figure, with room."""
+
+
+def _solved(s):
+    joints = s.solution.joints
+    return f"Solved {sum(j.solved for j in joints)} of {len(joints)} joints ({s.solution.matched})"
 
 
 def _save_correlation(context, filepath, markerset="", from_motion=False):

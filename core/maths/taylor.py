@@ -90,7 +90,8 @@ class WindowReport:
 def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=None, skipped=None,
             tolerance=None):
     """Cover [start, end] with consecutive windows of ``window`` seconds, broken where the values
-    jump (:func:`jumps`) and halved where the expansion misses them by more than ``tolerance``.
+    jump (:func:`jumps`) or stop for long (:func:`long_gaps`), and halved where the expansion misses
+    them by more than ``tolerance``.
 
     Parameters
     ----------
@@ -127,7 +128,7 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
     edges = list(np.arange(start, end, window)) + [end]
     if len(edges) > 2 and edges[-1] - edges[-2] < window / 2:
         edges.pop(-2)
-    breaks = jumps(t, v, start, end)
+    breaks = sorted(jumps(t, v, start, end) + long_gaps(t, v, start, end))
     # an edge within a quarter window of a break gives way to it, so no window is a sliver
     edges = sorted(set(e for e in edges if e in (start, end) or min((abs(e - b) for b in breaks), default=window)
                        >= window / 4) | set(breaks))
@@ -175,6 +176,33 @@ def jumps(times, values, start, end):
     dt = np.diff(t)
     fast = (dt > 0) & (np.abs(np.diff(v)) > tol.TAYLOR_JUMP_DEGREES_PER_SECOND * np.where(dt > 0, dt, 1.0))
     mids = (t[:-1] + t[1:])[fast] / 2
+    return [float(m) for m in mids if start < m < end]
+
+
+def long_gaps(times, values, start, end):
+    """Times inside (start, end) midway across each run of missing values longer than
+    MAX_FILL_SECONDS: the motion on either side of it is not one polynomial's (no marker path is
+    trusted to stay near a cubic for longer), so no window spans it.
+
+    Parameters
+    ----------
+    times, values : (F,) array_like
+        Seconds and degrees (NaN in gaps).
+    start, end : float
+        Seconds.
+
+    Returns
+    -------
+    list of float
+        Seconds, ascending.
+    """
+    t = np.asarray(times, dtype=np.float64)
+    v = np.asarray(values, dtype=np.float64)
+    known = t[np.isfinite(v) & np.isfinite(t)]
+    if len(known) < 2:
+        return []
+    wide = np.diff(known) > tol.MAX_FILL_SECONDS
+    mids = (known[:-1] + known[1:])[wide] / 2
     return [float(m) for m in mids if start < m < end]
 
 

@@ -94,10 +94,11 @@ def test_angle_csv_round_trip(tmp_path):
 def test_windows_inside_gaps_are_skipped_and_counted():
     t = np.arange(0, 3, 1 / 120)
     v = 40 * np.sin(1.3 * t)
-    v[110:250] = np.nan                         # 0.92-2.08 s: the 1.0-1.5 and 1.5-2.0 s windows are empty
+    v[110:250] = np.nan                         # 0.92-2.08 s: the windows from 1.0 to 2.0 s are empty
     skipped = []
     reports = taylor.windows(t, v, 0.5, order=3, skipped=skipped)
-    assert skipped == [(1.0, 1.5), (1.5, 2.0)]
+    middle = (t[109] + t[250]) / 2              # a gap that long breaks the windows across its middle
+    assert skipped == [(1.0, pytest.approx(middle)), (pytest.approx(middle), 2.0)]
     assert [round(r.expansion.start, 2) for r in reports] == [0.0, 0.5, 2.0, 2.5]
     assert all(r.residual < 0.05 for r in reports)
 
@@ -178,3 +179,19 @@ def test_windows_break_where_a_channel_jumps_and_nowhere_a_joint_can_turn():
     fast = 2000.0 * t - 400 * t ** 2
     assert taylor.jumps(t, fast, t[0], t[-1]) == []
     assert taylor.jumps(t, np.where(step, np.nan, v), t[0], t[-1]) == []
+
+
+def test_no_window_spans_a_long_gap():
+    """Values missing for 0.6 s between two motions no cubic joins: an edge goes across the gap, so
+    each side is fitted alone (exactly); a gap shorter than MAX_FILL_SECONDS is fitted across."""
+    from core import tolerances as tol
+    t = np.arange(0, 2.0, 1 / 120)
+    v = np.where(t < 1.0, 10 * t, 80 - 40 * t + 5 * t ** 2)
+    gappy = np.where((t > 0.7) & (t < 1.3), np.nan, v)
+    edge = taylor.long_gaps(t, gappy, t[0], t[-1])
+    assert len(edge) == 1 and 0.7 < edge[0] < 1.3
+    reports = taylor.windows(t, gappy, 0.5, order=3)
+    assert all(not (r.expansion.start < edge[0] < r.expansion.end) for r in reports)
+    assert max(r.worst for r in reports) < 1e-6
+    short = np.where((t > 0.95) & (t < 0.95 + tol.MAX_FILL_SECONDS / 2), np.nan, v)
+    assert taylor.long_gaps(t, short, t[0], t[-1]) == []
