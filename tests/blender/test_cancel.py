@@ -9,12 +9,24 @@ import types
 
 import bpy
 import pytest
-from test_workflow import core_mods, scene_with_capture  # noqa: F401  (fixtures)
+from rig import ASSETS
 
 
 @pytest.fixture
 def jobs(ext):
     return importlib.import_module(f"{ext.__name__}.blender.jobs")
+
+
+@pytest.fixture
+def scene_with_capture(ext, tmp_path):
+    """The figure and a 600-frame synthetic take imported into the scene."""
+    core = ext.core
+    synth = importlib.import_module(f"{ext.__name__}.core.synthetic.synth")
+    figure = core.formats.atm.read(ASSETS / "human16.atm")
+    cap, _ = synth.figure_capture(figure, core.formats.markerset.read(ASSETS / "cmu41.txt"), frames=600, seed=3)
+    core.formats.c3d.write(tmp_path / "walk.c3d", cap)
+    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
 
 
 class Operator:
