@@ -332,9 +332,10 @@ BONE_OUTLIER_Z = 3.5
 BONE_OUTLIER_FLOOR = 0.010
 BONE_OUTLIER_TAKES = 3
 
-# Taylor expansions (core.maths.taylor): a channel changing faster than this (degrees per second)
-# between two consecutive samples is not a joint turning but an Euler channel swinging through
-# gimbal lock, or a flip. The fastest joint rotation measured in sport, elbow extension in baseball
-# pitching, peaks at about 2,300-2,500 deg/s (Fleisig et al. 1995, Am J Sports Med 23:233); a
-# fifth above it, a window edge goes between the two samples instead of a polynomial through them.
-TAYLOR_JUMP_DEGREES_PER_SECOND = 3000.0
+# The fastest a body segment turns (degrees per second). The fastest joint rotation measured in
+# sport, elbow extension in baseball pitching, peaks at about 2,300-2,500 deg/s (Fleisig et al.
+# 1995, Am J Sports Med 23:233); a fifth above it, a segment frame turning faster between two
+# frames is a marker swap or a ghost (core.maths.frames.too_fast: those frames are left to be
+# bridged), and a Taylor channel changing faster is an Euler channel swinging through gimbal lock,
+# or a flip (core.maths.taylor.jumps: a window edge goes between the two samples).
+FASTEST_TURN_DEGREES_PER_SECOND = 3000.0

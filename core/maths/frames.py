@@ -353,6 +353,46 @@ def cluster_frames(tracks, triple, shape=None):
     return origins, R, shape
 
 
+def too_fast(axes, rate, limit=None):
+    """Frames a segment could not have turned to: each frame is compared with the last frame kept
+    before it and left out while it lies farther than ``limit`` allows in the time between (a swap
+    or a ghost flings a marker frame away at thousands of degrees per second). A lasting change is
+    kept from the frame the limit reaches it: a half turn within 180 / ``limit`` seconds.
+
+    Parameters
+    ----------
+    axes : (F, 3, 3) array_like
+        The segment's frames, NaN where missing.
+    rate : float
+        Frames per second.
+    limit : float or None
+        Degrees per second (default FASTEST_TURN_DEGREES_PER_SECOND).
+
+    Returns
+    -------
+    (F,) ndarray of bool
+    """
+    R = np.asarray(axes, dtype=np.float64)
+    step = np.radians(tol.FASTEST_TURN_DEGREES_PER_SECOND if limit is None else limit) / rate
+    out = np.zeros(len(R), bool)
+    ok = np.flatnonzero(np.isfinite(R).all(axis=(1, 2)))
+    if len(ok) < 2:
+        return out
+    cos = (np.einsum("fij,fij->f", R[ok[:-1]], R[ok[1:]]) - 1) / 2
+    fast = np.flatnonzero(np.arccos(np.clip(cos, -1, 1)) > step * np.diff(ok))
+    k = 0
+    while k < len(fast):
+        ref, i = ok[fast[k]], fast[k] + 1
+        while i < len(ok):
+            c = (np.trace(R[ref].T @ R[ok[i]]) - 1) / 2
+            if np.arccos(np.clip(c, -1, 1)) <= step * (ok[i] - ref):
+                break
+            out[ok[i]] = True
+            i += 1
+        k = int(np.searchsorted(fast, i))
+    return out
+
+
 def best_rotations(K, start, steps=3):
     """The rotations R maximising tr(R^T K) (Kabsch: K = sum of data x reference^T over a
     cluster's centred markers, so that data = R reference), by Newton steps on SO(3) from a nearby

@@ -33,6 +33,7 @@ from .frames import (
     meeting_point,
     rigid_fill,
     swing_frame,
+    too_fast,
 )
 from .rotations import rotvec_to_matrix
 
@@ -122,8 +123,13 @@ class _Solver:
         if not measured.all():
             rows = np.flatnonzero(~measured)
             origins[rows], axes[rows], _ = cluster_frames(stacked[:, rows], triple, shape)
-        filled = rigid_fill(stacked, origins, axes, shape)
         takes = [slice(self.offsets[c], self.offsets[c + 1]) for c in range(len(self.captures))]
+        for c, sl in enumerate(takes):
+            # a frame turned faster than a body turns is a swap's or a ghost's: it is left out
+            # (a bake turns through it as through a gap)
+            fast = np.flatnonzero(too_fast(axes[sl], self.captures[c].rate)) + sl.start
+            origins[fast], axes[fast], measured[fast] = np.nan, np.nan, False
+        filled = rigid_fill(stacked, origins, axes, shape)
         for c, sl in enumerate(takes):
             self.frames[c].origins[:, seg.index] = origins[sl]
             self.frames[c].axes[:, seg.index] = axes[sl]

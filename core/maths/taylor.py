@@ -152,7 +152,7 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
 
 def jumps(times, values, start, end):
     """Times inside (start, end) midway between two consecutive valid samples whose values change
-    faster than TAYLOR_JUMP_DEGREES_PER_SECOND: an Euler channel swinging through gimbal lock, or a
+    faster than FASTEST_TURN_DEGREES_PER_SECOND: an Euler channel swinging through gimbal lock, or a
     flip. No polynomial follows such a step; a window edge there leaves it between two windows.
 
     Parameters
@@ -174,7 +174,7 @@ def jumps(times, values, start, end):
     if len(t) < 2:
         return []
     dt = np.diff(t)
-    fast = (dt > 0) & (np.abs(np.diff(v)) > tol.TAYLOR_JUMP_DEGREES_PER_SECOND * np.where(dt > 0, dt, 1.0))
+    fast = (dt > 0) & (np.abs(np.diff(v)) > tol.FASTEST_TURN_DEGREES_PER_SECOND * np.where(dt > 0, dt, 1.0))
     mids = (t[:-1] + t[1:])[fast] / 2
     return [float(m) for m in mids if start < m < end]
 

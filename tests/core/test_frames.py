@@ -172,3 +172,25 @@ def test_meeting_point_keeps_the_child_markers_at_their_distances():
     assert np.sqrt(np.mean(inplane(after) ** 2)) < 0.1 * np.sqrt(np.mean(inplane(before) ** 2))
     across = [np.sqrt(np.mean(np.sum(e * normal, axis=1) ** 2)) for e in (before, after)]
     assert abs(across[1] / across[0] - 1) < 0.15, across
+
+
+def _turning(frames, degrees_per_second, rate=120.0, axis=(0.0, 0.6, 0.8)):
+    """(F, 3, 3) frames turning steadily about one axis."""
+    angles = np.radians(degrees_per_second) * np.arange(frames) / rate
+    return rotvec_to_matrix(angles[:, None] * np.asarray(axis))
+
+
+def test_too_fast_leaves_out_a_glitch_and_keeps_any_motion_a_body_makes():
+    """A 2,500 deg/s turn (a pitcher's elbow) is motion; four frames flung 120 degrees away and back
+    are a glitch, left out exactly; a lasting 120-degree flip is kept from the fifth frame, where
+    3,000 deg/s reaches it (25 degrees a frame at 120 Hz)."""
+    assert not frames.too_fast(_turning(240, 2500.0), 120.0).any()
+    flung = rotvec_to_matrix(np.array([np.radians(120.0), 0.0, 0.0]))
+    glitch = _turning(240, 600.0)
+    glitch[100:104] = flung @ glitch[100:104]
+    glitch[50] = np.nan
+    assert np.flatnonzero(frames.too_fast(glitch, 120.0)).tolist() == [100, 101, 102, 103]
+    flip = _turning(240, 600.0)
+    flip[100:] = flung @ flip[100:]
+    assert np.flatnonzero(frames.too_fast(flip, 120.0)).tolist() == [100, 101, 102, 103]
+    assert np.flatnonzero(frames.too_fast(flip, 120.0, limit=6000.0)).tolist() == [100, 101]

@@ -328,3 +328,23 @@ def test_a_ghost_marker_frames_nothing_and_is_bridged_as_a_gap_is(figure, marker
     # the fits differ only by the samples beside a gap, which a gap's edges lose and a ghost's keep
     np.testing.assert_allclose(ghost.takes[0].centres, gap.takes[0].centres, atol=2e-3)
     assert np.isfinite(ghost.takes[0].axes[600:620, foot]).all()
+
+
+def test_a_segment_flung_faster_than_a_body_turns_is_left_out_there(figure, marker_set):
+    """The three foot markers turned rigidly by 120 degrees for four frames (their distances kept,
+    so no distance test sees it): the foot's frame is left out exactly there and is the clean
+    capture's everywhere else."""
+    cap, _ = synth.figure_capture(figure, marker_set, frames=1200, seed=9)
+    clean = skeleton.solve(cap, figure, marker_set)
+    cols = [cap.labels.index(lbl) for lbl in ("LHEE", "LTOE", "LMT5")]
+    flung = cap.positions.copy()
+    turn = rotations.rotvec_to_matrix(np.array([np.radians(120.0), 0.0, 0.0]))
+    middle = flung[600:604][:, cols].mean(axis=1, keepdims=True)
+    flung[600:604, cols] = (flung[600:604][:, cols] - middle) @ turn.T + middle
+    solution = skeleton.solve(replace(cap, positions=flung), figure, marker_set)
+    foot = figure.segment("LeftFoot").index
+    axes = solution.takes[0].axes[:, foot]
+    assert np.flatnonzero(~np.isfinite(axes).all(axis=(1, 2))).tolist() == [600, 601, 602, 603]
+    keep = np.ones(len(axes), bool)
+    keep[600:604] = False
+    np.testing.assert_allclose(axes[keep], clean.takes[0].axes[keep, foot], atol=1e-9)
