@@ -9,6 +9,7 @@ higher orders put a key on every frame with the expansion's value and slope.
 """
 
 import json
+from dataclasses import dataclass
 
 import bpy
 import numpy as np
@@ -187,42 +188,103 @@ def stored_expansions(scene):
                              np.array(d["coefficients"])) for d in _stored(scene)]
 
 
-def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole_take=False, window=0.5,
-        take_index=0, tolerance=0.0, progress=QUIET):
-    """Fit expansions of each (segment name, freedom) in ``targets`` and draw them on their bone
-    channels; over the whole take, windows that miss the bake by more than ``tolerance`` degrees
-    are halved. Returns ``(reports, warnings)``."""
-    scene = context.scene
-    fps = anim.scene_fps(scene)
+@dataclass(eq=False)
+class FitInputs:
+    """What a fit reads from the scene before it runs (:func:`fit_inputs`): no Blender object, so
+    the fitting may run on another thread."""
+
+    figure: object
+    targets: list          # (segment name, freedom)
+    channels: list         # (data path, index, sign) per target
+    times: np.ndarray      # (F,) seconds
+    values: dict           # {segment name: (F, k) degrees}
+    fps: float
+    frame0: float
+    frame_start: int
+    frame_end: int
+    order: int
+    whole_take: bool
+    window: float
+    tolerance: float
+
+
+def fit_inputs(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole_take=False, window=0.5,
+               take_index=0, tolerance=0.0):
+    """The bake's (or the solve's) angle series and each target's channel on ``arm_ob``: a
+    :class:`FitInputs`.
+
+    Raises
+    ------
+    CoreError
+        A target segment without rotational freedoms, or a freedom it lacks.
+    """
     times, values = series(solved, take_index, arm_ob.get("rp_calibration", "REFERENCE"))
     values = baked_series(arm_ob, solved, take_index) or values
-    frame0 = float(solved.frames[take_index][0])
-    reports, warnings, drawings = [], [], []
-    progress.steps = 2 * len(targets)
-    progress.stage(f"fitting {len(targets)} freedom(s)")
-    for segment, dof in targets:          # every fit first: a failure leaves the scene as it was
-        progress.step(f"fitting {segment} freedom {dof}")
+    channels = []
+    for segment, dof in targets:
         seg = solved.figure.segment(segment)
         if seg.name not in values:
             raise CoreError(f"segment {seg.name!r} has no rotational freedoms")
         if not 0 <= dof < values[seg.name].shape[1]:
             raise CoreError(f"segment {seg.name!r} has {values[seg.name].shape[1]} freedoms; asked for {dof}")
-        mine, skipped = _fit_one(times, values[seg.name][:, dof], seg, dof, frame_start, frame_end, order,
-                                 whole_take, window, fps, frame0, tolerance)
+        channels.append(channel(arm_ob, solved.figure, seg.index, dof))
+    return FitInputs(solved.figure, list(targets), channels, times, values, anim.scene_fps(context.scene),
+                     float(solved.frames[take_index][0]), frame_start, frame_end, order, whole_take, window,
+                     tolerance)
+
+
+def compute_fits(prepared, progress=None):
+    """Every target's expansions (no Blender data touched): (per target its WindowReports, warnings).
+
+    Raises
+    ------
+    CoreError
+        A window the order cannot fit.
+    """
+    say = progress or (lambda message=None: None)
+    out, warnings = [], []
+    for segment, dof in prepared.targets:
+        say(f"fitting {segment} freedom {dof}")
+        seg = prepared.figure.segment(segment)
+        mine, skipped = _fit_one(prepared.times, prepared.values[seg.name][:, dof], seg, dof, prepared.frame_start,
+                                 prepared.frame_end, prepared.order, prepared.whole_take, prepared.window,
+                                 prepared.fps, prepared.frame0, prepared.tolerance)
         if skipped:
             warnings.append(f"{seg.name} freedom {dof}: {len(skipped)} window(s) inside gaps skipped "
                             f"({', '.join(f'{a:.2f}-{b:.2f} s' for a, b in skipped[:5])}"
                             f"{', ...' if len(skipped) > 5 else ''})")
-        drawings.append((channel(arm_ob, solved.figure, seg.index, dof), [r.expansion for r in mine]))
-        reports += mine
+        out.append(mine)
+    return out, warnings
+
+
+def draw_fits(context, arm_ob, prepared, computed, progress=QUIET):
+    """Draw computed expansions on their channels and keep them; returns ``Loaded(reports,
+    warnings)``."""
+    fitted, warnings = computed
     _taylor_action(arm_ob)
     progress.stage("drawing the expansions")
-    for (path, index, sign), exps in drawings:
+    for (path, index, sign), mine in zip(prepared.channels, fitted):
         progress.step()
-        owned = taylor.owned_frames(exps, fps, frame0)
-        draw(arm_ob, path, index, [(exps[i], frames) for i, frames in owned.items()], fps, frame0, sign)
-    _store(scene, [r.expansion for r in reports])
-    return Loaded(reports, warnings)
+        exps = [r.expansion for r in mine]
+        owned = taylor.owned_frames(exps, prepared.fps, prepared.frame0)
+        draw(arm_ob, path, index, [(exps[i], frames) for i, frames in owned.items()], prepared.fps, prepared.frame0,
+             sign)
+    reports = [r for mine in fitted for r in mine]
+    _store(context.scene, [r.expansion for r in reports])
+    return Loaded(reports, list(warnings))
+
+
+def fit(context, solved, arm_ob, targets, frame_start, frame_end, order=3, whole_take=False, window=0.5,
+        take_index=0, tolerance=0.0, progress=QUIET):
+    """Fit expansions of each (segment name, freedom) in ``targets`` and draw them on their bone
+    channels; over the whole take, windows that miss the bake by more than ``tolerance`` degrees
+    are halved. Every fit comes first: a failure leaves the scene as it was. Returns ``(reports,
+    warnings)``."""
+    prepared = fit_inputs(context, solved, arm_ob, targets, frame_start, frame_end, order, whole_take, window,
+                          take_index, tolerance)
+    progress.steps = 2 * len(targets)
+    progress.stage(f"fitting {len(targets)} freedom(s)")
+    return draw_fits(context, arm_ob, prepared, compute_fits(prepared, progress.step), progress)
 
 
 def _fit_one(times, v, seg, dof, frame_start, frame_end, order, whole_take, window, fps, frame0, tolerance):

@@ -133,6 +133,37 @@ class ModalRun:
             self.progress = None
 
 
+class ModalOperator:
+    """An operator mixin: invoked from the interface, ``prepare(context)`` reads the scene (main
+    thread; a CoreError is reported), ``work(prepared, progress)`` runs as a :class:`Job` while
+    Blender stays live and Esc cancels it, and ``finish(context, prepared, result)`` applies the
+    result (main thread) and returns the result set; from a script or in background runs it
+    executes at once. ``work_steps`` is how many progress reports the work makes."""
+
+    work_steps = 32
+
+    def invoke(self, context, event):
+        if not modal_allowed(context):
+            return self.execute(context)
+        try:
+            prepared = self.prepare(context)
+        except CoreError as exc:
+            self.report({'ERROR'}, str(exc))
+            return {'CANCELLED'}
+        self._run = ModalRun(self, self.work_steps, type(self).work,
+                             lambda context, result: self.finish(context, prepared, result))
+        self._run.start(context, prepared)
+        self._timer = context.window_manager.event_timer_add(TICK_SECONDS, window=context.window)
+        context.window_manager.modal_handler_add(self)
+        return {'RUNNING_MODAL'}
+
+    def modal(self, context, event):
+        answer = self._run.event(context, event.type)
+        if answer & {'FINISHED', 'CANCELLED'}:
+            context.window_manager.event_timer_remove(self._timer)
+        return answer
+
+
 def modal_allowed(context):
     """Whether an operator invoked here can run modally: a window to take Esc from, not a
     background run."""

@@ -11,13 +11,14 @@ from ..core.formats import correlation
 from . import requires
 
 
-class ROTATION_POINTS_OT_solve(requires.Requires, bpy.types.Operator):
-    """Find every joint's rotation centre (and hinge axis) from the scene's captures"""
+class ROTATION_POINTS_OT_solve(jobs.ModalOperator, requires.Requires, bpy.types.Operator):
+    """Find every joint's rotation centre (and hinge axis) from the scene's captures (Esc cancels)"""
 
     bl_idname = "rotation_points.solve"
     bl_label = "Solve"
     bl_options = {'REGISTER', 'UNDO'}
     requires = (requires.take,)
+    work_steps = 32         # progress reports of a solve: a segment and stage each, with room
 
     figure: StringProperty(name="Figure", subtype='FILE_PATH',
                            description="ATM figure when none is in the scene (default: the bundled human16)")
@@ -31,36 +32,17 @@ class ROTATION_POINTS_OT_solve(requires.Requires, bpy.types.Operator):
 
     def execute(self, context):
         def solve(context, progress, **inputs):
-            progress.steps = SOLVE_STEPS
+            progress.steps = self.work_steps
             return workflow.solve(context, progress=progress.step, **inputs)
         return run(self, context, solve, self.as_keywords(), _solved)
 
-    def invoke(self, context, event):
-        """From the interface the solve runs on a thread while Blender stays live; Esc cancels it."""
-        if not jobs.modal_allowed(context):
-            return self.execute(context)
-        try:
-            prepared = workflow.solve_inputs(context, **self.as_keywords())
-        except CoreError as exc:
-            self.report({'ERROR'}, str(exc))
-            return {'CANCELLED'}
-        self._run = jobs.ModalRun(self, SOLVE_STEPS, workflow.compute,
-                                  lambda context, solution: run(self, context, lambda context: workflow.store(
-                                      context, prepared, solution), {}, _solved))
-        self._run.start(context, prepared)
-        self._timer = context.window_manager.event_timer_add(jobs.TICK_SECONDS, window=context.window)
-        context.window_manager.modal_handler_add(self)
-        return {'RUNNING_MODAL'}
+    def prepare(self, context):
+        return workflow.solve_inputs(context, **self.as_keywords())
 
-    def modal(self, context, event):
-        answer = self._run.event(context, event.type)
-        if answer & {'FINISHED', 'CANCELLED'}:
-            context.window_manager.event_timer_remove(self._timer)
-        return answer
+    work = staticmethod(workflow.compute)
 
-
-SOLVE_STEPS = 32
-"""Progress reports of a solve: one per segment and stage of the bundled figure, with room."""
+    def finish(self, context, prepared, solution):
+        return run(self, context, lambda context: workflow.store(context, prepared, solution), {}, _solved)
 
 
 def _solved(s):

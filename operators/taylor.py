@@ -5,9 +5,9 @@ import numpy as np
 from bpy.props import BoolProperty, EnumProperty, FloatProperty, IntProperty, StringProperty
 from bpy_extras.io_utils import ExportHelper, ImportHelper
 
-from ..blender import defaults, expansions, workflow
+from ..blender import defaults, expansions, jobs, workflow
 from ..blender.figure import figure_armature, figure_from_armature
-from ..blender.oprun import Loaded, run
+from ..blender.oprun import QUIET, Loaded, run
 from ..core.errors import CoreError
 from . import requires
 
@@ -19,9 +19,8 @@ def _figure(context):
     return arm
 
 
-def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window, freedoms, tolerance, progress):
-    solved = workflow.last(context)
-    arm = _figure(context)
+def _targets(solved, joint, dof, freedoms):
+    """The (segment name, freedom) pairs an operator's settings name."""
     if freedoms == 'ALL':
         targets = [(j.segment, k) for j in solved.solution.joints if j.solved
                    for k in range(len(solved.figure.segment(j.segment).joint.rotations))]
@@ -33,10 +32,40 @@ def _fit(context, joint, dof, frame_start, frame_end, order, whole_take, window,
         targets = [(segment, k) for k in range(count)] if freedoms == 'JOINT' else [(segment, dof)]
     if not targets:
         raise CoreError("no solved joint with rotational freedoms to expand")
-    reports, warnings = expansions.fit(context, solved, arm, targets, frame_start, frame_end, order, whole_take,
-                                       window, tolerance=tolerance, progress=progress)
+    return targets
+
+
+def _prepare(context, joint, dof, frame_start, frame_end, order, whole_take, window, freedoms, tolerance):
+    solved = workflow.last(context)
+    arm = _figure(context)
+    targets = _targets(solved, joint, dof, freedoms)
+    return solved, arm, expansions.fit_inputs(context, solved, arm, targets, frame_start, frame_end, order,
+                                              whole_take, window, tolerance=tolerance), _stamp(context)
+
+
+def _stamp(context):
+    """What the fit was read from: the current solve, the figure and the action it shows."""
+    arm = figure_armature(context.scene)
+    action = arm.animation_data.action if arm is not None and arm.animation_data is not None else None
+    return (id(workflow.last(context)), arm.as_pointer() if arm is not None else None,
+            action.name if action is not None else None)
+
+
+def _drawn(context, prepared, computed, progress=QUIET):
+    solved, arm, inputs, stamp = prepared
+    if _stamp(context) != stamp:
+        raise CoreError("the solve, the figure or its action changed while the expansions were being fitted: "
+                        "nothing was drawn; press Fit Taylor again")
+    reports, warnings = expansions.draw_fits(context, arm, inputs, computed, progress)
     names = {s.index: s.joint.name if s.joint is not None else s.name for s in solved.figure.segments}
-    return Loaded((reports, len(targets), names), warnings)
+    return Loaded((reports, len(inputs.targets), names), warnings)
+
+
+def _fit(context, progress, **settings):
+    prepared = _prepare(context, **settings)
+    progress.steps = 2 * len(prepared[2].targets)
+    progress.stage(f"fitting {len(prepared[2].targets)} freedom(s)")
+    return _drawn(context, prepared, expansions.compute_fits(prepared[2], progress.step), progress)
 
 
 def _summary(result, joint, dof, freedoms):
@@ -70,9 +99,9 @@ def worst_per_joint(result):
     return [f"{name}: worst miss {worst:.2f} deg over {count} window(s)" for name, (worst, count) in per.items()]
 
 
-class ROTATION_POINTS_OT_fit_taylor(requires.Requires, bpy.types.Operator):
+class ROTATION_POINTS_OT_fit_taylor(jobs.ModalOperator, requires.Requires, bpy.types.Operator):
     """Fit Taylor expansions to joint angles over time windows and draw them as exact Bezier keys on
-    their own action (the bake is kept)"""
+    their own action (the bake is kept; Esc cancels)"""
 
     bl_idname = "rotation_points.fit_taylor"
     bl_label = "Fit Taylor"
@@ -96,8 +125,23 @@ class ROTATION_POINTS_OT_fit_taylor(requires.Requires, bpy.types.Operator):
                                          "(0: fixed windows)")
 
     def execute(self, context):
-        return run(self, context, _fit, self.as_keywords(),
-                   lambda r: _summary(r, self.joint, self.dof, self.freedoms), worst_per_joint)
+        return run(self, context, _fit, self.as_keywords(), self._done, worst_per_joint)
+
+    def _done(self, result):
+        return _summary(result, self.joint, self.dof, self.freedoms)
+
+    def prepare(self, context):
+        prepared = _prepare(context, **self.as_keywords())
+        self.work_steps = len(prepared[2].targets)
+        return prepared
+
+    @staticmethod
+    def work(prepared, progress):
+        return expansions.compute_fits(prepared[2], progress)
+
+    def finish(self, context, prepared, computed):
+        return run(self, context, lambda context: _drawn(context, prepared, computed), {}, self._done,
+                   worst_per_joint)
 
 
 def _show(context, source):

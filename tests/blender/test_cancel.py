@@ -186,3 +186,68 @@ def test_the_progress_text_follows_the_job(ext, jobs, monkeypatch):
     assert _until_done(run, context) == {'FINISHED'}
     assert texts[0] == "Solve: running (Esc cancels) (0%)"
     assert "Solve: segment LeftThigh (50%)" in texts and texts[-1] is None
+
+
+def _modal_fit(ext, op, **settings):
+    """A ModalRun of Fit Taylor's own stages (prepare, work, draw), as its modal operator runs them."""
+    ops = importlib.import_module(f"{ext.__name__}.operators.taylor")
+    oprun = ext.blender.oprun
+    prepared = ops._prepare(bpy.context, **settings)
+    finish = lambda context, computed: oprun.run(  # noqa: E731
+        op, context, lambda context: ops._drawn(context, prepared, computed), {}, lambda r: "drawn")
+    run = ext.blender.jobs.ModalRun(op, len(prepared[2].targets), ops.ROTATION_POINTS_OT_fit_taylor.work, finish)
+    run.start(bpy.context, prepared)
+    return run
+
+
+FIT = dict(joint="LeftKnee", dof=0, frame_start=1, frame_end=60, order=3, whole_take=True, window=0.5,
+           freedoms='ALL', tolerance=1.0)
+
+
+def test_a_modal_fit_draws_what_a_plain_fit_draws(ext, scene_with_capture):
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    op = Operator()
+    op.bl_label = "Fit Taylor"
+    assert _until_done(_modal_fit(ext, op, **FIT), bpy.context) == {'FINISHED'}
+    modal = [e.coefficients.tolist() for e in ext.blender.expansions.stored_expansions(bpy.context.scene)]
+    assert op.reports[-1] == ({'INFO'}, "drawn") and len(modal) > 20
+    assert bpy.ops.rotation_points.fit_taylor(**FIT) == {'FINISHED'}
+    plain = [e.coefficients.tolist() for e in ext.blender.expansions.stored_expansions(bpy.context.scene)]
+    assert plain == modal
+
+
+def test_esc_cancels_the_fit_and_draws_nothing(ext, scene_with_capture):
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    arm = bpy.data.objects["human16"]
+    bake, actions = arm.animation_data.action, sorted(a.name for a in bpy.data.actions)
+    op = Operator()
+    op.bl_label = "Fit Taylor"
+    run = _modal_fit(ext, op, **FIT)
+    assert run.event(bpy.context, 'ESC') == {'CANCELLED'}
+    assert op.reports == [({'WARNING'}, "Fit Taylor cancelled: the scene is as it was")]
+    assert arm.animation_data.action == bake and sorted(a.name for a in bpy.data.actions) == actions
+    assert ext.blender.expansions.stored_expansions(bpy.context.scene) == []
+
+
+def test_a_bake_during_the_fit_draws_nothing(ext, scene_with_capture):
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    op = Operator()
+    op.bl_label = "Fit Taylor"
+    run = _modal_fit(ext, op, **FIT)
+    arm = bpy.data.objects["human16"]
+    arm.animation_data.action = bpy.data.actions.new("another")
+    assert _until_done(run, bpy.context) == {'CANCELLED'}
+    assert op.reports == [({'ERROR'}, "the solve, the figure or its action changed while the expansions were "
+                                      "being fitted: nothing was drawn; press Fit Taylor again")]
+    assert ext.blender.expansions.stored_expansions(bpy.context.scene) == []
+    assert arm.animation_data.action.name == "another"
+
+
+def test_invoked_without_a_window_the_fit_runs_at_once(ext, scene_with_capture):
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    assert bpy.ops.rotation_points.fit_taylor('INVOKE_DEFAULT', **FIT) == {'FINISHED'}
+    assert ext.blender.expansions.stored_expansions(bpy.context.scene)
