@@ -11,6 +11,7 @@ import numpy as np
 from ..core.formats import c3d
 from ..core.formats.atomic import atomic_path
 from . import anim, fbx
+from .oprun import QUIET
 
 
 @contextlib.contextmanager
@@ -33,22 +34,41 @@ def _only_selected(context, obs):
         view_layer.objects.active = active
 
 
-def export_bvh(context, arm_ob, filepath):
+@contextlib.contextmanager
+def _frames_said(scene, progress, start, end):
+    """Progress for each frame an exporter sets while it bakes the animation (Blender's exporters
+    call ``scene.frame_set`` frame by frame and run the frame-change handlers): a handler for the
+    block, removed however it ends."""
+    progress.steps = max(int(end) - int(start) + 1, 1)
+
+    def said(scene, depsgraph=None):
+        progress.step(f"writing frame {scene.frame_current} of {start}-{end}", quiet=True)
+
+    bpy.app.handlers.frame_change_post.append(said)
+    try:
+        yield
+    finally:
+        bpy.app.handlers.frame_change_post.remove(said)
+
+
+def export_bvh(context, arm_ob, filepath, progress=QUIET):
     """BVH of ``arm_ob`` over its action's frames: native rotation orders, every frame."""
     start, end = anim.action_range(arm_ob, context.scene)
-    with _only_selected(context, [arm_ob]), atomic_path(filepath) as tmp:
+    with _only_selected(context, [arm_ob]), atomic_path(filepath) as tmp, \
+            _frames_said(context.scene, progress, start, end):
         bpy.ops.export_anim.bvh(filepath=str(tmp), check_existing=False, frame_start=start, frame_end=end,
                                 global_scale=1.0, rotate_mode='NATIVE', root_transform_only=False)
     return start, end
 
 
-def export_fbx(context, arm_ob, filepath):
+def export_fbx(context, arm_ob, filepath, progress=QUIET):
     """FBX of the armature and its skinned meshes: every frame baked, no simplification, no leaf
     bones, -Z forward / Y up as most tools expect; arranged (blender.fbx) so that Blender's importer
     brings every frame back where it was."""
     obs = [arm_ob, *[o for o in arm_ob.children if o.type == 'MESH']]
+    start, end = anim.action_range(arm_ob, context.scene)
     with atomic_path(filepath) as tmp, _only_selected(context, obs), \
-            fbx.prepared(context, arm_ob, fbx.skinned(obs, arm_ob)):
+            fbx.prepared(context, arm_ob, fbx.skinned(obs, arm_ob)), _frames_said(context.scene, progress, start, end):
         bpy.ops.export_scene.fbx(
             filepath=str(tmp), check_existing=False, use_selection=True,
             object_types={'ARMATURE', 'MESH'}, bake_anim=True, bake_anim_use_all_bones=True,

@@ -56,12 +56,13 @@ class Progress:
             say(f"{self.label}: {text}")
         self._show(force=True)
 
-    def step(self, message=None, count=1):
-        """``count`` steps done; ``message`` (optional) becomes the stage text."""
+    def step(self, message=None, count=1, quiet=False):
+        """``count`` steps done; ``message`` (optional) becomes the stage text, said on stderr in
+        background runs unless ``quiet`` (a step of many, such as a frame)."""
         self.done += count
         if message is not None:
             self.text = message
-            if bpy.app.background:
+            if bpy.app.background and not quiet:
                 say(message)
         self._show()
 
@@ -89,7 +90,7 @@ class Quiet:
     def stage(self, text):
         return None
 
-    def step(self, message=None, count=1):
+    def step(self, message=None, count=1, quiet=False):
         return None
 
 

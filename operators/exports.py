@@ -20,11 +20,12 @@ def _unanimated(arm):
 
 
 def _export(writer):
-    """A loader calling ``writer(context, armature, filepath)``, warning when nothing is baked."""
+    """A loader calling ``writer(context, armature, filepath, progress)``, warning when nothing is
+    baked."""
     def load(context, filepath, progress=QUIET):
         arm = _armature(context)
         progress.stage(f"writing {filepath}")
-        return Loaded(writer(context, arm, filepath), _unanimated(arm))
+        return Loaded(writer(context, arm, filepath, progress), _unanimated(arm))
     return load
 
 

@@ -105,7 +105,7 @@ def test_a_failing_fbx_export_leaves_the_armature_and_the_old_file(ext, tmp_path
             fh.write("Kaydara FBX Binary")
         raise ext.core.errors.CoreError("simulated exporter failure")
 
-    fake = types.SimpleNamespace(ops=types.SimpleNamespace(export_scene=types.SimpleNamespace(fbx=boom)))
+    fake = types.SimpleNamespace(ops=types.SimpleNamespace(export_scene=types.SimpleNamespace(fbx=boom)), app=bpy.app)
     monkeypatch.setattr(ext.blender.exports, "bpy", fake)
     with pytest.raises(RuntimeError) as info:
         bpy.ops.rotation_points.export_fbx(filepath=str(target))
@@ -121,3 +121,4 @@ def test_a_failing_fbx_export_leaves_the_armature_and_the_old_file(ext, tmp_path
     assert (scene.frame_start, scene.frame_end, scene.frame_current) == kept[1]
     assert arm.mode == 'POSE' and bpy.context.view_layer.objects.active == arm
     assert target.read_text() == "old" and sorted(p.name for p in tmp_path.iterdir()) == ["keep.fbx"]
+    assert not [h for h in bpy.app.handlers.frame_change_post if h.__name__ == "said"]

@@ -64,3 +64,42 @@ def test_every_stage_of_a_workflow_is_said_on_stderr(ext, tmp_path, capfd):
                  "rotation_points: Fit Taylor: drawing the expansions",
                  f"rotation_points: Export BVH: writing {tmp_path / 'walk.bvh'}"):
         assert line in err.splitlines(), line
+
+
+class Steps:
+    """A Progress that records its steps."""
+
+    def __init__(self):
+        self.steps, self.calls = 1, []
+
+    def stage(self, text):
+        self.calls.append(("stage", text))
+
+    def step(self, message=None, count=1, quiet=False):
+        self.calls.append(("step", message, quiet))
+
+
+def test_blender_s_own_exporters_say_each_frame_they_bake(ext, tmp_path):
+    """Blender's FBX and BVH exporters set the scene's frames one by one while they bake the
+    animation: a frame-change handler turns each into a quiet progress step (no stderr line), and
+    is gone afterwards."""
+    synth, atm, markerset, c3d = (importlib.import_module(f"{ext.__name__}.core.{m}")
+                                  for m in ("synthetic.synth", "formats.atm", "formats.markerset", "formats.c3d"))
+    exports = importlib.import_module(f"{ext.__name__}.blender.exports")
+    fig = atm.read(ASSETS / "human16.atm")
+    cap, _ = synth.figure_capture(fig, markerset.read(ASSETS / "cmu41.txt"), frames=120, seed=2)
+    c3d.write(tmp_path / "walk.c3d", cap)
+    bpy.ops.rotation_points.import_figure(filepath=str(ASSETS / "human16.atm"))
+    bpy.ops.rotation_points.import_c3d(filepath=str(tmp_path / "walk.c3d"))
+    bpy.ops.rotation_points.solve()
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    arm = bpy.data.objects["human16"]
+    handlers = list(bpy.app.handlers.frame_change_post)
+    for writer, name in ((exports.export_fbx, "walk.fbx"), (exports.export_bvh, "walk.bvh")):
+        progress = Steps()
+        writer(bpy.context, arm, tmp_path / name, progress)
+        frames = [c for c in progress.calls if c[0] == "step"]
+        assert len(frames) >= 120
+        assert all(quiet and message.startswith("writing frame ") for _, message, quiet in frames)
+        assert progress.steps == 120 and (tmp_path / name).stat().st_size > 0
+        assert list(bpy.app.handlers.frame_change_post) == handlers
