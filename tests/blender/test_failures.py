@@ -85,7 +85,7 @@ def test_failing_export_keeps_the_old_file(ext, tmp_path, monkeypatch):
             fh.write("HIERARCHY")
         raise ext.core.errors.CoreError("simulated exporter failure")
 
-    fake = types.SimpleNamespace(ops=types.SimpleNamespace(export_anim=types.SimpleNamespace(bvh=boom)))
+    fake = types.SimpleNamespace(ops=types.SimpleNamespace(export_anim=types.SimpleNamespace(bvh=boom)), app=bpy.app)
     monkeypatch.setattr(ext.blender.exports, "bpy", fake)
     with reports_error("simulated exporter failure"):
         bpy.ops.rotation_points.export_bvh(filepath=str(target))
