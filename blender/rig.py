@@ -2,6 +2,7 @@
 with :func:`core.maths.onto_rig.rig_pose`, and write the keys in bulk. The rig's constraints,
 drivers and unmapped bones are left as they were."""
 
+import re
 from dataclasses import dataclass
 
 import bpy
@@ -43,6 +44,9 @@ class RigBakeReport:
         Figure segments no bone carries.
     kept : str or None
         The armature's own action, kept with a fake user.
+    switched : list of str
+        Rigify limb property bones whose IK/FK switch the bake keys to FK (the FK controls it
+        keys drive the limb only then).
     """
 
     bones: int
@@ -52,6 +56,7 @@ class RigBakeReport:
     unmapped: list
     segments: list
     kept: str = None
+    switched: list = ()
 
 
 def armature_object(name):
@@ -167,14 +172,36 @@ def bake_rig(context, solved, armature, bone_map_path="", take_index=0, calibrat
     for pb, ch in zip(pbs, channels):
         write_bone(fcurves, pb, ch, frames, clamp=False)
         progress.step()
+    switched = rigify_switches(ob, [b for b, ch in zip(rig.bones, channels) if ch["keyed"].any()])
+    for bone in switched:
+        anim.write_keys(fcurves, f'pose.bones["{bone}"]["{IK_FK}"]', 0, frames[:1], [FK], interpolation="CONSTANT")
     action = anim.action_of(ob)
     action[BAKED] = True
     action.name = name
     show_map(context.scene, ob, found)
     keyed = [b for b, ch in zip(rig.bones, channels) if ch["keyed"].any()]
     report = RigBakeReport(len(keyed), len(frames), pose.leg_ratio, found, [b for b in rig.bones if b not in keyed],
-                           [s for s, b in found.bones.items() if b is None], kept)
+                           [s for s, b in found.bones.items() if b is None], kept, switched)
     return ob, report
+
+
+IK_FK = "IK_FK"
+"""Rigify's limb switch, a custom property of the limb's property bone ("thigh_parent.L"): its ORG
+bones copy the FK chain and then the IK chain with influence 1 - IK_FK (0: IK, Rigify's default)."""
+FK = 1.0
+_RIGIFY_PARENT = re.compile(r"^(?P<stem>.+)_parent(?P<side>\.[LR](?:\.\d+)?)?$")
+
+
+def rigify_switches(ob, keyed):
+    """The Rigify limb property bones of ``ob`` whose FK controls are among the ``keyed`` bones
+    ("thigh_parent.L" for "thigh_fk.L"): sorted names."""
+    keyed = set(keyed)
+    out = []
+    for pb in ob.pose.bones:
+        found = _RIGIFY_PARENT.match(pb.name)
+        if IK_FK in pb.keys() and found and f"{found['stem']}_fk{found['side'] or ''}" in keyed:
+            out.append(pb.name)
+    return sorted(out)
 
 
 def _keep_users_action(ob):
@@ -192,6 +219,9 @@ def warnings(report):
     out = []
     if report.kept:
         out.append(f"the armature's action {report.kept!r} is kept (with a fake user); the bake is a new action")
+    if report.switched:
+        out.append(f"the bake keys the IK/FK switch to FK on {', '.join(report.switched)} (Rigify's limbs follow "
+                   "the FK controls it keys only then)")
     if report.segments:
         out.append(f"no bone carries {', '.join(report.segments)}: not baked")
     if report.unmapped:

@@ -157,3 +157,73 @@ def test_the_rigs_own_action_and_constraints_are_kept(ext, m, solved_scene):
     assert bpy.data.actions.get("Idle") is own and own.use_fake_user
     assert ob.animation_data.action is not own
     assert con.enabled and con.use_limit_x
+
+
+def _rigify_generated(ext, m, fig):
+    """A rig wired as Rigify generates one: each limb's FK controls ('thigh_fk.L'), a property bone
+    ('thigh_parent.L') with IK_FK = 0 (Rigify's default: IK), and ORG bones copying the FK control
+    and then a still IK bone with influence 1 - IK_FK (Rigify's driver)."""
+    ob, carries = _make(ext, m, fig, "rigify")
+    limbs = {"thigh": ("shin", "foot"), "upper_arm": ("forearm", "hand")}
+    renamed = {}
+    with ext.blender.armature._editing(bpy.context, ob) as edit:
+        for first, rest in limbs.items():
+            for side in (".L", ".R"):
+                chain = [edit[f"{first}{side}"]] + [edit[f"{b}{side}"] for b in rest]
+                parent = chain[0].parent
+                prop = edit.new(f"{first}_parent{side}")
+                prop.head, prop.parent = chain[0].head, parent
+                prop.tail = chain[0].head + (chain[0].tail - chain[0].head) * 0.2
+                above = parent
+                for eb in chain:
+                    old = eb.name
+                    org = edit.new(f"ORG-{old}")
+                    org.head, org.tail, org.roll, org.parent = eb.head, eb.tail, eb.roll, above
+                    above = org
+                    ik = edit.new(f"{old.rsplit('.', 1)[0]}_ik{side}")
+                    ik.head, ik.tail, ik.roll, ik.parent = eb.head, eb.tail, eb.roll, parent
+                    eb.name = f"{old.rsplit('.', 1)[0]}_fk{side}"
+                    renamed[old] = (eb.name, org.name, ik.name)
+    for first in limbs:
+        for side in (".L", ".R"):
+            ob.pose.bones[f"{first}_parent{side}"]["IK_FK"] = 0.0
+    for fk, org, ik in renamed.values():
+        pb = ob.pose.bones[org]
+        follow = pb.constraints.new('COPY_TRANSFORMS')
+        follow.target, follow.subtarget = ob, fk
+        still = pb.constraints.new('COPY_TRANSFORMS')
+        still.target, still.subtarget = ob, ik
+        side = org[-2:]
+        first = next(f for f, rest in limbs.items() if org[4:].startswith((f, *rest)))
+        driver = still.driver_add("influence").driver
+        driver.type = 'SCRIPTED'
+        var = driver.variables.new()
+        var.name, var.type = "ik_fk", 'SINGLE_PROP'
+        var.targets[0].id = ob
+        var.targets[0].data_path = f'pose.bones["{first}_parent{side}"]["IK_FK"]'
+        driver.expression = "1 - ik_fk"
+    orgs = {seg: renamed[bone][1] if bone in renamed else bone for seg, bone in carries.items()}
+    return ob, orgs
+
+
+def test_a_generated_rigify_rig_is_switched_to_the_fk_controls_it_is_baked_on(ext, m, solved_scene):
+    """The bake keys the FK controls and the limbs' IK/FK switch to FK, so the ORG (and deforming)
+    bones, as Blender evaluates the drivers and constraints, point along the solved segments (with
+    the switch left at IK, as before, they stay where the IK bones hold them)."""
+    ob, orgs = _rigify_generated(ext, m, solved_scene)
+    assert bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name) == {'FINISHED'}
+    found = ext.blender.rig.mapping(bpy.context, solved_scene, ob)[1]
+    assert found.bones["LeftThigh"] == "thigh_fk.L" and found.bones["RightUpperArm"] == "upper_arm_fk.R"
+    props = [f"{b}_parent{s}" for b in ("thigh", "upper_arm") for s in (".L", ".R")]
+    bpy.context.scene.frame_set(int(ext.blender.workflow.last(bpy.context).frames[0][5]))
+    assert all(ob.pose.bones[name]["IK_FK"] == 1.0 for name in props)
+    paths = {fc.data_path for fc in ext.blender.anim.fcurve_list(ob)}
+    assert {f'pose.bones["{name}"]["IK_FK"]' for name in props} <= paths
+    limbs = {seg: bone for seg, bone in orgs.items() if bone.startswith("ORG-")}
+    assert len(limbs) == 12
+    angles = _directions(ext, ob, limbs, solved_scene)
+    assert np.median(angles) < 2.0 and np.percentile(angles, 95) < 5.0, (np.median(angles), angles.max())
+    for fc in ext.blender.anim.fcurve_list(ob):
+        if fc.data_path.endswith('["IK_FK"]'):
+            fc.keyframe_points[0].co.y = 0.0
+    assert np.median(_directions(ext, ob, limbs, solved_scene)) > 10.0
