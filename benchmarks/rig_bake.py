@@ -6,7 +6,9 @@ its solved segment as Blender evaluates it (median, p95, worst degrees, every 10
 root's travel against the leg-scaled solved travel, the largest turn of any bone between two
 frames, and the BVH round trip through Blender's importer (worst bone-head distance, mm). Then
 the whole-take Taylor fit's misses of the bake, fixed windows against halved ones, and the longest
-wait between two progress updates of each operator.
+wait between two progress updates of each operator. Then, where ../shared holds them, CMU's wide-range
+takes 85_02 and 85_12 through Bake Figure: the largest turn of any bone between two frames and the
+whole-take Taylor fit's miss of the bake at every frame.
 
     .venv/bpy-4.5/bin/python benchmarks/rig_bake.py [--frames N]
 """
@@ -126,6 +128,50 @@ class Gaps:
         return float(np.max(np.diff(self.times))) if len(self.times) > 1 else float("nan")
 
 
+def largest_turn(ob, frames):
+    """(degrees, bone, frame) of the largest turn of any bone between two consecutive frames."""
+    previous, best = None, (0.0, "", 0)
+    for f in frames:
+        bpy.context.scene.frame_set(int(f))
+        mats = {pb.name: np.array((ob.matrix_world @ pb.matrix).to_3x3().normalized()) for pb in ob.pose.bones}
+        if previous is not None:
+            for name, R in mats.items():
+                c = (np.trace(previous[name].T @ R) - 1) / 2
+                best = max(best, (float(np.degrees(np.arccos(np.clip(c, -1, 1)))), name, int(f)))
+        previous = mats
+    return best
+
+
+def cmu_takes():
+    data = ROOT.parent / "shared" / "data" / "c3d"
+    takes = [data / f"cmu_85_{n}.c3d" for n in ("02", "12")]
+    if not all(t.exists() for t in takes):
+        print("\nCMU 85_02 / 85_12: absent (../shared); nothing to measure")
+        return
+    print("\nCMU wide-range takes through Bake Figure (every frame): largest turn of any bone between two "
+          "frames; whole-take Taylor (0.5 s windows, every freedom, tolerance 1 deg) against the bake")
+    for take in takes:
+        bpy.ops.wm.read_homefile(use_empty=True)
+        bpy.ops.rotation_points.import_figure(filepath=str(rig.ASSETS / "human16.atm"))
+        bpy.ops.rotation_points.import_c3d(filepath=str(take))
+        bpy.ops.rotation_points.solve()
+        bpy.ops.rotation_points.bake(target='FIGURE')
+        arm = bpy.data.objects["human16"]
+        solved = ext.blender.workflow.last(bpy.context)
+        turn, bone, frame = largest_turn(arm, solved.frames[0])
+        baked = ext.blender.expansions.baked_series(arm, solved)
+        bpy.ops.rotation_points.fit_taylor(freedoms='ALL', whole_take=True, window=0.5, tolerance=1.0)
+        times = (np.asarray(solved.frames[0]) - solved.frames[0][0]) / solved.captures[0].rate
+        miss = []
+        for e in ext.blender.expansions.stored_expansions(bpy.context.scene):
+            v = baked[solved.figure.segments[e.segment].name][:, e.dof]
+            inside = (times >= e.start) & (times <= e.end) & np.isfinite(v)
+            miss.append(np.abs(e(times[inside]) - v[inside]))
+        miss = np.concatenate(miss)
+        print(f"  {take.name}: largest turn {turn:.1f} deg ({bone}, frame {frame}); Taylor miss p99 "
+              f"{np.percentile(miss, 99):.2f}, max {miss.max():.2f} deg (goals: <= 30; p99 <= 5, max <= 20)")
+
+
 def main():
     p = argparse.ArgumentParser()
     p.add_argument("--frames", type=int, default=5000)
@@ -181,6 +227,7 @@ def main():
         bpy.ops.rotation_points.export_fbx(filepath=str(Path(tmp) / "take.fbx"))
         waits["export FBX"] = gaps.worst()
     print("longest wait between progress updates: " + ", ".join(f"{k} {v:.2f} s" for k, v in waits.items()))
+    cmu_takes()
     rig.disable_extension()
 
 
