@@ -93,6 +93,12 @@ FBX_STATIC_OFF_AXIS = 1e-4
 GAP_EDGE_FRAMES = 2
 SWAP_DISTANCE = 0.015
 SWAP_MADS = 8.0
+# A sample farther than this (m) from where most of its segment mates keep it (and past SWAP_MADS
+# deviations) frames nothing either: skin markers slide up to 30 mm over the bone (bone-pin studies,
+# as SEGMENT_SCATTER), an acromion marker with the scapula by as much against the trunk's others
+# (CMU 85_02's right shoulder marker: 16-31 mm from three of its six mates while the arm rose);
+# a ghost or a swap lands farther (CMU 85_12's heel ghost: 60-150 mm).
+GHOST_DISTANCE = 0.030
 
 # A joint seen in fewer frames than this is left unsolved: four samples define a sphere, but a
 # handful of frames says nothing about a joint's motion (and the stable-frame filter needs

@@ -35,8 +35,9 @@ class Track:
     fit : list of (F, 3) ndarray
         The samples the joint fits use: measured, away from gap edges, rigid with the segment.
     framing : list of (F, 3) ndarray
-        As measured, less the samples most of the segment's other markers disown (swaps, ghosts;
-        with one other marker, none): what a frame is measured from.
+        As measured, less the samples most of the segment's other markers disown, farther from
+        them than skin slides (ghosts, swaps; with one other marker, none): what a frame is
+        measured from.
     rigid : list of (F, 3) ndarray or None
         Every gap put where the segment's frame places the marker (segments framed by three or
         more markers, once framed); None before.
@@ -285,17 +286,17 @@ def build(captures, figure, match, stable=True, join_unnamed=True):
             e.fit = []
         for c in range(len(captures)):
             rigid = _rigid_frames(entries, c) if len(entries) >= 2 and stable else None
-            pairs = _pair_outliers([e.raw[c] for e in entries]) if stable else None
+            pairs, ghosts = _pair_outliers([e.raw[c] for e in entries]) if stable else (None, None)
             for i, e in enumerate(entries):
                 if not stable:
                     ok = np.isfinite(e.raw[c]).all(axis=1)
                     framing[id(e)].append(e.raw[c])
                 else:
-                    off = np.delete(pairs[i], i, axis=0)
+                    off, far = np.delete(pairs[i], i, axis=0), np.delete(ghosts[i], i, axis=0)
                     ok = _away_from_gaps(e.raw[c]) & ~off.any(axis=0) & (rigid if rigid is not None else True)
                     # a sample most of its mates disown (a ghost, a swap) frames nothing: it is bridged
                     # as a gap is (a lone mate cannot tell which of the two moved)
-                    disowned = (2 * off.sum(axis=0) > off.shape[0]) & (off.shape[0] >= 2)
+                    disowned = (2 * far.sum(axis=0) > far.shape[0]) & (far.shape[0] >= 2)
                     framing[id(e)].append(np.where(disowned[:, None], np.nan, e.raw[c]))
                 e.fit.append(np.where(ok[:, None], e.raw[c], np.nan))
         for e in entries:
@@ -356,14 +357,16 @@ def _away_from_gaps(track):
 
 
 def _pair_outliers(tracks):
-    """(K, K, F) bool, symmetric: the frames where the distance between markers a and b of one
-    segment departs from its median by more than max(SWAP_DISTANCE, SWAP_MADS median absolute
-    deviations): a swap or a ghost on one side of the pair.
+    """Two (K, K, F) bool arrays, symmetric: the frames where the distance between markers a and b
+    of one segment departs from its median by more than SWAP_MADS median absolute deviations and
+    SWAP_DISTANCE (a swap or a ghost, or skin sliding far), and those where it departs by more than
+    GHOST_DISTANCE too (farther than skin slides over a bone: a ghost or a swap).
 
     tracks: K (F, 3) arrays, world metres, NaN where missing."""
     K = len(tracks)
     frames = len(tracks[0]) if K else 0
-    out = np.zeros((K, K, frames), bool)
+    off = np.zeros((K, K, frames), bool)
+    far = np.zeros((K, K, frames), bool)
     for a in range(K):
         for b in range(a + 1, K):
             d = np.linalg.norm(tracks[a] - tracks[b], axis=1)
@@ -372,8 +375,10 @@ def _pair_outliers(tracks):
                 continue
             med = np.median(d[fin])
             mad = np.median(np.abs(d[fin] - med))
-            out[a, b] = out[b, a] = fin & (np.abs(d - med) > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad))
-    return out
+            gap = np.where(fin, np.abs(d - med), 0.0)
+            off[a, b] = off[b, a] = gap > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad)
+            far[a, b] = far[b, a] = gap > max(tol.GHOST_DISTANCE, tol.SWAP_MADS * mad)
+    return off, far
 
 
 def _rigid_frames(entries, c):
