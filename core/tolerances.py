@@ -95,9 +95,7 @@ SWAP_DISTANCE = 0.015
 SWAP_MADS = 8.0
 # A sample farther than this (m) from where most of its segment mates keep it (and past SWAP_MADS
 # deviations) frames nothing either: skin markers slide up to 30 mm over the bone (bone-pin studies,
-# as SEGMENT_SCATTER), an acromion marker with the scapula by as much against the trunk's others
-# (CMU 85_02's right shoulder marker: 16-31 mm from three of its six mates while the arm rose);
-# a ghost or a swap lands farther (CMU 85_12's heel ghost: 60-150 mm).
+# as SEGMENT_SCATTER), so only a ghost or a swap lands farther.
 GHOST_DISTANCE = 0.030
 
 # A joint seen in fewer frames than this is left unsolved: four samples define a sphere, but a
