@@ -30,8 +30,7 @@ class Track:
     raw : list of (F, 3) ndarray
         As measured, per take.
     filled : list of (F, 3) ndarray
-        Short gaps bridged, and samples most of the segment's other markers disown (swaps, ghosts)
-        bridged as gaps (for frames only).
+        :attr:`framing` with its short gaps bridged (for frames only).
     fit : list of (F, 3) ndarray
         The samples the joint fits use: measured, away from gap edges, rigid with the segment.
     framing : list of (F, 3) ndarray
@@ -63,7 +62,7 @@ class Track:
         ``'framing'``."""
         key = (kind, self.rigid is not None)
         if key not in self._pooled:
-            parts = {"raw": self.raw, "framing": self.framing}.get(kind) or \
+            parts = self.raw if kind == "raw" else self.framing if kind == "framing" else \
                 (self.rigid if self.rigid is not None else self.filled)
             self._pooled[key] = np.concatenate(parts)
         return self._pooled[key]
@@ -281,26 +280,24 @@ def build(captures, figure, match, stable=True, join_unnamed=True):
                      "left out of the solve" for e in entries if e not in keep]
         out[s] = keep
     for entries in out.values():
-        framing = {id(e): [] for e in entries}
         for e in entries:
-            e.fit = []
+            e.fit, e.framing = [], []
         for c in range(len(captures)):
             rigid = _rigid_frames(entries, c) if len(entries) >= 2 and stable else None
             pairs, ghosts = _pair_outliers([e.raw[c] for e in entries]) if stable else (None, None)
             for i, e in enumerate(entries):
                 if not stable:
                     ok = np.isfinite(e.raw[c]).all(axis=1)
-                    framing[id(e)].append(e.raw[c])
+                    e.framing.append(e.raw[c])
                 else:
                     off, far = np.delete(pairs[i], i, axis=0), np.delete(ghosts[i], i, axis=0)
                     ok = _away_from_gaps(e.raw[c]) & ~off.any(axis=0) & (rigid if rigid is not None else True)
                     # a sample most of its mates disown (a ghost, a swap) frames nothing: it is bridged
                     # as a gap is (a lone mate cannot tell which of the two moved)
                     disowned = (2 * far.sum(axis=0) > far.shape[0]) & (far.shape[0] >= 2)
-                    framing[id(e)].append(np.where(disowned[:, None], np.nan, e.raw[c]))
+                    e.framing.append(np.where(disowned[:, None], np.nan, e.raw[c]))
                 e.fit.append(np.where(ok[:, None], e.raw[c], np.nan))
         for e in entries:
-            e.framing = framing[id(e)]
             e.filled = [fill_gaps(r, cap.rate) for r, cap in zip(e.framing, captures)]
     return SegmentTracks(out, named, tuple(ignored), tuple(warnings))
 
