@@ -227,3 +227,40 @@ def test_a_generated_rigify_rig_is_switched_to_the_fk_controls_it_is_baked_on(ex
         if fc.data_path.endswith('["IK_FK"]'):
             fc.keyframe_points[0].co.y = 0.0
     assert np.median(_directions(ext, ob, limbs, solved_scene)) > 10.0
+
+
+def _heads(ob, frames, world=True):
+    """(frames, bones, 3) pose-bone heads, in world space or in the armature's own."""
+    out = []
+    for f in frames:
+        bpy.context.scene.frame_set(int(f))
+        W = np.array(ob.matrix_world) if world else np.eye(4)
+        out.append([W[:3, :3] @ np.array(pb.head[:]) + W[:3, 3] for pb in sorted(ob.pose.bones, key=lambda b: b.name)])
+    return np.array(out)
+
+
+@pytest.mark.parametrize("name", RIGS)
+def test_a_rig_bake_comes_back_exact_through_blenders_fbx_and_bvh_importers(ext, m, solved_scene, tmp_path, name):
+    """FBX carries the object's transform (Mixamo's 0.01 scale and turn): every bone head comes back
+    where it was in the world; BVH holds none, so the heads come back in the armature's own space."""
+    convention, height, arms, kind = RIGS[name]
+    ob, _ = _make(ext, m, solved_scene, convention, height, arms, m["rigs"].mixamo_world() if kind else None)
+    bpy.ops.rotation_points.bake(target='ARMATURE', armature=ob.name)
+    frames = ext.blender.workflow.last(bpy.context).frames[0][::40]
+    scale = float(np.linalg.norm(np.array(ob.matrix_world)[:3, 0]))
+    for suffix, load, world in (
+            (".fbx", lambda p: bpy.ops.import_scene.fbx(filepath=p, automatic_bone_orientation=False), True),
+            (".bvh", lambda p: bpy.ops.import_anim.bvh(filepath=p, frame_start=1, use_fps_scale=False,
+                                                       rotate_mode='NATIVE', axis_forward='Y', axis_up='Z'), False)):
+        want = _heads(ob, frames, world)
+        bpy.context.view_layer.objects.active = ob
+        path = str(tmp_path / f"rig{suffix}")
+        export = bpy.ops.rotation_points.export_fbx if suffix == ".fbx" else bpy.ops.rotation_points.export_bvh
+        assert export(filepath=path) == {'FINISHED'}
+        before = set(bpy.data.objects)
+        load(path)
+        back = next(o for o in bpy.data.objects if o not in before and o.type == 'ARMATURE')
+        got = _heads(back, frames, world)
+        worst = np.linalg.norm(got - want, axis=2).max() * (1.0 if world else scale)
+        assert worst < 1e-5, (suffix, worst)
+        bpy.data.objects.remove(back)
