@@ -341,5 +341,5 @@ BONE_OUTLIER_TAKES = 3
 # 1995, Am J Sports Med 23:233); a fifth above it, a segment frame turning faster between two
 # frames is a marker swap or a ghost (core.maths.frames.too_fast: those frames are left to be
 # bridged), and a Taylor channel changing faster is an Euler channel swinging through gimbal lock,
-# or a flip (core.maths.taylor.jumps: a window edge goes between the two samples).
+# or a flip (core.maths.taylor.breaks: a window edge goes between the two samples).
 FASTEST_TURN_DEGREES_PER_SECOND = 3000.0

@@ -90,8 +90,8 @@ class WindowReport:
 def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=None, skipped=None,
             tolerance=None):
     """Cover [start, end] with consecutive windows of ``window`` seconds, broken where the values
-    jump (:func:`jumps`) or stop for long (:func:`long_gaps`), and halved where the expansion misses
-    them by more than ``tolerance``.
+    jump or stop for long (:func:`breaks`), and halved where the expansion misses them by more than
+    ``tolerance``.
 
     Parameters
     ----------
@@ -128,10 +128,10 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
     edges = list(np.arange(start, end, window)) + [end]
     if len(edges) > 2 and edges[-1] - edges[-2] < window / 2:
         edges.pop(-2)
-    breaks = sorted(jumps(t, v, start, end) + long_gaps(t, v, start, end))
+    cuts = breaks(t, v, start, end)
     # an edge within a quarter window of a break gives way to it, so no window is a sliver
-    edges = sorted(set(e for e in edges if e in (start, end) or min((abs(e - b) for b in breaks), default=window)
-                       >= window / 4) | set(breaks))
+    edges = sorted(set(e for e in edges if e in (start, end) or min((abs(e - b) for b in cuts), default=window)
+                       >= window / 4) | set(cuts))
     fitted = []
     for a, b in zip(edges[:-1], edges[1:]):
         if ((t >= a) & (t <= b) & np.isfinite(v)).sum() < order + 1:
@@ -150,10 +150,12 @@ def windows(times, values, window, order=3, segment=0, dof=0, start=None, end=No
     return reports
 
 
-def jumps(times, values, start, end):
-    """Times inside (start, end) midway between two consecutive valid samples whose values change
-    faster than FASTEST_TURN_DEGREES_PER_SECOND: an Euler channel swinging through gimbal lock, or a
-    flip. No polynomial follows such a step; a window edge there leaves it between two windows.
+def breaks(times, values, start, end):
+    """Times inside (start, end) where no window may run across: midway between two consecutive
+    valid samples whose values change faster than FASTEST_TURN_DEGREES_PER_SECOND (an Euler channel
+    swinging through gimbal lock, or a flip: no polynomial follows such a step), and midway across
+    each run of missing values longer than MAX_FILL_SECONDS (the motion on its two sides is not one
+    polynomial's: no marker path is trusted to stay near a cubic for longer).
 
     Parameters
     ----------
@@ -174,35 +176,8 @@ def jumps(times, values, start, end):
     if len(t) < 2:
         return []
     dt = np.diff(t)
-    fast = (dt > 0) & (np.abs(np.diff(v)) > tol.FASTEST_TURN_DEGREES_PER_SECOND * np.where(dt > 0, dt, 1.0))
-    mids = (t[:-1] + t[1:])[fast] / 2
-    return [float(m) for m in mids if start < m < end]
-
-
-def long_gaps(times, values, start, end):
-    """Times inside (start, end) midway across each run of missing values longer than
-    MAX_FILL_SECONDS: the motion on either side of it is not one polynomial's (no marker path is
-    trusted to stay near a cubic for longer), so no window spans it.
-
-    Parameters
-    ----------
-    times, values : (F,) array_like
-        Seconds and degrees (NaN in gaps).
-    start, end : float
-        Seconds.
-
-    Returns
-    -------
-    list of float
-        Seconds, ascending.
-    """
-    t = np.asarray(times, dtype=np.float64)
-    v = np.asarray(values, dtype=np.float64)
-    known = t[np.isfinite(v) & np.isfinite(t)]
-    if len(known) < 2:
-        return []
-    wide = np.diff(known) > tol.MAX_FILL_SECONDS
-    mids = (known[:-1] + known[1:])[wide] / 2
+    jump = (dt > 0) & (np.abs(np.diff(v)) > tol.FASTEST_TURN_DEGREES_PER_SECOND * np.where(dt > 0, dt, 1.0))
+    mids = (t[:-1] + t[1:])[jump | (dt > tol.MAX_FILL_SECONDS)] / 2
     return [float(m) for m in mids if start < m < end]
 
 

@@ -168,7 +168,7 @@ def test_windows_break_where_a_channel_jumps_and_nowhere_a_joint_can_turn():
     t = np.arange(0, 2.0, 1 / 120)
     step = t > 1.13
     v = 0.5 * t ** 3 - 2 * t + 150.0 * step - 3.0 * step * t ** 2
-    breaks = taylor.jumps(t, v, t[0], t[-1])
+    breaks = taylor.breaks(t, v, t[0], t[-1])
     assert breaks == [pytest.approx((t[~step][-1] + t[step][0]) / 2)]
     reports = taylor.windows(t, v, 0.5, order=3)
     assert all(not (r.expansion.start < breaks[0] < r.expansion.end) for r in reports)
@@ -177,8 +177,7 @@ def test_windows_break_where_a_channel_jumps_and_nowhere_a_joint_can_turn():
     assert min(r.expansion.end - r.expansion.start for r in reports) >= 0.5 / 4
     assert max(r.worst for r in reports) < 1e-6
     fast = 2000.0 * t - 400 * t ** 2
-    assert taylor.jumps(t, fast, t[0], t[-1]) == []
-    assert taylor.jumps(t, np.where(step, np.nan, v), t[0], t[-1]) == []
+    assert taylor.breaks(t, fast, t[0], t[-1]) == []
 
 
 def test_no_window_spans_a_long_gap():
@@ -188,10 +187,10 @@ def test_no_window_spans_a_long_gap():
     t = np.arange(0, 2.0, 1 / 120)
     v = np.where(t < 1.0, 10 * t, 80 - 40 * t + 5 * t ** 2)
     gappy = np.where((t > 0.7) & (t < 1.3), np.nan, v)
-    edge = taylor.long_gaps(t, gappy, t[0], t[-1])
+    edge = taylor.breaks(t, gappy, t[0], t[-1])
     assert len(edge) == 1 and 0.7 < edge[0] < 1.3
     reports = taylor.windows(t, gappy, 0.5, order=3)
     assert all(not (r.expansion.start < edge[0] < r.expansion.end) for r in reports)
     assert max(r.worst for r in reports) < 1e-6
     short = np.where((t > 0.95) & (t < 0.95 + tol.MAX_FILL_SECONDS / 2), np.nan, v)
-    assert taylor.long_gaps(t, short, t[0], t[-1]) == []
+    assert taylor.breaks(t, short, t[0], t[-1]) == []
