@@ -494,7 +494,8 @@ def targets(figure, solution, rest, H, Q, take=0):
     Returns
     -------
     (F, S, 4, 4) ndarray
-        Armature-space bone matrices, NaN where a bone has no data.
+        Armature-space bone matrices, NaN where a bone has no data (only the rotation NaN where
+        its head is solved but not its turn).
     """
     frames, S = H.shape[:2]
     out = np.full((frames, S, 4, 4), np.nan)
@@ -536,8 +537,10 @@ def targets(figure, solution, rest, H, Q, take=0):
         out[:, s, :3, :3] = np.einsum("fij,kj,kl->fil", frame, rest_frame, G)
         out[:, s, :3, 3] = head
         out[:, s, 3] = [0.0, 0.0, 0.0, 1.0]
-    bad = ~np.isfinite(out).all(axis=(2, 3))
-    out[bad] = np.nan
+    # a bone whose turn is unknown keeps a solved head (its rotation NaN); without a head, nothing
+    headless = ~np.isfinite(out[:, :, :3, 3]).all(axis=2)
+    out[headless] = np.nan
+    out[..., :3, :3][~np.isfinite(out[..., :3, :3]).all(axis=(2, 3))] = np.nan
     return out
 
 
@@ -603,7 +606,8 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
     rest : (S, 4, 4) array_like
         Bone rest matrices (``Rest.homogeneous``).
     posed : (F, S, 4, 4) array_like
-        Wanted bone matrices, NaN rows where a bone has no data (it then follows its parent).
+        Wanted bone matrices, NaN rows where a bone has no data (it then follows its parent); a
+        row with a head but a NaN rotation keeps that head, its turn bridged.
     parents : sequence of int or None
         Each bone's parent index.
     modes : sequence of str
@@ -652,6 +656,12 @@ def pose_channels(rest, posed, parents, modes, order=None, limits=None, clamp=Fa
         if valid.any():
             basis[valid] = inv(ref[valid]) @ posed[valid, s]
             basis = bridged(basis, valid)
+            # a solved head without a turn: the turn bridged, the head where the data puts it
+            headed = ~valid & np.isfinite(posed[:, s, :3, 3]).all(axis=1)
+            if headed.any():
+                local = np.einsum("fij,fj->fi", inv(ref[headed]), np.column_stack([posed[headed, s, :3, 3],
+                                                                                   np.ones(headed.sum())]))
+                basis[headed, :3, 3] = local[:, :3]
         loc = basis[:, :3, 3] if locations[s] else np.zeros((frames, 3))
         keep = bool(locations[s])
         if locations[s] == "stretch" and not (np.abs(loc[keyed]) > STRETCH_KEY).any():

@@ -200,3 +200,21 @@ def test_mapped_mass_properties_match_the_mapped_solid():
     assert got.volume == pytest.approx(want.volume, rel=1e-12) and got.mass == pytest.approx(3.0, rel=1e-12)
     assert np.allclose(got.centre, want.centre, atol=1e-12)
     assert np.allclose(got.inertia, want.inertia, atol=1e-12)
+
+
+def test_a_bone_with_a_solved_head_but_no_turn_keeps_the_head_and_bridges_the_turn():
+    """Two frames with the child's head known but its rotation not (its segment's frame left out):
+    its location there puts the head exactly where the data does, and its turn is the bridge's."""
+    rest = np.stack([np.eye(4), np.eye(4)])
+    rest[1, 2, 3] = 1.0
+    frames = 6
+    posed = np.tile(rest, (frames, 1, 1, 1))
+    turn = rotvec_to_matrix(np.radians(np.arange(frames) * 12.0)[:, None] * np.array([1.0, 0.0, 0.0]))
+    posed[:, 1, :3, :3] = turn
+    wobble = 0.01 + 0.004 * np.arange(frames) ** 2       # not a straight line: no bridge guesses it
+    posed[:, 1, :3, 3] = np.column_stack([np.zeros(frames), wobble, np.ones(frames)])
+    posed[2:4, 1, :3, :3] = np.nan
+    out = retarget.pose_channels(rest, posed, [None, 0], ["XYZ", "XYZ"])
+    assert out[1]["valid"].tolist() == [True, True, False, False, True, True]
+    assert np.allclose(out[1]["location"][:, 1], wobble, atol=1e-7)
+    assert np.allclose(np.degrees(out[1]["rotation"][:, 0]), 12.0 * np.arange(frames), atol=1e-4)
