@@ -577,7 +577,32 @@ def _slope(track, ok, end, direction, default):
     return coeffs[1]
 
 
-def rigidity_residual(tracks):
+def pair_deviations(tracks):
+    """Each marker pair's distance less its median over the frames that see both.
+
+    Parameters
+    ----------
+    tracks : (K, F, 3) array_like
+        Metres.
+
+    Returns
+    -------
+    list of (int, int, (F,) ndarray of bool, (F,) ndarray)
+        (a, b, frames seeing both, metres: 0 where not seen) for every pair seen in two frames or
+        more.
+    """
+    out = []
+    for a in range(len(tracks)):
+        for b in range(a + 1, len(tracks)):
+            d = np.linalg.norm(tracks[a] - tracks[b], axis=1)
+            fin = np.isfinite(d)
+            if fin.sum() < 2:
+                continue
+            out.append((a, b, fin, np.where(fin, d - np.median(d[fin]), 0.0)))
+    return out
+
+
+def rigidity_residual(tracks, deviations=None):
     """How far a segment's markers depart from rigid: the RMS change of their inter-marker
     distances from their medians, over the pairs seen in each frame.
 
@@ -585,23 +610,18 @@ def rigidity_residual(tracks):
     ----------
     tracks : (K, F, 3) array_like
         Metres, K >= 2.
+    deviations : list or None
+        :func:`pair_deviations` of ``tracks``, where already computed.
 
     Returns
     -------
     (F,) ndarray
         Metres; NaN where no pair is seen.
     """
-    K = len(tracks)
-    total = np.zeros(tracks.shape[1])
-    count = np.zeros(tracks.shape[1])
-    for a in range(K):
-        for b in range(a + 1, K):
-            d = np.linalg.norm(tracks[a] - tracks[b], axis=1)
-            fin = np.isfinite(d)
-            if fin.sum() < 2:
-                continue
-            dev = np.where(fin, d - np.median(d[fin]), 0.0)
-            total += dev ** 2
-            count += fin
+    total = np.zeros(np.shape(tracks)[1])
+    count = np.zeros(np.shape(tracks)[1])
+    for _, _, fin, dev in (pair_deviations(tracks) if deviations is None else deviations):
+        total += dev ** 2
+        count += fin
     with np.errstate(invalid="ignore", divide="ignore"):
         return np.where(count > 0, np.sqrt(total / count), np.nan)

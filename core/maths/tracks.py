@@ -15,7 +15,7 @@ from ..formats import correlation as corrmod
 from ..formats import markerset as msmod
 from ..model import points
 from . import discovery
-from .frames import fill_gaps, rigidity_residual
+from .frames import fill_gaps, pair_deviations, rigidity_residual
 
 
 @dataclass(eq=False)
@@ -283,8 +283,11 @@ def build(captures, figure, match, stable=True, join_unnamed=True):
         for e in entries:
             e.fit, e.framing = [], []
         for c in range(len(captures)):
-            rigid = _rigid_frames(entries, c) if len(entries) >= 2 and stable else None
-            pairs, ghosts = _pair_outliers([e.raw[c] for e in entries]) if stable else (None, None)
+            raws = np.stack([e.raw[c] for e in entries]) if entries else None
+            deviations = pair_deviations(raws) if stable and entries else []
+            rigid = _rigid_frames(rigidity_residual(raws, deviations)) if len(entries) >= 2 and stable else None
+            pairs, ghosts = _pair_outliers(deviations, len(entries), raws.shape[1]) if stable and entries \
+                else (None, None)
             for i, e in enumerate(entries):
                 if not stable:
                     ok = np.isfinite(e.raw[c]).all(axis=1)
@@ -353,34 +356,27 @@ def _away_from_gaps(track):
     return edge
 
 
-def _pair_outliers(tracks):
+def _pair_outliers(deviations, K, frames):
     """Two (K, K, F) bool arrays, symmetric: the frames where the distance between markers a and b
     of one segment departs from its median by more than SWAP_MADS median absolute deviations and
     SWAP_DISTANCE (a swap or a ghost, or skin sliding far), and those where it departs by more than
     GHOST_DISTANCE too (farther than skin slides over a bone: a ghost or a swap).
 
-    tracks: K (F, 3) arrays, world metres, NaN where missing."""
-    K = len(tracks)
-    frames = len(tracks[0]) if K else 0
+    deviations: :func:`core.maths.frames.pair_deviations` of the segment's K tracks of F frames."""
     off = np.zeros((K, K, frames), bool)
     far = np.zeros((K, K, frames), bool)
-    for a in range(K):
-        for b in range(a + 1, K):
-            d = np.linalg.norm(tracks[a] - tracks[b], axis=1)
-            fin = np.isfinite(d)
-            if fin.sum() < 10:
-                continue
-            med = np.median(d[fin])
-            mad = np.median(np.abs(d[fin] - med))
-            gap = np.where(fin, np.abs(d - med), 0.0)
-            off[a, b] = off[b, a] = gap > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad)
-            far[a, b] = far[b, a] = gap > max(tol.GHOST_DISTANCE, tol.SWAP_MADS * mad)
+    for a, b, fin, dev in deviations:
+        if fin.sum() < 10:
+            continue
+        gap = np.abs(dev)
+        mad = np.median(gap[fin])
+        off[a, b] = off[b, a] = gap > max(tol.SWAP_DISTANCE, tol.SWAP_MADS * mad)
+        far[a, b] = far[b, a] = gap > max(tol.GHOST_DISTANCE, tol.SWAP_MADS * mad)
     return off, far
 
 
-def _rigid_frames(entries, c):
-    """(F,) bool: frames of take ``c`` whose rigidity residual is not an outlier."""
-    res = rigidity_residual(np.stack([e.raw[c] for e in entries]))
+def _rigid_frames(res):
+    """(F,) bool: frames whose rigidity residual res (F,) is not an outlier."""
     fin = np.isfinite(res)
     if fin.sum() < 10:
         return np.ones(len(res), bool)
