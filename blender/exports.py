@@ -35,7 +35,7 @@ def _only_selected(context, obs):
 
 
 @contextlib.contextmanager
-def _frames_said(scene, progress, start, end):
+def _frames_said(progress, start, end):
     """Progress for each frame an exporter sets while it bakes the animation (Blender's exporters
     call ``scene.frame_set`` frame by frame and run the frame-change handlers): a handler for the
     block, removed however it ends."""
@@ -55,7 +55,7 @@ def export_bvh(context, arm_ob, filepath, progress=QUIET):
     """BVH of ``arm_ob`` over its action's frames: native rotation orders, every frame."""
     start, end = anim.action_range(arm_ob, context.scene)
     with _only_selected(context, [arm_ob]), atomic_path(filepath) as tmp, \
-            _frames_said(context.scene, progress, start, end):
+            _frames_said(progress, start, end):
         bpy.ops.export_anim.bvh(filepath=str(tmp), check_existing=False, frame_start=start, frame_end=end,
                                 global_scale=1.0, rotate_mode='NATIVE', root_transform_only=False)
     return start, end
@@ -68,7 +68,7 @@ def export_fbx(context, arm_ob, filepath, progress=QUIET):
     obs = [arm_ob, *[o for o in arm_ob.children if o.type == 'MESH']]
     start, end = anim.action_range(arm_ob, context.scene)
     with atomic_path(filepath) as tmp, _only_selected(context, obs), \
-            fbx.prepared(context, arm_ob, fbx.skinned(obs, arm_ob)), _frames_said(context.scene, progress, start, end):
+            fbx.prepared(context, arm_ob, fbx.skinned(obs, arm_ob)), _frames_said(progress, start, end):
         bpy.ops.export_scene.fbx(
             filepath=str(tmp), check_existing=False, use_selection=True,
             object_types={'ARMATURE', 'MESH'}, bake_anim=True, bake_anim_use_all_bones=True,
