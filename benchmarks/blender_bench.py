@@ -1,5 +1,15 @@
-"""Blender timings on bpy 4.5: import_c3d (and how it scales), solve, bake of 16 bones."""
+"""Blender timings on bpy 4.5: import_c3d (and how it scales, and against io_anim_c3d where a copy
+is given), solve, bake of 16 bones.
 
+io_anim_c3d (github.com/MattiasFredriksson/io_anim_c3d) is on no package registry: set IO_ANIM_C3D
+to a folder holding its ``io_anim_c3d`` package (with its ``c3d`` reader inside) to time its
+``c3d_importer.load`` beside ours on the same files. It keys one action through ``Action.fcurves``,
+which Blender 5.0 removed, so the comparison runs on 4.x.
+"""
+
+import contextlib
+import io
+import os
 import resource
 import statistics
 import sys
@@ -29,6 +39,35 @@ def timed_import(path, runs=5):
     return statistics.median(times)
 
 
+class _Reporter:
+    def report(self, kind, message):
+        print(f"  io_anim_c3d {kind}: {message}")
+
+
+def against_io_anim_c3d(paths, runs=5):
+    """Median import times of ours and io_anim_c3d's loader (defaults, as its menu entry runs it)."""
+    folder = os.environ.get("IO_ANIM_C3D")
+    if not folder:
+        print("io_anim_c3d not compared: set IO_ANIM_C3D to a folder holding its io_anim_c3d package")
+        return
+    sys.path.insert(0, folder)
+    from io_anim_c3d import c3d_importer
+
+    def theirs(path):
+        bpy.ops.wm.read_homefile(use_empty=True)
+        t = time.perf_counter()
+        with contextlib.redirect_stdout(io.StringIO()):         # its performance monitor prints
+            c3d_importer.load(_Reporter(), bpy.context, filepath=str(path))
+        return time.perf_counter() - t
+
+    for path in paths:
+        theirs(path)
+        other = statistics.median(theirs(path) for _ in range(runs))
+        ours = timed_import(path, runs)
+        print(f"{path.name}: import {ours * 1e3:.1f} ms, io_anim_c3d {other * 1e3:.1f} ms "
+              f"({other / ours:.2f}x ours; goal 2x)")
+
+
 def main():
     print(f"bpy {bpy.app.version_string}")
     cmu = ROOT.parent / "shared" / "data" / "c3d" / "cmu_85_12.c3d"
@@ -42,6 +81,9 @@ def main():
     c3d = ext.core.formats.c3d
     rng = np.random.default_rng(0)
     with tempfile.TemporaryDirectory() as tmp:
+        take = Path(tmp) / "walk_41x5202.c3d"
+        _held_out_take(take)
+        against_io_anim_c3d([p for p in (cmu, take) if p.exists()])
         print("frames x markers   import ms   us per sample")
         for markers, frames in ((41, 1000), (41, 4000), (41, 16000), (164, 4000), (41, 64000)):
             pos = rng.normal(size=(frames, markers, 3))
@@ -52,6 +94,20 @@ def main():
     print(f"peak RSS {resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1e3:.0f} MB")
     bake_timings(tmp_dir=None)
     rig.disable_extension()
+
+
+def _held_out_take(path):
+    """A 41-marker, 5202-frame synthetic walk at 120 Hz with 2% gaps (a CMU-sized take not in
+    ../shared), written as a C3D at ``path``."""
+    from importlib import import_module
+    atm = import_module(f"{ext.__name__}.core.formats.atm")
+    markerset = import_module(f"{ext.__name__}.core.formats.markerset")
+    subjects = import_module(f"{ext.__name__}.core.synthetic.subjects")
+    c3d = import_module(f"{ext.__name__}.core.formats.c3d")
+    figure = atm.read(rig.ASSETS / "human16.atm")
+    subject = subjects.make_subject(figure, markerset.read(rig.ASSETS / "cmu41.txt"), seed=7)
+    capture, _ = subjects.subject_capture(subject, frames=5202, seed=7, motion="gait", gaps=0.02)
+    c3d.write(path, capture)
 
 
 def bake_timings(tmp_dir):

@@ -1,4 +1,4 @@
-"""C3D read time and memory: this reader, ezc3d and the c3d package, on the same files."""
+"""C3D read time and memory: this reader, ezc3d and the c3d package, on the same files, their runs\ninterleaved."""
 
 import statistics
 import sys
@@ -14,14 +14,19 @@ sys.path.insert(0, str(ROOT))
 from core.formats import c3d  # noqa: E402
 
 
-def median_time(fn, runs):
-    fn()                    # warm: imports, caches and the allocator's first growth are not the read
-    times = []
-    for _ in range(runs):
-        t = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t)
-    return statistics.median(times)
+def median_times(fns, runs):
+    """Median seconds of each reader in ``fns`` {name: callable}, a run of each in turn, so that the
+    machine's state (caches, other load) is the same for all of them."""
+    for fn in fns.values():
+        fn()                # warm: imports, caches and the allocator's first growth are not the read
+    times = {name: [] for name in fns}
+    for k in range(max(runs.values())):
+        for name, fn in fns.items():
+            if k < runs[name]:
+                t = time.perf_counter()
+                fn()
+                times[name].append(time.perf_counter() - t)
+    return {name: statistics.median(t) for name, t in times.items()}
 
 
 def read_ezc3d(path):
@@ -46,9 +51,9 @@ def peak_memory(fn):
 
 def bench(path, runs, pyc3d_runs):
     size = path.stat().st_size
-    ours = median_time(lambda: c3d.read(path), runs)
-    ez = median_time(lambda: read_ezc3d(path), runs)
-    py = median_time(lambda: read_pyc3d(path), pyc3d_runs)
+    times = median_times({"ours": lambda: c3d.read(path), "ezc3d": lambda: read_ezc3d(path),
+                          "c3d": lambda: read_pyc3d(path)}, {"ours": runs, "ezc3d": runs, "c3d": pyc3d_runs})
+    ours, ez, py = times["ours"], times["ezc3d"], times["c3d"]
     peak = peak_memory(lambda: c3d.read(path))
     cap = c3d.read(path)
     ref = read_ezc3d(path)["data"]["points"][:3].transpose(2, 1, 0) / 1000.0

@@ -64,7 +64,8 @@ def action_of(id_data):
 
 
 def write_keys(fcurves, data_path, index, frames, values, interpolation="LINEAR"):
-    """Add one F-curve with keys at ``frames`` (K,) holding ``values`` (K,)."""
+    """Add one F-curve with keys at ``frames`` (K,) holding ``values`` (K,); ``interpolation`` None
+    leaves Blender's default for added keys (BEZIER, auto-clamped handles)."""
     fc = fcurves.new(data_path, index=index)
     count = len(frames)
     if count:
@@ -73,8 +74,9 @@ def write_keys(fcurves, data_path, index, frames, values, interpolation="LINEAR"
         co[:, 1] = values
         fc.keyframe_points.add(count)
         fc.keyframe_points.foreach_set("co", co.ravel())
-        fc.keyframe_points.foreach_set(
-            "interpolation", np.full(count, INTERPOLATION[interpolation], np.int32))
+        if interpolation is not None:
+            fc.keyframe_points.foreach_set(
+                "interpolation", np.full(count, INTERPOLATION[interpolation], np.int32))
         fc.update()
     return fc
 

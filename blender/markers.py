@@ -86,18 +86,20 @@ def _set_scene_rate(scene, rate):
 
 
 GAPS = ("HIDE", "HOLD", "BRIDGE")
+GAP_INTERPOLATION = {"HOLD": "CONSTANT", "BRIDGE": "LINEAR"}
 
 
 def _animate_marker(ob, take, track, frames, gaps):
     """track: (F, 3) metres in Blender axes with NaN gaps; frames: (F,) scene frames. gaps:
     'HIDE' (hidden in the viewport and renders while missing), 'HOLD' (stays at its last sample)
-    or 'BRIDGE' (moves straight from the last sample to the next)."""
+    or 'BRIDGE' (moves straight from the last sample to the next). Between samples a marker moves
+    on Blender's default curve (BEZIER, auto-clamped), through every sample."""
     fcurves = anim.fcurves_for(ob, f"{take}|{ob.name}")
     valid = np.isfinite(track).all(axis=1)
     for axis in range(3):
-        fc = anim.write_keys(fcurves, "location", axis, frames[valid], track[valid, axis])
-        if gaps == "HOLD" and valid.any():
-            _hold_before_gaps(fc, valid)
+        fc = anim.write_keys(fcurves, "location", axis, frames[valid], track[valid, axis], interpolation=None)
+        if gaps in GAP_INTERPOLATION and valid.any():
+            _across_gaps(fc, valid, GAP_INTERPOLATION[gaps])
     steps = anim.step_keys(valid)
     ob["valid"] = bool(valid[0]) if valid.size else False
     anim.write_keys(fcurves, '["valid"]', 0, frames[steps], valid[steps].astype(np.float32),
@@ -111,15 +113,16 @@ def _animate_marker(ob, take, track, frames, gaps):
         ob.location = track[first[0]]
 
 
-def _hold_before_gaps(fc, valid):
-    """CONSTANT interpolation on the keys that a gap follows: the marker holds until it is seen."""
+def _across_gaps(fc, valid, mode):
+    """``mode`` interpolation on the keys that a gap follows: CONSTANT holds the marker until it is
+    seen again, LINEAR moves it straight to its next sample."""
     idx = np.flatnonzero(valid)
     before_gap = np.flatnonzero(np.diff(idx) > 1)             # key positions followed by a gap
     if not before_gap.size:
         return
     modes = np.empty(len(idx), np.int32)
     fc.keyframe_points.foreach_get("interpolation", modes)
-    modes[before_gap] = anim.INTERPOLATION["CONSTANT"]
+    modes[before_gap] = anim.INTERPOLATION[mode]
     fc.keyframe_points.foreach_set("interpolation", modes)
     fc.update()
 

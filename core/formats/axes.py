@@ -107,10 +107,8 @@ def orientation_problem(positions):
     median = float(np.median(z[fin]))
     if median < -tol.UPSIDE_DOWN_DEPTH:
         return f"upside down: most markers lie below the floor (median height {median:.2f} m)"
-    seen = np.isfinite(positions)
-    spread = (np.where(seen, positions, -np.inf).max(axis=1)
-              - np.where(seen, positions, np.inf).min(axis=1))                       # (F, 3)
-    ok = np.isfinite(spread).all(axis=1) & (seen.all(axis=2).sum(axis=1) >= 3)
+    spread = np.fmax.reduce(positions, axis=1) - np.fmin.reduce(positions, axis=1)  # (F, 3), NaN where unseen
+    ok = np.isfinite(spread).all(axis=1) & (fin.sum(axis=1) >= 3)
     if ok.sum() < 3:
         return None
     spread = spread[ok]

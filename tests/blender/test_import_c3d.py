@@ -287,3 +287,10 @@ def test_gaps_look_like_gaps(ext, tmp_path, gaps):
         assert x.evaluate(15) == pytest.approx(last[0], abs=1e-6)
     if gaps == "BRIDGE":
         assert x.evaluate(15.5) == pytest.approx((last[0] + after[0]) / 2, abs=1e-6)
+    # between samples Blender's default curve; across the gap what ``gaps`` says; through every sample
+    modes = [kp.interpolation for kp in x.keyframe_points]
+    assert modes[9] == {"HIDE": "BEZIER", "HOLD": "CONSTANT", "BRIDGE": "LINEAR"}[gaps]
+    assert set(modes[:9] + modes[10:]) == {"BEZIER"}
+    seen = np.flatnonzero(np.isfinite(cap.positions[:, k, 0]))
+    got = [x.evaluate(float(f + 1)) for f in seen]
+    np.testing.assert_allclose(got, (cap.positions[seen, k] @ matrix.T)[:, 0], atol=1e-6)
