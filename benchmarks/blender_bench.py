@@ -3,8 +3,9 @@ is given), solve, bake of 16 bones.
 
 io_anim_c3d (github.com/MattiasFredriksson/io_anim_c3d) is on no package registry: set IO_ANIM_C3D
 to a folder holding its ``io_anim_c3d`` package (with its ``c3d`` reader inside) to time its
-``c3d_importer.load`` beside ours on the same files. It keys one action through ``Action.fcurves``,
-which Blender 5.0 removed, so the comparison runs on 4.x.
+``c3d_importer.load`` beside ours on the same files, with the settings its Import C3D menu entry
+starts with (IO_ANIM_C3D_MENU). It keys one action through ``Action.fcurves``, which Blender 5.0
+removed: on 5.0 and later the copy must make its F-curves in the action's channelbag.
 """
 
 import contextlib
@@ -44,8 +45,13 @@ class _Reporter:
         print(f"  io_anim_c3d {kind}: {message}")
 
 
+# io_anim_c3d's ImportC3D operator defaults where they differ from c3d_importer.load's own (its
+# menu entry passes them through as_keywords; load's print_file=True would time a parameter dump)
+IO_ANIM_C3D_MENU = {"print_file": False, "fake_user": False, "include_event_markers": True}
+
+
 def against_io_anim_c3d(paths, runs=5):
-    """Median import times of ours and io_anim_c3d's loader (defaults, as its menu entry runs it)."""
+    """Median import times of ours and io_anim_c3d's loader, as its menu entry runs it."""
     folder = os.environ.get("IO_ANIM_C3D")
     if not folder:
         print("io_anim_c3d not compared: set IO_ANIM_C3D to a folder holding its io_anim_c3d package")
@@ -57,13 +63,13 @@ def against_io_anim_c3d(paths, runs=5):
         bpy.ops.wm.read_homefile(use_empty=True)
         t = time.perf_counter()
         with contextlib.redirect_stdout(io.StringIO()):         # its performance monitor prints
-            c3d_importer.load(_Reporter(), bpy.context, filepath=str(path))
+            c3d_importer.load(_Reporter(), bpy.context, filepath=str(path), **IO_ANIM_C3D_MENU)
         return time.perf_counter() - t
 
     for path in paths:
         theirs(path)
-        other = statistics.median(theirs(path) for _ in range(runs))
-        ours = timed_import(path, runs)
+        pairs = [(theirs(path), timed_import(path, 1)) for _ in range(runs)]    # interleaved: the
+        other, ours = (statistics.median(t) for t in zip(*pairs))                # machine's drift hits both
         print(f"{path.name}: import {ours * 1e3:.1f} ms, io_anim_c3d {other * 1e3:.1f} ms "
               f"({other / ours:.2f}x ours; goal 2x)")
 
