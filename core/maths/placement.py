@@ -12,6 +12,7 @@ markers take the set's labels and positions, and the segment's priors work as wi
 Positions are world metres, (F, M, 3), NaN where missing.
 """
 
+import functools
 import itertools
 import math
 from dataclasses import dataclass
@@ -49,19 +50,60 @@ def _distances(points):
     return out
 
 
-def _median(values):
-    """The median of the finite values, 0 where there are none (a quadruple never seen whole)."""
-    values = values[np.isfinite(values)]
-    return float(np.median(values)) if values.size else 0.0
-
-
-def _volume(p, t):
-    """Signed volume of points t = (o, a, b, c) of ``p`` (..., n, 3) about the first."""
-    o, a, b, c = (p[..., x, :] for x in t)
+def _volumes(p, quadruples):
+    """Signed volumes (..., Q) of the quadruples (Q, 4) of indices (o, a, b, c) into points ``p``
+    (..., n, 3), each about its first point."""
+    q = np.asarray(quadruples, dtype=int).reshape(-1, 4)
+    o, a, b, c = (p[..., q[:, x], :] for x in range(4))
     return np.einsum("...i,...i->...", np.cross(a - o, b - o), c - o)
 
 
-def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0):
+def _median_volumes(points, quadruples):
+    """(Q,) median signed volume of each quadruple over the frames of ``points`` (f, n, 3), 0 for
+    a quadruple never seen whole."""
+    v = _volumes(points, quadruples)
+    seen = np.isfinite(v).any(axis=0)
+    out = np.zeros(v.shape[1])
+    if seen.any():
+        out[seen] = np.nanmedian(v[:, seen], axis=0)
+    return out
+
+
+class FoundGeometry:
+    """What a segment's found markers and joint centres show whatever set is tried on them: their
+    median distances and the median signed volumes of their quadruples (each with a marker).
+
+    Parameters
+    ----------
+    markers : (f, k, 3) ndarray
+        World metres.
+    anchors : (f, a, 3) ndarray
+        The segment's joint centres, world metres.
+    """
+
+    def __init__(self, markers, anchors):
+        self.k = markers.shape[1]
+        self.points = np.concatenate([markers, anchors], axis=1)
+
+    @functools.cached_property
+    def distances(self):
+        """(k + a, k + a) median distances, m (NaN where never both seen)."""
+        return _distances(self.points)
+
+    @functools.cached_property
+    def quadruples(self):
+        """(Q, 4) point indices, each quadruple with at least one marker."""
+        total = self.points.shape[1]
+        return np.array([t for t in itertools.combinations(range(total), 4) if min(t) < self.k],
+                        dtype=int).reshape(-1, 4)
+
+    @functools.cached_property
+    def volumes(self):
+        """(Q,) median signed volumes, m^3."""
+        return _median_volumes(self.points, self.quadruples)
+
+
+def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geometry=None):
     """The best assignment of a segment's found markers to a set's markers on it.
 
     Parameters
@@ -77,6 +119,8 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0):
     scale : float
         The subject's segment over the figure's, roughly: each assignment takes the scale that
         fits it best within PLACEMENT_SCALE times of it.
+    geometry : FoundGeometry or None
+        ``markers`` and ``anchors``' distances and volumes, where several sets are tried on them.
 
     Returns
     -------
@@ -89,8 +133,8 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0):
     k, n, a = markers.shape[1], len(set_markers), anchors.shape[1]
     if not 1 <= k <= min(n, tol.PLACEMENT_MAX) or k + a < 2 or math.perm(n, k) > tol.PLACEMENT_ASSIGNMENTS:
         return None
-    points = np.concatenate([markers, anchors], axis=1)
-    D = _distances(points)
+    geometry = geometry or FoundGeometry(markers, anchors)
+    D = geometry.distances
     fpoints = np.concatenate([np.asarray(set_markers, float), np.asarray(figure_anchors, float)])
     fD = np.linalg.norm(fpoints[:, None] - fpoints[None], axis=-1)
     perms = np.array(list(itertools.permutations(range(n), k)), dtype=int).reshape(-1, k)
@@ -109,32 +153,34 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0):
     cost = np.einsum("nt,nt->n", d - best_scale[:, None] * f, d - best_scale[:, None] * f)
     terms = len(d)
     order = np.argsort(cost)[:tol.PLACEMENT_CANDIDATES]
-    total = k + a
-    quadruples = [t for t in itertools.combinations(range(total), 4) if min(t) < k]
-    vols = {t: _median(_volume(points, t)) for t in quadruples}
+    quadruples, vols = geometry.quadruples, geometry.volumes
     for row in order:
         rms = float(np.sqrt(cost[row] / terms))
         if rms > tol.PLACEMENT_RMS:
             return None
-        if not _mirrored(vols, fpoints * best_scale[row], np.concatenate([perms[row], n + np.arange(a)])):
+        index = np.concatenate([perms[row], n + np.arange(a)])
+        if not _mirrored(vols, _volumes(fpoints * best_scale[row], index[quadruples])):
             return tuple(int(x) for x in perms[row]), rms
     return None
 
 
-def _mirrored(vols, fpoints, index):
+def _mirrored(vols, figure_vols):
     """Whether an assignment flips the handedness of the point quadruples: more than
     PLACEMENT_FLIPS of the volume of those over PLACEMENT_VOLUME in both (a mirror image flips
-    them all; a centimetre of misplacement, the odd flat one)."""
-    flipped = total = 0.0
-    count = 0
-    for t, v in vols.items():
-        fv = _volume(fpoints, [index[x] for x in t])
-        size = min(abs(v), abs(fv))
-        if size > tol.PLACEMENT_VOLUME:
-            count += 1
-            total += size
-            flipped += size * (np.sign(v) != np.sign(fv))
-    return count >= tol.PLACEMENT_QUADRUPLES and flipped > tol.PLACEMENT_FLIPS * total
+    them all; a centimetre of misplacement, the odd flat one).
+
+    Parameters
+    ----------
+    vols : (Q,) ndarray
+        The found points' median signed volumes, m^3.
+    figure_vols : (Q,) ndarray
+        The same quadruples of the set's points as assigned, m^3.
+    """
+    size = np.minimum(np.abs(vols), np.abs(figure_vols))
+    big = size > tol.PLACEMENT_VOLUME
+    total = float(size[big].sum())
+    flipped = float(size[big & (np.sign(vols) != np.sign(figure_vols))].sum())
+    return int(big.sum()) >= tol.PLACEMENT_QUADRUPLES and flipped > tol.PLACEMENT_FLIPS * total
 
 
 def _ancestors(figure, seg):
@@ -206,6 +252,7 @@ def place(X, art, segments, figure, candidates):
     known = [v for v in scales.values() if v is not None]
     overall = float(np.median(known)) if known else 1.0
     best, best_key = (None, []), (0, 0.0)
+    geometry = {c: FoundGeometry(X[:, list(art.clusters[c])], ends[c][0]) for c in segments}
     for ms in candidates:
         placed = []
         for c, name in segments.items():
@@ -215,7 +262,7 @@ def place(X, art, segments, figure, candidates):
             seg = figure.segment(name)
             columns = list(art.clusters[c])
             found = place_segment(X[:, columns], ends[c][0], np.array([seg.joint.center + m.position for m in on]),
-                                  ends[c][1], scales[c] or overall)
+                                  ends[c][1], scales[c] or overall, geometry[c])
             if found is not None:
                 perm, rms = found
                 placed.append(Placed(name, {columns[i]: on[j] for i, j in enumerate(perm)}, rms))
