@@ -248,9 +248,11 @@ SIDEWAYS_MIN_EXTENT = 0.5
 # by under 3 degrees, a walking ankle or knee by 10 or more) and to span under SEGMENT_EXTENT
 # metres (a body segment's skin markers lie within 0.35 m of each other: trunk, thigh, foot); a
 # lone marker joining three or more must stray from its place in their frame by under
-# SEGMENT_SCATTER (90th percentile; bone-pin studies measure thigh skin markers moving up to
-# 30 mm; the Eb015 pelvis cluster's wobbling fourth marker: 21 mm, a hand marker beside the
-# forearm on the truth benchmark: 100 mm).
+# SEGMENT_SCATTER, and one joining a pair from its place beside it by as little (the turn of the
+# pair's direction against the direction to it, times that arm) (90th percentile; bone-pin studies
+# measure thigh skin markers moving up to 30 mm; the Eb015 pelvis cluster's wobbling fourth
+# marker: 21 mm, a hand marker beside the forearm on the truth benchmark: 100 mm, a walking shin
+# marker beside the thigh and knee markers: 38 mm at 60 degrees of flexion).
 SEGMENT_FRAMES = 400
 SEGMENT_MIN_FRAMES = 40
 SEGMENT_TIGHT = 0.006

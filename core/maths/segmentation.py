@@ -7,8 +7,10 @@ the take. Clusters grow by complete linkage (a cluster's height is its worst pai
 :data:`core.tolerances.SEGMENT_TIGHT` every merge stands; up to ``SEGMENT_LOOSE`` (skin-marker
 clusters deform by that much) a merge needs the clusters to span under ``SEGMENT_EXTENT`` and, for
 two clusters of two or more markers, the direction between two markers of one to keep its angle to
-the other's (two segments turn), and for a lone marker joining three or more, that it stray from
-its place in their frame by no more than soft tissue does.
+the other's (two segments turn), for a lone marker joining three or more, that it stray from
+its place in their frame by no more than soft tissue does, and for a lone marker joining a pair,
+that the pair's direction keep its angle to the direction to it within the same distance along
+that arm (a marker on a hinge's axis keeps its distances to both segments).
 
 Positions are world metres, (F, M, 3), NaN where missing.
 """
@@ -167,12 +169,22 @@ def scatter(positions, cluster, marker, frames):
 
 def _apart(positions, A, B, s):
     """Whether a merge beyond SEGMENT_TIGHT joins two segments: the clusters turn against each
-    other, or a lone marker strays from a cluster of three or more."""
+    other, a lone marker strays from a cluster of three or more, or from its place beside a pair:
+    the pair's direction turns against the direction to it by more than SEGMENT_SCATTER along that
+    arm (a marker on a hinge's axis keeps its distances to both segments, so a thigh pair with a
+    knee marker and a shin marker keep theirs within SEGMENT_LOOSE while the knee flexes 60
+    degrees)."""
     small, big = sorted((A, B), key=len)
     if len(small) >= 2:
         return _turns(positions, A, B, s)
     if len(big) >= 3:
         return not scatter(positions, big, small[0], s.frames) <= tol.SEGMENT_SCATTER
+    if len(big) == 2:
+        m = small[0]
+        for v, w in (big, big[::-1]):
+            sweep = np.radians(turn(positions, (v, w), (v, m), s.frames)) * s.distance[v, m]
+            if np.isfinite(sweep) and sweep > tol.SEGMENT_SCATTER:
+                return True
     return False
 
 

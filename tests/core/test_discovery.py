@@ -317,3 +317,40 @@ def test_placement_refuses_more_assignments_than_it_scores():
     anchors = np.zeros((10, 1, 3))
     assert placement.place_segment(found, anchors, np.random.default_rng(0).normal(size=(30, 3)) * 0.1,
                                    np.zeros((1, 3))) is None
+
+
+def _knee(flexion_degrees, wobble, seed=0, frames=2000, rate=120.0):
+    """(F, 3, 3): a thigh marker 12 cm above a knee marker on the flexion axis (x), and a shin
+    marker 12 cm below it (its mates taken by the foot, as a walk's ankle marker is), the shin
+    flexing through ``flexion_degrees`` (0: rigid), each marker with its own smooth skin wobble of
+    ``wobble`` metres and 1 mm noise."""
+    from core.maths.rotations import rotvec_to_matrix
+    rng = np.random.default_rng(seed)
+    t = np.arange(frames) / rate
+    angle = np.radians(flexion_degrees) * (0.5 - 0.5 * np.cos(2 * np.pi * t))
+    flex = rotvec_to_matrix(angle[:, None] * [1.0, 0.0, 0.0])
+    drift = synth.smooth_path(rng, frames, rate, 3, 0.3)
+    thigh, knee = np.array([0.04, 0.0, 0.12]), np.zeros(3)
+    shin = np.einsum("fij,j->fi", flex, [0.03, 0.0, -0.12])
+    points = [np.broadcast_to(thigh, (frames, 3)), np.broadcast_to(knee, (frames, 3)), shin]
+    skin = [synth.smooth_path(rng, frames, rate, 3, wobble) + rng.normal(scale=0.001, size=(frames, 3))
+            for _ in points]
+    return np.stack([p + drift + k for p, k in zip(points, skin)], axis=1) + [0.0, 0.0, 0.5]
+
+
+def test_a_shin_marker_never_joins_a_thigh_pair_through_the_knee_axis():
+    """A knee marker on the flexion axis keeps its distance to the shin; a walk's 60 degrees of
+    flexion changes the thigh marker's distance to the shin marker by under SEGMENT_LOOSE, so only
+    the turn of the pair's direction against the shin marker's tells the two segments apart."""
+    X = _knee(60.0, 0.0)
+    s = segmentation.spreads(X)
+    assert tol.SEGMENT_TIGHT < s.spread[0, 2] < tol.SEGMENT_LOOSE
+    assert s.spread[1, 2] < tol.SEGMENT_TIGHT
+    assert segmentation.rigid_clusters(X, s) in ([(1, 2), (0,)], [(0, 1), (2,)])
+
+
+def test_a_pair_and_a_wobbling_marker_of_one_segment_stay_together():
+    """The same markers on one rigid segment, each wobbling 8 mm over the bone on its own (the
+    bone-pin studies' thigh markers, as the truth benchmark's 8 mm row), form one cluster."""
+    X = _knee(0.0, 0.008)
+    assert segmentation.rigid_clusters(X) == [(0, 1, 2)]
