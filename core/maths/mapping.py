@@ -10,7 +10,9 @@ topology decides where the pose misleads, plus a penalty per segment left empty 
 cluster left out; the least score wins. A segment whose joint does not turn (a fixed neck) takes no
 cluster: a cluster joined by a moving joint is not on it. Sides come last: a knee or elbow flexes
 one way only, so a limb's bone, the way its child swings and its offset from the midline have the
-handedness of its side (compared with the figure's at mid-range); without a hinge, left is up x
+handedness of its side (compared with the figure's at mid-range); a pair whose two limbs
+contradict each other there (arms that barely flex in a walk) takes the body's left from the pairs
+whose limbs agree; without a hinge, left is up x
 forward, forward from where the feet point, else the forearms, else where the subject walks;
 labels that name sides are evidence where the geometry has none, and the report says which decided.
 
@@ -392,35 +394,69 @@ def _hinge_child(named, figure, c):
     return next((by_segment[k] for k in kids if k in by_segment), None)
 
 
+def _laid_in(by_segment, figure, seg):
+    """The cluster laid on segment ``seg`` or, where it has none, on the nearest segment below it
+    (an arm found as one cluster laid on the forearm); None where the limb has none."""
+    level = [seg]
+    while level:
+        laid = [by_segment[s] for s in level if s in by_segment]
+        if laid:
+            return laid[0]
+        level = [k for s in level for k in figure.segments[s].children]
+    return None
+
+
+def _pair_hinge_votes(body, art, named, figure, left_seg, right_seg, a, b):
+    """Each limb's hinge vote for a left/right pair, signed so that a positive vote keeps the limb
+    where it lies (the left limb on ``left_seg``): a list of floats, empty where no limb has a
+    one-sided hinge with both its joints found."""
+    turn = _hinge_turn(figure, figure.segments[left_seg])
+    if turn is None:
+        return []
+    distal, flexed = turn
+    fig_side = np.sign((figure.segments[left_seg].joint.center - figure.segments[right_seg].joint.center)
+                       @ np.cross(distal, flexed))
+    cent = body.centroids
+    limbs = [(c, sign, figure_parent(named, figure, c), _hinge_child(named, figure, c))
+             for c, sign in ((a, 1), (b, -1)) if c is not None]
+    ends = [_between(art, p, c) for c, _, p, _ in limbs]
+    ends = [e.centre for e in ends if e is not None]
+    middle = np.mean(ends, axis=0) if len(ends) == 2 else cent[:, art.trees[0][0]]
+    votes = [(_hinge_vote(art, cent, p, c, k, middle), sign) for c, sign, p, k in limbs]
+    return [v * sign * fig_side for v, sign in votes if v is not None and v != 0]
+
+
 def _decide_sides(body, art, named, figure, labels):
     """Put each limb on its side (in place); returns what decided: 'hinges' (knees and elbows
-    flex one way), 'feet', 'forearms' or 'walking' (left is up x forward), 'labels' or 'none'."""
+    flex one way), 'feet', 'forearms' or 'walking' (left is up x forward), 'labels' or 'none'.
+
+    A pair whose two limbs' hinges agree decides by them. Where they contradict each other (an arm
+    that barely flexes while walking), the pair takes the body's left from the pairs that agreed:
+    the limb on the same side as their left limbs is the left one."""
     clusters = art.clusters
-    cent = body.centroids
     forward, source = _forward(body, named, figure)
     by_segment = {s: c for c, s in named.items()}
     ref = body.place[art.trees[0][0]]
+    found = [(ls, rs, _laid_in(by_segment, figure, ls), _laid_in(by_segment, figure, rs))
+             for ls, rs in _limb_pairs(figure)]
+    found = [(ls, rs, a, b, _pair_hinge_votes(body, art, named, figure, ls, rs, by_segment.get(ls),
+                                              by_segment.get(rs)))
+             for ls, rs, a, b in found if a is not None or b is not None]
+    agreed = lambda v: len(v) == 2 and v[0] * v[1] > 0                                     # noqa: E731
+    left = np.zeros(3)
+    for _, _, a, b, votes in found:
+        if a is not None and b is not None and agreed(votes):
+            left += np.sign(sum(votes)) * (body.place[a] - body.place[b])
+    left -= (left @ body.up) * body.up
     used = set()
-    for left_seg, right_seg in _limb_pairs(figure):
-        a, b = by_segment.get(left_seg), by_segment.get(right_seg)
-        if a is None and b is None:
-            continue
+    for left_seg, right_seg, a, b, votes in found:
         vote = np.nan
-        turn = _hinge_turn(figure, figure.segments[left_seg])
-        if turn is not None:
-            distal, flexed = turn
-            fig_side = np.sign((figure.segments[left_seg].joint.center - figure.segments[right_seg].joint.center)
-                               @ np.cross(distal, flexed))
-            limbs = [(c, sign, figure_parent(named, figure, c), _hinge_child(named, figure, c))
-                     for c, sign in ((a, 1), (b, -1)) if c is not None]
-            ends = [_between(art, p, c) for c, _, p, _ in limbs]
-            ends = [e.centre for e in ends if e is not None]
-            middle = np.mean(ends, axis=0) if len(ends) == 2 else cent[:, art.trees[0][0]]
-            votes = [(_hinge_vote(art, cent, p, c, k, middle), sign) for c, sign, p, k in limbs]
-            votes = [v * sign for v, sign in votes if v is not None]
-            if votes and sum(votes) != 0:
-                vote = float(sum(votes)) * fig_side
-                used.add("hinges")
+        if votes and (agreed(votes) or len(votes) == 1 or not np.linalg.norm(left) > 0):
+            vote = float(sum(votes))
+        elif np.linalg.norm(left) > 0:
+            vote = float(((body.place[a] if a is not None else ref) - (body.place[b] if b is not None else ref)) @ left)
+        if np.isfinite(vote) and vote != 0.0:
+            used.add("hinges")
         if not np.isfinite(vote) and forward is not None:
             lateral = (body.place[a] if a is not None else ref) - (body.place[b] if b is not None else ref)
             vote = float(lateral @ np.cross(body.up, forward))

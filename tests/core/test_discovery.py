@@ -354,3 +354,19 @@ def test_a_pair_and_a_wobbling_marker_of_one_segment_stay_together():
     bone-pin studies' thigh markers, as the truth benchmark's 8 mm row), form one cluster."""
     X = _knee(0.0, 0.008)
     assert segmentation.rigid_clusters(X) == [(0, 1, 2)]
+
+
+def test_arms_that_barely_flex_while_walking_take_the_legs_left(figure, marker_set):
+    """In a walk the knees flex 60 degrees one way and both legs agree on their sides; the elbows
+    barely flex and the two arms' hinge evidence contradicts itself. The arms then take the body's
+    left from the legs: every marker found on a side is on its own."""
+    _, cap, _ = _take(figure, marker_set, seed=4, frames=3000, motion="gait")
+    anon = _numbered(cap, 4)
+    found = discovery.discover(anon, figure)
+    back = dict(zip(anon.labels, cap.labels))
+    truth = {m.label: m.segment for m in marker_set.markers}
+    sides = {back[label]: seg[:4] for seg, labels in found.segments.items() for label in labels
+             if seg.startswith(("Left", "Right"))}
+    assert found.sides == "hinges"
+    assert len(sides) == sum(seg.startswith(("Left", "Right")) for seg in truth.values())
+    assert sides == {label: truth[label][:4] for label in sides}
