@@ -7,7 +7,10 @@ assignment of found markers to the set's is scored by how far the median distanc
 of those points (markers and joints) differ at the scale that fits it best, and by the quadruples
 whose handedness it flips (a mirror image keeps every distance). Distances and handedness do not
 depend on the pose, so no rest frame of the capture is needed. Where the best assignment fits within PLACEMENT_RMS, the
-markers take the set's labels and positions, and the segment's priors work as with labels.
+markers take the set's labels and positions, and the segment's priors work as with labels. A
+segment no set places with every joint centre is tried again without its worst-fitted centres, the
+worst first, down to one (a walk's shoulders barely swing: the chest is placed from its waist and
+neck).
 
 Positions are world metres, (F, M, 3), NaN where missing.
 """
@@ -192,11 +195,12 @@ def _ancestors(figure, seg):
 
 
 def _anchors(art, cluster, segments, figure):
-    """The joint centres at a found segment's ends: ((f, a, 3) found, (a, 3) figure at rest). A
+    """The joint centres at a found segment's ends: ((f, a, 3) found, (a, 3) figure at rest, (a,)
+    their links' costs, metres). A
     tree's link joins two clusters whichever way the figure's tree runs: its figure joint is the
     one of the segment further from the figure's root."""
     seg = figure.segment(segments[cluster])
-    found, rest = [], []
+    found, rest, costs = [], [], []
     links = [art.link(cluster)] + [art.link(child) for child in art.children(cluster)]
     for link in links:
         if link is None:
@@ -208,9 +212,10 @@ def _anchors(art, cluster, segments, figure):
         deeper = oseg if seg.index in _ancestors(figure, oseg) else seg
         found.append(link.centre)
         rest.append(deeper.joint.center)
+        costs.append(link.cost)
     if not found:
-        return np.zeros((len(art.frames), 0, 3)), np.zeros((0, 3))
-    return np.stack(found, axis=1), np.array(rest)
+        return np.zeros((len(art.frames), 0, 3)), np.zeros((0, 3)), np.zeros(0)
+    return np.stack(found, axis=1), np.array(rest), np.array(costs)
 
 
 def _scale(found, rest):
@@ -222,6 +227,25 @@ def _scale(found, rest):
     d = d[np.isfinite(d)]
     figure_d = float(np.linalg.norm(rest[0] - rest[1]))
     return float(np.median(d)) / figure_d if d.size and figure_d > 0 else None
+
+
+def _with_every_joint(markers, ends, set_markers, scale, geometry):
+    """:func:`place_segment` with every joint centre at the segment's ends."""
+    return place_segment(markers, ends[0], set_markers, ends[1], scale, geometry)
+
+
+def _without_worst_joints(markers, ends, set_markers, scale, geometry=None):
+    """The placement leaving out the segment's worst-fitted joint centres, the worst first, down to
+    one (the motion's centres, which a walk may put poorly: a shoulder that barely swings); None
+    where none fits."""
+    anchors, figure_anchors, costs = ends
+    order = list(np.argsort(-costs, kind="stable"))
+    for k in range(1, len(order)):
+        keep = sorted(order[k:])
+        found = place_segment(markers, anchors[:, keep], set_markers, figure_anchors[keep], scale)
+        if found is not None:
+            return found
+    return None
 
 
 def place(X, art, segments, figure, candidates):
@@ -247,25 +271,27 @@ def place(X, art, segments, figure, candidates):
     pick = np.unique(np.linspace(0, len(X) - 1, min(len(X), tol.PLACEMENT_FRAMES)).astype(int))
     X = X[pick]
     ends = {c: _anchors(art, c, segments, figure) for c in segments}
-    ends = {c: (found[pick], rest) for c, (found, rest) in ends.items()}
-    scales = {c: _scale(*ends[c]) if len(ends[c][1]) == 2 else None for c in segments}
+    ends = {c: (found[pick], rest, costs) for c, (found, rest, costs) in ends.items()}
+    scales = {c: _scale(*ends[c][:2]) if len(ends[c][1]) == 2 else None for c in segments}
     known = [v for v in scales.values() if v is not None]
     overall = float(np.median(known)) if known else 1.0
-    best, best_key = (None, []), (0, 0.0)
     geometry = {c: FoundGeometry(X[:, list(art.clusters[c])], ends[c][0]) for c in segments}
-    for ms in candidates:
-        placed = []
-        for c, name in segments.items():
-            on = [m for m in ms.on_segment(name) if m.position is not None]
-            if not on:
-                continue
-            seg = figure.segment(name)
-            columns = list(art.clusters[c])
-            found = place_segment(X[:, columns], ends[c][0], np.array([seg.joint.center + m.position for m in on]),
-                                  ends[c][1], scales[c] or overall, geometry[c])
-            if found is not None:
-                perm, rms = found
-                placed.append(Placed(name, {columns[i]: on[j] for i, j in enumerate(perm)}, rms))
+    on = {(k, name): [m for m in ms.on_segment(name) if m.position is not None]
+          for k, ms in enumerate(candidates) for name in segments.values()}
+
+    def attempt(k, c, place_with):
+        name = segments[c]
+        rest = np.array([figure.segment(name).joint.center + m.position for m in on[k, name]])
+        return place_with(X[:, list(art.clusters[c])], ends[c], rest, scales[c] or overall, geometry[c])
+
+    tries = [(k, c) for k in range(len(candidates)) for c in segments if on[k, segments[c]]]
+    found = {(k, c): attempt(k, c, _with_every_joint) for k, c in tries}
+    placed_by_some = {c for (_, c), f in found.items() if f is not None}
+    found.update({(k, c): attempt(k, c, _without_worst_joints) for k, c in tries if c not in placed_by_some})
+    best, best_key = (None, []), (0, 0.0)
+    for k, ms in enumerate(candidates):
+        placed = [Placed(segments[c], {art.clusters[c][i]: on[k, segments[c]][j] for i, j in enumerate(f[0])}, f[1])
+                  for c in segments if (f := found.get((k, c))) is not None]
         key = (sum(len(p.labels) for p in placed), -sum(p.rms for p in placed))
         if key > best_key:
             best, best_key = (ms, placed), key

@@ -370,3 +370,33 @@ def test_arms_that_barely_flex_while_walking_take_the_legs_left(figure, marker_s
     assert found.sides == "hinges"
     assert len(sides) == sum(seg.startswith(("Left", "Right")) for seg in truth.values())
     assert sides == {label: truth[label][:4] for label in sides}
+
+
+def test_a_trunk_is_placed_when_its_shoulders_are_poorly_found(figure, marker_set):
+    """In a walk the shoulders barely swing and the motion puts their centres poorly; the chest's
+    seven markers are placed from its other joints, and each takes its own label."""
+    _, cap, _ = _take(figure, marker_set, seed=4, frames=3000, motion="gait")
+    anon = _numbered(cap, 4)
+    found = discovery.discover(anon, figure)
+    assert found.placed_as.get("Chest") == "cmu41"
+    back = dict(zip(anon.labels, cap.labels))
+    chest = {back[anon.labels[i]]: m.label for i, m in found.columns.items() if m.segment == "Chest"}
+    assert chest == {m.label: m.label for m in marker_set.markers if m.segment == "Chest"}
+
+
+def test_placement_leaves_out_the_worst_fitted_joints_first():
+    """A segment's markers and joints placed with the worst-fitted joint 20 cm off: with every
+    joint no assignment fits; without the worst one the true assignment does."""
+    rng = np.random.default_rng(2)
+    rest = np.array([[0.05, 0.0, 0.1], [-0.04, 0.05, 0.2], [0.0, -0.06, 0.3], [0.03, 0.04, 0.0]])
+    joints = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.4], [0.15, 0.0, 0.35]])
+    turns = synth.smooth_path(rng, 60, 120.0, 3, np.radians(90))
+    from core.maths.rotations import rotvec_to_matrix
+    R = rotvec_to_matrix(turns)
+    world = lambda p: np.einsum("fij,nj->fni", R, p) + [1.0, 0.0, 1.0]      # noqa: E731
+    markers, anchors = world(rest), world(joints)
+    anchors[:, 2] += [0.2, 0.0, 0.0]
+    ends = (anchors, joints, np.array([0.001, 0.001, 0.02]))
+    assert placement.place_segment(markers, anchors, rest, joints, 1.0) is None
+    perm, rms = placement._without_worst_joints(markers, ends, rest, 1.0)
+    assert perm == (0, 1, 2, 3) and rms < 0.001
