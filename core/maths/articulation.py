@@ -81,6 +81,7 @@ class _Frames:
     def __init__(self, X, clusters):
         self.X, self.clusters = X, clusters
         self.frames = {}
+        self.gap = _gaps(X, clusters)
         for c, members in enumerate(clusters):
             if len(members) >= 3:
                 tracks = X[:, list(members)].transpose(1, 0, 2)
@@ -97,9 +98,28 @@ class _Frames:
         return [np.einsum("fji,fj->fi", axes, self.X[:, m] - origins) for m in columns]
 
 
+def _gaps(X, clusters):
+    """(C, C) median over the frames of the smallest distance between two clusters' markers,
+    metres (inf where never both seen)."""
+    d = np.linalg.norm(X[:, :, None] - X[:, None], axis=-1)                          # (f, M, M)
+    C = len(clusters)
+    out = np.full((C, C), np.inf)
+    for a in range(C):
+        for b in range(a + 1, C):
+            near = np.fmin.reduce(d[:, list(clusters[a])][:, :, list(clusters[b])].reshape(len(X), -1), axis=1)
+            near = near[np.isfinite(near)]
+            if near.size:
+                out[a, b] = out[b, a] = float(np.median(near))
+    return out
+
+
 def _cost(F, parent, child):
     """(cost metres, world centre (f, 3)) of joining ``child`` to ``parent``; inf where the fit
-    fails or the centre lies beyond JOINT_REACH of either cluster's nearest marker."""
+    fails or the centre lies beyond JOINT_REACH of either cluster's nearest marker (so clusters
+    whose markers stay over twice that apart are not fitted: the centre, fixed to the parent, keeps
+    its distance to the parent's nearest marker)."""
+    if not F.gap[parent, child] <= 2 * tol.JOINT_REACH:
+        return np.inf, None
     columns = list(F.clusters[child])
     tracks = F.local(parent, columns)
     try:

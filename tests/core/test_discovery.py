@@ -10,7 +10,7 @@ from conftest import shared_or_skip
 
 from core import tolerances as tol
 from core.formats import c3d, markerset
-from core.maths import discovery, mapping, placement, segmentation, skeleton
+from core.maths import articulation, discovery, mapping, placement, segmentation, skeleton
 from core.synthetic import scoring, subjects, synth
 
 
@@ -400,3 +400,33 @@ def test_placement_leaves_out_the_worst_fitted_joints_first():
     assert placement.place_segment(markers, anchors, rest, joints, 1.0) is None
     perm, rms = placement._without_worst_joints(markers, ends, rest, 1.0)
     assert perm == (0, 1, 2, 3) and rms < 0.001
+
+
+def test_clusters_too_far_apart_for_a_joint_are_not_fitted(figure, marker_set, monkeypatch):
+    """The tree skips the fits of clusters whose markers stay over twice JOINT_REACH apart (a
+    joint centre fixed to one keeps its distance to it) and finds the same tree as fitting them
+    all."""
+    _, cap, _ = _take(figure, marker_set, seed=3, frames=1500)
+    X = cap.positions
+    clusters = segmentation.rigid_clusters(X)
+    fits = []
+    fit = articulation.fit_joint
+    monkeypatch.setattr(articulation, "fit_joint", lambda *a, **k: fits.append(1) or fit(*a, **k))
+    pruned = articulation.articulate(X, clusters)
+    pruned_fits = len(fits)
+    monkeypatch.setattr(articulation, "_gaps", lambda X, clusters: np.zeros((len(clusters),) * 2))
+    full = articulation.articulate(X, clusters)
+    assert pruned_fits < len(fits) - pruned_fits
+    assert [(k.parent, k.child, k.cost) for k in pruned.links] == [(k.parent, k.child, k.cost) for k in full.links]
+    assert pruned.trees == full.trees
+
+
+def test_cluster_gaps_are_the_median_nearest_distance():
+    rng = np.random.default_rng(0)
+    X = rng.normal(size=(50, 4, 3))
+    X[:, 2:] = X[:, :2] + [0.0, 0.0, 1.0]
+    X[10, 3] = np.nan
+    gap = articulation._gaps(X, [(0, 1), (2, 3)])
+    near = np.fmin.reduce(np.linalg.norm(X[:, :2, None] - X[:, None, 2:], axis=-1).reshape(50, -1), axis=1)
+    assert gap[0, 1] == gap[1, 0] == pytest.approx(np.median(near))
+    assert gap[0, 0] == np.inf
