@@ -102,11 +102,12 @@ def _gaps(X, clusters):
     """(C, C) median over the frames of the smallest distance between two clusters' markers,
     metres (inf where never both seen)."""
     d = np.linalg.norm(X[:, :, None] - X[:, None], axis=-1)                          # (f, M, M)
+    to = [np.fmin.reduce(d[:, list(members)], axis=1) for members in clusters]       # (f, M) each
     C = len(clusters)
     out = np.full((C, C), np.inf)
     for a in range(C):
         for b in range(a + 1, C):
-            near = np.fmin.reduce(d[:, list(clusters[a])][:, :, list(clusters[b])].reshape(len(X), -1), axis=1)
+            near = np.fmin.reduce(to[a][:, list(clusters[b])], axis=1)
             near = near[np.isfinite(near)]
             if near.size:
                 out[a, b] = out[b, a] = float(np.median(near))

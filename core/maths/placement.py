@@ -106,6 +106,14 @@ class FoundGeometry:
         return _median_volumes(self.points, self.quadruples)
 
 
+@functools.lru_cache(maxsize=64)
+def _permutations(n, k):
+    """(perm(n, k), k) read-only array of every ordered choice of k of n indices."""
+    out = np.array(list(itertools.permutations(range(n), k)), dtype=int).reshape(-1, k)
+    out.flags.writeable = False
+    return out
+
+
 def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geometry=None):
     """The best assignment of a segment's found markers to a set's markers on it.
 
@@ -140,16 +148,13 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geom
     D = geometry.distances
     fpoints = np.concatenate([np.asarray(set_markers, float), np.asarray(figure_anchors, float)])
     fD = np.linalg.norm(fpoints[:, None] - fpoints[None], axis=-1)
-    perms = np.array(list(itertools.permutations(range(n), k)), dtype=int).reshape(-1, k)
-    found, rest = [], []
-    for i in range(k):
-        for j in [*range(i + 1, k), *range(k, k + a)]:
-            if np.isfinite(D[i, j]):
-                found.append(D[i, j])
-                rest.append(fD[perms[:, i], perms[:, j] if j < k else n + j - k])
-    if not found:
+    perms = _permutations(n, k)
+    pairs = np.array([(i, j) for i in range(k) for j in [*range(i + 1, k), *range(k, k + a)]
+                      if np.isfinite(D[i, j])], dtype=int).reshape(-1, 2)
+    if not len(pairs):
         return None
-    d, f = np.array(found), np.stack(rest, axis=1)                                  # (T,), (N, T)
+    index = np.concatenate([perms, np.broadcast_to(n + np.arange(a), (len(perms), a))], axis=1)  # (N, k + a)
+    d, f = D[pairs[:, 0], pairs[:, 1]], fD[index[:, pairs[:, 0]], index[:, pairs[:, 1]]]         # (T,), (N, T)
     with np.errstate(invalid="ignore", divide="ignore"):
         best_scale = np.clip((f @ d) / np.einsum("nt,nt->n", f, f), scale / tol.PLACEMENT_SCALE,
                              scale * tol.PLACEMENT_SCALE)
