@@ -166,8 +166,7 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geom
         rms = float(np.sqrt(cost[row] / terms))
         if rms > tol.PLACEMENT_RMS:
             return None
-        index = np.concatenate([perms[row], n + np.arange(a)])
-        if not _mirrored(vols, _volumes(fpoints * best_scale[row], index[quadruples])):
+        if not _mirrored(vols, _volumes(fpoints * best_scale[row], index[row][quadruples])):
             return tuple(int(x) for x in perms[row]), rms
     return None
 
@@ -234,12 +233,7 @@ def _scale(found, rest):
     return float(np.median(d)) / figure_d if d.size and figure_d > 0 else None
 
 
-def _with_every_joint(markers, ends, set_markers, scale, geometry):
-    """:func:`place_segment` with every joint centre at the segment's ends."""
-    return place_segment(markers, ends[0], set_markers, ends[1], scale, geometry)
-
-
-def _without_worst_joints(markers, ends, set_markers, scale, geometry=None):
+def _without_worst_joints(markers, ends, set_markers, scale):
     """The placement leaving out the segment's worst-fitted joint centres, the worst first, down to
     one (the motion's centres, which a walk may put poorly: a shoulder that barely swings); None
     where none fits."""
@@ -284,15 +278,18 @@ def place(X, art, segments, figure, candidates):
     on = {(k, name): [m for m in ms.on_segment(name) if m.position is not None]
           for k, ms in enumerate(candidates) for name in segments.values()}
 
-    def attempt(k, c, place_with):
+    def attempt(k, c, every=True):
         name = segments[c]
+        markers = X[:, list(art.clusters[c])]
         rest = np.array([figure.segment(name).joint.center + m.position for m in on[k, name]])
-        return place_with(X[:, list(art.clusters[c])], ends[c], rest, scales[c] or overall, geometry[c])
+        if every:
+            return place_segment(markers, ends[c][0], rest, ends[c][1], scales[c] or overall, geometry[c])
+        return _without_worst_joints(markers, ends[c], rest, scales[c] or overall)
 
     tries = [(k, c) for k in range(len(candidates)) for c in segments if on[k, segments[c]]]
-    found = {(k, c): attempt(k, c, _with_every_joint) for k, c in tries}
+    found = {(k, c): attempt(k, c) for k, c in tries}
     placed_by_some = {c for (_, c), f in found.items() if f is not None}
-    found.update({(k, c): attempt(k, c, _without_worst_joints) for k, c in tries if c not in placed_by_some})
+    found.update({(k, c): attempt(k, c, every=False) for k, c in tries if c not in placed_by_some})
     best, best_key = (None, []), (0, 0.0)
     for k, ms in enumerate(candidates):
         placed = [Placed(segments[c], {art.clusters[c][i]: on[k, segments[c]][j] for i, j in enumerate(f[0])}, f[1])
