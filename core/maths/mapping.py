@@ -451,14 +451,14 @@ def _decide_sides(body, art, named, figure, labels):
     used = set()
     for left_seg, right_seg, a, b, votes in found:
         vote = np.nan
+        lateral = (body.place[a] if a is not None else ref) - (body.place[b] if b is not None else ref)
         if votes and (agreed(votes) or len(votes) == 1 or not np.linalg.norm(left) > 0):
             vote = float(sum(votes))
         elif np.linalg.norm(left) > 0:
-            vote = float(((body.place[a] if a is not None else ref) - (body.place[b] if b is not None else ref)) @ left)
+            vote = float(lateral @ left)
         if np.isfinite(vote) and vote != 0.0:
             used.add("hinges")
         if not np.isfinite(vote) and forward is not None:
-            lateral = (body.place[a] if a is not None else ref) - (body.place[b] if b is not None else ref)
             vote = float(lateral @ np.cross(body.up, forward))
             used.add(source)
         if not np.isfinite(vote) or vote == 0.0:
