@@ -150,6 +150,15 @@ JOIN_CONTRAST = 3.0
 # a consistent set of frame markers.
 TRACK_MIN_SHARE = 0.2
 
+# The parent's frame is smoothed for the joint fits (core/maths/smoothing.py) by a quadratic
+# Savitzky-Golay fit over this many seconds either side of each frame: 5 frames at 120 Hz, 11 in
+# all, whose response falls to half near 12 Hz (cut-off about (order + 1) / (3.2 N - 4.6) times
+# the rate, Schafer 2011, IEEE Signal Processing Magazine 28:111), above the 6-10 Hz that holds
+# nearly all of a body segment's motion in walking and running (Winter 2009, Biomechanics and
+# Motor Control of Human Movement, ch. 2). The truth benchmark (clean data) measured 2, 3 and 5
+# frames at 120 Hz: the worst joint 6.3 and 6.0 mm with 3 and 5, against 9.8 mm unsmoothed.
+FRAME_SMOOTHING_SECONDS = 5 / 120
+
 # Jackknife over time: blocks of consecutive frames (docs/METHOD.md section 13: K >= 10).
 JACKKNIFE_BLOCKS = 10
 

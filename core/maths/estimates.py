@@ -148,7 +148,7 @@ def data_covariance(cr, jk, per_sample, sta2):
     return base + floor * anatomy.support(base)
 
 
-def one_sided(tracks, blocks, sta2, sigma=None, refine="auto", kind=None):
+def one_sided(tracks, blocks, sta2, sigma=None, refine="auto", kind=None, raw=None):
     """The closed-form joint of the child's markers in the parent's frame.
 
     Parameters
@@ -166,6 +166,9 @@ def one_sided(tracks, blocks, sta2, sigma=None, refine="auto", kind=None):
         As for :func:`core.maths.fit.fit_joint`.
     kind : {'hinge', None}
         'hinge' where the figure's joint has one freedom.
+    raw : list of (N_k, 3) ndarray or None
+        The same samples where ``tracks`` are in a smoothed frame: the slow residual is measured on
+        them (smoothing turns frame noise slow, which would read as soft tissue). Default: tracks.
 
     Returns
     -------
@@ -183,7 +186,7 @@ def one_sided(tracks, blocks, sta2, sigma=None, refine="auto", kind=None):
     per_sample = result.covariance * result.n / max(result.sigma ** 2, 1e-300)
     # the larger of the soft tissue the markers' distances show and what the fit's model misses:
     # they overlap (a marker sliding alone shows in both), the cluster's own sliding only in the second
-    slow = max(sta2, slow_residual(tracks, result))
+    slow = max(sta2, slow_residual(tracks if raw is None else raw, result))
     cov = data_covariance(result.covariance, jk, per_sample, slow * sweep_factor(motion, len(tracks)))
     return DataEstimate(result.center, cov, result.kind, result.axis, result.rms, result.n, "sphere",
                         tuple(float(r) for r in result.radii), result.warnings), motion

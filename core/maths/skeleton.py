@@ -36,6 +36,7 @@ from .frames import (
     too_fast,
 )
 from .rotations import rotvec_to_matrix
+from .smoothing import smooth_frames
 
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
 
@@ -59,6 +60,28 @@ class _Fused:
     frames_used: tuple
     motion: float
     soft_tissue: float
+
+
+@dataclass(frozen=True, eq=False)
+class _ParentTracks:
+    """A child's markers in its parent's frame, pooled over the takes (K markers).
+
+    Attributes
+    ----------
+    tracks : list of (N_k, 3) ndarray
+        Metres, in the parent's smoothed frame: what the joint is fitted to.
+    raw : list of (N_k, 3) ndarray
+        The same samples in the parent's frame as built: their jitter is the markers' own.
+    blocks : list of (N_k,) ndarray of int
+        Jackknife blocks.
+    frames_used : list of int
+        Frames per take.
+    """
+
+    tracks: list
+    raw: list
+    blocks: list
+    frames_used: list
 
 
 class _Solver:
@@ -89,6 +112,7 @@ class _Solver:
         self.frame_geometry = {}     # segment index -> its joint centre, markers (n, 3) and axis, in its frame
         self.independent = set()     # segments whose frame does not depend on their joint
         self._pairs = {}             # marker pairs' slow distance variances, shared by the joints
+        self._smoothed = {}          # segment index -> its smoothed frames per take, shared by its children
 
     @staticmethod
     def _window(capture, frames):
@@ -364,17 +388,18 @@ class _Solver:
                                           "no markers on the segment; the joint cannot be solved")
         if len(entries) >= 3:
             self._frame_from_markers(seg, entries)
-        tracks, blocks, frames_used = self._parent_tracks(P, entries)
+        found = self._parent_tracks(P, entries)
+        frames_used = found.frames_used
         if sum(frames_used) < tol.MIN_JOINT_FRAMES:
             return self._unsolved(seg, entries, name, parent, frames_used,
                                   f"not solved: {sum(frames_used)} frames see the joint's markers "
                                   f"and its parent's frame; at least {tol.MIN_JOINT_FRAMES} needed")
-        moving = max(estimates.motion_over_jitter(t) for t in tracks)
+        moving = max(estimates.motion_over_jitter(t) for t in found.raw)
         if moving < tol.MOTION_OVER_JITTER:
             return self._unsolved(seg, entries, name, parent, frames_used,
                                   f"not solved: the markers do not move about the joint (their spread is "
                                   f"{moving:.1f} times their frame-to-frame jitter)")
-        candidates, motion, sta2, reason = self._estimates(seg, entries, tracks, blocks)
+        candidates, motion, sta2, reason = self._estimates(seg, entries, found)
         if reason is not None:
             return self._unsolved(seg, entries, name, parent, frames_used, reason)
         best = min(candidates, key=lambda e: np.trace(e.covariance))
@@ -424,7 +449,7 @@ class _Solver:
                              data_in_parent=best.center, data_covariance=best.covariance,
                              motion_degrees=fused.motion, soft_tissue=fused.soft_tissue)
 
-    def _estimates(self, seg, entries, tracks, blocks):
+    def _estimates(self, seg, entries, found):
         """The joint's estimates in the parent's frame: the one-sided closed form and, where the
         segment has a frame of its own, SCoRE; with the markers' range of motion (degrees, or
         None) and the reason nothing could be estimated (or None)."""
@@ -433,7 +458,7 @@ class _Solver:
         figure_hinge = joint is not None and len(joint.rotations) == 1
         sta2 = self._soft_tissue(P, entries)
         try:
-            one_sided, motion = self._one_sided(tracks, blocks, HINGE if figure_hinge else None, sta2)
+            one_sided, motion = self._one_sided(found, HINGE if figure_hinge else None, sta2)
             candidates.append(one_sided)
         except FitError as exc:
             one_sided, motion = None, None
@@ -460,22 +485,31 @@ class _Solver:
         return JointSolution.unsolved(name, seg.name, parent.name, reason, frames_used)
 
     def _parent_tracks(self, P, entries):
-        """The child's fit samples in the parent's frame: list of (N_k, 3) per marker, their
-        jackknife blocks, and the frames used per take."""
-        tracks, blocks, used = [], [], []
+        """The child's fit samples in the parent's frame (:class:`_ParentTracks`): fitted in the
+        parent's smoothed frame (:func:`core.maths.smoothing.smooth_frames`), its raw frame kept
+        for what measures the samples' own jitter."""
+        smoothed = self._smoothed.get(P)
+        if smoothed is None:
+            smoothed = self._smoothed[P] = [
+                smooth_frames(f.origins[:, P], f.axes[:, P], f.measured[:, P],
+                              round(tol.FRAME_SMOOTHING_SECONDS * cap.rate))
+                for f, cap in zip(self.frames, self.captures)]
+        tracks, raw, blocks, used = [], [], [], []
         for e in entries:
-            pieces, bl, count = [], [], []
-            for c in range(len(self.captures)):
-                q = self.frames[c].to_local(P, e.fit[c])
+            pieces, unsmoothed, bl, count = [], [], [], []
+            for c, (origins, axes) in enumerate(smoothed):
+                q = np.einsum("fji,fj->fi", axes, e.fit[c] - origins)
                 ok = np.isfinite(q).all(axis=1) & self.frames[c].measured[:, P]
                 pieces.append(q[ok])
+                unsmoothed.append(self.frames[c].to_local(P, e.fit[c])[ok])
                 bl.append(self._block(c, np.flatnonzero(ok)))
                 count.append(int(ok.sum()))
             tracks.append(np.concatenate(pieces))
+            raw.append(np.concatenate(unsmoothed))
             blocks.append(np.concatenate(bl))
             used.append(count)
         frames_used = [int(max(u[c] for u in used)) for c in range(len(self.captures))]
-        return tracks, blocks, frames_used
+        return _ParentTracks(tracks, raw, blocks, frames_used)
 
     def _soft_tissue(self, P, entries):
         """Mean square (m^2) of the slow soft-tissue motion of the joint's markers
@@ -483,8 +517,8 @@ class _Solver:
         return estimates.soft_tissue([[e.raw for e in group] for group in (self.framed_by.get(P, []), entries)],
                                      self._pairs)
 
-    def _one_sided(self, tracks, blocks, kind, sta2):
-        return estimates.one_sided(tracks, blocks, sta2, self.sigma, self.refine, kind)
+    def _one_sided(self, found, kind, sta2):
+        return estimates.one_sided(found.tracks, found.blocks, sta2, self.sigma, self.refine, kind, raw=found.raw)
 
     def _score(self, seg, hinge, sta2):
         P, S = seg.parent, seg.index

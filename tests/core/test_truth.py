@@ -102,6 +102,20 @@ def test_soft_tissue_fused_is_never_worse_than_data_or_prior_alone(figure, marke
     assert np.mean(means["fused"]) <= min(np.mean(means["data"]), np.mean(means["prior"])) + NOISE
 
 
+def test_a_walking_hand_on_one_marker_is_not_bent_by_its_forearm_frames_noise(figure, marker_set):
+    """Walking swings the hand's one marker through a 24-degree arc about the wrist. The forearm's
+    frame, rebuilt from three markers 70-110 mm apart every sample, turns with their noise and
+    moves the hand marker by millimetres across the forearm; read as curvature, that once put
+    the data's wrist 9-17 mm off while it claimed a few. In the smoothed frame the data alone
+    stay within the uncertainty goal's ratio of their reported error."""
+    for seed in (101, 102, 12, 13):
+        subject = subjects.make_subject(figure, marker_set, seed=seed, proportions=0.08)
+        capture, truth = subjects.subject_capture(subject, frames=2000, seed=seed, motion="gait", gaps=0.02)
+        data = scoring.score(skeleton.solve(capture, figure, marker_set, fusion="data"), truth, subject.figure)
+        for name in ("LeftWrist", "RightWrist"):
+            assert data[name].ratio < RATIO[1], (seed, name, data[name].error, data[name].std_error)
+
+
 def test_a_chain_hands_its_distal_joint_no_more_than_its_own_markers_move(figure, marker_set):
     """The shank is framed from the knee centre and two markers; the knee wobbles with the thigh's
     soft tissue. The ankle, fixed in that frame, must move in it by no more than twice what the
