@@ -60,24 +60,19 @@ def smooth_frames(origins, axes, measured, half_width):
         Unchanged (copied) where any frame within h is unmeasured or unknown, or within h of
         either end.
     """
-    origins = np.array(origins, dtype=np.float64)
-    axes = np.array(axes, dtype=np.float64)
+    origins = np.asarray(origins, dtype=np.float64)
+    axes = np.asarray(axes, dtype=np.float64)
     F = len(origins)
     h = int(half_width)
     if h < 1 or F < 2 * h + 1:
-        return origins, axes
+        return origins.copy(), axes.copy()
     ok = np.asarray(measured, bool) & np.isfinite(axes).all(axis=(1, 2)) & np.isfinite(origins).all(axis=1)
     full = np.convolve(ok.astype(np.float64), np.ones(2 * h + 1), mode="same") > 2 * h + 0.5
-    rows = np.flatnonzero(full)
-    if not len(rows):
-        return origins, axes
     w = savitzky_golay(h)[::-1]
-    fitted = np.empty((12, len(rows)))
-    for i, column in enumerate(np.concatenate([origins, axes.reshape(F, 9)], axis=1).T):
-        fitted[i] = np.convolve(np.where(ok, column, 0.0), w, mode="same")[rows]
-    origins[rows] = fitted[:3].T
-    axes[rows] = _nearest_rotations(fitted[3:])
-    return origins, axes
+    columns = np.concatenate([origins, axes.reshape(F, 9)], axis=1).T
+    fitted = np.stack([np.convolve(np.where(ok, column, 0.0), w, mode="same") for column in columns])
+    return (np.where(full[:, None], fitted[:3].T, origins),
+            np.where(full[:, None, None], _nearest_rotations(fitted[3:]), axes))
 
 
 def _nearest_rotations(m):
@@ -86,8 +81,4 @@ def _nearest_rotations(m):
     orthogonality (a smoothed frame's, 1e-3 over a brisk 90 ms turn, falls to 1e-6)."""
     m = [[m[3 * i + j] for j in range(3)] for i in range(3)]
     mg = _product(m, _product(m, m, transpose_first=True))
-    out = np.empty((m[0][0].shape[0], 3, 3))
-    for i in range(3):
-        for j in range(3):
-            out[:, i, j] = 1.5 * m[i][j] - 0.5 * mg[i][j]
-    return out
+    return np.stack([1.5 * m[i][j] - 0.5 * mg[i][j] for i in range(3) for j in range(3)], axis=1).reshape(-1, 3, 3)
