@@ -326,11 +326,28 @@ def combine(center, cov, prior, prior_sd=None):
     sd = tol.PRIOR_SD["centroid"] if prior_sd is None else prior_sd
     if prior is None or not np.isfinite(prior).all():
         return center, cov, 1.0
-    H = np.linalg.pinv(cov + tol.COVARIANCE_FLOOR ** 2 * support(cov), hermitian=True)
+    H = information(cov)
     Pi = np.eye(3) / sd ** 2
     out = np.linalg.inv(H + Pi)
     c = out @ (H @ center + Pi @ prior)
     return c, out, float(np.trace(H @ out) / 3)
+
+
+def information(cov):
+    """The information (3, 3) m^-2 an estimate's covariance carries: its pseudo-inverse, with
+    COVARIANCE_FLOOR added in the directions it measures (none where it measures nothing).
+
+    Parameters
+    ----------
+    cov : (3, 3) array_like
+        m^2.
+
+    Returns
+    -------
+    (3, 3) ndarray
+    """
+    cov = np.asarray(cov, dtype=np.float64)
+    return np.linalg.pinv(cov + tol.COVARIANCE_FLOOR ** 2 * support(cov), hermitian=True)
 
 
 def support(cov):

@@ -33,6 +33,10 @@ class Fusion:
         Whether the prior went in.
     note : str
         Why the prior was set aside ('' when it was not).
+    own : (3, 3) ndarray or None
+        m^2, the covariance of the part of the error the data bring, ``C H C``: what is left when
+        the prior's part cancels (two joints whose priors share one rule on one segment's markers).
+        None: all of ``covariance``.
     """
 
     center: np.ndarray
@@ -40,6 +44,12 @@ class Fusion:
     share: float
     used_prior: bool
     note: str = ""
+    own: object = None
+
+    @property
+    def own_covariance(self):
+        """(3, 3) m^2: ``own``, or the whole covariance where the data alone decided."""
+        return self.covariance if self.own is None else self.own
 
 
 def conflict(estimate_center, estimate_cov, prior_center, prior_sd):
@@ -87,16 +97,16 @@ def fuse(estimate_center, estimate_cov, prior, mode="fused"):
     if prior is None or mode == "data":
         return Fusion(np.asarray(estimate_center), np.asarray(estimate_cov), 1.0, False)
     if mode == "prior":
-        return Fusion(prior.point, np.eye(3) * prior.sd ** 2, 0.0, True)
+        return Fusion(prior.point, np.eye(3) * prior.sd ** 2, 0.0, True, own=np.zeros((3, 3)))
     d2, rank = conflict(estimate_center, estimate_cov, prior.point, prior.sd)
     if rank and d2 > tol.PRIOR_CONFLICT_CHI2[rank] * tol.DATA_SD_SLACK ** 2:
         gap = float(np.linalg.norm(anatomy.support(estimate_cov) @ (np.asarray(estimate_center) - prior.point)))
         note = (f"the motion puts the centre {gap * 1000:.0f} mm from the {prior.source} prior, more than both "
                 f"uncertainties allow (chi-square {d2:.0f} on {rank}): the motion decides")
         return Fusion(np.asarray(estimate_center), np.asarray(estimate_cov) + _along_unmeasured(estimate_cov, prior),
-                      1.0, False, note)
+                      1.0, False, note, own=np.asarray(estimate_cov))
     center, cov, share = anatomy.combine(estimate_center, estimate_cov, prior.point, prior.sd)
-    return Fusion(center, cov, share, True)
+    return Fusion(center, cov, share, True, own=cov @ anatomy.information(estimate_cov) @ cov)
 
 
 def _along_unmeasured(cov, prior):

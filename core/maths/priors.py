@@ -267,6 +267,11 @@ def centroid(ctx):
 
 RULES = (marker_set_rule, landmark_midpoint, anchor, centroid)
 
+# Rules whose point comes from the parent's markers as a whole (their centroid, a regression on
+# the pelvis's landmarks), the same on both sides: a left and a right joint of one parent placed by
+# one of them share the rule's error, which cancels between them (a length difference).
+SHARED_SOURCES = frozenset({"centroid", "davis"})
+
 
 def joint_prior(ctx, rules=RULES):
     """The first rule's prior for the joint.

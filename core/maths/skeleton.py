@@ -48,7 +48,9 @@ class _Fused:
     """A joint's estimate merged with its prior, before its segment is framed from it.
 
     center (3,) m and covariance (3, 3) m^2 in the parent's frame; best the DataEstimate it came
-    from; prior the JointPrior (or None); motion degrees; soft_tissue m."""
+    from; prior the JointPrior (or None); motion degrees; soft_tissue m; own (3, 3) m^2 the
+    covariance of the data's part of the error (:attr:`core.maths.fusion.Fusion.own`); shared the
+    source of a prior its mirror joint shares (:data:`core.maths.priors.SHARED_SOURCES`), or ''."""
 
     center: np.ndarray
     covariance: np.ndarray
@@ -60,6 +62,8 @@ class _Fused:
     frames_used: tuple
     motion: float
     soft_tissue: float
+    own: np.ndarray
+    shared: str
 
 
 @dataclass(frozen=True, eq=False)
@@ -109,6 +113,7 @@ class _Solver:
         self.framed_by = {}          # segment index -> the tracks its frame is built from
         self.own_centre = {}         # segment index -> its joint centre (3,) in its own frame
         self.origin_cov = {}         # segment index -> (3, 3) m^2 of its joint centre, in its frame
+        self.origin_own = {}         # segment index -> (that covariance's data part, the shared prior's source)
         self.frame_geometry = {}     # segment index -> its joint centre, markers (n, 3) and axis, in its frame
         self.independent = set()     # segments whose frame does not depend on their joint
         self._pairs = {}             # marker pairs' slow distance variances, shared by the joints
@@ -256,16 +261,17 @@ class _Solver:
         return (np.concatenate([f.origins[:, P] for f in self.frames]),
                 np.concatenate([f.axes[:, P] for f in self.frames]))
 
-    def _to_own_frame(self, seg, cov):
-        """(3, 3) covariance in the parent's frame re-expressed in the segment's own frame."""
+    def _to_own_frame(self, seg, *covs):
+        """(3, 3) covariances in the parent's frame re-expressed in the segment's own frame (a
+        tuple, one per argument)."""
         P = seg.parent
         R = np.concatenate([np.einsum("fji,fjk->fik", f.axes[:, seg.index], f.axes[:, P]) for f in self.frames])
         R = R[np.isfinite(R).all(axis=(1, 2))]
         if not len(R):
-            return cov
+            return covs
         U, _, Vt = np.linalg.svd(R.mean(axis=0))
         M = U @ Vt                                  # the mean rotation, parent -> own
-        return M @ cov @ M.T
+        return tuple(M @ cov @ M.T for cov in covs)
 
     def _centre_in_child(self, seg, center):
         """Mean position of the parent-frame ``center`` in the segment's own frame."""
@@ -321,7 +327,7 @@ class _Solver:
                                     pool.map(lambda seg: self._measure(seg, self.tracks[seg.index]), level)))
             fused = {s: m for s, m in measured.items() if isinstance(m, _Fused)}
             if self.fusion == "fused":       # data alone and prior alone stay as they are
-                fused.update(symmetry.agree(fig, fused, self.own_centre, self.origin_cov))
+                fused.update(symmetry.agree(fig, fused, self.own_centre, self.origin_cov, own=self.origin_own))
             for seg in level:
                 m = measured[seg.index]
                 solved[seg.index] = self._finish(seg, self.tracks[seg.index], fused[seg.index]) \
@@ -424,8 +430,10 @@ class _Solver:
         elif best.kind == HINGE and not merged.used_prior:
             # the motion set the prior aside across the axis; along it only anatomy can say
             center = center + np.outer(best.axis, best.axis) @ (found.point - center)
+        shared = found.source if merged.used_prior and found.source in priors.SHARED_SOURCES else ""
         return _Fused(center, cov, share, kind, best, found, tuple(warnings), tuple(frames_used),
-                      float(motion) if motion is not None else float("nan"), float(np.sqrt(sta2)))
+                      float(motion) if motion is not None else float("nan"), float(np.sqrt(sta2)),
+                      merged.own_covariance, shared)
 
     def _finish(self, seg, entries, fused):
         """The solved joint, its segment framed (from the centre where it has fewer than three
@@ -437,7 +445,8 @@ class _Solver:
             center_child = self._child_frame(seg, entries, center, best.axis, swung=fused.kind != HINGE)
         self.own_centre[seg.index] = center_child
         if len(entries) < 3:
-            self.origin_cov[seg.index] = self._to_own_frame(seg, cov)
+            self.origin_cov[seg.index], own = self._to_own_frame(seg, cov, fused.own)
+            self.origin_own[seg.index] = (own, fused.shared)
         parent = self.figure.segments[seg.parent]
         name = seg.joint.name if seg.joint is not None else seg.name
         return JointSolution(name, seg.name, parent.name, fused.kind, True, center, center_child, best.axis,

@@ -48,7 +48,7 @@ def pairs(figure):
     return out
 
 
-def agree(figure, fused, proximal, proximal_cov, sd=None):
+def agree(figure, fused, proximal, proximal_cov, sd=None, own=None):
     """Left and right bones brought to agree: the distal centres of each pair updated by the
     observation L_left - L_right = 0 +- ``sd``.
 
@@ -64,6 +64,12 @@ def agree(figure, fused, proximal, proximal_cov, sd=None):
         {segment index: (3, 3)} that centre's covariance, where known.
     sd : float or None
         The anatomical spread of a left/right length difference, metres (default SYMMETRY_SD).
+    own : dict or None
+        {segment index: ((3, 3) the data's part of its proximal centre's covariance, the source
+        of the prior it shares with its mirror joint or '')}. Where both bones' proximal centres
+        hang on one segment and were placed by one shared rule (the hips by the pelvis's
+        centroid), the rule's error moves both alike and cancels in the difference: only the
+        data's parts count.
 
     Returns
     -------
@@ -77,7 +83,9 @@ def agree(figure, fused, proximal, proximal_cov, sd=None):
     for left, right in pairs(figure):
         if left not in fused or right not in fused:
             continue
-        bones = [_bone(fused[s], figure.segments[s].parent, proximal, proximal_cov) for s in (left, right)]
+        parents = [figure.segments[s].parent for s in (left, right)]
+        covs = _unshared(figure, parents, own) or proximal_cov
+        bones = [_bone(fused[s], p, proximal, covs) for s, p in zip((left, right), parents)]
         if any(b is None for b in bones):
             continue
         (ul, ll, vl), (ur, lr, vr) = bones
@@ -97,6 +105,16 @@ def agree(figure, fused, proximal, proximal_cov, sd=None):
         out[right] = replace(fused[right], center=fused[right].center + gr * residual / S,
                              covariance=Cr - np.outer(gr, gr) / S)
     return out
+
+
+def _unshared(figure, parents, own):
+    """{parent: covariance} of the data's parts of two proximal centres that share their prior's
+    error, or None where they do not."""
+    if own is None or any(p not in own for p in parents):
+        return None
+    (cov_l, source_l), (cov_r, source_r) = (own[p] for p in parents)
+    one_segment = figure.segments[parents[0]].parent == figure.segments[parents[1]].parent
+    return {parents[0]: cov_l, parents[1]: cov_r} if source_l and source_l == source_r and one_segment else None
 
 
 def _bone(estimate, parent, proximal, proximal_cov):

@@ -156,6 +156,10 @@ def test_fusion_is_the_closed_form_merge_and_sets_aside_a_contradicted_prior():
     np.testing.assert_allclose(got.center, want, rtol=1e-9)
     np.testing.assert_allclose(got.covariance, np.linalg.inv(H + Pi), rtol=1e-9)
     assert got.used_prior and got.note == ""
+    # the data's part of the error: c - c_true = C (H e_d + Pi e_p), of covariance C H C
+    np.testing.assert_allclose(got.own, np.linalg.inv(H + Pi) @ H @ np.linalg.inv(H + Pi), rtol=1e-9)
+    assert fusion.fuse(np.zeros(3), cov, prior, "data").own_covariance is cov
+    np.testing.assert_array_equal(fusion.fuse(np.zeros(3), cov, prior, "prior").own_covariance, np.zeros((3, 3)))
     far = JointPrior(np.array([0.3, 0.0, 0.0]), 0.005, "anchor")
     d2, rank = fusion.conflict(np.zeros(3), cov, far.point, far.sd)
     assert rank == 3 and d2 == pytest.approx(0.3 ** 2 / (1e-6 + 0.005 ** 2))
@@ -164,6 +168,7 @@ def test_fusion_is_the_closed_form_merge_and_sets_aside_a_contradicted_prior():
     np.testing.assert_array_equal(got.center, np.zeros(3))
     assert got.note == ("the motion puts the centre 300 mm from the anchor prior, more than both uncertainties "
                         f"allow (chi-square {d2:.0f} on 3): the motion decides")
+    np.testing.assert_array_equal(got.own_covariance, cov)         # the prior's unmeasured-axis part is not the data's
     assert fusion.fuse(np.zeros(3), cov, far, "prior").center is far.point
     assert not fusion.fuse(np.zeros(3), cov, far, "data").used_prior
 
@@ -204,6 +209,34 @@ def test_left_and_right_bones_agree_as_a_least_squares_solution_says(figure):
     assert out[left].warnings == out[right].warnings == (
         f"the left and right bones to this joint differ by 300 mm, more than anatomy and the data allow "
         f"(3 x {np.sqrt(S) * 1000:.0f} mm): left as measured",)
+
+
+def test_hips_placed_by_one_shared_rule_leave_their_knees_to_agree(figure):
+    """Both hips from the pelvis's centroid rule: the rule's error moves both alike and cancels in
+    the thighs' length difference, so only their data parts count against the observation; hips
+    from rules of their own (or on two different segments) count whole."""
+    left, right = [figure.segment(n).index for n in ("LeftShin", "RightShin")]
+    thighs = [figure.segment(n).index for n in ("LeftThigh", "RightThigh")]
+    Cl, Cr = np.diag([4e-6, 4e-6, 1e-4]), np.diag([4e-6, 4e-6, 2.5e-5])
+    fused = {left: _Estimate(np.array([0.0, 0.0, -0.43]), Cl), right: _Estimate(np.array([0.0, 0.0, -0.41]), Cr)}
+    proximal = {t: np.zeros(3) for t in thighs}
+    whole = {t: np.eye(3) * 1.44e-4 for t in thighs}                  # 12 mm hips, mostly the prior's
+    data_part = np.eye(3) * 4e-6                                        # 2 mm of it the data's
+
+    def difference(out):
+        return abs(np.linalg.norm(out[left].center) - np.linalg.norm(out[right].center))
+
+    def closed_form(v):
+        S = 1e-4 + 2.5e-5 + 2 * v + tol.SYMMETRY_SD ** 2
+        return 0.02 * (2 * v + tol.SYMMETRY_SD ** 2) / S
+
+    shared = symmetry.agree(figure, fused, proximal, whole, own={t: (data_part, "centroid") for t in thighs})
+    assert difference(shared) == pytest.approx(closed_form(4e-6), rel=1e-6)
+    for own in (None, {t: (data_part, "") for t in thighs},
+                {thighs[0]: (data_part, "centroid"), thighs[1]: (data_part, "davis")}):
+        alone = symmetry.agree(figure, fused, proximal, whole, own=own)
+        assert difference(alone) == pytest.approx(closed_form(1.44e-4), rel=1e-6)
+    assert difference(shared) < 0.5 * difference(alone)
 
 
 def test_the_soft_tissue_bias_shrinks_past_a_45_degree_sweep():
