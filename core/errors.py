@@ -18,6 +18,10 @@ class FormatError(CoreError):
         super().__init__(f"{self.path}: {place}: {expected}")
 
 
+class NoPerson(CoreError):
+    """A capture in which the motion finds no articulated person (:mod:`core.maths.discovery`)."""
+
+
 class FitError(CoreError):
     """Samples cannot determine the requested fit (too few, stationary, collinear, non-finite)."""
 

@@ -12,17 +12,13 @@ from pathlib import Path
 import numpy as np
 
 from .. import tolerances as tol
-from ..errors import CoreError
+from ..errors import CoreError, NoPerson  # noqa: F401  (NoPerson: raised here, kept as discovery.NoPerson)
 from ..formats import markerset as msmod
 from ..model import points
 from ..model.markerset import Marker, MarkerSet
 from . import articulation, mapping, placement, segmentation
 
 AUTO_DESCRIPTION = "found from the motion"
-
-
-class NoPerson(CoreError):
-    """A capture in which no articulated person is found."""
 
 
 @dataclass(frozen=True, eq=False)

@@ -10,11 +10,10 @@ from pathlib import Path
 import numpy as np
 
 from .. import tolerances as tol
-from ..errors import CoreError
+from ..errors import CoreError, NoPerson
 from ..formats import correlation as corrmod
 from ..formats import markerset as msmod
 from ..model import points
-from . import discovery
 from .frames import fill_gaps, pair_deviations, rigidity_residual
 
 
@@ -127,7 +126,7 @@ def match_takes(captures, markerset=None, correlation=None, figure=None, segment
     core.formats.markerset.NoMarkerSet
         'labels': no bundled set names the first take's labels; 'auto': nor does the motion find
         a person (both reasons given).
-    core.maths.discovery.NoPerson
+    core.errors.NoPerson
         'motion': no person found.
     """
     if segments not in SEGMENTS:
@@ -154,7 +153,7 @@ def match_takes(captures, markerset=None, correlation=None, figure=None, segment
         try:
             return from_motion(captures, figure, (f"{source}: no marker set names its markers: the motion "
                                                   "decides the segments",))
-        except discovery.NoPerson as none:
+        except NoPerson as none:
             raise msmod.NoMarkerSet(f"{exc}. Nor does the motion decide: {none}") from None
     markers = sum(k == points.MARKER for k in first.point_kinds)
     share = len(m.mapping) / max(markers, 1)
@@ -163,7 +162,7 @@ def match_takes(captures, markerset=None, correlation=None, figure=None, segment
                f"(under {tol.LABELLED_SHARE:.0%}): the motion decides the segments")
         try:
             return from_motion(captures, figure, (why,))
-        except discovery.NoPerson as none:
+        except NoPerson as none:
             return replace(_by_labels(captures, m), notes=(f"{none}; solved with the {len(m.mapping)} labels "
                                                            f"marker set {m.markerset.name!r} names",))
     return _by_labels(captures, m)
@@ -192,10 +191,12 @@ def from_motion(captures, figure, notes=()):
 
     Raises
     ------
-    core.maths.discovery.NoPerson
+    core.errors.NoPerson
     CoreError
         No figure given.
     """
+    from . import discovery  # the labels-free stages load only when the motion decides
+
     if figure is None:
         raise CoreError("finding segments from the motion needs the figure")
     k = max(range(len(captures)), key=lambda c: captures[c].n_frames)
