@@ -394,18 +394,18 @@ class _Solver:
                                           "no markers on the segment; the joint cannot be solved")
         if len(entries) >= 3:
             self._frame_from_markers(seg, entries)
-        found = self._parent_tracks(P, entries)
-        frames_used = found.frames_used
+        samples = self._parent_tracks(P, entries)
+        frames_used = samples.frames_used
         if sum(frames_used) < tol.MIN_JOINT_FRAMES:
             return self._unsolved(seg, entries, name, parent, frames_used,
                                   f"not solved: {sum(frames_used)} frames see the joint's markers "
                                   f"and its parent's frame; at least {tol.MIN_JOINT_FRAMES} needed")
-        moving = max(estimates.motion_over_jitter(t) for t in found.raw)
+        moving = max(estimates.motion_over_jitter(t) for t in samples.raw)
         if moving < tol.MOTION_OVER_JITTER:
             return self._unsolved(seg, entries, name, parent, frames_used,
                                   f"not solved: the markers do not move about the joint (their spread is "
                                   f"{moving:.1f} times their frame-to-frame jitter)")
-        candidates, motion, sta2, reason = self._estimates(seg, entries, found)
+        candidates, motion, sta2, reason = self._estimates(seg, entries, samples)
         if reason is not None:
             return self._unsolved(seg, entries, name, parent, frames_used, reason)
         best = min(candidates, key=lambda e: np.trace(e.covariance))
@@ -458,7 +458,7 @@ class _Solver:
                              data_in_parent=best.center, data_covariance=best.covariance,
                              motion_degrees=fused.motion, soft_tissue=fused.soft_tissue)
 
-    def _estimates(self, seg, entries, found):
+    def _estimates(self, seg, entries, samples):
         """The joint's estimates in the parent's frame: the one-sided closed form and, where the
         segment has a frame of its own, SCoRE; with the markers' range of motion (degrees, or
         None) and the reason nothing could be estimated (or None)."""
@@ -467,7 +467,7 @@ class _Solver:
         figure_hinge = joint is not None and len(joint.rotations) == 1
         sta2 = self._soft_tissue(P, entries)
         try:
-            one_sided, motion = self._one_sided(found, HINGE if figure_hinge else None, sta2)
+            one_sided, motion = self._one_sided(samples, HINGE if figure_hinge else None, sta2)
             candidates.append(one_sided)
         except FitError as exc:
             one_sided, motion = None, None
@@ -526,8 +526,9 @@ class _Solver:
         return estimates.soft_tissue([[e.raw for e in group] for group in (self.framed_by.get(P, []), entries)],
                                      self._pairs)
 
-    def _one_sided(self, found, kind, sta2):
-        return estimates.one_sided(found.tracks, found.blocks, sta2, self.sigma, self.refine, kind, raw=found.raw)
+    def _one_sided(self, samples, kind, sta2):
+        return estimates.one_sided(samples.tracks, samples.blocks, sta2, self.sigma, self.refine, kind,
+                                   raw=samples.raw)
 
     def _score(self, seg, hinge, sta2):
         P, S = seg.parent, seg.index
