@@ -3,7 +3,8 @@ the root, takes of one actor pooled (docs/METHOD.md, sections 7 and 10-14).
 
 The solve is a loop over named stages, each a module of its own: the labels matched once per take
 and each segment's tracks (:mod:`core.maths.tracks`); segment frames
-(:class:`core.maths.frames.SegmentFrames`, from three or more markers, else from the joint centre);
+(:class:`core.maths.frames.SegmentFrames`, from three or more markers, else from the joint centre;
+smoothed for the fits, :mod:`core.maths.smoothing`);
 the motion's estimates with covariances that cover soft tissue, one-sided and SCoRE/SARA
 (:mod:`core.maths.estimates`); an anatomical prior from an ordered tuple of rules
 (:mod:`core.maths.priors`); their fusion (:mod:`core.maths.fusion`); and the left/right agreement
