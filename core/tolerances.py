@@ -152,11 +152,11 @@ TRACK_MIN_SHARE = 0.2
 
 # The parent's frame is smoothed for the joint fits (core/maths/smoothing.py) by a quadratic
 # Savitzky-Golay fit over this many seconds either side of each frame: 5 frames at 120 Hz, 11 in
-# all, whose response falls to half near 12 Hz (cut-off about (order + 1) / (3.2 N - 4.6) times
-# the rate, Schafer 2011, IEEE Signal Processing Magazine 28:111), above the 6-10 Hz that holds
-# nearly all of a body segment's motion in walking and running (Winter 2009, Biomechanics and
-# Motor Control of Human Movement, ch. 2). The truth benchmark (clean data) measured 2, 3 and 5
-# frames at 120 Hz: the worst joint 6.3 and 6.0 mm with 3 and 5, against 9.8 mm unsmoothed.
+# all, whose response (from its weights) is 0.97 at 6 Hz, 0.83 at 10 Hz and down 3 dB at 11.8 Hz,
+# while white noise passes at 0.46; nearly all of a body segment's motion in walking and running
+# lies below 6 Hz (Winter 2009, Biomechanics and Motor Control of Human Movement, ch. 2). The
+# truth benchmark measured 3 and 5 frames at 120 Hz over its grid: the worst joint of the clean
+# cells 6.3 and 6.0 mm, against 9.8 mm unsmoothed; the cells with soft tissue within 0.1 mm.
 FRAME_SMOOTHING_SECONDS = 5 / 120
 
 # Jackknife over time: blocks of consecutive frames (docs/METHOD.md section 13: K >= 10).
