@@ -98,6 +98,29 @@ class _Frames:
         return [np.einsum("fji,fj->fi", axes, self.X[:, m] - origins) for m in columns]
 
 
+def turn_axis(parent_axes, child_axes):
+    """The axis the child's frame turns about in the parent's: the dominant direction of the
+    rotation axes between each frame's relative turn and a middle frame's.
+
+    Parameters
+    ----------
+    parent_axes, child_axes : (F, 3, 3) array_like
+        Frame axes (columns) over the same frames, NaN where unknown.
+
+    Returns
+    -------
+    (3,) ndarray or None
+        Unit axis in the parent's frame; None with fewer than MIN_JOINT_FRAMES frames known.
+    """
+    turn = np.einsum("fji,fjk->fik", np.asarray(parent_axes, float), np.asarray(child_axes, float))
+    turn = turn[np.isfinite(turn).all(axis=(1, 2))]
+    if len(turn) < tol.MIN_JOINT_FRAMES:
+        return None
+    q = np.einsum("fij,kj->fik", turn, turn[len(turn) // 2])
+    v = np.stack([q[:, 2, 1] - q[:, 1, 2], q[:, 0, 2] - q[:, 2, 0], q[:, 1, 0] - q[:, 0, 1]], axis=1)
+    return np.linalg.eigh(v.T @ v)[1][:, 2]
+
+
 def _gaps(X, clusters):
     """(C, C) median over the frames of the smallest distance between two clusters' markers,
     metres (inf where never both seen)."""

@@ -17,6 +17,7 @@ from ..formats import markerset as msmod
 from ..model import points
 from ..model.markerset import Marker, MarkerSet
 from . import articulation, mapping, placement, segmentation
+from .frames import best_triple, cluster_frames
 
 AUTO_DESCRIPTION = "found from the motion"
 
@@ -124,24 +125,60 @@ def lines(found):
     return out
 
 
-def _on_the_axis(s, art, segments, figure):
-    """The clusters with each marker that keeps its distances to the markers of its segment's
-    parent as well, while the segment's other markers move against them (a lateral epicondyle on
-    the knee's axis moves with thigh and shank alike), on that parent, as labelled sets put it; a
-    segment keeps at least one marker."""
+def _on_the_axis(s, X, art, segments, figure):
+    """The clusters with each marker on its joint's axis moved onto the segment's parent, as
+    labelled sets put it (a lateral epicondyle on the knee's axis moves with thigh and shank
+    alike), the segments taken from the root down: a marker whose distances to the parent's
+    markers keep within SEGMENT_TIGHT, or one that lies within SEGMENT_SCATTER of the axis the
+    segment turns about in its parent and keeps its distances to the parent's markers (median
+    spread, under SEGMENT_LOOSE) within SEGMENT_TIGHT of as well as to its own segment's (soft
+    tissue moves a knee marker against thigh and shank alike; a technical cluster's marker near the
+    axis stays rigid with its cluster), while the segment's other markers move against the parent
+    by more than SEGMENT_LOOSE; a segment keeps at least one marker.
+
+    ``X`` (f, M, 3): the markers over the articulation's sampled frames, metres."""
     named = {c: figure.segment(name).index for c, name in segments.items()}
+    rank = {seg.index: k for k, seg in enumerate(figure.preorder())}
     clusters = [list(c) for c in art.clusters]
-    for c in segments:
+    for c in sorted(segments, key=lambda c: rank[named[c]]):
         p = mapping.figure_parent(named, figure, c)
         if p is None:
             continue
-        apart = s.spread[np.ix_(list(art.clusters[c]), list(art.clusters[p]))].max(axis=1)
-        for k, m in enumerate(art.clusters[c]):
-            moving = np.delete(apart, k)
-            if len(clusters[c]) > 1 and apart[k] <= tol.SEGMENT_TIGHT and np.nanmax(moving) > tol.SEGMENT_LOOSE:
+        axis = _joint_axis(X, art, clusters, p, c)
+        for m in list(clusters[c]):
+            others = [x for x in clusters[c] if x != m]
+            if not others or np.nanmax(s.spread[np.ix_(others, clusters[p])]) <= tol.SEGMENT_LOOSE:
+                continue
+            apart, own = np.nanmedian(s.spread[m, clusters[p]]), np.nanmedian(s.spread[m, others])
+            if np.nanmax(s.spread[m, clusters[p]]) <= tol.SEGMENT_TIGHT or (
+                    axis is not None and apart <= min(tol.SEGMENT_LOOSE, own + tol.SEGMENT_TIGHT)
+                    and _off_axis(X[:, m], *axis) <= tol.SEGMENT_SCATTER):
                 clusters[c].remove(m)
                 clusters[p].append(m)
     return tuple(tuple(sorted(c)) for c in clusters)
+
+
+def _joint_axis(X, art, clusters, p, c):
+    """(parent frame origins (f, 3), axes (f, 3, 3), the joint centre (3,) and unit axis (3,) in
+    that frame) of the joint between clusters p and c, both framed by three or more markers and
+    joined in the tree; else None."""
+    link = next((k for k in art.links if {k.parent, k.child} == {p, c}), None)
+    if link is None or len(clusters[p]) < 3 or len(clusters[c]) < 3:
+        return None
+    framed = []
+    for members in (clusters[p], clusters[c]):
+        tracks = X[:, members].transpose(1, 0, 2)
+        framed.append(cluster_frames(tracks, best_triple(tracks))[:2])
+    (origins, axes), (_, child_axes) = framed
+    axis = articulation.turn_axis(axes, child_axes)
+    centre = np.nanmedian(np.einsum("fji,fj->fi", axes, link.centre - origins), axis=0)
+    return None if axis is None or not np.isfinite(centre).all() else (origins, axes, centre, axis)
+
+
+def _off_axis(track, origins, axes, centre, axis):
+    """Metres from the axis line through ``centre`` to the marker's median place in the frame."""
+    d = np.nanmedian(np.einsum("fji,fj->fi", axes, track - origins), axis=0) - centre
+    return float(np.linalg.norm(d - (d @ axis) * axis))
 
 
 def _tokens(labels, taken=()):
@@ -205,7 +242,7 @@ def discover(capture, figure, name=None, candidates=None):
         raise NoPerson(f"{source}: no person found: the motion joins {len(found.segments)} segment(s) of "
                        f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
                        f"{len(clusters)} rigid clusters)")
-    art = replace(art, clusters=_on_the_axis(s, art, found.segments, figure))
+    art = replace(art, clusters=_on_the_axis(s, P[art.frames], art, found.segments, figure))
     placed_by, placed = placement.place(P[art.frames], art, found.segments, figure,
                                         [ms for ms in (candidates if candidates is not None else msmod.bundled())
                                          if ms.figure in ("", figure.name)])

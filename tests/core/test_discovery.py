@@ -11,6 +11,8 @@ from conftest import shared_or_skip
 from core import tolerances as tol
 from core.formats import c3d, markerset
 from core.maths import articulation, discovery, mapping, placement, segmentation, skeleton
+from core.maths.rotations import rotvec_to_matrix
+from core.model import points
 from core.synthetic import scoring, subjects, synth
 
 
@@ -40,7 +42,6 @@ def _box(rng, frames, rate, centre=(2.5, 0.0, 0.8), size=0.3):
     """Eight corners of a box turning and drifting on smooth paths, away from the subject."""
     turn = synth.smooth_path(rng, frames, rate, 3, np.radians(60))
     drift = synth.smooth_path(rng, frames, rate, 3, 0.3)
-    from core.maths.rotations import rotvec_to_matrix
     R = rotvec_to_matrix(turn)
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * size / 2
     return [np.asarray(centre) + drift + np.einsum("fij,j->fi", R, k) for k in corners]
@@ -172,7 +173,6 @@ def test_placement_finds_a_rotated_set_and_refuses_its_mirror():
     rng = np.random.default_rng(0)
     rest = np.array([[0.05, -0.08, -0.15], [0.06, 0.02, -0.40], [-0.04, 0.07, -0.25]])
     joints = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, -0.42]])
-    from core.maths.rotations import rotvec_to_matrix
     R = rotvec_to_matrix(rng.normal(size=(50, 3)))
     order = [2, 0, 1]
     found = np.einsum("fij,kj->fki", R, rest[order]) * 1.1 + rng.normal(scale=0.002, size=(50, 3, 3))
@@ -240,6 +240,43 @@ def test_markers_on_a_hinge_axis_go_to_the_proximal_segment(figure, marker_set):
     s = segmentation.spreads(cap.positions)
     knee, shin = cap.labels.index("LKNE"), [cap.labels.index(x) for x in ("LSHN", "LANK")]
     assert s.spread[knee, shin].max() < tol.SEGMENT_TIGHT
+
+
+def test_the_turn_axis_is_the_axis_the_child_turns_about_in_the_parent():
+    """A child turning 0-70 degrees about a known axis fixed in a parent that itself tumbles, with
+    a degree of wobble about the other axes: the axis comes back in the parent's frame."""
+    rng = np.random.default_rng(4)
+    frames = 400
+    parent = rotvec_to_matrix(synth.smooth_path(rng, frames, 100.0, 3, 1.0))
+    axis = np.array([0.3, -0.2, 0.93])
+    axis /= np.linalg.norm(axis)
+    angle = np.radians(35 + 35 * np.sin(np.linspace(0, 6 * np.pi, frames)))
+    wobble = rotvec_to_matrix(rng.normal(scale=np.radians(1.0), size=(frames, 3)))
+    child = np.einsum("fij,fjk,fkl->fil", parent, rotvec_to_matrix(angle[:, None] * axis), wobble)
+    child[10] = np.nan
+    got = articulation.turn_axis(parent, child)
+    assert np.degrees(np.arccos(min(abs(got @ axis), 1.0))) < 2.0
+    assert articulation.turn_axis(parent[:5], child[:5]) is None
+
+
+def test_a_walks_knee_and_ankle_markers_go_where_its_labels_put_them(figure):
+    """Plug-in Gait with thigh and shank wands, labels removed: the lateral knee marker moves
+    against the thigh's markers by 6-11 mm of soft tissue, as much as against the shank's, and the
+    lateral malleolus keeps its distances to the foot's markers as to the shank's; both lie on the
+    axis their segment turns about in its parent, so they go on the proximal segment, as the lab's
+    labels have them (its own heel, 80-100 mm off the ankle's axis, stays on the foot)."""
+    cap = c3d.read(shared_or_skip("c3d", "ioanim_sample00_Vicon_pyCGM2_CGM24_Walking01.c3d"))
+    labelled = skeleton.solve(cap, figure)
+    truth = {label: seg for seg, labels in labelled.segment_markers.items() for label in labels}
+    order = np.random.default_rng(7).permutation(len(cap.labels))
+    anon = replace(cap, labels=tuple(f"M{order[i] + 1:02d}" if kind == points.MARKER else label
+                                     for i, (label, kind) in enumerate(zip(cap.labels, cap.point_kinds))))
+    back = dict(zip(anon.labels, cap.labels))
+    found = discovery.discover(anon, figure)
+    placed = {back[label]: seg for seg, labels in found.segments.items() for label in labels}
+    for label in ("LKNE", "RKNE", "LANK", "RANK", "LHEE", "RHEE"):
+        assert placed[label] == truth[label], label
+    assert all(placed[label] == truth[label] for label in placed)
 
 
 def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure):
@@ -324,7 +361,6 @@ def _knee(flexion_degrees, wobble, seed=0, frames=2000, rate=120.0):
     marker 12 cm below it (its mates taken by the foot, as a walk's ankle marker is), the shin
     flexing through ``flexion_degrees`` (0: rigid), each marker with its own smooth skin wobble of
     ``wobble`` metres and 1 mm noise."""
-    from core.maths.rotations import rotvec_to_matrix
     rng = np.random.default_rng(seed)
     t = np.arange(frames) / rate
     angle = np.radians(flexion_degrees) * (0.5 - 0.5 * np.cos(2 * np.pi * t))
@@ -391,7 +427,6 @@ def test_placement_leaves_out_the_worst_fitted_joints_first():
     rest = np.array([[0.05, 0.0, 0.1], [-0.04, 0.05, 0.2], [0.0, -0.06, 0.3], [0.03, 0.04, 0.0]])
     joints = np.array([[0.0, 0.0, 0.0], [0.0, 0.0, 0.4], [0.15, 0.0, 0.35]])
     turns = synth.smooth_path(rng, 60, 120.0, 3, np.radians(90))
-    from core.maths.rotations import rotvec_to_matrix
     R = rotvec_to_matrix(turns)
     world = lambda p: np.einsum("fij,nj->fni", R, p) + [1.0, 0.0, 1.0]      # noqa: E731
     markers, anchors = world(rest), world(joints)
