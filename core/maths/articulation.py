@@ -20,6 +20,7 @@ from .. import tolerances as tol
 from ..errors import CoreError
 from .fit import fit_joint
 from .frames import best_triple, cluster_frames, joint_frame
+from .rotations import vee
 from .segmentation import sample_frames
 
 
@@ -84,9 +85,7 @@ class _Frames:
         self.gap = _gaps(X, clusters)
         for c, members in enumerate(clusters):
             if len(members) >= 3:
-                tracks = X[:, list(members)].transpose(1, 0, 2)
-                origins, axes, _ = cluster_frames(tracks, best_triple(tracks))
-                self.frames[c] = (origins, axes)
+                self.frames[c] = own_frames(X, members)
 
     def join(self, c, centre):
         members = self.clusters[c]
@@ -96,6 +95,25 @@ class _Frames:
     def local(self, parent, columns):
         origins, axes = self.frames[parent]
         return [np.einsum("fji,fj->fi", axes, self.X[:, m] - origins) for m in columns]
+
+
+def own_frames(X, members):
+    """A cluster's rigid frames from its own markers (three or more).
+
+    Parameters
+    ----------
+    X : (f, M, 3) ndarray
+        Markers over the sampled frames, world metres.
+    members : sequence of int
+        The cluster's marker columns.
+
+    Returns
+    -------
+    (origins (f, 3), axes (f, 3, 3)) ndarrays
+    """
+    tracks = X[:, list(members)].transpose(1, 0, 2)
+    origins, axes, _ = cluster_frames(tracks, best_triple(tracks))
+    return origins, axes
 
 
 def turn_axis(parent_axes, child_axes):
@@ -116,8 +134,7 @@ def turn_axis(parent_axes, child_axes):
     turn = turn[np.isfinite(turn).all(axis=(1, 2))]
     if len(turn) < tol.MIN_JOINT_FRAMES:
         return None
-    q = np.einsum("fij,kj->fik", turn, turn[len(turn) // 2])
-    v = np.stack([q[:, 2, 1] - q[:, 1, 2], q[:, 0, 2] - q[:, 2, 0], q[:, 1, 0] - q[:, 0, 1]], axis=1)
+    v = vee(np.einsum("fij,kj->fik", turn, turn[len(turn) // 2]))
     return np.linalg.eigh(v.T @ v)[1][:, 2]
 
 

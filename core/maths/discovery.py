@@ -16,8 +16,7 @@ from ..errors import CoreError, NoPerson  # noqa: F401  (NoPerson: raised here, 
 from ..formats import markerset as msmod
 from ..model import points
 from ..model.markerset import Marker, MarkerSet
-from . import articulation, mapping, placement, segmentation
-from .frames import best_triple, cluster_frames
+from . import anatomy, articulation, mapping, placement, segmentation
 
 AUTO_DESCRIPTION = "found from the motion"
 
@@ -165,19 +164,15 @@ def _joint_axis(X, art, clusters, p, c):
     link = next((k for k in art.links if {k.parent, k.child} == {p, c}), None)
     if link is None or len(clusters[p]) < 3 or len(clusters[c]) < 3:
         return None
-    framed = []
-    for members in (clusters[p], clusters[c]):
-        tracks = X[:, members].transpose(1, 0, 2)
-        framed.append(cluster_frames(tracks, best_triple(tracks))[:2])
-    (origins, axes), (_, child_axes) = framed
-    axis = articulation.turn_axis(axes, child_axes)
-    centre = np.nanmedian(np.einsum("fji,fj->fi", axes, link.centre - origins), axis=0)
+    origins, axes = articulation.own_frames(X, clusters[p])
+    axis = articulation.turn_axis(axes, articulation.own_frames(X, clusters[c])[1])
+    centre = anatomy.in_frame(link.centre, origins, axes)
     return None if axis is None or not np.isfinite(centre).all() else (origins, axes, centre, axis)
 
 
 def _off_axis(track, origins, axes, centre, axis):
     """Metres from the axis line through ``centre`` to the marker's median place in the frame."""
-    d = np.nanmedian(np.einsum("fji,fj->fi", axes, track - origins), axis=0) - centre
+    d = anatomy.in_frame(track, origins, axes) - centre
     return float(np.linalg.norm(d - (d @ axis) * axis))
 
 
