@@ -384,6 +384,12 @@ CALIBRATION_RMS = 0.025
 # PLACEMENT_CANDIDATES best checked for handedness, on the medians of PLACEMENT_FRAMES of the
 # tree's frames.
 PLACEMENT_RMS = 0.030
+# Assignments whose misfits lie within PLACEMENT_TIE metres RMS of the best that is not a mirror
+# image fit alike (a forearm's two wrist markers, which straddle the wrist, swapped keep every
+# distance to the forearm marker and the elbow: their misfits are equal): the one that flips the
+# least of the quadruples' volume wins, counted also where fewer than PLACEMENT_QUADRUPLES are
+# large. A millimetre is a tenth of what the markers' placement (10 mm) lets distances tell.
+PLACEMENT_TIE = 0.001
 PLACEMENT_VOLUME = 2e-4
 PLACEMENT_FLIPS = 0.25
 PLACEMENT_QUADRUPLES = 3

@@ -162,19 +162,24 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geom
     terms = len(d)
     order = np.argsort(cost)[:tol.PLACEMENT_CANDIDATES]
     quadruples, vols = geometry.quadruples, geometry.volumes
+    fitting = []
     for row in order:
         rms = float(np.sqrt(cost[row] / terms))
-        if rms > tol.PLACEMENT_RMS:
-            return None
-        if not _mirrored(vols, _volumes(fpoints * best_scale[row], index[row][quadruples])):
-            return tuple(int(x) for x in perms[row]), rms
-    return None
+        if rms > tol.PLACEMENT_RMS or (fitting and rms > fitting[0][0] + tol.PLACEMENT_TIE):
+            break
+        flipped, big = _flips(vols, _volumes(fpoints * best_scale[row], index[row][quadruples]))
+        if big < tol.PLACEMENT_QUADRUPLES or flipped <= tol.PLACEMENT_FLIPS:
+            fitting.append((rms, flipped, row))
+    if not fitting:
+        return None
+    rms, _, row = min(fitting, key=lambda f: (f[1], f[0]))
+    return tuple(int(x) for x in perms[row]), rms
 
 
-def _mirrored(vols, figure_vols):
-    """Whether an assignment flips the handedness of the point quadruples: more than
-    PLACEMENT_FLIPS of the volume of those over PLACEMENT_VOLUME in both (a mirror image flips
-    them all; a centimetre of misplacement, the odd flat one).
+def _flips(vols, figure_vols):
+    """How much an assignment flips the handedness of the point quadruples: the share of the
+    volume of those over PLACEMENT_VOLUME in both whose signs differ (a mirror image flips them
+    all; a centimetre of misplacement, the odd flat one), and how many are that large.
 
     Parameters
     ----------
@@ -182,12 +187,17 @@ def _mirrored(vols, figure_vols):
         The found points' median signed volumes, m^3.
     figure_vols : (Q,) ndarray
         The same quadruples of the set's points as assigned, m^3.
+
+    Returns
+    -------
+    (float, int)
+        The flipped share in [0, 1] (0 where none is large) and the number of large quadruples.
     """
     size = np.minimum(np.abs(vols), np.abs(figure_vols))
     big = size > tol.PLACEMENT_VOLUME
     total = float(size[big].sum())
     flipped = float(size[big & (np.sign(vols) != np.sign(figure_vols))].sum())
-    return int(big.sum()) >= tol.PLACEMENT_QUADRUPLES and flipped > tol.PLACEMENT_FLIPS * total
+    return (flipped / total if total > 0 else 0.0), int(big.sum())
 
 
 def _ancestors(figure, seg):

@@ -212,6 +212,22 @@ def test_placement_finds_a_rotated_set_and_refuses_its_mirror():
     assert placement.place_segment(found[:, :1] + 0.2, anchors, rest, joints, 1.1) is None
 
 
+def test_placement_tells_two_markers_that_keep_every_distance_apart_by_their_side():
+    """A forearm's two wrist markers mirror each other across the plane of the forearm marker and
+    the elbow: swapped they keep every distance, and with one joint a single quadruple says which
+    is which (too few for the mirror test): the assignment that keeps its handedness is chosen,
+    whichever order the markers come in."""
+    rng = np.random.default_rng(5)
+    rest = np.array([[-0.04, 0.0, 0.11], [0.0, -0.035, 0.0], [0.0, 0.035, 0.0]])
+    joints = np.array([[0.01, 0.0, 0.25]])
+    R = rotvec_to_matrix(rng.normal(size=(50, 3)))
+    for order in ([0, 1, 2], [0, 2, 1], [2, 0, 1], [1, 2, 0]):
+        found = np.einsum("fij,kj->fki", R, rest[order]) + rng.normal(scale=0.001, size=(50, 3, 3))
+        anchors = np.einsum("fij,kj->fki", R, joints)
+        perm, rms = placement.place_segment(found, anchors, rest, joints, 1.0)
+        assert perm == tuple(order) and rms < 0.003
+
+
 def test_eb015_technical_clusters_solve_from_the_motion_on_their_sides(figure):
     """Four-marker clusters RTH1-4, RSK1-4, three-marker feet and a pelvis cluster, named by no
     bundled set: the labels' side letters and segment words agree with what the motion found, the
