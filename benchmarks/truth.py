@@ -192,17 +192,22 @@ def main(argv=None):
     seeds = range(101, 102 if args.quick else 101 + args.seeds)
     motions = ("gait",) if args.quick else (args.motion,) if args.motion else ("random", "gait")
     frames = 1500 if args.quick else args.frames
-    cases, times = {}, []
+    cases, by_motion, times = {}, {}, []
     for sta in (0.0, 0.008, 0.015):
         for prop in (0.0, 0.05, 0.10):
             for seed in seeds:
                 for motion in motions:
                     scores, seconds = run_case(figure, ms, sta, prop, seed, motion, frames)
                     cases.setdefault((sta, prop), []).append(scores)
+                    by_motion.setdefault(motion, {}).setdefault((sta, prop), []).append(scores)
                     times.append(seconds)
     print(f"\nTruth: synthetic subjects unlike the figure, cmu41 labels, {frames} frames at 120 Hz, 1 mm noise, "
           f"2% gaps; seeds {list(seeds)}, motions {list(motions)} (centre RMS error, mm)")
     summarise(cases)
+    if len(by_motion) > 1:
+        for motion, group in by_motion.items():
+            print(f"  {motion} only:")
+            summarise(group)
     per_joint(cases)
     print(f"  fused solve: median {np.median(times):.2f} s per take of {frames} frames")
 
