@@ -390,6 +390,14 @@ PLACEMENT_RMS = 0.030
 # least of the quadruples' volume wins, counted also where fewer than PLACEMENT_QUADRUPLES are
 # large. A millimetre is a tenth of what the markers' placement (10 mm) lets distances tell.
 PLACEMENT_TIE = 0.001
+# A segment no set places with its joint centres (a walk's shoulder and elbow centres lie anywhere
+# along their axes) takes the set's labels by its markers' median distances to the markers placed
+# on the segments it joins, and among its own, against the set's at rest: within
+# PLACEMENT_NEIGHBOUR_RMS metres RMS (distances across a joint change with its angle; the truth
+# benchmark's walks place hands and upper arms so at 8-34 mm, the swapped upper-arm pair at 116
+# mm) and PLACEMENT_CONTRAST times nearer than any other assignment.
+PLACEMENT_NEIGHBOUR_RMS = 0.050
+PLACEMENT_CONTRAST = 2.0
 PLACEMENT_VOLUME = 2e-4
 PLACEMENT_FLIPS = 0.25
 PLACEMENT_QUADRUPLES = 3

@@ -309,4 +309,76 @@ def place(X, art, segments, figure, candidates):
         key = (sum(len(p.labels) for p in placed), -sum(p.rms for p in placed))
         if key > best_key:
             best, best_key = (ms, placed), key
-    return best
+    ms, placed = best
+    if ms is not None:
+        placed = placed + by_neighbours(X, art, segments, figure, ms, placed, overall)
+    return ms, placed
+
+
+def by_neighbours(X, art, segments, figure, ms, placed, scale):
+    """Segments no joint centre lets a set place, placed by their markers' distances to the markers
+    already placed on the segments they join (a walk's elbow and shoulder centres lie anywhere
+    along their axes, yet an upper arm's elbow marker stays nearer the forearm's markers than its
+    other one): the assignment whose median distances to those markers and among its own lie
+    within PLACEMENT_NEIGHBOUR_RMS of the set's at rest, at ``scale``, and PLACEMENT_CONTRAST
+    times nearer than any other; repeated while one places another's neighbour.
+
+    Parameters
+    ----------
+    X : (f, M, 3) ndarray
+        The found markers over sampled frames, world metres.
+    art : Articulation
+    segments : dict
+        {cluster: figure segment name}.
+    figure : Figure
+    ms : MarkerSet
+        The set the others were placed as.
+    placed : list of Placed
+    scale : float
+        The subject's size over the figure's.
+
+    Returns
+    -------
+    list of Placed
+        The segments placed here.
+    """
+    done = {p.segment: p for p in placed}
+    added = []
+    while True:
+        found = None
+        for c, name in segments.items():
+            on = [m for m in ms.on_segment(name) if m.position is not None]
+            k = len(art.clusters[c])
+            if name in done or not on or not 1 <= k <= min(len(on), tol.PLACEMENT_MAX) or \
+                    math.perm(len(on), k) > tol.PLACEMENT_ASSIGNMENTS:
+                continue
+            near = [done[segments[d]] for d in art.children(c) + [getattr(art.link(c), "parent", None)]
+                    if segments.get(d) in done]
+            columns = [m for p in near for m in p.labels]
+            if not columns:
+                continue
+            rest = np.array([figure.segment(mk.segment).joint.center + mk.position
+                             for p in near for mk in p.labels.values()])
+            own = np.array([figure.segment(name).joint.center + m.position for m in on])
+            points = X[:, list(art.clusters[c]) + columns]
+            D = _distances(points)[:k]                                                 # (k, k + N)
+            fD = np.linalg.norm(np.concatenate([own, rest])[:, None] - np.concatenate([own, rest])[None], axis=-1)
+            perms = _permutations(len(on), k)
+            index = np.concatenate([perms, np.broadcast_to(len(on) + np.arange(len(rest)), (len(perms), len(rest)))],
+                                   axis=1)
+            pairs = [(i, j) for i in range(k) for j in range(i + 1, k + len(rest)) if np.isfinite(D[i, j])]
+            if not pairs:
+                continue
+            i, j = np.array(pairs).T
+            rms = np.sqrt(np.mean((D[i, j] - scale * fD[index[:, i], index[:, j]]) ** 2, axis=1))
+            order = np.argsort(rms)
+            first = rms[order[0]]
+            rival = rms[order[1]] if len(order) > 1 else np.inf
+            if first > tol.PLACEMENT_NEIGHBOUR_RMS or rival < tol.PLACEMENT_CONTRAST * first:
+                continue
+            found = Placed(name, {art.clusters[c][i]: on[j] for i, j in enumerate(perms[order[0]])}, float(first))
+            break
+        if found is None:
+            return added
+        done[found.segment] = found
+        added.append(found)

@@ -228,6 +228,59 @@ def test_placement_tells_two_markers_that_keep_every_distance_apart_by_their_sid
         assert perm == tuple(order) and rms < 0.003
 
 
+def _neighbour_case(figure, arm, forearm, upper, rng):
+    """An upper arm's two found markers and its forearm's three, placed, moving as one body: the
+    found positions (upper arm first, in the order ``upper`` names the set's), the articulation,
+    the set and the forearm's placement. ``arm`` and ``forearm``: {label: (3,) offset from the
+    segment's joint, m}."""
+    from core.model.markerset import Marker, MarkerSet
+    ms = MarkerSet("two", tuple([Marker(k, "RightUpperArm", np.array(v)) for k, v in arm.items()] +
+                                [Marker(k, "RightForearm", np.array(v)) for k, v in forearm.items()]))
+    rest = [figure.segment("RightUpperArm").joint.center + arm[k] for k in upper] + \
+        [figure.segment("RightForearm").joint.center + forearm[k] for k in forearm]
+    R = rotvec_to_matrix(rng.normal(size=(60, 3)))
+    X = np.einsum("fij,kj->fki", R, np.array(rest)) + rng.normal(scale=0.002, size=(60, 5, 3))
+    art = articulation.Articulation(((0, 1), (2, 3, 4)), (articulation.Link(1, 0, X[:, 3], 0.01),),
+                                    ((1, 0),), np.arange(60))
+    placed = [placement.Placed("RightForearm", dict(zip((2, 3, 4), ms.on_segment("RightForearm"))), 0.002)]
+    return X, art, ms, placed
+
+
+ARM = {"A": [0.03, 0.0, 0.12], "B": [0.04, 0.0, -0.26]}
+FOREARM = {"C": [0.03, 0.02, -0.12], "D": [0.0, -0.04, -0.25], "E": [0.0, 0.04, -0.25]}
+SEGMENTS = {0: "RightUpperArm", 1: "RightForearm"}
+
+
+def test_a_segment_no_joint_places_takes_its_labels_from_its_neighbours_placed_markers(figure):
+    """Without joint centres an upper arm's two markers are told apart by their distances to the
+    forearm's placed markers, whichever order they come in; markers that fit no assignment well
+    enough are left unplaced."""
+    rng = np.random.default_rng(7)
+    for upper in ("AB", "BA"):
+        X, art, ms, placed = _neighbour_case(figure, ARM, FOREARM, upper, rng)
+        (got,) = placement.by_neighbours(X, art, SEGMENTS, figure, ms, placed, 1.0)
+        assert got.segment == "RightUpperArm" and got.rms < 0.004
+        assert [got.labels[m].label for m in (0, 1)] == list(upper)
+    far = X.copy()
+    far[:, :2] += 0.2
+    assert placement.by_neighbours(far, art, SEGMENTS, figure, ms, placed, 1.0) == []
+
+
+def test_a_segment_whose_markers_its_neighbours_cannot_tell_apart_stays_unplaced(figure):
+    """Two markers mirror images across the plane of the forearm's three: every distance is kept
+    when they swap, so neither assignment is PLACEMENT_CONTRAST times nearer and neither is
+    guessed, though both fit."""
+    rng = np.random.default_rng(8)
+    arm = {"A": [0.05, 0.0, -0.1], "B": [-0.05, 0.0, -0.1]}
+    forearm = {"C": [0.0, 0.0, -0.1], "D": [0.0, 0.05, -0.2], "E": [0.0, -0.05, -0.2]}
+    X, art, ms, placed = _neighbour_case(figure, arm, forearm, "AB", rng)
+    assert placement.by_neighbours(X, art, SEGMENTS, figure, ms, placed, 1.0) == []
+    placed_apart = dict(arm, B=[-0.05, 0.0, -0.2])
+    X, art, ms, placed = _neighbour_case(figure, placed_apart, forearm, "BA", rng)
+    (got,) = placement.by_neighbours(X, art, SEGMENTS, figure, ms, placed, 1.0)
+    assert [got.labels[m].label for m in (0, 1)] == ["B", "A"]
+
+
 def test_eb015_technical_clusters_solve_from_the_motion_on_their_sides(figure):
     """Four-marker clusters RTH1-4, RSK1-4, three-marker feet and a pelvis cluster, named by no
     bundled set: the labels' side letters and segment words agree with what the motion found, the
