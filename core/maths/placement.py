@@ -200,6 +200,11 @@ def _flips(vols, figure_vols):
     return (flipped / total if total > 0 else 0.0), int(big.sum())
 
 
+def _at_rest(figure, markers):
+    """(n, 3) the markers' figure positions at rest, metres (each on its segment's joint)."""
+    return np.array([figure.segment(m.segment).joint.center + m.position for m in markers]).reshape(-1, 3)
+
+
 def _ancestors(figure, seg):
     out = set()
     while seg.parent is not None:
@@ -293,7 +298,7 @@ def place(X, art, segments, figure, candidates):
     def attempt(k, c, every=True):
         name = segments[c]
         markers = X[:, list(art.clusters[c])]
-        rest = np.array([figure.segment(name).joint.center + m.position for m in on[k, name]])
+        rest = _at_rest(figure, on[k, name])
         if every:
             return place_segment(markers, ends[c][0], rest, ends[c][1], scales[c] or overall, geometry[c])
         return _without_worst_joints(markers, ends[c], rest, overall)
@@ -357,16 +362,13 @@ def by_neighbours(X, art, segments, figure, ms, placed, scale):
             columns = [m for p in near for m in p.labels]
             if not columns:
                 continue
-            rest = np.array([figure.segment(mk.segment).joint.center + mk.position
-                             for p in near for mk in p.labels.values()])
-            own = np.array([figure.segment(name).joint.center + m.position for m in on])
-            points = X[:, list(art.clusters[c]) + columns]
-            D = _distances(points)[:k]                                                 # (k, k + N)
-            fD = np.linalg.norm(np.concatenate([own, rest])[:, None] - np.concatenate([own, rest])[None], axis=-1)
+            rest = _at_rest(figure, on + [mk for p in near for mk in p.labels.values()])
+            D = _distances(X[:, list(art.clusters[c]) + columns])[:k]                  # (k, k + N)
+            fD = np.linalg.norm(rest[:, None] - rest[None], axis=-1)
             perms = _permutations(len(on), k)
-            index = np.concatenate([perms, np.broadcast_to(len(on) + np.arange(len(rest)), (len(perms), len(rest)))],
-                                   axis=1)
-            pairs = [(i, j) for i in range(k) for j in range(i + 1, k + len(rest)) if np.isfinite(D[i, j])]
+            index = np.concatenate([perms, np.broadcast_to(np.arange(len(on), len(rest)),
+                                                           (len(perms), len(columns)))], axis=1)
+            pairs = [(i, j) for i in range(k) for j in range(i + 1, k + len(columns)) if np.isfinite(D[i, j])]
             if not pairs:
                 continue
             i, j = np.array(pairs).T
