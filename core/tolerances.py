@@ -384,6 +384,14 @@ CALIBRATION_RMS = 0.025
 # PLACEMENT_CANDIDATES best checked for handedness, on the medians of PLACEMENT_FRAMES of the
 # tree's frames.
 PLACEMENT_RMS = 0.030
+PLACEMENT_VOLUME = 2e-4
+PLACEMENT_FLIPS = 0.25
+PLACEMENT_QUADRUPLES = 3
+PLACEMENT_SCALE = 1.25
+PLACEMENT_MAX = 8
+PLACEMENT_ASSIGNMENTS = 400_000
+PLACEMENT_CANDIDATES = 20
+PLACEMENT_FRAMES = 200
 # Assignments whose misfits lie within PLACEMENT_TIE metres RMS of the best that is not a mirror
 # image fit alike (a forearm's two wrist markers, which straddle the wrist, swapped keep every
 # distance to the forearm marker and the elbow: their misfits are equal): the one that flips the
@@ -394,18 +402,10 @@ PLACEMENT_TIE = 0.001
 # along their axes) takes the set's labels by its markers' median distances to the markers placed
 # on the segments it joins, and among its own, against the set's at rest: within
 # PLACEMENT_NEIGHBOUR_RMS metres RMS (distances across a joint change with its angle; the truth
-# benchmark's walks place hands and upper arms so at 8-34 mm, the swapped upper-arm pair at 116
-# mm) and PLACEMENT_CONTRAST times nearer than any other assignment.
+# benchmark's walks place hands and upper arms so at 8-34 mm) and PLACEMENT_CONTRAST times nearer than
+# any other assignment (there an upper arm's pair fits at 24 mm, swapped at 116: 4.9 times).
 PLACEMENT_NEIGHBOUR_RMS = 0.050
 PLACEMENT_CONTRAST = 2.0
-PLACEMENT_VOLUME = 2e-4
-PLACEMENT_FLIPS = 0.25
-PLACEMENT_QUADRUPLES = 3
-PLACEMENT_SCALE = 1.25
-PLACEMENT_MAX = 8
-PLACEMENT_ASSIGNMENTS = 400_000
-PLACEMENT_CANDIDATES = 20
-PLACEMENT_FRAMES = 200
 # The batch report (core.batch.report) marks a take's bone as an outlier among its subject's
 # takes when its modified z-score, 0.6745 |x - median| / MAD, exceeds BONE_OUTLIER_Z (Iglewicz &
 # Hoaglin 1993's recommended 3.5) and it is over BONE_OUTLIER_FLOOR metres from the median
