@@ -52,6 +52,8 @@ class Discovery:
     misplaced, judged : int
         Segments between two joints whose clusters lie far from their place at the figure's rest,
         of those laid (:class:`core.maths.mapping.Mapping`).
+    unlaid : int
+        The markers of a cluster left out that has more than any laid (0: none has).
     landmarks : dict
         {segment name: tuple of labels} of the landmarks other takes calibrated to the segments
         (:mod:`core.maths.calibration`).
@@ -73,12 +75,13 @@ class Discovery:
     misplaced: int = 0
     judged: int = 0
     landmarks: dict = field(default_factory=dict)
+    unlaid: int = 0
     up: str = "+Z"
 
     @property
     def confidence(self):
         """'high', 'medium' or 'low' (:func:`core.maths.mapping.confidence`)."""
-        return mapping.confidence(self.margin, self.sides, self.misplaced, self.judged)
+        return mapping.confidence(self.margin, self.sides, self.misplaced, self.judged, self.unlaid)
 
     def summary(self):
         """One line for a report."""
@@ -114,7 +117,7 @@ class Discovery:
                 "objects": [list(o) for o in self.objects], "left_out": list(self.left_out),
                 "unseen": list(self.unseen), "confidence": self.confidence, "sides": self.sides,
                 "cost": self.cost, "margin": self.margin, "misplaced": self.misplaced,
-                "judged": self.judged, "up": self.up,
+                "judged": self.judged, "unlaid": self.unlaid, "up": self.up,
                 "placed_as": dict(self.placed_as), "landmarks": {k: list(v) for k, v in self.landmarks.items()}}
 
     def lines(self):
@@ -322,5 +325,5 @@ def discover(capture, figure, name=None, candidates=None):
                    priors=placed_by.priors if placed_by is not None else ())
     placed_as = {p.segment: placed_by.name for p in placed}
     return Discovery(ms, columns, segments, objects, left_out, unseen, found.cost, found.margin, found.sides,
-                     placed_as, found.misplaced, found.judged, up=up)
+                     placed_as, found.misplaced, found.judged, up=up, unlaid=found.unlaid)
 

@@ -55,6 +55,9 @@ class Mapping:
         joined by '+' where limbs differ.
     left_out : dict
         {cluster index: reason} of the person's clusters no segment took.
+    unlaid : int
+        The markers of a cluster left out that has more than any cluster laid (0 if none has):
+        a layout without the person's largest rigid piece has not found the body.
     """
 
     segments: dict
@@ -64,11 +67,12 @@ class Mapping:
     left_out: dict
     misplaced: int = 0
     judged: int = 0
+    unlaid: int = 0
 
     @property
     def confidence(self):
         """:func:`confidence` of this layout."""
-        return confidence(self.margin, self.sides, self.misplaced, self.judged)
+        return confidence(self.margin, self.sides, self.misplaced, self.judged, self.unlaid)
 
 
 def mostly_misplaced(misplaced, judged):
@@ -86,22 +90,24 @@ def mostly_misplaced(misplaced, judged):
     return misplaced > tol.MISPLACED_SHARE * judged
 
 
-def confidence(margin, sides, misplaced, judged):
+def confidence(margin, sides, misplaced, judged, unlaid=0):
     """'high', 'medium' or 'low': 'low' where over MISPLACED_SHARE of the ``judged`` clusters on
     segments between two joints lie far from their place (``misplaced`` of them: then the topology
-    alone laid them), else from the ``margin`` to the next layout and what decided the ``sides``.
+    alone laid them) or the layout leaves out a cluster larger than any it lays (``unlaid``
+    markers), else from the ``margin`` to the next layout and what decided the ``sides``.
 
     Parameters
     ----------
     margin : float
     sides : str
     misplaced, judged : int
+    unlaid : int
 
     Returns
     -------
     str
     """
-    if mostly_misplaced(misplaced, judged):
+    if mostly_misplaced(misplaced, judged) or unlaid:
         return "low"
     if margin >= tol.CONFIDENT_MARGIN and sides not in ("none", "labels"):
         return "high"
@@ -674,5 +680,7 @@ def onto_figure(positions, art, figure, labels):
     named = dict(chosen)
     sides = _decide_sides(body, art, named, figure, labels)
     left_out = {c: "no segment of the figure fits it" for c in tree if c not in named}
+    largest = max((len(art.clusters[c]) for c in left_out), default=0)
+    unlaid = largest if largest > max(len(art.clusters[c]) for c in named) else 0
     return Mapping({c: figure.segments[s].name for c, s in named.items()}, float(score),
-                   float(second - score), sides, left_out, *_misplaced(figure, chosen, places))
+                   float(second - score), sides, left_out, *_misplaced(figure, chosen, places), unlaid)

@@ -398,6 +398,30 @@ def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure, 
         "edit), or see the result with --segments motion")
 
 
+def test_a_layout_that_leaves_out_the_persons_largest_cluster_is_refused(figure, marker_set):
+    """A numbered walk with 15 mm of thigh soft tissue whose chest and head markers the motion
+    merges into one cluster: the layout lays the legs and arms and leaves that cluster out. It has
+    more markers than any cluster laid, so the layout has not found the body: low confidence, and
+    'auto' refuses, saying so."""
+    _, cap, _ = _take(figure, marker_set, seed=5, sta=0.015, frames=5000, motion="gait")
+    anon = _numbered(cap, 5)
+    back = dict(zip(anon.labels, cap.labels))
+    shown = skeleton.solve(anon, figure, segments="motion")
+    found = shown.found
+    trunk = {m.label for m in marker_set.markers if m.segment == "Chest"}
+    assert trunk <= {back[label] for label in found["left_out"]}
+    assert found["unlaid"] > max(len(labels) for labels in found["segments"].values())
+    assert found["confidence"] == "low"
+    with pytest.raises(skeleton.Uncertain) as err:
+        skeleton.solve(anon, figure)
+    assert str(err.value) == (
+        f"the segments found from the motion are uncertain (confidence low: it leaves out a cluster of "
+        f"{found['unlaid']} markers, more than any it lays; the next layout scores {found['margin']:.2f} worse; "
+        f"sides from {found['sides']}); {shown.matched}. Map the labels in a correlation file (python -m core "
+        "correlate CAPTURE.c3d --auto -o corr.txt writes what was found, to edit), or see the result with "
+        "--segments motion")
+
+
 def test_technical_clusters_on_every_segment_are_laid_where_their_labels_say(figure):
     """89 frames of a subject with a three-marker cluster on the pelvis, trunk, both upper arms,
     forearms, thighs, shanks and feet, sitting with the arms forward, so that the standing
