@@ -89,9 +89,11 @@ def _dofs(cur, segment_name):
         value = cur.number("the freedom's value")
         axis_at = cur.i
         axis = cur.vector("the freedom axis")
-        norm = np.linalg.norm(axis)
-        if norm == 0:
+        biggest = float(np.max(np.abs(axis)))
+        if biggest == 0:
             raise cur.error("a non-zero freedom axis", axis_at)
+        axis = axis / biggest                      # no overflow squaring an axis written as 1e308
+        norm = np.linalg.norm(axis)
         cur.expect("FROM")
         lower = cur.number("the lower limit after FROM")
         cur.expect("TO")

@@ -34,7 +34,8 @@ def read(path):
     from trimesh.exchange.ply import load_ply
     check_header(path)
     try:
-        with open(path, "rb") as fh:
+        # a damaged file's NaN in an integer field warns as trimesh casts it; the checks below refuse it
+        with open(path, "rb") as fh, np.errstate(invalid="ignore", over="ignore"):
             kwargs = load_ply(fh, resolver=None, fix_texture=False, skip_materials=True)
         faces = np.asarray(kwargs.get("faces", np.zeros((0, 3))), dtype=np.int64)
         vertices = np.asarray(kwargs["vertices"], dtype=np.float64)
@@ -47,6 +48,8 @@ def read(path):
         raise FormatError(path, "PLY", "a PLY file with triangle faces")
     if faces.min() < 0 or faces.max() >= len(vertices):
         raise FormatError(path, "PLY", f"face indices from 0 to {len(vertices) - 1}")
+    if vertices.ndim != 2 or vertices.shape[1] != 3 or not np.isfinite(vertices).all():
+        raise FormatError(path, "PLY", "vertices of three finite coordinates")
     closed = trimesh.Trimesh(vertices, faces, process=False).is_watertight
     return vertices, faces, bool(closed)
 

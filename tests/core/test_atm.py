@@ -117,6 +117,16 @@ def test_validation(folder, change, match):
         atm.read(_write(folder, APPENDIX.replace(*change)))
 
 
+def test_a_huge_freedom_axis_is_normalised_without_overflow(folder):
+    """An axis written with 1e308 components (a damaged file) is read as its direction, without
+    the RuntimeWarning squaring it would raise."""
+    import warnings
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        fig = atm.read(_write(folder, APPENDIX.replace("3 0 0 2", "3 1e308 0 1e308")))
+    assert np.allclose(fig.segments[1].joint.dofs[1].axis, [np.sqrt(0.5), 0, np.sqrt(0.5)])
+
+
 def test_cycle(folder):
     text = APPENDIX.replace("PARENT -1", "PARENT 1").replace("CHILDREN 1\n  1 // Chest", "CHILDREN 1\n 1")
     text = text.replace("PARENT 0 // hips", "PARENT 0").replace("CHILDREN 0", "CHILDREN 1\n 0")
