@@ -80,7 +80,7 @@ def read(path):
     ------
     FormatError
         Naming the file and keyword or byte: unknown layouts, counts the file cannot hold,
-        indices out of range."""
+        indices out of range, vertices that are not finite."""
     path = Path(path)
     data = read_bytes(path)
     with np.errstate(invalid="ignore", over="ignore"):
@@ -90,6 +90,10 @@ def read(path):
         else:
             mesh = _parse_text(path, data.decode("latin-1"))
     _check_indices(path, mesh)
+    bad = np.flatnonzero(~np.isfinite(mesh.vertices).all(axis=1)) if mesh.vertices.size else ()
+    if len(bad):
+        raise FormatError(path, f"Vertices record {int(bad[0]) + 1}",
+                          f"finite coordinates, got {' '.join(str(x) for x in mesh.vertices[bad[0]])}")
     return mesh
 
 

@@ -140,6 +140,14 @@ def test_bad_text(tmp_path, body, match):
         medit.read(path)
 
 
+def test_a_vertex_that_is_not_finite_is_refused_naming_its_record(tmp_path):
+    path = tmp_path / "bad.mesh"
+    path.write_text(_text("Vertices 2\n0 0 0 0\n0 inf 1 0\nEnd\n"))
+    with pytest.raises(FormatError) as info:
+        medit.read(path)
+    assert str(info.value) == f"{path}: Vertices record 2: finite coordinates, got 0.0 inf 1.0"
+
+
 def test_missing_header_and_file(tmp_path):
     path = tmp_path / "bad.mesh"
     path.write_text("Vertices 1\n0 0 0 0\nEnd\n")
