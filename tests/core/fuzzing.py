@@ -1,7 +1,8 @@
 """Mutation fuzzing of every reader: real files and the project's own fixtures, mutated.
 
-Every input must end in success or a CoreError naming the file; peak traced memory stays within
-a small multiple of the input, and time within a second per megabyte. ``tools/fuzz.py`` runs it
+Every input must end in success or a CoreError naming the file, without a numpy RuntimeWarning
+on the way (a user's terminal shows those); peak traced memory stays within a small multiple of
+the input, and time within a second per megabyte. ``tools/fuzz.py`` runs it
 for as long as asked; the test suite runs a short deterministic slice.
 """
 
@@ -10,6 +11,7 @@ import struct
 import sys
 import time
 import tracemalloc
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -142,7 +144,9 @@ def check_one(reader, path, data, tmp):
     tracemalloc.start()
     start = time.perf_counter()
     try:
-        READERS[reader](target)
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", RuntimeWarning)
+            READERS[reader](target)
     except CoreError as exc:
         if target.name not in str(exc) and str(target) not in str(exc):
             return f"{reader}: CoreError without the file name: {exc}"
