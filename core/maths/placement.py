@@ -106,6 +106,12 @@ class FoundGeometry:
         return _median_volumes(self.points, self.quadruples)
 
 
+def _assignable(k, n):
+    """Whether k found markers can be given n set markers: 1 <= k <= n, at most PLACEMENT_MAX, in
+    at most PLACEMENT_ASSIGNMENTS ways (a marker-set file is the user's)."""
+    return 1 <= k <= min(n, tol.PLACEMENT_MAX) and math.perm(n, k) <= tol.PLACEMENT_ASSIGNMENTS
+
+
 @functools.lru_cache(maxsize=64)
 def _permutations(n, k):
     """(perm(n, k), k) read-only array of every ordered choice of k of n indices."""
@@ -142,7 +148,7 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geom
         to assign them: a marker-set file is the user's).
     """
     k, n, a = markers.shape[1], len(set_markers), anchors.shape[1]
-    if not 1 <= k <= min(n, tol.PLACEMENT_MAX) or k + a < 2 or math.perm(n, k) > tol.PLACEMENT_ASSIGNMENTS:
+    if not _assignable(k, n) or k + a < 2:
         return None
     geometry = geometry or FoundGeometry(markers, anchors)
     D = geometry.distances
@@ -354,8 +360,7 @@ def by_neighbours(X, art, segments, figure, ms, placed, scale):
         for c, name in segments.items():
             on = [m for m in ms.on_segment(name) if m.position is not None]
             k = len(art.clusters[c])
-            if name in done or not on or not 1 <= k <= min(len(on), tol.PLACEMENT_MAX) or \
-                    math.perm(len(on), k) > tol.PLACEMENT_ASSIGNMENTS:
+            if name in done or not _assignable(k, len(on)):
                 continue
             near = [done[segments[d]] for d in art.children(c) + [getattr(art.link(c), "parent", None)]
                     if segments.get(d) in done]
@@ -371,8 +376,8 @@ def by_neighbours(X, art, segments, figure, ms, placed, scale):
             pairs = [(i, j) for i in range(k) for j in range(i + 1, k + len(columns)) if np.isfinite(D[i, j])]
             if not pairs:
                 continue
-            i, j = np.array(pairs).T
-            rms = np.sqrt(np.mean((D[i, j] - scale * fD[index[:, i], index[:, j]]) ** 2, axis=1))
+            a, b = np.array(pairs).T
+            rms = np.sqrt(np.mean((D[a, b] - scale * fD[index[:, a], index[:, b]]) ** 2, axis=1))
             order = np.argsort(rms)
             first = rms[order[0]]
             rival = rms[order[1]] if len(order) > 1 else np.inf

@@ -803,11 +803,11 @@ def _check_certain(solution):
 
     found = solution.found
     if found["confidence"] == "low":
-        far = (f"{found['misplaced']} of {found['judged']} segments between two joints lie far from their place "
+        why = (f"{found['misplaced']} of {found['judged']} segments between two joints lie far from their place "
                "in the figure's standing pose; " if mostly_misplaced(found["misplaced"], found["judged"]) else "")
-        if found.get("unlaid"):
-            far += f"it leaves out a cluster of {found['unlaid']} markers, more than any it lays; "
-        raise Uncertain(f"the segments found from the motion are uncertain (confidence low: {far}the next layout "
+        if found["unlaid"]:
+            why += f"it leaves out a cluster of {found['unlaid']} markers, more than any it lays; "
+        raise Uncertain(f"the segments found from the motion are uncertain (confidence low: {why}the next layout "
                         f"scores {found['margin']:.2f} worse; sides from {found['sides']}); {solution.matched}. "
                         "Map the labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt "
                         "writes what was found, to edit), or see the result with --segments motion")
