@@ -52,7 +52,7 @@ def run_case(figure, ms, sta, proportions, seed, motion, frames):
 def prior_table(figure, ms, seeds, frames):
     """Each prior rule's error over subjects unlike the figure: its mean offset (a bias) and its
     spread per axis, in the parent's frame (what core/tolerances.py PRIOR_SD says it comes from)."""
-    offsets, anchors = {}, {}
+    offsets, anchors, on_axis = {}, {}, {}
     for sta in (0.0, 0.008, 0.015):
         for prop in (0.05, 0.10):
             for seed in seeds:
@@ -62,9 +62,16 @@ def prior_table(figure, ms, seeds, frames):
                                                               motion=motion, gaps=0.02)
                     solution = skeleton.solve(capture, figure, ms)
                     soft = scoring.parent_soft_tissue(solution, capture)
+                    covariances = {j.name: j.prior_covariance for j in solution.joints}
                     for name, (source, d) in scoring.prior_offsets(solution, truth, subject.figure).items():
                         offsets.setdefault(source, {}).setdefault(name, []).append(d)
-                        if source == "anchor":
+                        if source != "anchor":
+                            continue
+                        w, v = np.linalg.eigh(covariances[name])
+                        if w[-1] > w[0] * 1.01:     # tighter along the hinge axis it was hung on
+                            along = float(d @ v[:, 0])
+                            on_axis.setdefault(sta, []).append((along, np.linalg.norm(d - along * v[:, 0]), soft[name]))
+                        else:
                             anchors.setdefault(sta, []).append((d, soft[name]))
     print(f"\nPrior rules against the truth, {len(seeds)} seeds x 2 motions x 3 soft tissues x 2 proportions "
           "(mm, parent frame): bias |mean|, spread per axis (RMS about the mean), RMS per axis")
@@ -86,6 +93,14 @@ def prior_table(figure, ms, seeds, frames):
         claimed = np.sqrt(tol.PRIOR_SD["anchor"] ** 2 + np.mean(seen))
         print(f"    {sta * 1000:4.0f} mm n={len(d):3d}  RMS per axis {np.sqrt(np.mean(d ** 2)) * 1000:5.1f}  seen "
               f"{np.sqrt(np.mean(seen)) * 1000:5.1f}  claimed {claimed * 1000:5.1f}")
+    print("  ...hung on a trusted hinge axis: RMS along it and per axis across it, the soft tissue seen, the "
+          "spreads claimed (sqrt(PRIOR_AXIS_SD^2 + seen^2))")
+    for sta, rows in sorted(on_axis.items()):
+        along, across, seen = np.array(rows).T
+        claimed = np.sqrt(np.square(tol.PRIOR_AXIS_SD) + np.mean(seen))
+        print(f"    {sta * 1000:4.0f} mm n={len(rows):3d}  along {np.sqrt(np.mean(along ** 2)) * 1000:5.1f}  across "
+              f"{np.sqrt(np.mean(across ** 2) / 2) * 1000:5.1f}  seen {np.sqrt(np.mean(seen)) * 1000:5.1f}  "
+              f"claimed {claimed[0] * 1000:5.1f} / {claimed[1] * 1000:5.1f}")
 
 
 def axis_table(figure, ms, seeds, frames):

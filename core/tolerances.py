@@ -182,6 +182,14 @@ JACKKNIFE_BLOCKS = 10
 #   2.5 and 4.7 mm seen (claimed 7.7, 8.1 and 9.0).
 PRIOR_SD = {"davis": 0.0149, "chord": 0.008, "chord (figure depth)": 0.0093, "anchor": 0.0077,
             "centroid": 0.0076, "landmarks": 0.0057, "anchor pair": 0.0057}
+# A single anchor marker on a trusted hinge axis (the lateral knee or elbow marker, its offset taken
+# along the fitted axis): the standard deviation (m) along the axis and per axis across it, before
+# its soft tissue (added in every direction as for PRIOR_SD's anchor). The offset along the axis is
+# the joint's half width, which scales with the subject; where the marker sits around the axis is
+# the palpation's error. `benchmarks/truth.py --priors 6` (96 knees and elbows, clean) measures
+# 2.8 mm along and 9.5 mm across (11.2 and 11.9 across at 8 and 15 mm thigh soft tissue, claimed
+# 10.1 and 11.4): the isotropic 7.7 mm claimed five times the error along and 0.8 of it across.
+PRIOR_AXIS_SD = (0.0028, 0.0095)
 # A prior is set aside when the data and it lie farther apart than their covariances allow: their
 # squared Mahalanobis distance over the directions the data measure past the 99.9% point of
 # chi-square with that many degrees of freedom (1, 2 or 3). A figure of other proportions (a

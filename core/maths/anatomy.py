@@ -3,8 +3,8 @@ subject measurements from a C3D's PROCESSING group, the anchor offsets the figur
 closed-form combination of an estimate with a prior.
 
 The rules that choose a joint's prior from these are :mod:`core.maths.priors`. :func:`combine`
-merges an estimate with covariance C (information H = C^+, possibly singular) and a prior with
-P = sd^2 I: c = (H + P^-1)^-1 (H c_d + P^-1 c0), Cov = (H + P^-1)^-1; the data's share
+merges an estimate with covariance C (information H = C^+, possibly singular) and a prior of
+covariance P: c = (H + P^-1)^-1 (H c_d + P^-1 c0), Cov = (H + P^-1)^-1; the data's share
 tr(H Cov) / 3 says how much of the position was measured rather than assumed.
 """
 
@@ -23,15 +23,35 @@ class JointPrior:
     ----------
     point : (3,) ndarray
         The centre in the parent segment's marker frame, metres.
-    sd : float
-        Its standard deviation per axis, metres (isotropic covariance sd^2 I).
+    covariance : (3, 3) ndarray
+        Its covariance in that frame, m^2: the rule's measured error (:data:`core.tolerances.
+        PRIOR_SD`; along and across a hinge axis where the rule is tighter along it).
     source : str
         The rule it came from: a key of :data:`core.tolerances.PRIOR_SD`.
     """
 
     point: np.ndarray
-    sd: float
+    covariance: np.ndarray
     source: str
+
+    @classmethod
+    def isotropic(cls, point, sd, source):
+        """A prior of standard deviation ``sd`` (m) in every direction."""
+        return cls(point, np.eye(3) * float(sd) ** 2, source)
+
+    @classmethod
+    def on_axis(cls, point, axis, along, across, source):
+        """A prior of standard deviation ``along`` (m) along a unit ``axis`` (3,) and ``across`` in
+        the directions perpendicular to it."""
+        a = np.asarray(axis, dtype=np.float64)
+        a = a / np.linalg.norm(a)
+        A = np.outer(a, a)
+        return cls(point, along ** 2 * A + across ** 2 * (np.eye(3) - A), source)
+
+    @property
+    def sd(self):
+        """The RMS standard deviation per axis, metres: sqrt(trace / 3)."""
+        return float(np.sqrt(np.trace(self.covariance) / 3))
 
 # joint -> (PROCESSING width, lateral marker it is measured from)
 WIDTHS = {"LeftKnee": ("LKNEEWIDTH", "LKNE"), "RightKnee": ("RKNEEWIDTH", "RKNE"),
@@ -298,7 +318,7 @@ def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None, scale=
     return anchors, offset
 
 
-def combine(center, cov, prior, prior_sd=None):
+def combine(center, cov, prior, prior_cov=None):
     """Closed-form merge of an estimate and a prior.
 
     Parameters
@@ -309,8 +329,8 @@ def combine(center, cov, prior, prior_sd=None):
         Its covariance, m^2 (singular where the data say nothing).
     prior : (3,) array_like or None
         The prior's centre (None: the estimate is returned as it is).
-    prior_sd : float or (3,) array_like or None
-        The prior's standard deviation per axis, metres (default: PRIOR_SD's centroid rule).
+    prior_cov : (3, 3) array_like or None
+        The prior's covariance, m^2 (default: PRIOR_SD's centroid rule in every direction).
 
     Returns
     -------
@@ -323,11 +343,11 @@ def combine(center, cov, prior, prior_sd=None):
     >>> np.round(c, 4), round(share, 2)
     (array([0.  , 0.  , 0.05]), 0.66)
     """
-    sd = tol.PRIOR_SD["centroid"] if prior_sd is None else prior_sd
     if prior is None or not np.isfinite(prior).all():
         return center, cov, 1.0
+    P = tol.PRIOR_SD["centroid"] ** 2 * np.eye(3) if prior_cov is None else np.asarray(prior_cov, dtype=np.float64)
     H = information(cov)
-    Pi = np.eye(3) / sd ** 2
+    Pi = np.linalg.inv(P)
     out = np.linalg.inv(H + Pi)
     c = out @ (H @ center + Pi @ prior)
     return c, out, float(np.trace(H @ out) / 3)

@@ -52,7 +52,7 @@ class Fusion:
         return self.covariance if self.own is None else self.own
 
 
-def conflict(estimate_center, estimate_cov, prior_center, prior_sd):
+def conflict(estimate_center, estimate_cov, prior_center, prior_cov):
     """The squared Mahalanobis distance between the data and the prior over the directions the data
     measure, and how many directions those are.
 
@@ -62,8 +62,8 @@ def conflict(estimate_center, estimate_cov, prior_center, prior_sd):
     estimate_cov : (3, 3) array_like
         Singular where the data say nothing (a hinge's axis).
     prior_center : (3,) array_like
-    prior_sd : float
-        Per axis, metres.
+    prior_cov : (3, 3) array_like
+        m^2.
 
     Returns
     -------
@@ -75,7 +75,7 @@ def conflict(estimate_center, estimate_cov, prior_center, prior_sd):
     if rank == 0:
         return 0.0, 0
     d = S @ (np.asarray(estimate_center) - np.asarray(prior_center))
-    combined = S @ (estimate_cov + prior_sd ** 2 * np.eye(3)) @ S
+    combined = S @ (estimate_cov + prior_cov) @ S
     return float(max(d @ np.linalg.pinv(combined, hermitian=True) @ d, 0.0)), rank
 
 
@@ -97,19 +97,20 @@ def fuse(estimate_center, estimate_cov, prior, mode="fused"):
     if prior is None or mode == "data":
         return Fusion(np.asarray(estimate_center), np.asarray(estimate_cov), 1.0, False)
     if mode == "prior":
-        return Fusion(prior.point, np.eye(3) * prior.sd ** 2, 0.0, True, own=np.zeros((3, 3)))
-    d2, rank = conflict(estimate_center, estimate_cov, prior.point, prior.sd)
+        return Fusion(prior.point, prior.covariance, 0.0, True, own=np.zeros((3, 3)))
+    d2, rank = conflict(estimate_center, estimate_cov, prior.point, prior.covariance)
     if rank and d2 > tol.PRIOR_CONFLICT_CHI2[rank] * tol.DATA_SD_SLACK ** 2:
         gap = float(np.linalg.norm(anatomy.support(estimate_cov) @ (np.asarray(estimate_center) - prior.point)))
         note = (f"the motion puts the centre {gap * 1000:.0f} mm from the {prior.source} prior, more than both "
                 f"uncertainties allow (chi-square {d2:.0f} on {rank}): the motion decides")
         return Fusion(np.asarray(estimate_center), np.asarray(estimate_cov) + _along_unmeasured(estimate_cov, prior),
                       1.0, False, note, own=np.asarray(estimate_cov))
-    center, cov, share = anatomy.combine(estimate_center, estimate_cov, prior.point, prior.sd)
+    center, cov, share = anatomy.combine(estimate_center, estimate_cov, prior.point, prior.covariance)
     return Fusion(center, cov, share, True, own=cov @ anatomy.information(estimate_cov) @ cov)
 
 
 def _along_unmeasured(cov, prior):
     """The prior's variance in the directions the data does not measure (a hinge's axis), so the
     covariance stays finite there."""
-    return prior.sd ** 2 * (np.eye(3) - anatomy.support(cov))
+    N = np.eye(3) - anatomy.support(cov)
+    return N @ prior.covariance @ N

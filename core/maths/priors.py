@@ -125,7 +125,7 @@ def marker_set_rule(ctx):
     c0 = anatomy.in_frame(point, ctx.origins, ctx.axes) if point is not None else None
     if c0 is None or not np.isfinite(c0).all():
         return None
-    return JointPrior(c0, tol.PRIOR_SD[source], source)
+    return JointPrior.isotropic(c0, tol.PRIOR_SD[source], source)
 
 
 def _rule_point(ctx, rule):
@@ -186,7 +186,7 @@ def landmark_midpoint(ctx):
     if (np.isfinite(points).all(axis=1) & np.isfinite(ctx.origins).all(axis=1)).sum() < tol.MIN_JOINT_FRAMES:
         return None
     point = anatomy.in_frame(points, ctx.origins, ctx.axes) + ctx.rest_axes.T @ (ctx.segment.joint.center - mid)
-    return JointPrior(point, tol.PRIOR_SD["landmarks"], "landmarks")
+    return JointPrior.isotropic(point, tol.PRIOR_SD["landmarks"], "landmarks")
 
 
 def subject_scale(ctx, data, ref):
@@ -245,9 +245,14 @@ def anchor(ctx):
     if not np.isfinite(point).all():
         return None
     if len(anchors) == 2:
-        return JointPrior(point + offset, tol.PRIOR_SD["anchor pair"], "anchor pair")
+        return JointPrior.isotropic(point + offset, tol.PRIOR_SD["anchor pair"], "anchor pair")
     # one skin marker carries the centre: its soft tissue moves the centre with it
-    return JointPrior(point + offset, float(np.sqrt(tol.PRIOR_SD["anchor"] ** 2 + ctx.soft_tissue)), "anchor")
+    if ctx.axis is not None and np.linalg.norm(offset) > 0:
+        along, across = tol.PRIOR_AXIS_SD
+        return JointPrior.on_axis(point + offset, offset, float(np.sqrt(along ** 2 + ctx.soft_tissue)),
+                                  float(np.sqrt(across ** 2 + ctx.soft_tissue)), "anchor")
+    return JointPrior.isotropic(point + offset, float(np.sqrt(tol.PRIOR_SD["anchor"] ** 2 + ctx.soft_tissue)),
+                                "anchor")
 
 
 def centroid(ctx):
@@ -268,7 +273,7 @@ def centroid(ctx):
     data, ref = ctx.frame_markers
     scale = subject_scale(ctx, data, ref)
     offset = ctx.rest_axes.T @ (ctx.segment.joint.center - ctx.rest_origin) - ref.mean(axis=0)
-    return JointPrior(data.mean(axis=0) + scale * offset, tol.PRIOR_SD["centroid"], "centroid")
+    return JointPrior.isotropic(data.mean(axis=0) + scale * offset, tol.PRIOR_SD["centroid"], "centroid")
 
 
 RULES = (marker_set_rule, landmark_midpoint, anchor, centroid)

@@ -81,7 +81,10 @@ class JointSolution:
         The rule the prior came from ('davis', 'chord', 'landmarks', 'anchor', 'anchor pair',
         'centroid', ...; :data:`core.tolerances.PRIOR_SD`), '' without one.
     prior_sd : float
-        The prior's standard deviation per axis (m), NaN without one.
+        The prior's RMS standard deviation per axis (m), NaN without one.
+    prior_covariance : (3, 3) ndarray
+        Its covariance in the parent's frame, m^2 (tighter along a hinge axis for some rules), or
+        NaN.
     data_in_parent : (3,) ndarray
         The motion's own estimate before the prior (metres, parent frame), or NaN.
     data_covariance : (3, 3) ndarray
@@ -120,6 +123,7 @@ class JointSolution:
     motion_degrees: float = float("nan")
     soft_tissue: float = float("nan")
     prior_sd: float = float("nan")
+    prior_covariance: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
 
     @classmethod
     def unsolved(cls, name, segment, parent, reason, frames_used=()):
@@ -136,7 +140,7 @@ class JointSolution:
                        "warnings": list(self.warnings), "covariance": self.covariance,
                        "method": self.method, "data_share": self.data_share,
                        "prior_in_parent": self.prior_in_parent, "prior_source": self.prior_source,
-                       "prior_sd": self.prior_sd,
+                       "prior_sd": self.prior_sd, "prior_covariance": self.prior_covariance,
                        "data_in_parent": self.data_in_parent, "data_covariance": self.data_covariance,
                        "motion_degrees": self.motion_degrees, "soft_tissue": self.soft_tissue,
                        "implausible": list(self.implausible)})

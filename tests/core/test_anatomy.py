@@ -74,11 +74,11 @@ def test_combine_follows_the_data_where_it_measures_and_anatomy_elsewhere():
     axis = np.array([0.6, 0.8, 0.0])
     P = np.eye(3) - np.outer(axis, axis)
     data, prior = np.array([0.01, 0.02, 0.03]), np.array([0.05, -0.04, 0.0])
-    c, cov, share = anatomy.combine(data, 1e-8 * P, prior, 0.015)
+    c, cov, share = anatomy.combine(data, 1e-8 * P, prior, 0.015 ** 2 * np.eye(3))
     assert (c - prior) @ axis == pytest.approx(0.0, abs=1e-12)                 # along the axis: anatomy
     assert np.linalg.norm(P @ (c - data)) < 0.001                             # across it: the data
     assert 0.6 < share < 0.67
     same, cov2, one = anatomy.combine(data, 1e-6 * np.eye(3), None)
     assert same is data and one == 1.0
-    _, loose, little = anatomy.combine(data, 1.0 * np.eye(3), prior, 0.015)
+    _, loose, little = anatomy.combine(data, 1.0 * np.eye(3), prior, 0.015 ** 2 * np.eye(3))
     assert little < 0.001 and np.allclose(loose, np.eye(3) * 0.015 ** 2, rtol=1e-3)

@@ -197,7 +197,8 @@ def test_cmu_takes(figure, marker_set):
                     expected = np.sqrt(expected ** 2 + estimates.soft_tissue([group]))
                     anchored += expected > tol.PRIOR_SD["anchor"] * 1.05
                 assert j.prior_sd == pytest.approx(expected, rel=1e-9), j.name
-                Pi = np.eye(3) / j.prior_sd ** 2
+                np.testing.assert_allclose(j.prior_covariance, expected ** 2 * np.eye(3), rtol=1e-9)
+                Pi = np.linalg.inv(j.prior_covariance)
                 np.testing.assert_allclose(np.linalg.inv(H + Pi), j.covariance, rtol=1e-6, atol=1e-12)
                 np.testing.assert_allclose(np.linalg.solve(H + Pi, H @ j.data_in_parent + Pi @ j.prior_in_parent),
                                            j.center_in_parent, atol=1e-9)

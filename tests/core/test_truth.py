@@ -145,10 +145,44 @@ def test_an_unknown_fusion_mode_is_refused(figure, marker_set):
     assert str(info.value) == "fusion must be one of fused, data, prior, not 'both'"
 
 
+def test_a_lateral_marker_on_a_fitted_hinge_axis_is_a_prior_tight_along_it(figure, marker_set):
+    """The knees' and elbows' anchor priors claim little spread along the fitted axis (the joint's
+    half width) and the palpation's across it; against the subjects' true centres the error along
+    is the smaller part, as claimed."""
+    along, across, hung = [], [], 0
+    for seed in (21, 23):
+        subject = subjects.make_subject(figure, marker_set, seed=seed, proportions=0.08)
+        capture, truth = subjects.subject_capture(subject, frames=1500, seed=seed, motion="random", gaps=0.02)
+        solution = skeleton.solve(capture, figure, marker_set)
+        offsets = scoring.prior_offsets(solution, truth, subject.figure)
+        for j in solution.joints:
+            if j.kind != "hinge" or j.name not in offsets or offsets[j.name][0] != "anchor":
+                continue
+            w, v = np.linalg.eigh(j.prior_covariance)
+            if w[-1] < 2 * w[0]:
+                continue            # a fitted axis not trusted: the figure's offset, no direction
+            hung += 1
+            assert abs(v[:, 0] @ j.axis_in_parent) == pytest.approx(1.0, abs=1e-9), j.name
+            seen = w[1] - tol.PRIOR_AXIS_SD[1] ** 2           # the marker's soft tissue, in every direction
+            np.testing.assert_allclose(w, np.square(tol.PRIOR_AXIS_SD)[[0, 1, 1]] + seen, rtol=1e-9, atol=1e-15)
+            assert j.prior_sd == pytest.approx(np.sqrt(np.sum(w) / 3))
+            d = offsets[j.name][1]
+            along.append(d @ v[:, 0])
+            across.append(np.linalg.norm(d - (d @ v[:, 0]) * v[:, 0]) / np.sqrt(2))
+    assert hung >= 6, hung
+    # the measured spreads are 2.8 and 9.5 mm (core/tolerances.py PRIOR_AXIS_SD): half is a margin
+    assert _rms(along) < 0.5 * _rms(across)
+    assert _rms(along) < 2 * tol.PRIOR_AXIS_SD[0]
+
+
+def _rms(x):
+    return float(np.sqrt(np.mean(np.square(x))))
+
+
 def test_fusion_is_the_closed_form_merge_and_sets_aside_a_contradicted_prior():
     """Against the information-form formula written out here, and the chi-square gate."""
     cov = np.diag([1e-6, 4e-6, 9e-6])
-    prior = JointPrior(np.array([0.002, -0.001, 0.003]), 0.005, "anchor")
+    prior = JointPrior.isotropic(np.array([0.002, -0.001, 0.003]), 0.005, "anchor")
     got = fusion.fuse(np.zeros(3), cov, prior)
     H = np.linalg.inv(cov + tol.COVARIANCE_FLOOR ** 2 * np.eye(3))          # with the floor combine adds
     Pi = np.eye(3) / 0.005 ** 2
@@ -160,8 +194,8 @@ def test_fusion_is_the_closed_form_merge_and_sets_aside_a_contradicted_prior():
     np.testing.assert_allclose(got.own, np.linalg.inv(H + Pi) @ H @ np.linalg.inv(H + Pi), rtol=1e-9)
     assert fusion.fuse(np.zeros(3), cov, prior, "data").own_covariance is cov
     np.testing.assert_array_equal(fusion.fuse(np.zeros(3), cov, prior, "prior").own_covariance, np.zeros((3, 3)))
-    far = JointPrior(np.array([0.3, 0.0, 0.0]), 0.005, "anchor")
-    d2, rank = fusion.conflict(np.zeros(3), cov, far.point, far.sd)
+    far = JointPrior.isotropic(np.array([0.3, 0.0, 0.0]), 0.005, "anchor")
+    d2, rank = fusion.conflict(np.zeros(3), cov, far.point, far.covariance)
     assert rank == 3 and d2 == pytest.approx(0.3 ** 2 / (1e-6 + 0.005 ** 2))
     got = fusion.fuse(np.zeros(3), cov, far)
     assert not got.used_prior and got.share == 1.0
