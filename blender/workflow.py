@@ -9,6 +9,7 @@ from pathlib import Path
 import bpy
 import numpy as np
 
+from ..core import solving
 from ..core.errors import CoreError
 from ..core.files import ASSETS
 from ..core.formats import atm
@@ -133,8 +134,9 @@ def store(context, prepared, solution):
     if state.takes_identity(colls) != prepared.identity:
         raise CoreError("the scene's takes changed while they were being solved: nothing was stored; "
                         "press Solve again")
-    if not any(j.solved for j in solution.joints if j.kind != "fixed"):
-        raise CoreError("no joint could be solved: " + "; ".join(solution.warnings[:5]))
+    why = solving.unsolved(solution)
+    if why is not None:
+        raise CoreError(why)
     ms = prepared.markerset if prepared.markerset is not None else solution.used_markerset
     solved = Solved(solution, prepared.figure, ms, list(prepared.takes), list(prepared.frames),
                     list(prepared.captures))

@@ -101,7 +101,14 @@ def _options(args):
 
 
 def _write_outputs(solution, args):
+    """Write --json / --npz, except for a solution that is no result (nothing is written then, an
+    older file at the path stays as it was)."""
     from . import solving
+    if solving.unsolved(solution) is not None:
+        for path in (args.json, args.npz):
+            if path:
+                progress(f"not written: {path}")
+        return
     if args.json:
         solving.write_json(args.json, solution)
         progress(f"wrote {args.json}")

@@ -195,7 +195,8 @@ def write_npz(path, solution):
 
 
 def unsolved(solution):
-    """Why the solution is no result, or None: a figure with solvable joints of which none solved.
+    """Why the solution is no result, or None: a figure with solvable joints of which none solved,
+    with the solve's first reasons (the solve's own warnings first, then its joints').
 
     Parameters
     ----------
@@ -206,7 +207,29 @@ def unsolved(solution):
     str or None
     """
     solvable = [j for j in solution.joints if j.kind != "fixed"]
-    return "no joint could be solved" if solvable and not any(j.solved for j in solvable) else None
+    if not solvable or any(j.solved for j in solvable):
+        return None
+    names = {j.name for j in solution.joints}
+    by_reason = {}
+    for w in solution.warnings:
+        name, sep, rest = w.partition(": ")
+        if w.startswith(UNSOLVED):
+            continue
+        if sep and name in names:
+            by_reason.setdefault(rest, []).append(name)
+        else:
+            by_reason.setdefault(w, [])
+    reasons = [reason if not who else f"{who[0]}{_others(len(who) - 1)}: {reason}"
+               for reason, who in list(by_reason.items())[:UNSOLVED_REASONS]]
+    return f"{UNSOLVED}: {'; '.join(reasons)}" if reasons else UNSOLVED
+
+
+def _others(n):
+    return "" if n == 0 else f" and {n} other joint{'s' if n > 1 else ''}"
+
+
+UNSOLVED = "no joint could be solved"
+UNSOLVED_REASONS = 3          # the message's length: the first causes, not every joint's echo of them
 
 
 def _quiet(message):

@@ -248,6 +248,12 @@ COVARIANCE_FLOOR = 1e-4
 IMPLAUSIBLE_SHORT = 0.6
 IMPLAUSIBLE_LONG = 1.6
 IMPLAUSIBLE_DEPTH = 0.05
+# ...and a left and a right bone (thigh, shank, upper arm, forearm) whose lengths differ by more
+# than this (m). Anatomical leg-length differences average 5.2 mm, SD 4.1 mm (Knutson 2005, Chiropr
+# Osteopat 13:11); 20 mm is where a difference counts as clinically significant (Gurney 2002, Gait
+# Posture 15:195). Twice that is a marker on the wrong segment or a centre off its limb, not a
+# person: the real-captures benchmark's solves differ by 11 mm at most.
+IMPLAUSIBLE_LEFT_RIGHT = 0.04
 
 # Orientation sanity at import: markers whose median height is under minus this (m) are well
 # below the floor, the capture upside down; markers spreading more than SIDEWAYS_RATIO times wider

@@ -16,6 +16,7 @@ coordinates; world -> local is ``A.T @ (p - o)``.
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
+from pathlib import Path
 
 import numpy as np
 
@@ -123,13 +124,24 @@ class _Solver:
 
     @staticmethod
     def _window(capture, frames):
+        """The take's frames ``frames`` (a Python slice's (start, stop), negative from the end).
+
+        Raises
+        ------
+        CoreError
+            The slice selects no frame of the take.
+        """
         if frames is None:
             return capture
-        a, b = frames
-        sl = slice(a, b)
+        start, stop, _ = slice(*frames).indices(capture.n_frames)
+        if stop <= start:
+            text = ":".join("" if x is None else str(x) for x in frames)
+            raise CoreError(f"{Path(capture.source).name or 'the take'}: frames {text} select none of its "
+                            f"{capture.n_frames} frames")
+        sl = slice(start, stop)
         analog = capture.analog
         return replace(capture, positions=capture.positions[sl], residuals=capture.residuals[sl],
-                       camera_masks=capture.camera_masks[sl], first_frame=capture.first_frame + (a or 0),
+                       camera_masks=capture.camera_masks[sl], first_frame=capture.first_frame + start,
                        analog=np.zeros((0, 0)) if analog.size else analog)
 
     def _block(self, c, frames):
@@ -623,12 +635,13 @@ class _Solver:
                              prior_sd=found.sd, prior_covariance=found.covariance)
 
     def _check_plausible(self, joints, takes):
-        """Flag bones far from their figure length and centres far outside their limb.
+        """Flag bones far from their figure length, left and right bones far apart (both, unless
+        one is flagged already) and centres far outside their limb.
 
         takes: the joints' Takes (from ``_takes``); flagging changes no centre."""
         fig = self.figure
         index = {j.segment: k for k, j in enumerate(joints)}
-        out = []
+        out, lengths = [], {}
         for k, j in enumerate(joints):
             if not j.solved or j.kind == FIXED:
                 out.append(j)
@@ -642,7 +655,7 @@ class _Solver:
                 length = length[np.isfinite(length)]
                 figure_length = float(np.linalg.norm(seg.joint.center - parent.joint.center))
                 if len(length) and figure_length > 0:
-                    got = float(np.median(length))
+                    got = lengths[seg.index] = float(np.median(length))
                     if not tol.IMPLAUSIBLE_SHORT <= got / figure_length <= tol.IMPLAUSIBLE_LONG:
                         reasons.append(f"implausible: the bone from {parent.joint.name} is {got * 1000:.0f} mm, "
                                        f"the figure's {figure_length * 1000:.0f} mm")
@@ -651,6 +664,18 @@ class _Solver:
                 reasons.append(f"implausible: the centre is {depth * 1000:.0f} mm from its nearest marker "
                                f"(the figure's {figure_depth * 1000:.0f} mm)")
             out.append(replace(j, implausible=tuple(reasons), warnings=j.warnings + tuple(reasons)))
+        for pair in symmetry.pairs(fig):
+            if not all(s in lengths for s in pair):
+                continue
+            gap = abs(lengths[pair[0]] - lengths[pair[1]])
+            if gap <= tol.IMPLAUSIBLE_LEFT_RIGHT or any(out[index[fig.segments[s].name]].implausible for s in pair):
+                continue        # a bone flagged for its own length already says which side
+            for s, other in (pair, pair[::-1]):
+                k = index[fig.segments[s].name]
+                why = (f"implausible: the bone from {fig.segments[fig.segments[s].parent].joint.name} is "
+                       f"{gap * 1000:.0f} mm {'longer' if lengths[s] > lengths[other] else 'shorter'} than its "
+                       "other side's")
+                out[k] = replace(out[k], implausible=out[k].implausible + (why,), warnings=out[k].warnings + (why,))
         return out
 
     def _depth(self, seg, centre):

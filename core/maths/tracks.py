@@ -169,9 +169,26 @@ def match_takes(captures, markerset=None, correlation=None, figure=None, segment
 
 
 def _by_labels(captures, m):
-    mappings = [m.mapping] + [msmod.match(cap.labels, m.markerset, cap.point_kinds, cap.point_descriptions).mapping
-                              for cap in captures[1:]]
+    """Every take matched to the first take's set ``m.markerset``.
+
+    Raises
+    ------
+    CoreError
+        A later take none of whose labels the set names (another actor's, another set's).
+    """
+    mappings = [m.mapping]
+    for cap in captures[1:]:
+        mapping = msmod.match(cap.labels, m.markerset, cap.point_kinds, cap.point_descriptions).mapping
+        if m.mapping and not mapping:
+            raise CoreError(f"{_name(cap)}: marker set {m.markerset.name!r}, which names {_name(captures[0])}'s "
+                            f"markers, names none of its {len(cap.labels)} labels: takes solved together "
+                            "are one actor's, in one marker set")
+        mappings.append(mapping)
     return TakeMatch(m.markerset, mappings, tuple(m.ignored), m.summary())
+
+
+def _name(capture):
+    return Path(capture.source).name or "a take"
 
 
 def from_motion(captures, figure, notes=(), take=None):
@@ -326,8 +343,11 @@ def build(captures, figure, match, stable=True, join_unnamed=True):
         warnings += joined
     named = {e.label: e for entries in out.values() for e in entries}
     for s, entries in out.items():
-        keep = [e for e in entries if all(np.isfinite(r).all(axis=1).mean() >= tol.TRACK_MIN_SHARE for r in e.raw)]
-        warnings += [f"marker {e.label!r} is seen in under {tol.TRACK_MIN_SHARE:.0%} of the frames of a take; "
+        seen = {id(e): [np.isfinite(r).all(axis=1).mean() >= tol.TRACK_MIN_SHARE if len(r) else False
+                        for r in e.raw] for e in entries}
+        keep = [e for e in entries if all(seen[id(e)])]
+        warnings += [f"marker {e.label!r} is seen in under {tol.TRACK_MIN_SHARE:.0%} of the frames of "
+                     f"{', '.join(_name(captures[c]) for c, ok in enumerate(seen[id(e)]) if not ok)}; "
                      "left out of the solve" for e in entries if e not in keep]
         out[s] = keep
     for entries in out.values():
@@ -373,7 +393,7 @@ def _join_rigid(captures, figure, out, ignored):
             continue
         scores = {}
         for s, entries in out.items():
-            if len(entries) < 2:
+            if not entries:
                 continue
             spread = []
             for e in entries:
@@ -381,11 +401,13 @@ def _join_rigid(captures, figure, out, ignored):
                 d = d[np.isfinite(d)]
                 spread.append(np.std(d) if len(d) >= tol.MIN_JOINT_FRAMES else np.inf)
             scores[s] = max(spread)
-        if not scores:
+        # one distance kept tells no rigid body, but it is a rival: a shin marker that keeps its
+        # distance to the ankle marker is not the thigh's however still the knee was
+        framed = [(v, s) for s, v in scores.items() if len(out[s]) >= 2]
+        if not framed:
             continue
-        ranked = sorted(scores.items(), key=lambda kv: kv[1])
-        best, value = ranked[0]
-        runner = ranked[1][1] if len(ranked) > 1 else np.inf
+        value, best = min(framed)
+        runner = min((v for s, v in scores.items() if s != best), default=np.inf)
         if value < tol.JOIN_STD and runner > tol.JOIN_CONTRAST * value:
             joined.append((best, Track(label, None, raw)))
     for s, track in joined:

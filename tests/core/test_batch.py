@@ -11,10 +11,11 @@ import numpy as np
 import pytest
 from conftest import ROOT
 
-from core import cli
+from core import cli, solving
 from core.batch import engine, inputs, progress, report, summary
 from core.errors import CoreError
 from core.formats import c3d
+from core.maths import skeleton
 
 pytest.importorskip("dask.distributed", reason="batch runs on Dask: make test installs dask[distributed]")
 
@@ -65,7 +66,7 @@ def first_run(library, tmp_path_factory):
     return out, status, err
 
 
-def test_a_row_per_input_good_takes_ok_bad_ones_errors_with_reasons(library, first_run):
+def test_a_row_per_input_good_takes_ok_bad_ones_errors_with_reasons(library, first_run, figure):
     out, status, err = first_run
     assert status == 2, err
     got = {r["file"]: r for r in rows(out)}
@@ -77,8 +78,11 @@ def test_a_row_per_input_good_takes_ok_bad_ones_errors_with_reasons(library, fir
         c3d.read(library / "truncated.c3d")
     assert got[str(library / "truncated.c3d")]["error"] == str(info.value)
     cut = c3d.read(library / "s2" / "cut.c3d")
+    # the reason a solve of the file on its own gives, and what its reading noted
+    why = solving.unsolved(skeleton.solve(cut, figure))
+    assert why.startswith("no joint could be solved: Waist and ")
     assert cut.warnings and got[str(library / "s2/cut.c3d")]["error"] == (
-        f"no joint could be solved ({'; '.join('cut.c3d: ' + w for w in cut.warnings)})")
+        f"{why} ({'; '.join('cut.c3d: ' + w for w in cut.warnings)})")
     for name in ("s1/walk_01.c3d", "s1/walk_02.c3d", "s2/jump_01.c3d"):
         row = got[str(library / name)]
         assert (row["status"], row["error"], row["frames"]) == ("ok", "", str(FRAMES))

@@ -106,7 +106,8 @@ def test_a_static_trial_lends_the_subjects_measurements(figure):
     assert ankle.solved and not ankle.implausible
     k = pooled.joint_names.index("RightAnkle")
     assert _distance(pooled.takes[0].centres[:, k], _lab(walk, "R", "Ankle")) < 0.015
-    assert "marker 'LKAX' is seen in under 20% of the frames of a take; left out of the solve" in pooled.warnings
+    assert ("marker 'LKAX' is seen in under 20% of the frames of tsal_MH_MH_Dynamic_BF08.c3d; left out of the "
+            "solve") in pooled.warnings
 
 
 def test_two_takes_of_one_subject_agree_within_their_errors(figure):

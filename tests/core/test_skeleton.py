@@ -224,6 +224,52 @@ def test_nothing_solvable_exits_2_and_few_frames_warn(tmp_path, figure, marker_s
     assert cli.main(["solve", str(tmp_path / "ok.c3d")]) == 0
 
 
+def test_a_solve_of_nothing_says_why_and_writes_nothing(tmp_path, figure, marker_set, capsys):
+    """The lower-body Plug-in Gait set on a CMU take names its legs' markers but none of its pelvis:
+    the error names that first cause, once for the joints it stops; no --json is written and an
+    older file at the path is kept."""
+    cap, _ = synth.figure_capture(figure, marker_set, frames=300, seed=8)
+    c3d.write(tmp_path / "take.c3d", cap)
+    (tmp_path / "old.json").write_text("kept")
+    code = cli.main(["solve", str(tmp_path / "take.c3d"), "--markerset", "pig_lowerbody", "--json",
+                     str(tmp_path / "old.json"), "--npz", str(tmp_path / "new.npz")])
+    err = capsys.readouterr().err.splitlines()
+    assert code == 2
+    assert err[-1] == ("rotation_points: error: no joint could be solved: the root segment 'Hips' has 0 of the 3 "
+                       "markers its frame needs; only joints below segments with 3 markers solve; Waist and 2 other "
+                       "joints: not solved: the frame of 'Hips' is never available; LowerNeck: fixed joint: the "
+                       "figure's rest frames are unknown")
+    assert f"rotation_points: not written: {tmp_path / 'old.json'}" in err
+    assert (tmp_path / "old.json").read_text() == "kept" and not (tmp_path / "new.npz").exists()
+
+
+def test_frames_are_a_python_slice_of_each_take_and_an_empty_one_is_refused(figure, marker_set):
+    cap, truth = synth.figure_capture(figure, marker_set, frames=300, seed=8)
+    cap = replace(cap, first_frame=101, source="/data/walk.c3d")
+    last = skeleton.solve(cap, figure, marker_set, frames=(-120, None))
+    assert last.takes[0].first_frame == 101 + 180 and last.takes[0].centres.shape[0] == 120
+    k, s = last.joint_names.index("LeftHip"), figure.segment("LeftThigh").index
+    assert np.nanmax(np.linalg.norm(last.takes[0].centres[:, k] - truth["centres"][180:, s], axis=1)) < 0.01
+    for frames, text in (((10, 5), "10:5"), ((400, None), "400:"), ((None, -300), ":-300")):
+        with pytest.raises(CoreError) as info:
+            skeleton.solve(cap, figure, marker_set, frames=frames)
+        assert str(info.value) == f"walk.c3d: frames {text} select none of its 300 frames"
+
+
+def test_takes_of_another_marker_set_are_refused_naming_the_take(figure, marker_set):
+    cap, _ = synth.figure_capture(figure, marker_set, frames=200, seed=8)
+    other = replace(cap, labels=tuple(f"M{i:02d}" for i in range(len(cap.labels))), source="/data/other.c3d")
+    with pytest.raises(CoreError) as info:
+        skeleton.solve([replace(cap, source="/data/walk.c3d"), other], figure)
+    assert str(info.value) == ("other.c3d: marker set 'cmu41', which names walk.c3d's markers, names none of its 41 "
+                               "labels: takes solved together are one actor's, in one marker set")
+    # a marker missing from one take is left out of all, naming the take
+    gone = replace(cap, positions=cap.positions.copy(), source="/data/short.c3d")
+    gone.positions[:, cap.labels.index("LFIN")] = np.nan
+    solution = skeleton.solve([cap, gone], figure, marker_set)
+    assert "marker 'LFIN' is seen in under 20% of the frames of short.c3d; left out of the solve" in solution.warnings
+
+
 def test_coplanar_and_collinear_clouds_do_not_crash(figure, marker_set):
     cap, _ = synth.figure_capture(figure, marker_set, frames=200, seed=9)
     pos = cap.positions.copy()
@@ -271,6 +317,31 @@ def test_a_bone_twice_its_figure_length_is_flagged(figure, marker_set):
         ankle.implausible)
 
 
+def test_left_and_right_bones_farther_apart_than_anatomy_allows_are_flagged(figure, marker_set):
+    """A left shin 90 mm longer than the right (each within IMPLAUSIBLE_SHORT..LONG of the
+    figure's): the motion measures it, and both ankles are flagged, since nothing tells which side
+    is wrong; the knees' bones, equal, are not."""
+    from dataclasses import replace
+    segs = list(figure.segments)
+    foot = figure.segment("LeftFoot")
+    segs[foot.index] = replace(foot, joint=replace(foot.joint, center=foot.joint.center - [0, 0, 0.09]))
+    cap, _ = synth.figure_capture(replace(figure, segments=tuple(segs)), marker_set, frames=1200, seed=6)
+    solution = skeleton.solve(cap, figure, marker_set)
+    left, right = solution.joint("LeftAnkle"), solution.joint("RightAnkle")
+    assert len(left.implausible) == len(right.implausible) == 1
+    words = left.implausible[0].split()
+    gap = int(words[6])
+    assert 80 <= gap <= 100 and gap > tol.IMPLAUSIBLE_LEFT_RIGHT * 1000
+    assert left.implausible[0] == f"implausible: the bone from LeftKnee is {gap} mm longer than its other side's"
+    assert right.implausible[0] == f"implausible: the bone from RightKnee is {gap} mm shorter than its other side's"
+    assert left.implausible[0] in left.warnings and right.implausible[0] in right.warnings
+    assert not solution.joint("LeftKnee").implausible and not solution.joint("RightKnee").implausible
+    # a left/right difference within anatomy's is no flag
+    segs[foot.index] = replace(foot, joint=replace(foot.joint, center=foot.joint.center - [0, 0, 0.01]))
+    cap, _ = synth.figure_capture(replace(figure, segments=tuple(segs)), marker_set, frames=1200, seed=6)
+    assert not any(j.implausible for j in skeleton.solve(cap, figure, marker_set).joints)
+
+
 def test_an_unnamed_rigid_marker_joins_its_segment(figure, marker_set):
     """A thigh wand no marker set names moves rigidly with the thigh: it joins it, with a warning;
     in a capture where nothing moves, nothing is rigid against anything else and it joins nothing."""
@@ -287,6 +358,17 @@ def test_an_unnamed_rigid_marker_joins_its_segment(figure, marker_set):
     still = np.repeat(pos[:1], 50, axis=0) + np.random.default_rng(0).normal(scale=0.0005, size=(50,) + pos.shape[1:])
     static = skeleton.solve(c3d.Capture(labels, still, rate=cap.rate), figure, marker_set)
     assert static.ignored_labels == ("WAND",)
+    # the lower-body Plug-in Gait set names LANK alone on this shin, and in these 300 frames the
+    # left knee hardly bends: LSHN keeps its distance to the thigh's markers within JOIN_STD, but
+    # better still to the ankle marker, so it joins neither
+    short, _ = synth.figure_capture(figure, marker_set, frames=300, seed=8)
+    pig = next(ms for ms in markerset.bundled() if ms.name == "pig_lowerbody")
+    shin = short.positions[:, short.labels.index("LSHN")]
+    kept = {lb: np.std(np.linalg.norm(shin - short.positions[:, short.labels.index(lb)], axis=1))
+            for lb in ("LTHI", "LKNE", "LANK")}
+    assert max(kept["LTHI"], kept["LKNE"]) < tol.JOIN_STD and kept["LANK"] * tol.JOIN_CONTRAST < kept["LTHI"]
+    legs = skeleton.solve(short, figure, pig)
+    assert "LSHN" in legs.ignored_labels and legs.segment_markers["LeftThigh"] == ["LTHI", "LKNE"]
 
 
 def test_a_static_trials_medial_markers_place_a_walks_knees(figure):
