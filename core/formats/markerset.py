@@ -378,6 +378,9 @@ def detect(labels, kinds=None, candidates=None, source="the capture", descriptio
     best = max(matches, key=lambda m: (len(m.mapping), -len(m.markerset.markers)), default=None)
     if best is None or len(best.mapping) < MIN_DETECTED:
         markers = [lbl for lbl, k in zip(labels, kinds) if k == points.MARKER]
+        if not markers:
+            raise NoMarkerSet(f"{source}: no markers to match ({len(labels)} point(s), none a marker: "
+                              "model outputs, virtual points or none at all)")
         shown = ", ".join(markers[:40]) + (f" and {len(markers) - 40} more" if len(markers) > 40 else "")
         names = ", ".join(ms.name for ms in candidates)
         raise NoMarkerSet(

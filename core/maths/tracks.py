@@ -148,7 +148,7 @@ def match_takes(captures, markerset=None, correlation=None, figure=None, segment
     try:
         m = msmod.detect(first.labels, first.point_kinds, source=source, descriptions=first.point_descriptions)
     except msmod.NoMarkerSet as exc:
-        if segments == "labels":
+        if segments == "labels" or points.MARKER not in first.point_kinds:
             raise
         try:
             return from_motion(captures, figure, (f"{source}: no marker set names its markers: the motion "

@@ -51,9 +51,10 @@ def test_solve_lists_joints_and_builds_the_data_skeleton(ext, scene_with_capture
     assert len(joints) == 15 and all(j.solved for j in joints)
     knee = next(j for j in joints if j.name == "LeftKnee")
     # a hinge's centre slides along its axis as far as the motion can tell: the two measured
-    # directions come from the data, the third from anatomy (the anatomical prior's spread)
-    anchor = importlib.import_module(f"{ext.__name__}.core.tolerances").PRIOR_SD["anchor"]
-    assert knee.kind == "hinge" and anchor < knee.std_error < 0.02
+    # directions come from the data, the third from anatomy (the lateral marker's spread along the
+    # fitted axis)
+    along = importlib.import_module(f"{ext.__name__}.core.tolerances").PRIOR_AXIS_SD[0]
+    assert knee.kind == "hinge" and along < knee.std_error < 0.02
     assert 0.6 < knee.data_share < 0.7 and knee.method == "sphere" and not knee.implausible
     empty = bpy.data.objects["Joint LeftKnee"]
     assert empty.empty_display_size == pytest.approx(max(3 * knee.std_error, 0.005), rel=1e-6)

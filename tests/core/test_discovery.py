@@ -9,6 +9,7 @@ import pytest
 from conftest import shared_or_skip
 
 from core import tolerances as tol
+from core.errors import CoreError
 from core.formats import c3d, markerset
 from core.maths import articulation, discovery, mapping, placement, segmentation, skeleton
 from core.maths.rotations import rotvec_to_matrix
@@ -147,6 +148,11 @@ def test_a_capture_without_a_person_says_so(figure, marker_set):
     with pytest.raises(discovery.NoPerson) as err:
         discovery.discover(replace(empty, source="/lab/boxes.c3d"), figure)
     assert str(err.value) == "boxes.c3d: no markers to find segments in (0 points, none a marker)"
+    # solved with no option: one message, the motion not tried on what holds no marker
+    with pytest.raises(CoreError) as err:
+        skeleton.solve(replace(empty, source="/lab/forces.c3d"), figure)
+    assert str(err.value) == ("forces.c3d: no markers to match (0 point(s), none a marker: model outputs, virtual "
+                              "points or none at all)")
     still = replace(cap, positions=np.repeat(cap.positions[:1], cap.n_frames, axis=0), source="still.c3d")
     with pytest.raises(discovery.NoPerson) as err:
         discovery.discover(still, figure)
