@@ -22,6 +22,16 @@ SUMMARY_EVERY = 2.0
 """Seconds between rewrites of summary.csv while a batch runs (an interrupted batch keeps it)."""
 
 
+def _writable(out, given):
+    """Say why the output folder cannot be made or written, before anything is solved (nothing is
+    made here: the first result makes it)."""
+    existing = next(p for p in (out, *out.parents) if p.exists())
+    if not existing.is_dir():
+        raise BatchError(f"batch: --out {given}: {existing} is a file, not a folder")
+    if not os.access(existing, os.W_OK | os.X_OK):
+        raise BatchError(f"batch: --out {given}: {existing} is not writable")
+
+
 def main(args, options):
     """Run a batch from the parsed command line.
 
@@ -46,6 +56,7 @@ def main(args, options):
     options = _absolute(options)
     solving.read_inputs(options)
     todo = inputs.jobs(inputs.collect(args.inputs), args.group)
+    _writable(out, args.out)
     settings = json.loads(json.dumps({"options": asdict(options), "group": args.group, "npz": bool(args.npz)}))
     kept = _kept(out, todo, settings) if args.resume else {}
     rows = dict(kept)

@@ -6,6 +6,7 @@ import json
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -211,6 +212,21 @@ def test_bad_options_are_refused_with_the_reason_and_write_nothing(library, tmp_
     assert cli.main(["batch", *given, *argv, "--out", str(tmp_path / "out")]) == 2
     assert capsys.readouterr().err.splitlines()[-1] == f"error: {message}"
     assert not (tmp_path / "out").exists()
+
+
+def test_an_output_folder_that_cannot_be_made_is_refused_before_anything_is_solved(library, tmp_path, capsys,
+                                                                                   monkeypatch):
+    (tmp_path / "a.txt").write_text("x")
+    assert cli.main(["batch", str(library / "s1"), "--out", str(tmp_path / "a.txt" / "out")]) == 2
+    assert capsys.readouterr().err.splitlines()[-1] == (f"error: batch: --out {tmp_path / 'a.txt' / 'out'}: "
+                                                        f"{tmp_path / 'a.txt'} is a file, not a folder")
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    access = os.access      # a read-only folder, as the user without root sees it
+    monkeypatch.setattr(os, "access", lambda path, mode: False if Path(path) == locked else access(path, mode))
+    assert cli.main(["batch", str(library / "s1"), "--out", str(locked / "out")]) == 2
+    assert capsys.readouterr().err.splitlines()[-1] == f"error: batch: --out {locked / 'out'}: {locked} is not writable"
+    assert list(locked.iterdir()) == []
 
 
 def test_no_capture_in_the_inputs_is_refused(tmp_path, capsys):
