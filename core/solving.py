@@ -112,7 +112,7 @@ def read_captures(paths, progress=None):
     caps = [c3d.read(p) for p in paths]
     for cap in caps:
         for w in cap.warnings:
-            (progress or _quiet)(f"{Path(cap.source).name}: {w}")
+            (progress or _quiet)(f"{cap.file_name}: {w}")
     return caps
 
 

@@ -9,7 +9,6 @@ Positions are world metres, +Z up, (F, M, 3), NaN where missing.
 """
 
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -269,7 +268,7 @@ def landmarks(markerset, captures, mappings, k, candidates, segment_order, place
     positions = {}
     for c, (ms, named) in named_by_take.items():
         cap = captures[c]
-        source = Path(cap.source).name or f"take {c + 1}"
+        source = cap.file_name or f"take {c + 1}"
         good = []
         for col, marker in named.items():
             earlier = added.get(marker.label)      # the same landmark calibrated in another take

@@ -7,7 +7,6 @@ Positions are world metres, +Z up, (F, M, 3), NaN where missing.
 
 import re
 from dataclasses import dataclass, field, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -266,7 +265,7 @@ def discover(capture, figure, name=None, candidates=None):
         No markers; markers that do not move (:class:`core.maths.segmentation.NoMotion`'s
         reason); no rigid cluster of three markers; fewer than MIN_PERSON_SEGMENTS segments laid.
     """
-    source = Path(capture.source).name or "the capture"
+    source = capture.file_name or "the capture"
     cols = [i for i, k in enumerate(capture.point_kinds) if k == points.MARKER]
     if not cols:
         raise NoPerson(f"{source}: no markers to find segments in ({len(capture.labels)} points, none a marker)")

@@ -16,7 +16,6 @@ coordinates; world -> local is ``A.T @ (p - o)``.
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -136,7 +135,7 @@ class _Solver:
         start, stop, _ = slice(*frames).indices(capture.n_frames)
         if stop <= start:
             text = ":".join("" if x is None else str(x) for x in frames)
-            raise CoreError(f"{Path(capture.source).name or 'the take'}: frames {text} select none of its "
+            raise CoreError(f"{capture.file_name or 'the take'}: frames {text} select none of its "
                             f"{capture.n_frames} frames")
         sl = slice(start, stop)
         analog = capture.analog

@@ -5,7 +5,6 @@ Positions are world metres, (F, 3) per take, NaN where missing.
 """
 
 from dataclasses import dataclass, replace
-from pathlib import Path
 
 import numpy as np
 
@@ -144,7 +143,7 @@ def match_takes(captures, markerset=None, correlation=None, figure=None, segment
         return _by_labels(captures, m)
     if segments == "motion":
         return from_motion(captures, figure)
-    source = Path(first.source).name or "take 1"
+    source = first.file_name or "take 1"
     try:
         m = msmod.detect(first.labels, first.point_kinds, source=source, descriptions=first.point_descriptions)
     except msmod.NoMarkerSet as exc:
@@ -188,7 +187,7 @@ def _by_labels(captures, m):
 
 
 def _name(capture):
-    return Path(capture.source).name or "a take"
+    return capture.file_name or "a take"
 
 
 def from_motion(captures, figure, notes=(), take=None):

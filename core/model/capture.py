@@ -3,6 +3,7 @@ samples, residuals, camera masks, analog channels and the file's parameters."""
 
 import math
 from dataclasses import dataclass, field, replace
+from pathlib import PurePath
 
 import numpy as np
 
@@ -120,6 +121,11 @@ class Capture:
     @property
     def n_frames(self):
         return self.positions.shape[0]
+
+    @property
+    def file_name(self):
+        """The file's name without its folder, as messages name the take ('' when not from a file)."""
+        return PurePath(self.source).name if self.source else ""
 
     @property
     def n_markers(self):
