@@ -175,15 +175,26 @@ def _by_labels(captures, m):
     CoreError
         A later take none of whose labels the set names (another actor's, another set's).
     """
-    mappings = [m.mapping]
-    for cap in captures[1:]:
-        mapping = msmod.match(cap.labels, m.markerset, cap.point_kinds, cap.point_descriptions).mapping
-        if m.mapping and not mapping:
-            raise CoreError(f"{_name(cap)}: marker set {m.markerset.name!r}, which names {_name(captures[0])}'s "
-                            f"markers, names none of its {len(cap.labels)} labels: takes solved together "
-                            "are one actor's, in one marker set")
-        mappings.append(mapping)
+    mappings = [m.mapping] + [msmod.match(cap.labels, m.markerset, cap.point_kinds, cap.point_descriptions).mapping
+                              for cap in captures[1:]]
+    _shared(captures, mappings, 0, f"marker set {m.markerset.name!r}")
     return TakeMatch(m.markerset, mappings, tuple(m.ignored), m.summary())
+
+
+def _shared(captures, mappings, k, named_by):
+    """Refuse a take none of whose labels the matching names where take ``k``'s are named.
+
+    Raises
+    ------
+    CoreError
+        Naming the take and what named take ``k``'s markers.
+    """
+    if not mappings[k]:
+        return
+    for cap, mapping in zip(captures, mappings):
+        if not mapping:
+            raise CoreError(f"{_name(cap)}: none of its {len(cap.labels)} labels is named as in {_name(captures[k])} "
+                            f"(by {named_by}): takes solved together are one actor's, in one marker set")
 
 
 def _name(capture):
@@ -233,6 +244,7 @@ def from_motion(captures, figure, notes=(), take=None):
     by_label = {captures[k].labels[col]: marker for col, marker in found.columns.items()}
     mappings = [found.columns if c == k else {i: by_label[lbl] for i, lbl in enumerate(cap.labels) if lbl in by_label}
                 for c, cap in enumerate(captures)]
+    _shared(captures, mappings, k, "the segments found from the motion")
     candidates = [ms for ms in msmod.bundled() if ms.figure in ("", figure.name)]
     cal = calibration.landmarks(found.markerset, captures, mappings, k, candidates,
                                 {s.name: s.index for s in figure.segments}, found.placed_as)

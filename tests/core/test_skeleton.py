@@ -261,8 +261,14 @@ def test_takes_of_another_marker_set_are_refused_naming_the_take(figure, marker_
     other = replace(cap, labels=tuple(f"M{i:02d}" for i in range(len(cap.labels))), source="/data/other.c3d")
     with pytest.raises(CoreError) as info:
         skeleton.solve([replace(cap, source="/data/walk.c3d"), other], figure)
-    assert str(info.value) == ("other.c3d: marker set 'cmu41', which names walk.c3d's markers, names none of its 41 "
-                               "labels: takes solved together are one actor's, in one marker set")
+    assert str(info.value) == ("other.c3d: none of its 41 labels is named as in walk.c3d (by marker set 'cmu41'): "
+                               "takes solved together are one actor's, in one marker set")
+    # nor by the segments the motion finds in a numbered take
+    numbered = replace(cap, labels=tuple(f"N{i:02d}" for i in range(len(cap.labels))), source="/data/walk.c3d")
+    with pytest.raises(CoreError) as info:
+        skeleton.solve([numbered, other], figure, segments="motion")
+    assert str(info.value) == ("other.c3d: none of its 41 labels is named as in walk.c3d (by the segments found from "
+                               "the motion): takes solved together are one actor's, in one marker set")
     # a marker missing from one take is left out of all, naming the take
     gone = replace(cap, positions=cap.positions.copy(), source="/data/short.c3d")
     gone.positions[:, cap.labels.index("LFIN")] = np.nan
