@@ -76,6 +76,19 @@ def test_solve_without_capture_fails_cleanly(ext):
     assert snapshot() == before
 
 
+def test_a_solve_of_nothing_reports_its_causes_and_stores_nothing(ext, scene_with_capture):
+    """The lower-body Plug-in Gait set names the take's leg markers but none of its pelvis: the
+    report is the core's reason for the same take, and the scene keeps no joint."""
+    fig, cap, _, _ = scene_with_capture
+    pig = ext.core.formats.markerset.read(ASSETS / "pig_lowerbody.txt")
+    why = ext.core.solving.unsolved(ext.core.maths.skeleton.solve(cap, fig, pig))
+    assert why.startswith("no joint could be solved: the root segment 'Hips' has 0 of the 3 markers its frame needs")
+    before = snapshot()
+    with reports_error(why):
+        bpy.ops.rotation_points.solve(markerset=str(ASSETS / "pig_lowerbody.txt"))
+    assert snapshot() == before and len(bpy.context.scene.rotation_points.joints) == 0
+
+
 def test_bake_new_heads_are_the_solved_centres(ext, scene_with_capture):
     fig, cap, truth, _ = scene_with_capture
     bpy.ops.rotation_points.solve()
