@@ -182,14 +182,17 @@ JACKKNIFE_BLOCKS = 10
 #   2.5 and 4.7 mm seen (claimed 7.7, 8.1 and 9.0).
 PRIOR_SD = {"davis": 0.0149, "chord": 0.008, "chord (figure depth)": 0.0093, "anchor": 0.0077,
             "centroid": 0.0076, "landmarks": 0.0057, "anchor pair": 0.0057}
-# A single anchor marker on a trusted hinge axis (the lateral knee or elbow marker, its offset taken
-# along the fitted axis): the standard deviation (m) along the axis and per axis across it, before
-# its soft tissue (added in every direction as for PRIOR_SD's anchor). The offset along the axis is
-# the joint's half width, which scales with the subject; where the marker sits around the axis is
-# the palpation's error. `benchmarks/truth.py --priors 6` (96 knees and elbows, clean) measures
-# 2.8 mm along and 9.5 mm across (11.2 and 11.9 across at 8 and 15 mm thigh soft tissue, claimed
-# 10.1 and 11.4): the isotropic 7.7 mm claimed five times the error along and 0.8 of it across.
-PRIOR_AXIS_SD = (0.0028, 0.0095)
+# A single anchor marker on the joint's flexion axis (a lateral epicondyle or malleolus: the knee,
+# elbow and ankle markers; its offset taken along the fitted axis where that is trusted, else the
+# figure's offset within AXIS_TRUST_DEGREES of the figure's first rotation axis): the standard
+# deviation (m) along the offset and per axis across it, before its soft tissue (added in every
+# direction as for PRIOR_SD's anchor). The offset is the joint's half width, which scales with the
+# subject; where the marker sits around the axis is the palpation's error. `benchmarks/truth.py
+# --priors 6` (144 knees, elbows and ankles, clean) measures 3.1 mm along and 9.3 mm across (10.5
+# and 10.9 across at 8 and 15 mm thigh soft tissue, claimed 9.9 and 10.9): the isotropic 7.7 mm
+# claimed 2.5 times the error along and 0.8 of it across. The shoulders' acromion markers, off that
+# axis, keep PRIOR_SD's anchor (7.7 mm measured per axis on them).
+PRIOR_AXIS_SD = (0.0031, 0.0093)
 # A prior is set aside when the data and it lie farther apart than their covariances allow: their
 # squared Mahalanobis distance over the directions the data measure past the 99.9% point of
 # chi-square with that many degrees of freedom (1, 2 or 3). A figure of other proportions (a

@@ -247,12 +247,28 @@ def anchor(ctx):
     if len(anchors) == 2:
         return JointPrior.isotropic(point + offset, tol.PRIOR_SD["anchor pair"], "anchor pair")
     # one skin marker carries the centre: its soft tissue moves the centre with it
-    if ctx.axis is not None and np.linalg.norm(offset) > 0:
+    if _on_flexion_axis(ctx, offset):
         along, across = tol.PRIOR_AXIS_SD
         return JointPrior.on_axis(point + offset, offset, float(np.sqrt(along ** 2 + ctx.soft_tissue)),
                                   float(np.sqrt(across ** 2 + ctx.soft_tissue)), "anchor")
     return JointPrior.isotropic(point + offset, float(np.sqrt(tol.PRIOR_SD["anchor"] ** 2 + ctx.soft_tissue)),
                                 "anchor")
+
+
+def _on_flexion_axis(ctx, offset):
+    """Whether an anchor's offset runs along the joint's flexion axis (a lateral epicondyle or
+    malleolus, half the joint's width from its centre): taken along a trusted fitted axis, or
+    within AXIS_TRUST_DEGREES of the figure's first rotation axis."""
+    length = float(np.linalg.norm(offset))
+    if length == 0:
+        return False
+    if ctx.axis is not None:
+        return True
+    rotations = ctx.segment.joint.rotations
+    if not rotations or not ctx.rest_known:
+        return False
+    axis = ctx.rest_axes.T @ rotations[0].axis
+    return abs(float(axis @ offset)) >= np.cos(np.radians(tol.AXIS_TRUST_DEGREES)) * length * np.linalg.norm(axis)
 
 
 def centroid(ctx):

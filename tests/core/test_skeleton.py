@@ -13,7 +13,7 @@ from core.errors import CoreError
 from core.files import ASSETS
 from core.formats import c3d, correlation, markerset
 from core.maths import anatomy, angles, estimates, rotations, skeleton
-from core.synthetic import subjects, synth
+from core.synthetic import scoring, subjects, synth
 
 
 @pytest.fixture(scope="module")
@@ -379,8 +379,8 @@ def test_an_unnamed_rigid_marker_joins_its_segment(figure, marker_set):
 
 def test_a_static_trials_medial_markers_place_a_walks_knees(figure):
     """A subject whose knees are 30 mm wider than the marker set says, walking without medial
-    markers: the lateral marker plus the set's offset puts the knees off along their axes; a short
-    static trial with the medial condyles, pooled, puts them on the true centres (their midpoint)."""
+    markers: the lateral marker plus the set's offset puts the knees' priors off; a short static
+    trial with the medial condyles, pooled, puts them on the true centres (their midpoint)."""
     from dataclasses import replace
     ms = markerset.read(ASSETS / "landmarks_lowerbody.txt")
     wider = []
@@ -396,15 +396,19 @@ def test_a_static_trials_medial_markers_place_a_walks_knees(figure):
     positions = walk.positions.copy()
     positions[:, medial] = np.nan
     walk = replace(walk, positions=positions)
-    errors = {}
+    errors, priors = {}, {}
     for takes in ((walk,), (walk, static)):
         solution = skeleton.solve(list(takes), figure, ms)
+        offsets = scoring.prior_offsets(solution, truth, figure)
         for name in ("LeftKnee", "RightKnee"):
             got = solution.takes[0].centres[:, solution.joint_names.index(name)]
             want = truth["centres"][:, figure.segment(name.replace("Knee", "Shin")).index]
             errors[len(takes), name] = float(np.median(np.linalg.norm(got - want, axis=1)))
-    # measured: 27.7 / 27.8 mm from the walk alone, 1.3 / 1.4 mm with the static
-    assert min(errors[1, "LeftKnee"], errors[1, "RightKnee"]) > 0.015
+            priors[len(takes), name] = (offsets[name][0], float(np.linalg.norm(offsets[name][1])))
+    # measured: the priors 46 mm off from the walk alone (the anchor), 0.1 mm with the static (the
+    # landmarks); the knees 1.3 / 1.4 mm from the truth with the static
+    assert all(priors[1, n][0] == "anchor" and priors[1, n][1] > 0.015 for n in ("LeftKnee", "RightKnee"))
+    assert all(priors[2, n][0] == "landmarks" and priors[2, n][1] < 0.002 for n in ("LeftKnee", "RightKnee"))
     assert max(errors[2, "LeftKnee"], errors[2, "RightKnee"]) < 0.004
 
 

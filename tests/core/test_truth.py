@@ -145,32 +145,40 @@ def test_an_unknown_fusion_mode_is_refused(figure, marker_set):
     assert str(info.value) == "fusion must be one of fused, data, prior, not 'both'"
 
 
-def test_a_lateral_marker_on_a_fitted_hinge_axis_is_a_prior_tight_along_it(figure, marker_set):
-    """The knees' and elbows' anchor priors claim little spread along the fitted axis (the joint's
-    half width) and the palpation's across it; against the subjects' true centres the error along
-    is the smaller part, as claimed."""
-    along, across, hung = [], [], 0
+def test_a_lateral_marker_on_the_flexion_axis_is_a_prior_tight_along_it(figure, marker_set):
+    """The knees', elbows' and ankles' anchors (lateral epicondyles and malleoli) claim little spread
+    along the flexion axis (the joint's half width: along the fitted axis where it is trusted, else
+    the figure's) and the palpation's across it; the shoulders' acromion markers, off that axis,
+    claim the same spread every way. Against the subjects' true centres the error along is the
+    smaller part, as claimed."""
+    along, across, hung = [], [], set()
     for seed in (21, 23):
         subject = subjects.make_subject(figure, marker_set, seed=seed, proportions=0.08)
         capture, truth = subjects.subject_capture(subject, frames=1500, seed=seed, motion="random", gaps=0.02)
         solution = skeleton.solve(capture, figure, marker_set)
         offsets = scoring.prior_offsets(solution, truth, subject.figure)
         for j in solution.joints:
-            if j.kind != "hinge" or j.name not in offsets or offsets[j.name][0] != "anchor":
+            if j.name not in offsets or offsets[j.name][0] != "anchor":
                 continue
             w, v = np.linalg.eigh(j.prior_covariance)
-            if w[-1] < 2 * w[0]:
-                continue            # a fitted axis not trusted: the figure's offset, no direction
-            hung += 1
-            assert abs(v[:, 0] @ j.axis_in_parent) == pytest.approx(1.0, abs=1e-9), j.name
+            if "Shoulder" in j.name:
+                np.testing.assert_allclose(w, w[0], rtol=1e-9)
+                continue
+            hung.add(j.name)
+            seg = figure.segment(j.segment)
+            flexion = solution.rest_axes[seg.parent].T @ seg.joint.rotations[0].axis
+            tight = abs(v[:, 0] @ flexion) / np.linalg.norm(flexion)
+            if j.kind == "hinge" and tight < 1 - 1e-9:       # hung on the fitted axis, trusted
+                assert abs(v[:, 0] @ j.axis_in_parent) == pytest.approx(1.0, abs=1e-9), j.name
+            assert tight >= np.cos(np.radians(tol.AXIS_TRUST_DEGREES)), j.name
             seen = w[1] - tol.PRIOR_AXIS_SD[1] ** 2           # the marker's soft tissue, in every direction
             np.testing.assert_allclose(w, np.square(tol.PRIOR_AXIS_SD)[[0, 1, 1]] + seen, rtol=1e-9, atol=1e-15)
             assert j.prior_sd == pytest.approx(np.sqrt(np.sum(w) / 3))
             d = offsets[j.name][1]
             along.append(d @ v[:, 0])
             across.append(np.linalg.norm(d - (d @ v[:, 0]) * v[:, 0]) / np.sqrt(2))
-    assert hung >= 6, hung
-    # the measured spreads are 2.8 and 9.5 mm (core/tolerances.py PRIOR_AXIS_SD): half is a margin
+    assert hung == {f"{side}{joint}" for side in ("Left", "Right") for joint in ("Knee", "Elbow", "Ankle")}
+    # the measured spreads are 3.1 and 9.3 mm (core/tolerances.py PRIOR_AXIS_SD): half is a margin
     assert _rms(along) < 0.5 * _rms(across)
     assert _rms(along) < 2 * tol.PRIOR_AXIS_SD[0]
 
