@@ -318,6 +318,31 @@ def anchor_offset(joint_rest, rest, B, parameters, joint_name, axis=None, scale=
     return anchors, offset
 
 
+def near_flexion_axis(direction, joint, rest_axes):
+    """Whether a direction lies within AXIS_TRUST_DEGREES of the joint's flexion axis (the figure's
+    first rotation axis), either way.
+
+    Parameters
+    ----------
+    direction : (3,) array_like
+        In the parent segment's frame, any length but zero.
+    joint : Joint
+        The figure's joint (False where it has no rotation).
+    rest_axes : (3, 3) array_like
+        The parent's frame at rest on the figure (columns; False where not finite).
+
+    Returns
+    -------
+    bool
+    """
+    rest_axes = np.asarray(rest_axes, dtype=np.float64)
+    if joint is None or not joint.rotations or not np.isfinite(rest_axes).all():
+        return False
+    axis = rest_axes.T @ joint.rotations[0].axis
+    scale = float(np.linalg.norm(axis) * np.linalg.norm(direction))
+    return scale > 0 and abs(float(axis @ direction)) >= np.cos(np.radians(tol.AXIS_TRUST_DEGREES)) * scale
+
+
 def combine(center, cov, prior, prior_cov=None):
     """Closed-form merge of an estimate and a prior.
 

@@ -259,16 +259,9 @@ def _on_flexion_axis(ctx, offset):
     """Whether an anchor's offset runs along the joint's flexion axis (a lateral epicondyle or
     malleolus, half the joint's width from its centre): taken along a trusted fitted axis, or
     within AXIS_TRUST_DEGREES of the figure's first rotation axis."""
-    length = float(np.linalg.norm(offset))
-    if length == 0:
+    if not np.linalg.norm(offset) > 0:
         return False
-    if ctx.axis is not None:
-        return True
-    rotations = ctx.segment.joint.rotations
-    if not rotations or not ctx.rest_known:
-        return False
-    axis = ctx.rest_axes.T @ rotations[0].axis
-    return abs(float(axis @ offset)) >= np.cos(np.radians(tol.AXIS_TRUST_DEGREES)) * length * np.linalg.norm(axis)
+    return ctx.axis is not None or anatomy.near_flexion_axis(offset, ctx.segment.joint, ctx.rest_axes)
 
 
 def centroid(ctx):

@@ -594,12 +594,9 @@ class _Solver:
         and the measured axis lies within AXIS_TRUST_DEGREES of the figure's (pronation or a
         marker glued elsewhere can send a fitted axis anywhere); else None."""
         joint = seg.joint
-        B = self.rest_axes[P]
-        if estimate.kind != HINGE or joint is None or len(joint.rotations) != 1 or not np.isfinite(B).all():
+        if estimate.kind != HINGE or joint is None or len(joint.rotations) != 1:
             return None
-        figure_axis = B.T @ joint.rotations[0].axis
-        cos = abs(float(figure_axis @ estimate.axis)) / max(np.linalg.norm(figure_axis), 1e-12)
-        return estimate.axis if cos >= np.cos(np.radians(tol.AXIS_TRUST_DEGREES)) else None
+        return estimate.axis if anatomy.near_flexion_axis(estimate.axis, joint, self.rest_axes[P]) else None
 
     def _mechanical_axis(self, P, entries, center, axis):
         """The point of the hinge axis nearest the line from the parent's proximal joint (its
