@@ -354,13 +354,12 @@ def build(captures, figure, match, stable=True, join_unnamed=True):
         warnings += joined
     named = {e.label: e for entries in out.values() for e in entries}
     for s, entries in out.items():
-        seen = {id(e): [np.isfinite(r).all(axis=1).mean() >= tol.TRACK_MIN_SHARE if len(r) else False
-                        for r in e.raw] for e in entries}
-        keep = [e for e in entries if all(seen[id(e)])]
+        seen = [(e, [len(r) > 0 and np.isfinite(r).all(axis=1).mean() >= tol.TRACK_MIN_SHARE for r in e.raw])
+                for e in entries]
         warnings += [f"marker {e.label!r} is seen in under {tol.TRACK_MIN_SHARE:.0%} of the frames of "
-                     f"{', '.join(_name(captures[c]) for c, ok in enumerate(seen[id(e)]) if not ok)}; "
-                     "left out of the solve" for e in entries if e not in keep]
-        out[s] = keep
+                     f"{', '.join(_name(captures[c]) for c, ok in enumerate(takes) if not ok)}; left out of the solve"
+                     for e, takes in seen if not all(takes)]
+        out[s] = [e for e, takes in seen if all(takes)]
     for entries in out.values():
         for e in entries:
             e.fit, e.framing = [], []
