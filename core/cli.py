@@ -229,6 +229,18 @@ COMMANDS = {"build-assets": _build_assets, "solve": _solve, "batch": _batch, "de
             "correlate": _correlate}
 
 
+def _slices_joined(argv):
+    """``--frames -600:`` as ``--frames=-600:``: argparse takes a value that starts with '-' and is
+    not a number for an option."""
+    out = []
+    for arg in argv:
+        if out and out[-1] == "--frames" and arg.startswith("-") and ":" in arg:
+            out[-1] = f"--frames={arg}"
+        else:
+            out.append(arg)
+    return out
+
+
 def main(argv):
     """Run ``python -m core``.
 
@@ -244,7 +256,7 @@ def main(argv):
         could be solved.
     """
     try:
-        args = parser().parse_args(list(argv))
+        args = parser().parse_args(_slices_joined(list(argv)))
         return COMMANDS[args.command](args) or 0
     except CoreError as exc:
         print(f"error: {exc}", file=sys.stderr)

@@ -154,6 +154,12 @@ def test_cli_solve_json_npz(tmp_path, figure, marker_set, capsys):
     assert cli.main(["solve", str(tmp_path / "missing.c3d")]) == 2
     assert "cannot read" in capsys.readouterr().err
     assert cli.main(["solve", str(tmp_path / "take.c3d"), "--frames", "x"]) == 2
+    # a slice from the end, written as a user would: the last 100 frames, as the solve of frames 500:
+    assert cli.main(["solve", str(tmp_path / "take.c3d"), "--frames", "-100:", "--npz", str(tmp_path / "t.npz")]) == 0
+    tail = np.load(tmp_path / "t.npz")
+    assert tail["centres"].shape == (100, 15, 3)
+    again = skeleton.solve(c3d.read(tmp_path / "take.c3d"), figure, frames=(500, None))
+    np.testing.assert_array_equal(tail["centres"], again.takes[0].centres)
 
 
 def test_cli_correlate_and_demo(tmp_path, figure, marker_set):
