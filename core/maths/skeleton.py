@@ -469,7 +469,6 @@ class _Solver:
                              data_share=fused.share,
                              prior_in_parent=found.point if found is not None else _NAN3.copy(),
                              prior_source=found.source if found is not None else "",
-                             prior_sd=found.sd if found is not None else float("nan"),
                              prior_covariance=found.covariance if found is not None else np.full((3, 3), np.nan),
                              data_in_parent=best.center, data_covariance=best.covariance,
                              motion_degrees=fused.motion, soft_tissue=fused.soft_tissue)
@@ -628,7 +627,7 @@ class _Solver:
         return JointSolution(name, seg.name, parent.name, FIXED, True, found.point, np.zeros(3), _NAN3.copy(),
                              std_error=float(np.sqrt(np.trace(found.covariance))), covariance=found.covariance,
                              method="figure", data_share=0.0, prior_in_parent=found.point, prior_source=found.source,
-                             prior_sd=found.sd, prior_covariance=found.covariance)
+                             prior_covariance=found.covariance)
 
     def _check_plausible(self, joints, takes):
         """Flag bones far from their figure length, left and right bones far apart (both, unless

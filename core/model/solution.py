@@ -80,8 +80,6 @@ class JointSolution:
     prior_source : str
         The rule the prior came from ('davis', 'chord', 'landmarks', 'anchor', 'anchor pair',
         'centroid', ...; :data:`core.tolerances.PRIOR_SD`), '' without one.
-    prior_sd : float
-        The prior's RMS standard deviation per axis (m), NaN without one.
     prior_covariance : (3, 3) ndarray
         Its covariance in the parent's frame, m^2 (tighter along a hinge axis for some rules), or
         NaN.
@@ -122,8 +120,13 @@ class JointSolution:
     data_covariance: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
     motion_degrees: float = float("nan")
     soft_tissue: float = float("nan")
-    prior_sd: float = float("nan")
     prior_covariance: np.ndarray = field(default_factory=lambda: np.full((3, 3), np.nan))
+
+    @property
+    def prior_sd(self):
+        """The prior's RMS standard deviation per axis (m), sqrt(trace / 3) of its covariance; NaN
+        without one."""
+        return float(np.sqrt(np.trace(self.prior_covariance) / 3))
 
     @classmethod
     def unsolved(cls, name, segment, parent, reason, frames_used=()):
