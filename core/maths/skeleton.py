@@ -2,16 +2,13 @@
 the root, takes of one actor pooled (docs/METHOD.md, sections 7 and 10-14).
 
 The solve is a loop over named stages, each a module of its own: the labels matched once per take
-and each segment's tracks (:mod:`core.maths.tracks`); segment frames
-(:class:`core.maths.frames.SegmentFrames`, from three or more markers, else from the joint centre;
-smoothed for the fits, :mod:`core.maths.smoothing`);
-the motion's estimates with covariances that cover soft tissue, one-sided and SCoRE/SARA
-(:mod:`core.maths.estimates`); an anatomical prior from an ordered tuple of rules
-(:mod:`core.maths.priors`); their fusion (:mod:`core.maths.fusion`); and the left/right agreement
-of the subject's bones (:mod:`core.maths.symmetry`).
-
-Frames: origin (3,) and axes A (3, 3) whose columns are the frame's unit axes in world
-coordinates; world -> local is ``A.T @ (p - o)``.
+and each segment's tracks (:mod:`core.maths.tracks`); segment frames built down the tree
+(:class:`core.maths.framing.Framing`: from three or more markers, else from the joint centre;
+smoothed for the fits, :mod:`core.maths.smoothing`); the motion's estimates with covariances that
+cover soft tissue, one-sided and SCoRE/SARA (:mod:`core.maths.estimates`); an anatomical prior from
+an ordered tuple of rules (:mod:`core.maths.priors`); their fusion (:mod:`core.maths.fusion`); the
+left/right agreement of the subject's bones (:mod:`core.maths.symmetry`); and the skeleton's
+plausibility (:mod:`core.maths.plausibility`).
 """
 
 from concurrent.futures import ThreadPoolExecutor
@@ -22,25 +19,15 @@ import numpy as np
 from .. import tolerances as tol
 from ..errors import CoreError, FitError
 from ..model.solution import BALL, FIXED, HINGE, UNSOLVED, JointSolution, Solution, Take
-from . import anatomy, estimates, fusion, priors, symmetry
+from . import anatomy, estimates, fusion, plausibility, priors, symmetry
 from . import tracks as tracksmod
-from .frames import (
-    SegmentFrames,
-    best_triple,
-    centre_sensitivity,
-    cluster_frames,
-    frame_axes,
-    joint_frame,
-    meeting_point,
-    rigid_fill,
-    swing_frame,
-    too_fast,
-    white_noise,
-)
-from .rotations import rotvec_to_matrix
-from .smoothing import noise_pass, smooth_frames
+from .frames import frame_axes, white_noise
+from .framing import Framing, rest_marker
+from .plausibility import Implausible, Uncertain
+from .smoothing import noise_pass
 
-__all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "JointSolution", "Solution", "Take", "frame_axes", "solve"]
+__all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "Implausible", "JointSolution", "Solution", "Take", "Uncertain",
+           "frame_axes", "solve"]
 
 _NAN3 = np.full(3, np.nan)
 
@@ -100,226 +87,15 @@ class _Solver:
         self.sigma, self.refine, self.min_samples, self.stable = sigma, refine, min_samples, stable
         self.progress = progress or (lambda message: None)
         self.warnings = []
-        self.captures = [self._window(c, frames) for c in captures]
+        self.captures = [_window(c, frames) for c in captures]
         self.parameters = _subject_parameters(self.captures)
         match = tracksmod.match_takes(self.captures, markerset, correlation, figure, segments)
         built = tracksmod.build(self.captures, figure, match, stable, join_unnamed=correlation is None)
         self.markerset, self.matched, self.discovery = match.markerset, match.summary, match.discovery
         self.tracks, self.named, self.ignored = built.tracks, built.named, built.ignored
         self.warnings += list(built.warnings)
-        self.offsets = np.cumsum([0] + [c.n_frames for c in self.captures])
-        S = len(figure.segments)
-        self.frames = [SegmentFrames.empty(c.n_frames, S) for c in self.captures]
-        self.rest_axes = np.full((S, 3, 3), np.nan)
-        self.rest_origins = np.full((S, 3), np.nan)
-        self.framed_by = {}          # segment index -> the tracks its frame is built from
-        self.own_centre = {}         # segment index -> its joint centre (3,) in its own frame
-        self.origin_cov = {}         # segment index -> (3, 3) m^2 of its joint centre, in its frame
-        self.origin_own = {}         # segment index -> (that covariance's data part, the shared prior's source)
-        self.frame_geometry = {}     # segment index -> its joint centre, markers (n, 3) and axis, in its frame
-        self.independent = set()     # segments whose frame does not depend on their joint
+        self.framing = Framing(self.captures, figure)
         self._pairs = {}             # marker pairs' slow distance variances, shared by the joints
-        self._smoothed = {}          # segment index -> its smoothed frames per take, shared by its children
-
-    @staticmethod
-    def _window(capture, frames):
-        """The take's frames ``frames`` (a Python slice's (start, stop), negative from the end).
-
-        Raises
-        ------
-        CoreError
-            The slice selects no frame of the take.
-        """
-        if frames is None:
-            return capture
-        start, stop, _ = slice(*frames).indices(capture.n_frames)
-        if stop <= start:
-            text = ":".join("" if x is None else str(x) for x in frames)
-            raise CoreError(f"{capture.file_name or 'the take'}: frames {text} select none of its "
-                            f"{capture.n_frames} frames")
-        sl = slice(start, stop)
-        analog = capture.analog
-        return replace(capture, positions=capture.positions[sl], residuals=capture.residuals[sl],
-                       camera_masks=capture.camera_masks[sl], first_frame=capture.first_frame + start,
-                       analog=np.zeros((0, 0)) if analog.size else analog)
-
-    def _block(self, c, frames):
-        """Jackknife block (int array) of frame indices ``frames`` of take ``c``."""
-        K = tol.JACKKNIFE_BLOCKS
-        return ((self.offsets[c] + np.asarray(frames)) * K) // max(int(self.offsets[-1]), 1)
-
-    # ------------------------------------------------------------------------------- frames
-
-    def _rest_marker(self, seg, entry):
-        if entry.rest is None or seg.joint is None:
-            return None
-        return seg.joint.center + entry.rest
-
-    def _frame_from_markers(self, seg, entries):
-        """A segment's own frame from three or more markers (rigid least squares, gaps bridged)."""
-        raw = np.stack([e.pooled("framing") for e in entries])
-        stacked = np.stack([np.concatenate(e.filled) for e in entries])
-        triple = best_triple(raw, prefer=[self._rest_marker(seg, e) is not None for e in entries])
-        origins, axes, shape = cluster_frames(raw, triple)
-        measured = np.isfinite(axes).all(axis=(1, 2))
-        if not measured.all():
-            rows = np.flatnonzero(~measured)
-            origins[rows], axes[rows], _ = cluster_frames(stacked[:, rows], triple, shape)
-        takes = [slice(self.offsets[c], self.offsets[c + 1]) for c in range(len(self.captures))]
-        for c, sl in enumerate(takes):
-            # a frame turned faster than a body turns is a swap's or a ghost's: it is left out
-            # (a bake turns through it as through a gap)
-            fast = np.flatnonzero(too_fast(axes[sl], self.captures[c].rate)) + sl.start
-            origins[fast], axes[fast], measured[fast] = np.nan, np.nan, False
-        filled = rigid_fill(stacked, origins, axes, shape)
-        for c, sl in enumerate(takes):
-            self.frames[c].origins[:, seg.index] = origins[sl]
-            self.frames[c].axes[:, seg.index] = axes[sl]
-            self.frames[c].measured[:, seg.index] = measured[sl]
-        for e, f in zip(entries, filled):
-            e.rigid = [f[sl] for sl in takes]
-        rest = [self._rest_marker(seg, entries[x]) for x in triple]
-        if all(r is not None for r in rest):
-            self.rest_origins[seg.index] = rest[0]
-            self.rest_axes[seg.index] = frame_axes(*(r[None] for r in rest))[0]
-        self.framed_by[seg.index] = entries
-        self.independent.add(seg.index)
-
-    def _parent_frame(self, seg):
-        """A segment without markers of its own moves in its parent's frame."""
-        P = seg.parent
-        for f in self.frames:
-            f.copy_from(seg.index, P)
-        self.rest_axes[seg.index] = self.rest_axes[P]
-        self.rest_origins[seg.index] = self.rest_origins[P]
-        self.framed_by[seg.index] = self.framed_by.get(P, [])
-
-    def _child_frame(self, seg, entries, center, axis, swung=False):
-        """The frame of a segment with fewer than 3 markers, from its joint centre (in the
-        parent's frame) and its markers (:func:`core.maths.frames.joint_frame`; one marker on a
-        ball joint: :func:`core.maths.frames.swing_frame`, twisting with the parent); returns the
-        centre in that frame."""
-        P = seg.parent
-        n = len(entries)
-        swung = swung and n == 1
-        chain_start = P in self.independent
-        weight = self._meeting_weight(P, entries)
-        usual = self._usual_direction(P, entries[0], center) if swung else None
-        for c in range(len(self.captures)):
-            f = self.frames[c]
-            o = f.to_world(P, center)
-            if weight is not None:
-                self._turn_towards(P, f, o, meeting_point(o, [e.framing[c] for e in entries], weight))
-                o = f.to_world(P, center)
-            if swung:
-                origins, f.axes[:, seg.index] = swing_frame(o, entries[0].positions(c), f.direction(P, usual),
-                                                            f.axes[:, P])
-            else:
-                origins, f.axes[:, seg.index] = joint_frame(
-                    o, [e.positions(c) for e in entries], f.direction(P, axis) if n == 1 else None)
-            f.origins[:, seg.index] = o if chain_start else origins
-            seen = np.logical_and.reduce([np.isfinite(e.framing[c]).all(axis=1) for e in entries])
-            f.measured[:, seg.index] = seen & f.measured[:, P] & np.isfinite(f.axes[:, seg.index]).all(axis=(1, 2))
-        rest = [self._rest_marker(seg, e) for e in entries]
-        B = self.rest_axes[P]
-        if seg.joint is not None and all(r is not None for r in rest) and np.isfinite(B).all():
-            o = seg.joint.center[None]
-            if swung:
-                origin, axes = swing_frame(o, rest[0][None], (B @ usual)[None], B[None])
-            else:
-                origin, axes = joint_frame(o, [r[None] for r in rest], (B @ axis)[None] if n == 1 else None)
-            self.rest_origins[seg.index], self.rest_axes[seg.index] = (o if chain_start else origin)[0], axes[0]
-        self.framed_by[seg.index] = entries
-        own = self._centre_in_child(seg, center)
-        markers = np.array([self._median_local(seg, e) for e in entries])
-        shape = "swing" if swung else np.array([1.0, 0.0, 0.0]) if n == 1 else None
-        self.frame_geometry[seg.index] = (own, markers, shape)
-        return own
-
-    def _usual_direction(self, P, entry, center):
-        """(3,) unit, in parent P's frame: the median direction from the joint centre to the marker."""
-        local = np.concatenate([f.to_local(P, entry.positions(c)) for c, f in enumerate(self.frames)]) - center
-        local = local[np.isfinite(local).all(axis=1)]
-        if not len(local):
-            return _NAN3.copy()
-        m = np.median(local / np.linalg.norm(local, axis=1, keepdims=True), axis=0)
-        return m / np.linalg.norm(m)
-
-    def _median_local(self, seg, entry):
-        """(3,) a marker's median position in its segment's frame, metres."""
-        local = self._in_own_frame(seg, [entry.positions(c) for c in range(len(self.captures))])
-        return np.median(local, axis=0) if len(local) else _NAN3.copy()
-
-    def _in_own_frame(self, seg, worlds):
-        """(N, 3) world points, (F, 3) per take, in segment ``seg``'s frame over every frame that
-        has both, the takes end to end."""
-        local = np.concatenate([f.to_local(seg.index, w) for f, w in zip(self.frames, worlds)])
-        return local[np.isfinite(local).all(axis=1)]
-
-    def _chained(self, P, point):
-        """(3, 3) m^2 the error of segment P's own joint centre gives a point fixed in P's frame
-        (P framed from that centre), or None where P has its own markers' frame."""
-        cov, geometry = self.origin_cov.get(P), self.frame_geometry.get(P)
-        if cov is None or geometry is None or not np.isfinite(point).all():
-            return None
-        own, markers, axis = geometry
-        if not (np.isfinite(own).all() and np.isfinite(markers).all()):
-            return cov
-        J = centre_sensitivity(own, markers, point, axis)
-        return J @ cov @ J.T
-
-    def _pooled_frame(self, P):
-        """Segment P's frame over all captures: origins (F, 3) m and axes (F, 3, 3), F the
-        captures' frames end to end."""
-        return (np.concatenate([f.origins[:, P] for f in self.frames]),
-                np.concatenate([f.axes[:, P] for f in self.frames]))
-
-    def _to_own_frame(self, seg, *covs):
-        """(3, 3) covariances in the parent's frame re-expressed in the segment's own frame (a
-        tuple, one per argument)."""
-        P = seg.parent
-        R = np.concatenate([np.einsum("fji,fjk->fik", f.axes[:, seg.index], f.axes[:, P]) for f in self.frames])
-        R = R[np.isfinite(R).all(axis=(1, 2))]
-        if not len(R):
-            return covs
-        U, _, Vt = np.linalg.svd(R.mean(axis=0))
-        M = U @ Vt                                  # the mean rotation, parent -> own
-        return tuple(M @ cov @ M.T for cov in covs)
-
-    def _centre_in_child(self, seg, center):
-        """Mean position of the parent-frame ``center`` in the segment's own frame."""
-        local = self._in_own_frame(seg, [f.to_world(seg.parent, center) for f in self.frames])
-        return local.mean(axis=0) if len(local) else _NAN3.copy()
-
-    def _turn_towards(self, P, f, fixed, met):
-        """Turn segment P's frame in take frames ``f`` about its own joint centre, per frame by
-        the least rotation that carries its distal joint from ``fixed`` towards ``met`` (both
-        (F, 3) world): the bone then points where its two segments meet, its length kept."""
-        pivot = f.to_world(P, self.own_centre.get(P, np.zeros(3)))
-        a, b = fixed - pivot, met - pivot
-        axis = np.cross(a, b)
-        angle = np.arctan2(np.linalg.norm(axis, axis=1), np.sum(a * b, axis=1))
-        with np.errstate(all="ignore"):
-            rotvec = axis / np.linalg.norm(axis, axis=1, keepdims=True) * angle[:, None]
-        rotvec = np.where(np.isfinite(rotvec).all(axis=1, keepdims=True), rotvec, 0.0)
-        R = rotvec_to_matrix(rotvec)
-        f.axes[:, P] = np.matmul(R, f.axes[:, P])
-        f.origins[:, P] = pivot + np.einsum("fij,fj->fi", R, f.origins[:, P] - pivot)
-
-    def _meeting_weight(self, P, entries):
-        """The weight of a joint's fixed place in its parent's frame against its two child markers'
-        distances (:func:`core.maths.frames.meeting_point`): how much the child's marker distance
-        varies (soft tissue and noise) over how much the parent's does; None where the child has
-        not two markers, the parent has a frame of three or more markers, or either is unmeasured."""
-        frame = self.framed_by.get(P, [])
-        if len(entries) != 2 or P in self.independent or len(frame) != 2:
-            return None
-        parent = estimates.distance_variance([e.raw for e in frame])
-        child = estimates.distance_variance([e.raw for e in entries])
-        ok = np.isfinite(parent) and np.isfinite(child) and parent > 0 and child > 0
-        return child / parent if ok else None
-
-    # ------------------------------------------------------------------------------- solve
 
     def solve(self):
         fig = self.figure
@@ -329,7 +105,7 @@ class _Solver:
             self.warnings.append(f"the root segment {root.name!r} has {len(entries)} of the 3 markers "
                                  "its frame needs; only joints below segments with 3 markers solve")
         else:
-            self._frame_from_markers(root, entries)
+            self.framing.from_markers(root, entries)
         solved = {}
         level = [fig.segments[c] for c in root.children]
         while level:
@@ -340,7 +116,8 @@ class _Solver:
                                     pool.map(lambda seg: self._measure(seg, self.tracks[seg.index]), level)))
             fused = {s: m for s, m in measured.items() if isinstance(m, _Fused)}
             if self.fusion == "fused":       # data alone and prior alone stay as they are
-                fused.update(symmetry.agree(fig, fused, self.own_centre, self.origin_cov, own=self.origin_own))
+                fused.update(symmetry.agree(fig, fused, self.framing.own_centre, self.framing.origin_cov,
+                                            own=self.framing.origin_own))
             for seg in level:
                 m = measured[seg.index]
                 solved[seg.index] = self._finish(seg, self.tracks[seg.index], fused[seg.index]) \
@@ -349,14 +126,15 @@ class _Solver:
         joints = [solved[seg.index] for seg in fig.preorder() if seg.parent is not None]
         takes = self._takes(joints)
         joints = _with_jitter(joints, takes)
-        joints = self._check_plausible(joints, takes)
+        joints = plausibility.flag(joints, takes, fig, self.tracks)
         seg_markers = {fig.segments[s].name: [e.label for e in entries] for s, entries in self.tracks.items()}
         solvable = [j for j in joints if j.kind != FIXED]
         if solvable and not any(j.solved for j in solvable):
             self.warnings.append(f"no joint could be solved ({self.matched})")
+        framing = self.framing
         return Solution(joints=tuple(joints), segment_names=tuple(s.name for s in fig.segments),
-                        takes=tuple(takes), reference_frame=self._reference_frame(), rest_axes=self.rest_axes,
-                        segment_markers=seg_markers, rest_origins=self.rest_origins,
+                        takes=tuple(takes), reference_frame=framing.reference_frame(),
+                        rest_axes=framing.rest_axes, segment_markers=seg_markers, rest_origins=framing.rest_origins,
                         warnings=tuple(self.warnings + [w for j in joints for w in
                                                         (f"{j.name}: {x}" for x in j.warnings)]),
                         markerset=self.markerset.name, ignored_labels=tuple(self.ignored), matched=self.matched,
@@ -367,6 +145,7 @@ class _Solver:
         takes = []
         index = {j.segment: k for k, j in enumerate(joints)}
         for c, cap in enumerate(self.captures):
+            f = self.framing.takes[c]
             centres = np.full((cap.n_frames, len(joints), 3), np.nan)
             for seg in self.figure.segments:
                 if seg.parent is None or seg.name not in index:
@@ -374,9 +153,8 @@ class _Solver:
                 j = joints[index[seg.name]]
                 if not j.solved or not np.isfinite(j.center_in_parent).all():
                     continue
-                f = self.frames[c]
                 world = f.to_world(seg.parent, j.center_in_parent)
-                if seg.index in self.independent and np.isfinite(j.center_in_child).all():
+                if seg.index in self.framing.independent and np.isfinite(j.center_in_child).all():
                     # the centre is fixed in both segments: average the two estimates, or take
                     # the one that exists
                     other = f.to_world(seg.index, j.center_in_child)
@@ -384,7 +162,7 @@ class _Solver:
                     world = np.where(both[:, None], (world + other) / 2,
                                      np.where(np.isfinite(world), world, other))
                 centres[:, index[seg.name]] = world
-            takes.append(Take(self.frames[c].origins, self.frames[c].axes, centres, cap.rate, cap.first_frame))
+            takes.append(Take(f.origins, f.axes, centres, cap.rate, cap.first_frame))
         return takes
 
     def _measure(self, seg, entries):
@@ -397,17 +175,17 @@ class _Solver:
         P = seg.parent
         if joint is not None and not joint.dofs:
             return self._fixed(seg, parent, name)
-        if not any(np.isfinite(f.axes[:, P]).any() for f in self.frames):
+        if not self.framing.framed(P):
             if len(entries) >= 3:
-                self._frame_from_markers(seg, entries)
+                self.framing.from_markers(seg, entries)
             return JointSolution.unsolved(name, seg.name, parent.name,
                                           f"not solved: the frame of {parent.name!r} is never available")
         if not entries:
-            self._parent_frame(seg)
+            self.framing.from_parent(seg)
             return JointSolution.unsolved(name, seg.name, parent.name,
                                           "no markers on the segment; the joint cannot be solved")
         if len(entries) >= 3:
-            self._frame_from_markers(seg, entries)
+            self.framing.from_markers(seg, entries)
         samples = self._parent_tracks(P, entries)
         frames_used = samples.frames_used
         if sum(frames_used) < tol.MIN_JOINT_FRAMES:
@@ -453,14 +231,8 @@ class _Solver:
         """The solved joint, its segment framed (from the centre where it has fewer than three
         markers)."""
         center, cov, best, found = fused.center, fused.covariance, fused.best, fused.prior
-        if len(entries) >= 3:
-            center_child = self._centre_in_child(seg, center)
-        else:
-            center_child = self._child_frame(seg, entries, center, best.axis, swung=fused.kind != HINGE)
-        self.own_centre[seg.index] = center_child
-        if len(entries) < 3:
-            self.origin_cov[seg.index], own = self._to_own_frame(seg, cov, fused.own)
-            self.origin_own[seg.index] = (own, fused.shared)
+        center_child = self.framing.hang(seg, entries, center, best.axis, cov, fused.own, fused.shared,
+                                         swung=fused.kind != HINGE)
         parent = self.figure.segments[seg.parent]
         name = seg.joint.name if seg.joint is not None else seg.name
         return JointSolution(name, seg.name, parent.name, fused.kind, True, center, center_child, best.axis,
@@ -489,7 +261,7 @@ class _Solver:
             reasons.append(str(exc))
         if motion is not None and motion < tol.MIN_MOTION_DEGREES:
             return [], motion, sta2, f"not solved: the markers do not move about the joint ({motion:.1f} degrees)"
-        if seg.index in self.independent:
+        if seg.index in self.framing.independent:
             hinge = (one_sided is not None and one_sided.kind == HINGE) or figure_hinge
             try:
                 candidates.append(self._score(seg, hinge, sta2))
@@ -498,35 +270,29 @@ class _Solver:
         if not candidates:
             return [], motion, sta2, f"not solved: {'; '.join(reasons)}"
         # the parent's frame hangs on its own joint centre: that centre's error moves this one
-        candidates = [e if (chained := self._chained(P, e.center)) is None else
+        candidates = [e if (chained := self.framing.chained(P, e.center)) is None else
                       replace(e, covariance=estimates.in_plane(e, e.covariance + chained)) for e in candidates]
         return candidates, motion, sta2, None
 
     def _unsolved(self, seg, entries, name, parent, frames_used, reason):
         """An unsolved joint; a segment framed by its joint centre is left without a frame."""
-        if len(entries) < 3:
-            self.framed_by[seg.index] = entries
+        self.framing.leave_unframed(seg, entries)
         return JointSolution.unsolved(name, seg.name, parent.name, reason, frames_used)
 
     def _parent_tracks(self, P, entries):
         """The child's fit samples in the parent's frame (:class:`_ParentTracks`): fitted in the
         parent's smoothed frame (:func:`core.maths.smoothing.smooth_frames`), its raw frame kept
         for what measures the samples' own jitter."""
-        smoothed = self._smoothed.get(P)
-        if smoothed is None:
-            smoothed = self._smoothed[P] = [
-                smooth_frames(f.origins[:, P], f.axes[:, P], f.measured[:, P],
-                              round(tol.FRAME_SMOOTHING_SECONDS * cap.rate))
-                for f, cap in zip(self.frames, self.captures)]
+        framing = self.framing
         tracks, raw, blocks, used = [], [], [], []
         for e in entries:
             pieces, unsmoothed, bl, count = [], [], [], []
-            for c, (origins, axes) in enumerate(smoothed):
+            for c, (origins, axes) in enumerate(framing.smoothed(P)):
                 q = np.einsum("fji,fj->fi", axes, e.fit[c] - origins)
-                ok = np.isfinite(q).all(axis=1) & self.frames[c].measured[:, P]
+                ok = np.isfinite(q).all(axis=1) & framing.takes[c].measured[:, P]
                 pieces.append(q[ok])
-                unsmoothed.append(self.frames[c].to_local(P, e.fit[c])[ok])
-                bl.append(self._block(c, np.flatnonzero(ok)))
+                unsmoothed.append(framing.takes[c].to_local(P, e.fit[c])[ok])
+                bl.append(framing.block(c, np.flatnonzero(ok)))
                 count.append(int(ok.sum()))
             tracks.append(np.concatenate(pieces))
             raw.append(np.concatenate(unsmoothed))
@@ -538,7 +304,7 @@ class _Solver:
     def _soft_tissue(self, P, entries):
         """Mean square (m^2) of the slow soft-tissue motion of the joint's markers
         (:func:`core.maths.estimates.soft_tissue` over the parent's frame markers and the child's)."""
-        return estimates.soft_tissue([[e.raw for e in group] for group in (self.framed_by.get(P, []), entries)],
+        return estimates.soft_tissue([[e.raw for e in group] for group in (self.framing.framed_by.get(P, []), entries)],
                                      self._pairs)
 
     def _one_sided(self, samples, kind, sta2):
@@ -552,14 +318,15 @@ class _Solver:
 
     def _score(self, seg, hinge, sta2):
         P, S = seg.parent, seg.index
-        both = np.concatenate([f.measured[:, P] & f.measured[:, S] for f in self.frames])
+        frames = self.framing.takes
+        both = np.concatenate([f.measured[:, P] & f.measured[:, S] for f in frames])
         cat = lambda arrays: np.where(both.reshape((-1,) + (1,) * (arrays[0].ndim - 1)),  # noqa: E731
                                       np.concatenate(arrays), np.nan)
-        Rp = cat([f.axes[:, P] for f in self.frames])
-        tp = cat([f.origins[:, P] for f in self.frames])
-        Rc = cat([f.axes[:, S] for f in self.frames])
-        tc = cat([f.origins[:, S] for f in self.frames])
-        blocks = np.concatenate([self._block(c, np.arange(cap.n_frames)) for c, cap in enumerate(self.captures)])
+        Rp = cat([f.axes[:, P] for f in frames])
+        tp = cat([f.origins[:, P] for f in frames])
+        Rc = cat([f.axes[:, S] for f in frames])
+        tc = cat([f.origins[:, S] for f in frames])
+        blocks = np.concatenate([self.framing.block(c, np.arange(cap.n_frames)) for c, cap in enumerate(self.captures)])
         return estimates.symmetric(Rp, tp, Rc, tc, blocks, sta2, hinge)
 
     def _prior(self, seg, P, axis=None):
@@ -572,21 +339,22 @@ class _Solver:
 
     def _context(self, seg, P, axis=None):
         """What the priors know of the joint of ``seg`` below segment P (a PriorContext)."""
+        framing = self.framing
         owner = {id(e): s for s, es in self.tracks.items() for e in es}
         frame_rest = {}
-        for e in self.framed_by.get(P, []):
-            r = self._rest_marker(self.figure.segments[owner.get(id(e), P)], e)
+        for e in framing.framed_by.get(P, []):
+            r = rest_marker(self.figure.segments[owner.get(id(e), P)], e)
             if r is not None:
                 frame_rest[e.label] = r
-        origins, axes = self._pooled_frame(P)
+        origins, axes = framing.pooled(P)
         return priors.PriorContext(
             figure=self.figure, markerset=self.markerset, parameters=self.parameters, segment=seg,
-            origins=origins, axes=axes, measured=np.concatenate([f.measured[:, P] for f in self.frames]),
-            rest_axes=self.rest_axes[P], rest_origin=self.rest_origins[P],
+            origins=origins, axes=axes, measured=framing.measured(P),
+            rest_axes=framing.rest_axes[P], rest_origin=framing.rest_origins[P],
             world={e.label: e.pooled() for es in self.tracks.values() for e in es},
             raw={label: e.pooled("raw") for label, e in self.named.items()},
-            frame_rest=frame_rest, proximal=self.own_centre.get(P), axis=axis,
-            soft_tissue=estimates.soft_tissue([[e.raw for e in self.framed_by.get(P, [])]], self._pairs))
+            frame_rest=frame_rest, proximal=framing.own_centre.get(P), axis=axis,
+            soft_tissue=estimates.soft_tissue([[e.raw for e in framing.framed_by.get(P, [])]], self._pairs))
 
     def _trusted_axis(self, seg, P, estimate):
         """The estimate's hinge axis (3,) for the anchor rule, where the figure's joint is a hinge
@@ -595,18 +363,18 @@ class _Solver:
         joint = seg.joint
         if estimate.kind != HINGE or joint is None or len(joint.rotations) != 1:
             return None
-        return estimate.axis if anatomy.near_flexion_axis(estimate.axis, joint, self.rest_axes[P]) else None
+        return estimate.axis if anatomy.near_flexion_axis(estimate.axis, joint, self.framing.rest_axes[P]) else None
 
     def _mechanical_axis(self, P, entries, center, axis):
         """The point of the hinge axis nearest the line from the parent's proximal joint (its
         frame origin) to the child's farthest marker."""
-        origins, axes = self._pooled_frame(P)
+        origins, axes = self.framing.pooled(P)
         far = [v for v in (anatomy.in_frame(e.pooled("raw"), origins, axes) for e in entries)
                if np.isfinite(v).all()]
         if not far:
             return center
         b = max(far, key=lambda v: np.linalg.norm(v - center))
-        a = np.zeros(3) if P in self.independent else self.own_centre.get(P, np.zeros(3))
+        a = np.zeros(3) if P in self.framing.independent else self.framing.own_centre.get(P, np.zeros(3))
         u = (b - a) / max(np.linalg.norm(b - a), 1e-12)
         w0 = center - a
         ab, ad, bd = axis @ u, axis @ w0, u @ w0
@@ -619,7 +387,7 @@ class _Solver:
     def _fixed(self, seg, parent, name):
         """A joint without freedoms: the segment moves with its parent; its centre is the figure's,
         scaled to the subject (the centroid prior), with that rule's spread."""
-        self._parent_frame(seg)
+        self.framing.from_parent(seg)
         found = priors.centroid(self._context(seg, seg.parent)) if seg.joint is not None else None
         if found is None:
             return JointSolution(name, seg.name, parent.name, FIXED, False, _NAN3.copy(), np.zeros(3), _NAN3.copy(),
@@ -629,75 +397,27 @@ class _Solver:
                              method="figure", data_share=0.0, prior_in_parent=found.point, prior_source=found.source,
                              prior_covariance=found.covariance)
 
-    def _check_plausible(self, joints, takes):
-        """Flag bones far from their figure length, left and right bones far apart (both, unless
-        one is flagged already) and centres far outside their limb.
 
-        takes: the joints' Takes (from ``_takes``); flagging changes no centre."""
-        fig = self.figure
-        index = {j.segment: k for k, j in enumerate(joints)}
-        out, lengths = [], {}
-        for k, j in enumerate(joints):
-            if not j.solved or j.kind == FIXED:
-                out.append(j)
-                continue
-            seg = fig.segment(j.segment)
-            reasons = []
-            parent = fig.segments[seg.parent]
-            pk = index.get(parent.name)
-            if pk is not None and joints[pk].solved and parent.joint is not None:
-                length = np.linalg.norm(takes[0].centres[:, k] - takes[0].centres[:, pk], axis=1)
-                length = length[np.isfinite(length)]
-                figure_length = float(np.linalg.norm(seg.joint.center - parent.joint.center))
-                if len(length) and figure_length > 0:
-                    got = lengths[seg.index] = float(np.median(length))
-                    if not tol.IMPLAUSIBLE_SHORT <= got / figure_length <= tol.IMPLAUSIBLE_LONG:
-                        reasons.append(f"implausible: the bone from {parent.joint.name} is {got * 1000:.0f} mm, "
-                                       f"the figure's {figure_length * 1000:.0f} mm")
-            depth, figure_depth = self._depth(seg, takes[0].centres[:, k])
-            if depth is not None and depth > tol.IMPLAUSIBLE_DEPTH + 2 * figure_depth:
-                reasons.append(f"implausible: the centre is {depth * 1000:.0f} mm from its nearest marker "
-                               f"(the figure's {figure_depth * 1000:.0f} mm)")
-            out.append(replace(j, implausible=tuple(reasons), warnings=j.warnings + tuple(reasons)))
-        for pair in symmetry.pairs(fig):
-            if not all(s in lengths for s in pair):
-                continue
-            gap = abs(lengths[pair[0]] - lengths[pair[1]])
-            if gap <= tol.IMPLAUSIBLE_LEFT_RIGHT or any(out[index[fig.segments[s].name]].implausible for s in pair):
-                continue        # a bone flagged for its own length already says which side
-            for s, other in (pair, pair[::-1]):
-                k = index[fig.segments[s].name]
-                why = (f"implausible: the bone from {fig.segments[fig.segments[s].parent].joint.name} is "
-                       f"{gap * 1000:.0f} mm {'longer' if lengths[s] > lengths[other] else 'shorter'} than its "
-                       "other side's")
-                out[k] = replace(out[k], implausible=out[k].implausible + (why,), warnings=out[k].warnings + (why,))
-        return out
+def _window(capture, frames):
+    """The take's frames ``frames`` (a Python slice's (start, stop), negative from the end).
 
-    def _depth(self, seg, centre):
-        """Median distance (m) from the centre to the nearest marker of the joint's two segments,
-        and the figure's at rest; (None, None) without markers."""
-        best, figure_best = None, np.inf
-        for s in (seg, self.figure.segments[seg.parent]):
-            for e in self.tracks[s.index]:
-                d = np.linalg.norm(centre - e.raw[0], axis=1)
-                d = d[np.isfinite(d)]
-                if len(d):
-                    best = min(best, float(np.median(d))) if best is not None else float(np.median(d))
-                r = self._rest_marker(s, e)
-                if r is not None:
-                    figure_best = min(figure_best, float(np.linalg.norm(r - seg.joint.center)))
-        if not np.isfinite(figure_best) and best is not None:
-            # markers with no place on the figure (found from the motion) may sit anywhere along
-            # either segment: half the longer bone
-            fig = self.figure
-            bones = [np.linalg.norm(fig.segments[s.children[0]].joint.center - s.joint.center)
-                     for s in (seg, fig.segments[seg.parent]) if s.children]
-            figure_best = float(max(bones, default=0.0)) / 2
-        return best, (figure_best if np.isfinite(figure_best) else 0.0)
-
-    def _reference_frame(self):
-        ok = np.isfinite(self.frames[0].axes).all(axis=(2, 3)).sum(axis=1)
-        return int(np.argmax(ok)) if len(ok) else 0
+    Raises
+    ------
+    CoreError
+        The slice selects no frame of the take.
+    """
+    if frames is None:
+        return capture
+    start, stop, _ = slice(*frames).indices(capture.n_frames)
+    if stop <= start:
+        text = ":".join("" if x is None else str(x) for x in frames)
+        raise CoreError(f"{capture.file_name or 'the take'}: frames {text} select none of its "
+                        f"{capture.n_frames} frames")
+    sl = slice(start, stop)
+    analog = capture.analog
+    return replace(capture, positions=capture.positions[sl], residuals=capture.residuals[sl],
+                   camera_masks=capture.camera_masks[sl], first_frame=capture.first_frame + start,
+                   analog=np.zeros((0, 0)) if analog.size else analog)
 
 
 def _with_jitter(joints, takes):
@@ -786,9 +506,9 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     solution = _Solver(*args, segments).solve()
     if segments != "auto" or markerset is not None:
         return solution
-    bad = _implausible(solution)
+    bad = plausibility.reasons(solution)
     if solution.found is not None and not bad:
-        _check_certain(solution)
+        plausibility.check_certain(solution)
     if not bad:
         return solution
     if solution.found is not None:
@@ -802,38 +522,8 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
         motion = _Solver(*args, "motion").solve()
     except CoreError as exc:
         raise Implausible(f"{why}, and the motion gives none: {exc}") from None
-    worse = _implausible(motion)
+    worse = plausibility.reasons(motion)
     if worse:
         raise Implausible(f"{why}, and so does the motion ({worse})")
-    _check_certain(motion)
+    plausibility.check_certain(motion)
     return replace(motion, warnings=(f"{why}: the segments were found from the motion",) + motion.warnings)
-
-
-class Implausible(CoreError):
-    """Neither the labels nor the motion give a plausible skeleton."""
-
-
-class Uncertain(CoreError):
-    """The segments found from the motion are laid on the figure with low confidence."""
-
-
-def _check_certain(solution):
-    """Refuse a layout the motion found with low confidence (another scores almost as well, or most
-    of its clusters lie far from their place in the figure's standing pose)."""
-    from .mapping import mostly_misplaced
-
-    found = solution.found
-    if found["confidence"] == "low":
-        why = (f"{found['misplaced']} of {found['judged']} segments between two joints lie far from their place "
-               "in the figure's standing pose; " if mostly_misplaced(found["misplaced"], found["judged"]) else "")
-        if found["unlaid"]:
-            why += f"it leaves out a cluster of {found['unlaid']} markers, more than any it lays; "
-        raise Uncertain(f"the segments found from the motion are uncertain (confidence low: {why}the next layout "
-                        f"scores {found['margin']:.2f} worse; sides from {found['sides']}); {solution.matched}. "
-                        "Map the labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt "
-                        "writes what was found, to edit), or see the result with --segments motion")
-
-
-def _implausible(solution):
-    """The implausible joints' reasons in one line, or ''."""
-    return "; ".join(f"{j.name}: {', '.join(j.implausible)}" for j in solution.joints if j.implausible)
