@@ -6,6 +6,8 @@ Frames: origin (3,) and axes A (3, 3) whose columns are the frame's unit axes in
 coordinates; world -> local is ``A.T @ (p - o)``. Takes pool end to end (F frames in all).
 """
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from .. import tolerances as tol
@@ -26,6 +28,28 @@ from .rotations import rotvec_to_matrix
 from .smoothing import smooth_frames
 
 _NAN3 = np.full(3, np.nan)
+
+
+@dataclass(frozen=True, eq=False)
+class ParentTracks:
+    """A child's markers in its parent's frame, pooled over the takes (K markers).
+
+    Attributes
+    ----------
+    tracks : list of (N_k, 3) ndarray
+        Metres, in the parent's smoothed frame: what the joint is fitted to.
+    raw : list of (N_k, 3) ndarray
+        The same samples in the parent's frame as built: their jitter is the markers' own.
+    blocks : list of (N_k,) ndarray of int
+        Jackknife blocks.
+    frames_used : list of int
+        Frames per take.
+    """
+
+    tracks: list
+    raw: list
+    blocks: list
+    frames_used: list
 
 
 def rest_marker(seg, entry):
@@ -222,6 +246,37 @@ class Framing:
         return own
 
     # ------------------------------------------------------------------------------- reading
+
+    def samples(self, P, entries):
+        """The child's fit samples in parent P's frame (:class:`ParentTracks`): in the parent's
+        smoothed frame (:meth:`smoothed`), the frame as built kept for what measures the samples'
+        own jitter."""
+        tracks, raw, blocks, used = [], [], [], []
+        for e in entries:
+            pieces, unsmoothed, bl, count = [], [], [], []
+            for c, (origins, axes) in enumerate(self.smoothed(P)):
+                q = np.einsum("fji,fj->fi", axes, e.fit[c] - origins)
+                ok = np.isfinite(q).all(axis=1) & self.takes[c].measured[:, P]
+                pieces.append(q[ok])
+                unsmoothed.append(self.takes[c].to_local(P, e.fit[c])[ok])
+                bl.append(self.block(c, np.flatnonzero(ok)))
+                count.append(int(ok.sum()))
+            tracks.append(np.concatenate(pieces))
+            raw.append(np.concatenate(unsmoothed))
+            blocks.append(np.concatenate(bl))
+            used.append(count)
+        frames_used = [int(max(u[c] for u in used)) for c in range(len(self.captures))]
+        return ParentTracks(tracks, raw, blocks, frames_used)
+
+    def both(self, P, S):
+        """Segments P and S framed together, the takes end to end, NaN where either frame is not
+        measured: P's axes (F, 3, 3) and origins (F, 3), S's, and the jackknife blocks (F,)."""
+        both = np.concatenate([f.measured[:, P] & f.measured[:, S] for f in self.takes])
+        cat = lambda arrays: np.where(both.reshape((-1,) + (1,) * (arrays[0].ndim - 1)),  # noqa: E731
+                                      np.concatenate(arrays), np.nan)
+        blocks = np.concatenate([self.block(c, np.arange(cap.n_frames)) for c, cap in enumerate(self.captures)])
+        return (cat([f.axes[:, P] for f in self.takes]), cat([f.origins[:, P] for f in self.takes]),
+                cat([f.axes[:, S] for f in self.takes]), cat([f.origins[:, S] for f in self.takes]), blocks)
 
     def chained(self, P, point):
         """(3, 3) m^2 the error of segment P's own joint centre gives a point fixed in P's frame

@@ -55,28 +55,6 @@ class _Fused:
     shared: str
 
 
-@dataclass(frozen=True, eq=False)
-class _ParentTracks:
-    """A child's markers in its parent's frame, pooled over the takes (K markers).
-
-    Attributes
-    ----------
-    tracks : list of (N_k, 3) ndarray
-        Metres, in the parent's smoothed frame: what the joint is fitted to.
-    raw : list of (N_k, 3) ndarray
-        The same samples in the parent's frame as built: their jitter is the markers' own.
-    blocks : list of (N_k,) ndarray of int
-        Jackknife blocks.
-    frames_used : list of int
-        Frames per take.
-    """
-
-    tracks: list
-    raw: list
-    blocks: list
-    frames_used: list
-
-
 class _Solver:
     def __init__(self, captures, figure, markerset, correlation, frames, sigma, refine,
                  min_samples, stable, progress, mode="fused", segments="auto"):
@@ -186,7 +164,7 @@ class _Solver:
                                           "no markers on the segment; the joint cannot be solved")
         if len(entries) >= 3:
             self.framing.from_markers(seg, entries)
-        samples = self._parent_tracks(P, entries)
+        samples = self.framing.samples(P, entries)
         frames_used = samples.frames_used
         if sum(frames_used) < tol.MIN_JOINT_FRAMES:
             return self._unsolved(seg, entries, name, parent, frames_used,
@@ -279,28 +257,6 @@ class _Solver:
         self.framing.leave_unframed(seg, entries)
         return JointSolution.unsolved(name, seg.name, parent.name, reason, frames_used)
 
-    def _parent_tracks(self, P, entries):
-        """The child's fit samples in the parent's frame (:class:`_ParentTracks`): fitted in the
-        parent's smoothed frame (:func:`core.maths.smoothing.smooth_frames`), its raw frame kept
-        for what measures the samples' own jitter."""
-        framing = self.framing
-        tracks, raw, blocks, used = [], [], [], []
-        for e in entries:
-            pieces, unsmoothed, bl, count = [], [], [], []
-            for c, (origins, axes) in enumerate(framing.smoothed(P)):
-                q = np.einsum("fji,fj->fi", axes, e.fit[c] - origins)
-                ok = np.isfinite(q).all(axis=1) & framing.takes[c].measured[:, P]
-                pieces.append(q[ok])
-                unsmoothed.append(framing.takes[c].to_local(P, e.fit[c])[ok])
-                bl.append(framing.block(c, np.flatnonzero(ok)))
-                count.append(int(ok.sum()))
-            tracks.append(np.concatenate(pieces))
-            raw.append(np.concatenate(unsmoothed))
-            blocks.append(np.concatenate(bl))
-            used.append(count)
-        frames_used = [int(max(u[c] for u in used)) for c in range(len(self.captures))]
-        return _ParentTracks(tracks, raw, blocks, frames_used)
-
     def _soft_tissue(self, P, entries):
         """Mean square (m^2) of the slow soft-tissue motion of the joint's markers
         (:func:`core.maths.estimates.soft_tissue` over the parent's frame markers and the child's)."""
@@ -317,17 +273,7 @@ class _Solver:
         return float(np.average(passes, weights=[max(cap.n_frames, 1) for cap in self.captures]))
 
     def _score(self, seg, hinge, sta2):
-        P, S = seg.parent, seg.index
-        frames = self.framing.takes
-        both = np.concatenate([f.measured[:, P] & f.measured[:, S] for f in frames])
-        cat = lambda arrays: np.where(both.reshape((-1,) + (1,) * (arrays[0].ndim - 1)),  # noqa: E731
-                                      np.concatenate(arrays), np.nan)
-        Rp = cat([f.axes[:, P] for f in frames])
-        tp = cat([f.origins[:, P] for f in frames])
-        Rc = cat([f.axes[:, S] for f in frames])
-        tc = cat([f.origins[:, S] for f in frames])
-        blocks = np.concatenate([self.framing.block(c, np.arange(cap.n_frames)) for c, cap in enumerate(self.captures)])
-        return estimates.symmetric(Rp, tp, Rc, tc, blocks, sta2, hinge)
+        return estimates.symmetric(*self.framing.both(seg.parent, seg.index), sta2, hinge)
 
     def _prior(self, seg, P, axis=None):
         """The joint's anatomical prior in the parent's frame (:func:`core.maths.priors.joint_prior`),

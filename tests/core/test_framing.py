@@ -101,3 +101,18 @@ def test_jackknife_blocks_run_over_the_pooled_takes(figure, lengths):
     assert blocks.min() == 0 and blocks.max() == tol.JACKKNIFE_BLOCKS - 1
     assert np.all(np.diff(blocks) >= 0)
     assert np.bincount(blocks).min() >= sum(lengths) // tol.JACKKNIFE_BLOCKS
+
+
+def test_a_childs_samples_in_its_parents_frame_keep_their_distance_to_the_joint(figure):
+    hips, thigh, hips_tracks, thigh_tracks, centre = _hips_and_thigh(figure)
+    framing = Framing([_Take(300)], figure)
+    framing.from_markers(hips, hips_tracks)
+    in_hips = framing.takes[0].to_local(hips.index, centre).mean(axis=0)
+    samples = framing.samples(hips.index, thigh_tracks)
+    assert samples.frames_used == [300]
+    for raw, track, blocks in zip(samples.raw, samples.tracks, samples.blocks):
+        r = np.linalg.norm(raw - in_hips, axis=1)
+        assert len(raw) == 300 and np.ptp(r) < 1e-9
+        assert track.shape == raw.shape and blocks.shape == (300,)
+    Rp, tp, Rc, tc, blocks = framing.both(hips.index, hips.index)
+    assert Rp.shape == (300, 3, 3) and np.array_equal(Rp, Rc) and np.array_equal(tp, tc) and blocks.shape == (300,)
