@@ -308,6 +308,12 @@ SEGMENT_PAIR = 0.10
 JOINT_FRAMES = 600
 JOINT_COST = 0.025
 JOINT_REACH = 0.30
+# ...and once nothing joins the person's tree within that, a cluster whose joint to one of its
+# clusters of three or more markers lies within JOINT_REACH_LAST: a walk with 15 mm of thigh soft
+# tissue fits a two-marker thigh's hip 0.32 m from its nearest marker (0.23 m true; the
+# labels-free synthetic take of seed 4), and the whole leg was left out as an object that is not
+# the person. The 30 real captures that solve plausibly with no option keep their trees.
+JOINT_REACH_LAST = 0.45
 # Onto the figure (core.maths.mapping): each cluster's median height above the floor (the
 # FLOOR_PERCENTILE-th percentile of the person's marker heights) and distance from the trunk's
 # vertical against its segment's at the figure's rest, in units of PLACE_SCALE metres (segment

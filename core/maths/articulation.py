@@ -5,8 +5,10 @@ lone upper-arm marker has no frame for the forearm to turn in). Its geometric re
 centre's standard error (a joint the motion barely turns is a poor one) are the cost of joining
 them, and the skeleton is the minimum spanning tree of those costs (Prim's, docs/METHOD.md
 section 17). A cluster with no joint under :data:`core.tolerances.JOINT_COST` within
-``JOINT_REACH`` of both clusters' markers belongs to another body (a box, a chair, a probe): it
-starts a tree of its own, and the trees that are not the person's are reported and left out.
+``JOINT_REACH`` of both clusters' markers (or, once nothing else joins the first tree, within
+``JOINT_REACH_LAST`` of one of its clusters of three or more markers) belongs to another body (a
+box, a chair, a probe): it starts a tree of its own, and the trees that are not the person's are
+reported and left out.
 
 Positions are world metres, (F, M, 3), NaN where missing; frames are those of
 :mod:`core.maths.frames` (columns of ``axes`` are the frame's unit axes).
@@ -154,16 +156,17 @@ def _gaps(X, clusters):
     return out
 
 
-def _cost(F, parent, child):
+def _cost(F, parent, child, reach=None):
     """(rank, world centre (f, 3), cost metres) of joining ``child`` to ``parent``. The cost is the
     fit's geometric RMS residual and its centre's standard error in quadrature; a lone marker
     ranks by its residual alone (a hand's one marker sweeping a narrow arc about the wrist leaves
     the centre undetermined along the arc's radius, yet keeps to the forearm). Rank inf where the
-    fit fails, its residual exceeds JOINT_COST, or the centre lies beyond JOINT_REACH (and twice
-    its standard error) of either cluster's nearest marker (so clusters whose markers stay over
-    twice that apart are not fitted: the centre, fixed to the parent, keeps its distance to the
-    parent's nearest marker)."""
-    if not F.gap[parent, child] <= 2 * tol.JOINT_REACH:
+    fit fails, its residual exceeds JOINT_COST, or the centre lies beyond ``reach`` (metres,
+    default JOINT_REACH; and twice its standard error) of either cluster's nearest marker (so
+    clusters whose markers stay over twice that apart are not fitted: the centre, fixed to the
+    parent, keeps its distance to the parent's nearest marker)."""
+    reach = tol.JOINT_REACH if reach is None else reach
+    if not F.gap[parent, child] <= 2 * reach:
         return np.inf, None, np.inf
     columns = list(F.clusters[child])
     tracks = F.local(parent, columns)
@@ -179,7 +182,7 @@ def _cost(F, parent, child):
         d = d[np.isfinite(d)]
         near = max(near, float(np.median(d)) if d.size else np.inf)
     cost = float(np.hypot(fit.rms, fit.std_error))
-    if not (np.isfinite(cost) and fit.rms <= tol.JOINT_COST and near <= tol.JOINT_REACH + 2 * fit.std_error):
+    if not (np.isfinite(cost) and fit.rms <= tol.JOINT_COST and near <= reach + 2 * fit.std_error):
         return np.inf, None, np.inf
     return (float(fit.rms) if len(columns) == 1 else cost), centre, cost
 
@@ -228,6 +231,12 @@ def articulate(positions, clusters, frames=None):
                             costs[p, c] = min(costs[p, c], _cost(F, c, p), key=lambda x: x[0])
                     if costs[p, c][0] < best[0]:
                         best = (costs[p, c][0], p, c, *costs[p, c][1:])
+            if not np.isfinite(best[0]) and not trees:
+                for p in (p for p in tree if len(clusters[p]) >= 3):
+                    for c in left:
+                        found = _cost(F, p, c, tol.JOINT_REACH_LAST)
+                        if found[0] < best[0]:
+                            best = (found[0], p, c, *found[1:])
             rank, p, c, centre, cost = best
             if not np.isfinite(rank):
                 break

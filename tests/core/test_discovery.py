@@ -662,3 +662,42 @@ def test_segments_never_framed_give_no_numpy_warning(figure):
         warnings.simplefilter("error", RuntimeWarning)
         with pytest.raises(skeleton.Implausible):
             skeleton.solve(cap, figure)
+
+
+def _long_limb(reach_out=0.38, frames=400):
+    """A pelvis of three markers turning and walking, a limb of two markers hinged on it whose
+    nearest marker stays ``reach_out`` metres from the hinge, and a second body of three markers
+    turning on its own two metres away: (positions (F, 8, 3), clusters, a point (F, 3) of the
+    hinge axis, the axis (F, 3))."""
+    rng = np.random.default_rng(5)
+    R = rotvec_to_matrix(synth.smooth_path(rng, frames, 120.0, 3, np.radians(20)))
+    t = np.linspace(0, 1, frames)[:, None] * [1.0, 0.0, 0.0] + [0.0, 0.0, 1.0]
+    pelvis = np.array([[0.12, 0.05, 0.0], [-0.12, 0.05, 0.0], [0.0, -0.1, 0.05]])
+    hinge = np.array([0.09, 0.0, -0.08])
+    flex = np.radians(40) * np.sin(np.linspace(0, 8 * np.pi, frames))
+    Rl = rotvec_to_matrix(flex[:, None] * [1.0, 0.0, 0.0])
+    limb = np.array([[0.03, 0.0, -reach_out], [0.04, 0.02, -reach_out - 0.17]])
+    world = lambda Rs, p, o: np.einsum("fij,nj->fni", Rs, p) + o[:, None]          # noqa: E731
+    hip = t + np.einsum("fij,j->fi", R, hinge)
+    X = np.concatenate([world(R, pelvis, t), world(np.einsum("fij,fjk->fik", R, Rl), limb, hip),
+                        world(rotvec_to_matrix(synth.smooth_path(rng, frames, 120.0, 3, np.radians(60))),
+                              pelvis, t + [0.0, 2.0, 0.0])], axis=1)
+    X += rng.normal(scale=0.0005, size=X.shape)
+    return X, [(0, 1, 2), (3, 4), (5, 6, 7)], hip, R[:, :, 0]
+
+
+def test_a_limb_whose_markers_sit_past_the_usual_reach_still_joins_the_person(monkeypatch):
+    """A two-marker limb whose nearest marker stays 0.38 m from its joint, beyond JOINT_REACH: the
+    person's tree takes it once nothing nearer joins (JOINT_REACH_LAST), its centre on the true
+    hinge axis; without that last reach it is a body of its own. A body two metres away never
+    joins."""
+    X, clusters, hip, axis = _long_limb()
+    art = articulation.articulate(X, clusters)
+    assert [(k.parent, k.child) for k in art.links] == [(0, 1)]
+    assert art.trees == ((0, 1), (2,))
+    off = art.links[0].centre - hip[art.frames]
+    off -= np.sum(off * axis[art.frames], axis=1, keepdims=True) * axis[art.frames]
+    assert np.sqrt(np.mean(np.sum(off ** 2, axis=1))) < 0.005
+    monkeypatch.setattr(tol, "JOINT_REACH_LAST", tol.JOINT_REACH)
+    alone = articulation.articulate(X, clusters)
+    assert alone.links == () and alone.trees == ((0,), (2,), (1,))
