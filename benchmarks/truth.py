@@ -168,12 +168,14 @@ def summarise(cases):
 
 
 def per_joint(cases):
-    print("\nPer joint over the grid (mm): fused, data alone, prior alone mean / worst; data share; err/se RMS")
+    print("\nPer joint over the grid (mm): fused, data alone, prior alone mean / worst; data share; err/se RMS; "
+          "a hinge's fused centre to its true axis and along it, RMS")
     names = []
     for group in cases.values():
         for scores in group:
             names += [n for n, s in scores["fused"].items() if n not in names and s.kind != "fixed"]
-    print(f"{'joint':14s}" + "".join(f"{f + ' mean/worst':>18s}" for f in FUSIONS) + f"{'share':>7s}{'err/se':>8s}")
+    print(f"{'joint':14s}" + "".join(f"{f + ' mean/worst':>18s}" for f in FUSIONS) + f"{'share':>7s}{'err/se':>8s}"
+          f"{'across':>8s}{'along':>7s}")
     for name in names:
         line = f"{name:14s}"
         for fusion in FUSIONS:
@@ -182,6 +184,10 @@ def per_joint(cases):
         fused = [scores["fused"][name] for g in cases.values() for scores in g if name in scores["fused"]]
         line += f"{np.mean([s.data_share for s in fused]):7.2f}"
         line += f"{np.sqrt(np.nanmean(np.square([s.ratio for s in fused]))):8.2f}"
+        hinge = [s for s in fused if np.isfinite(s.along)]
+        if hinge:
+            rms = [np.sqrt(np.mean(np.square([getattr(s, k) for s in hinge]))) for k in ("across", "along")]
+            line += f"  {mm(rms[0])} {mm(rms[1])}"
         print(line)
 
 
