@@ -187,6 +187,18 @@ def _cost(F, parent, child, reach=None):
     return (float(fit.rms) if len(columns) == 1 else cost), centre, cost
 
 
+def _farther(F, tree, left):
+    """(rank, parent, child, world centre, cost) of the best joint of a cluster in ``left`` to one
+    of the ``tree``'s clusters with three or more markers, its centre within JOINT_REACH_LAST."""
+    best = (np.inf, None, None, None, np.inf)
+    for p in [q for q in tree if len(F.clusters[q]) >= 3]:
+        for c in left:
+            found = _cost(F, p, c, tol.JOINT_REACH_LAST)
+            if found[0] < best[0]:
+                best = (found[0], p, c, *found[1:])
+    return best
+
+
 def articulate(positions, clusters, frames=None):
     """Join rigid clusters into trees by the cost of their joints.
 
@@ -231,12 +243,8 @@ def articulate(positions, clusters, frames=None):
                             costs[p, c] = min(costs[p, c], _cost(F, c, p), key=lambda x: x[0])
                     if costs[p, c][0] < best[0]:
                         best = (costs[p, c][0], p, c, *costs[p, c][1:])
-            if not np.isfinite(best[0]) and not trees:
-                for p in (p for p in tree if len(clusters[p]) >= 3):
-                    for c in left:
-                        found = _cost(F, p, c, tol.JOINT_REACH_LAST)
-                        if found[0] < best[0]:
-                            best = (found[0], p, c, *found[1:])
+            if not np.isfinite(best[0]) and not trees:          # the first tree: the person's, most often
+                best = _farther(F, tree, left)
             rank, p, c, centre, cost = best
             if not np.isfinite(rank):
                 break

@@ -199,7 +199,8 @@ class Framing:
         return child
 
     def leave_unframed(self, seg, entries):
-        """A joint left unsolved: a segment that would hang on its centre keeps no frame."""
+        """A joint left unsolved: a segment that would hang on its centre keeps no frame, its
+        markers recorded as the ones that would have framed it."""
         if len(entries) < 3:
             self.framed_by[seg.index] = entries
 
