@@ -310,9 +310,10 @@ JOINT_COST = 0.025
 JOINT_REACH = 0.30
 # ...and once nothing joins the person's tree within that, a cluster whose joint to one of its
 # clusters of three or more markers lies within JOINT_REACH_LAST: a walk with 15 mm of thigh soft
-# tissue fits a two-marker thigh's hip 0.32 m from its nearest marker (0.23 m true; the
-# labels-free synthetic take of seed 4), and the whole leg was left out as an object that is not
-# the person. The 30 real captures that solve plausibly with no option keep their trees.
+# tissue fits a two-marker thigh's hip 0.32 m from its nearest marker (0.23 m true, 90 mm along the
+# hip's barely turned flexion axis; the labels-free synthetic take of seed 4), and the whole leg
+# was left out as an object that is not the person. Half as far again as JOINT_REACH leaves room
+# for a centre that far off on a larger subject; a box or a chair still fails JOINT_COST.
 JOINT_REACH_LAST = 0.45
 # Onto the figure (core.maths.mapping): each cluster's median height above the floor (the
 # FLOOR_PERCENTILE-th percentile of the person's marker heights) and distance from the trunk's
