@@ -8,7 +8,10 @@ hinge centres along their axes, the error / std_error RMS, and the joints where 
 is worse than the better of the other two. Then per joint over the whole grid.
 
     python benchmarks/truth.py [--seeds 2] [--frames 3000] [--motion random|gait] [--quick] [--priors N]
-                               [--axes N]
+                               [--axes N] [--wands MM]
+
+--wands MM displaces the markers placed by eye (WANDS) MM further: real placements differ from the
+set's by centimetres, which moves the figure's hinge axis in a frame those markers build.
 """
 
 import argparse
@@ -34,9 +37,16 @@ FUSIONS = fusionmod.MODES
 WORSE_MARGIN = 0.001
 
 
-def run_case(figure, ms, sta, proportions, seed, motion, frames):
+# cmu41's markers placed by eye, not on a bony landmark: real placements differ from the set's by
+# centimetres (CMU 85_12: thigh marker to knee marker 214 mm on the left, 338 mm on the right, the
+# set's 242 mm)
+WANDS = ("LTHI", "RTHI", "LSHN", "RSHN", "LUPA", "RUPA", "LFRM", "RFRM")
+
+
+def run_case(figure, ms, sta, proportions, seed, motion, frames, wands=0.0):
     subject = subjects.make_subject(figure, ms, seed=seed, proportions=proportions,
-                                    placement=0.01 if proportions > 0 else 0.0)
+                                    placement=0.01 if proportions > 0 else 0.0,
+                                    wands=WANDS if proportions > 0 and wands > 0 else (), wand_placement=wands)
     capture, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta, motion=motion,
                                               gaps=0.02)
     out, seconds = {}, 0.0
@@ -49,7 +59,7 @@ def run_case(figure, ms, sta, proportions, seed, motion, frames):
     return out, seconds
 
 
-def prior_table(figure, ms, seeds, frames):
+def prior_table(figure, ms, seeds, frames, wands=0.0):
     """Each prior rule's error over subjects unlike the figure: its mean offset (a bias) and its
     spread per axis, in the parent's frame (what core/tolerances.py PRIOR_SD says it comes from)."""
     offsets, anchors, on_axis = {}, {}, {}
@@ -57,7 +67,8 @@ def prior_table(figure, ms, seeds, frames):
         for prop in (0.05, 0.10):
             for seed in seeds:
                 for motion in ("random", "gait"):
-                    subject = subjects.make_subject(figure, ms, seed=seed, proportions=prop)
+                    subject = subjects.make_subject(figure, ms, seed=seed, proportions=prop,
+                                                    wands=WANDS if wands > 0 else (), wand_placement=wands)
                     capture, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta,
                                                               motion=motion, gaps=0.02)
                     solution = skeleton.solve(capture, figure, ms)
@@ -103,7 +114,7 @@ def prior_table(figure, ms, seeds, frames):
               f"claimed {claimed[0] * 1000:5.1f} / {claimed[1] * 1000:5.1f}")
 
 
-def axis_table(figure, ms, seeds, frames):
+def axis_table(figure, ms, seeds, frames, wands=0.0):
     """The fitted hinge axes against the truth: their error, the spread their samples show off
     their planes (core.synthetic.scoring.off_plane) and the figure's axis error, in degrees, per
     soft tissue: where the anchor rule's offset (along a fitted axis within
@@ -113,7 +124,8 @@ def axis_table(figure, ms, seeds, frames):
         for prop in (0.05, 0.10):
             for seed in seeds:
                 for motion in ("random", "gait"):
-                    subject = subjects.make_subject(figure, ms, seed=seed, proportions=prop, placement=0.01)
+                    subject = subjects.make_subject(figure, ms, seed=seed, proportions=prop, placement=0.01,
+                                                    wands=WANDS if wands > 0 else (), wand_placement=wands)
                     capture, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta,
                                                               motion=motion, gaps=0.02)
                     solution = skeleton.solve(capture, figure, ms)
@@ -201,14 +213,17 @@ def main(argv=None):
                         help="instead: each prior rule's error over N seeds of subjects")
     parser.add_argument("--axes", type=int, default=0, metavar="N",
                         help="instead: the fitted hinge axes' error and spread over N seeds of subjects")
+    parser.add_argument("--wands", type=float, default=0.0, metavar="MM",
+                        help="the subjects' markers placed by eye (thigh, shin, upper-arm and forearm markers) "
+                             "displaced MM further per axis over the skin (proportioned cells)")
     args = parser.parse_args(argv)
     figure = atm.read(ASSETS / "human16.atm")
     ms = markerset.read(ASSETS / "cmu41.txt")
     if args.priors:
-        prior_table(figure, ms, range(201, 201 + args.priors), args.frames)
+        prior_table(figure, ms, range(201, 201 + args.priors), args.frames, args.wands / 1000)
         return
     if args.axes:
-        axis_table(figure, ms, range(201, 201 + args.axes), args.frames)
+        axis_table(figure, ms, range(201, 201 + args.axes), args.frames, args.wands / 1000)
         return
     seeds = range(101, 102 if args.quick else 101 + args.seeds)
     motions = ("gait",) if args.quick else (args.motion,) if args.motion else ("random", "gait")
@@ -218,12 +233,13 @@ def main(argv=None):
         for prop in (0.0, 0.05, 0.10):
             for seed in seeds:
                 for motion in motions:
-                    scores, seconds = run_case(figure, ms, sta, prop, seed, motion, frames)
+                    scores, seconds = run_case(figure, ms, sta, prop, seed, motion, frames, args.wands / 1000)
                     cases.setdefault((sta, prop), []).append(scores)
                     by_motion.setdefault(motion, {}).setdefault((sta, prop), []).append(scores)
                     times.append(seconds)
+    wands = f"; markers placed by eye {args.wands:g} mm further" if args.wands else ""
     print(f"\nTruth: synthetic subjects unlike the figure, cmu41 labels, {frames} frames at 120 Hz, 1 mm noise, "
-          f"2% gaps; seeds {list(seeds)}, motions {list(motions)} (centre RMS error, mm)")
+          f"2% gaps{wands}; seeds {list(seeds)}, motions {list(motions)} (centre RMS error, mm)")
     summarise(cases)
     if len(by_motion) > 1:
         for motion, group in by_motion.items():

@@ -66,7 +66,8 @@ def _side_key(name):
     return name, 0
 
 
-def make_subject(figure, markerset, seed=0, proportions=0.05, height=None, asymmetry=0.004, placement=0.01):
+def make_subject(figure, markerset, seed=0, proportions=0.05, height=None, asymmetry=0.004, placement=0.01,
+                 wands=(), wand_placement=0.0):
     """A subject unlike ``figure``: scaled as a whole, each segment further, left and right apart,
     markers displaced from where ``markerset`` puts them.
 
@@ -84,6 +85,11 @@ def make_subject(figure, markerset, seed=0, proportions=0.05, height=None, asymm
         Standard deviation (m) of the left/right difference of each paired segment's length.
     placement : float
         Standard deviation (m, per axis) of each marker's displacement from the set's position.
+    wands : collection of str
+        Labels of markers placed by eye rather than on a bony landmark (a thigh or shin wand, an
+        upper-arm or forearm marker), displaced further by ``wand_placement``.
+    wand_placement : float
+        Standard deviation (m, per axis over the skin) of those markers' further displacement.
 
     Returns
     -------
@@ -119,7 +125,10 @@ def make_subject(figure, markerset, seed=0, proportions=0.05, height=None, asymm
             continue
         seg = figure.segment(m.segment)
         offset = scale.get(m.segment, height) * np.asarray(m.position, float)
-        markers.append(replace(m, position=offset + _misplaced(rng, offset, _bone(figure, seg), placement)))
+        moved = _misplaced(rng, offset, _bone(figure, seg), placement)
+        if m.label in wands:
+            moved = moved + _misplaced(rng, offset, _bone(figure, seg), wand_placement)
+        markers.append(replace(m, position=offset + moved))
     subject_figure = with_segments(figure, segments)
     return Subject(subject_figure, replace(markerset, markers=tuple(markers)), scale, seed)
 

@@ -68,6 +68,26 @@ def test_the_subject_differs_from_the_figure(figure, marker_set):
     assert np.linalg.norm(subject.figure.segment("LeftShin").joint.center - knee) > 0.005
 
 
+def test_markers_placed_by_eye_land_farther_from_the_set_than_landmarks(figure, marker_set):
+    """Wand markers displaced a further 30 mm per skin axis land about sqrt(10^2 + 30^2) mm per
+    axis from the set (RMS over 40 subjects, in the skin's two axes and a third in depth), the
+    others 10 mm; with no wands named, the subject is the one made without the option."""
+    wands = ("LTHI", "RTHI", "LSHN", "RSHN", "LUPA", "RUPA", "LFRM", "RFRM")
+    moved = {True: [], False: []}
+    for seed in range(40):
+        subject = subjects.make_subject(figure, marker_set, seed=seed, wands=wands, wand_placement=0.03)
+        for a, b in zip(subject.markerset.markers, marker_set.markers):
+            if b.position is not None:
+                moved[b.label in wands].append(np.linalg.norm(a.position - subject.scale[a.segment] * b.position))
+    per_axis = {k: np.sqrt(np.mean(np.square(v)) / (2 + 1 / 9)) for k, v in moved.items()}
+    assert 0.008 < per_axis[False] < 0.012
+    assert 0.025 < per_axis[True] < 0.036
+    plain = subjects.make_subject(figure, marker_set, seed=3)
+    named_none = subjects.make_subject(figure, marker_set, seed=3, wands=(), wand_placement=0.03)
+    pairs = zip(plain.markerset.markers, named_none.markerset.markers)
+    assert all(np.array_equal(a.position, b.position) for a, b in pairs if a.position is not None)
+
+
 @pytest.mark.parametrize("seed", [11, 13])
 def test_a_clean_subject_unlike_the_figure_is_solved_by_its_motion(figure, marker_set, seed):
     scores = _scores(figure, marker_set, seed, 0.0, "random")
