@@ -56,6 +56,11 @@ class _Fused:
 
 
 class _Solver:
+    """One solve of :func:`solve`: the takes windowed, matched and tracked once (:mod:`core.maths.
+    tracks`), then a tree depth at a time each joint measured (its estimates, prior and fusion),
+    its mirror agreed with (:mod:`core.maths.symmetry`) and its segment framed
+    (:class:`core.maths.framing.Framing`); the joints' world centres and plausibility last."""
+
     def __init__(self, captures, figure, markerset, correlation, frames, sigma, refine,
                  min_samples, stable, progress, mode="fused", segments="auto"):
         if mode not in fusion.MODES:
