@@ -10,6 +10,7 @@ import numpy as np
 from .errors import CoreError
 from .files import ASSETS
 from .maths.tracks import SEGMENTS as SEGMENTS  # the choices of --segments
+from .model.solution import NO_JOINT_SOLVED as UNSOLVED
 
 
 @dataclass(frozen=True)
@@ -228,7 +229,6 @@ def _others(n):
     return "" if n == 0 else f" and {n} other joint{'s' if n > 1 else ''}"
 
 
-UNSOLVED = "no joint could be solved"
 UNSOLVED_REASONS = 3          # the message's length: the first causes, not every joint's echo of them
 
 

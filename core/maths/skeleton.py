@@ -18,7 +18,7 @@ import numpy as np
 
 from .. import tolerances as tol
 from ..errors import CoreError, FitError
-from ..model.solution import BALL, FIXED, HINGE, UNSOLVED, JointSolution, Solution, Take
+from ..model.solution import BALL, FIXED, HINGE, NO_JOINT_SOLVED, UNSOLVED, JointSolution, Solution, Take
 from . import anatomy, estimates, fusion, plausibility, priors, symmetry
 from . import tracks as tracksmod
 from .frames import frame_axes, white_noise
@@ -113,7 +113,7 @@ class _Solver:
         seg_markers = {fig.segments[s].name: [e.label for e in entries] for s, entries in self.tracks.items()}
         solvable = [j for j in joints if j.kind != FIXED]
         if solvable and not any(j.solved for j in solvable):
-            self.warnings.append(f"no joint could be solved ({self.matched})")
+            self.warnings.append(f"{NO_JOINT_SOLVED} ({self.matched})")
         framing = self.framing
         return Solution(joints=tuple(joints), segment_names=tuple(s.name for s in fig.segments),
                         takes=tuple(takes), reference_frame=framing.reference_frame(),

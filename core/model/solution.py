@@ -11,6 +11,7 @@ import numpy as np
 from ..errors import CoreError
 
 BALL, HINGE, FIXED, UNSOLVED = "ball", "hinge", "fixed", "unsolved"
+NO_JOINT_SOLVED = "no joint could be solved"     # how a solve says it is no result (and its warning starts)
 _NAN3 = np.full(3, np.nan)
 
 
