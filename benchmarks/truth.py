@@ -43,12 +43,19 @@ WORSE_MARGIN = 0.001
 WANDS = ("LTHI", "RTHI", "LSHN", "RSHN", "LUPA", "RUPA", "LFRM", "RFRM")
 
 
-def run_case(figure, ms, sta, proportions, seed, motion, frames, wands=0.0):
+def take(figure, ms, sta, proportions, seed, motion, frames, wands=0.0):
+    """(subject, capture, truth) of one cell: markers a centimetre off the set where the subject's
+    proportions differ, the markers placed by eye (WANDS) ``wands`` metres further."""
     subject = subjects.make_subject(figure, ms, seed=seed, proportions=proportions,
                                     placement=0.01 if proportions > 0 else 0.0,
                                     wands=WANDS if proportions > 0 and wands > 0 else (), wand_placement=wands)
     capture, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta, motion=motion,
                                               gaps=0.02)
+    return subject, capture, truth
+
+
+def run_case(figure, ms, sta, proportions, seed, motion, frames, wands=0.0):
+    subject, capture, truth = take(figure, ms, sta, proportions, seed, motion, frames, wands)
     out, seconds = {}, 0.0
     for fusion in FUSIONS:
         t0 = time.perf_counter()
@@ -67,10 +74,7 @@ def prior_table(figure, ms, seeds, frames, wands=0.0):
         for prop in (0.05, 0.10):
             for seed in seeds:
                 for motion in ("random", "gait"):
-                    subject = subjects.make_subject(figure, ms, seed=seed, proportions=prop,
-                                                    wands=WANDS if wands > 0 else (), wand_placement=wands)
-                    capture, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta,
-                                                              motion=motion, gaps=0.02)
+                    subject, capture, truth = take(figure, ms, sta, prop, seed, motion, frames, wands)
                     solution = skeleton.solve(capture, figure, ms)
                     soft = scoring.parent_soft_tissue(solution, capture)
                     covariances = {j.name: j.prior_covariance for j in solution.joints}
@@ -104,8 +108,8 @@ def prior_table(figure, ms, seeds, frames, wands=0.0):
         claimed = np.sqrt(tol.PRIOR_SD["anchor"] ** 2 + np.mean(seen))
         print(f"    {sta * 1000:4.0f} mm n={len(d):3d}  RMS per axis {np.sqrt(np.mean(d ** 2)) * 1000:5.1f}  seen "
               f"{np.sqrt(np.mean(seen)) * 1000:5.1f}  claimed {claimed * 1000:5.1f}")
-    print("  ...hung on a trusted hinge axis: RMS along it and per axis across it, the soft tissue seen, the "
-          "spreads claimed (sqrt(PRIOR_AXIS_SD^2 + seen^2))")
+    print("  ...on the flexion axis (a trusted fitted axis or the figure's): RMS along it and per axis across it, "
+          "the soft tissue seen, the spreads claimed (sqrt(PRIOR_AXIS_SD^2 + seen^2))")
     for sta, rows in sorted(on_axis.items()):
         along, across, seen = np.array(rows).T
         claimed = np.sqrt(np.square(tol.PRIOR_AXIS_SD) + np.mean(seen))
@@ -124,10 +128,7 @@ def axis_table(figure, ms, seeds, frames, wands=0.0):
         for prop in (0.05, 0.10):
             for seed in seeds:
                 for motion in ("random", "gait"):
-                    subject = subjects.make_subject(figure, ms, seed=seed, proportions=prop, placement=0.01,
-                                                    wands=WANDS if wands > 0 else (), wand_placement=wands)
-                    capture, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta,
-                                                              motion=motion, gaps=0.02)
+                    subject, capture, truth = take(figure, ms, sta, prop, seed, motion, frames, wands)
                     solution = skeleton.solve(capture, figure, ms)
                     for name, (fitted, spread, figure_axis) in scoring.hinge_axes(
                             solution, truth, subject.figure, figure, capture).items():

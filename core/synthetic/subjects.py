@@ -125,9 +125,10 @@ def make_subject(figure, markerset, seed=0, proportions=0.05, height=None, asymm
             continue
         seg = figure.segment(m.segment)
         offset = scale.get(m.segment, height) * np.asarray(m.position, float)
-        moved = _misplaced(rng, offset, _bone(figure, seg), placement)
+        bone = _bone(figure, seg)
+        moved = _misplaced(rng, offset, bone, placement)
         if m.label in wands:
-            moved = moved + _misplaced(rng, offset, _bone(figure, seg), wand_placement)
+            moved = moved + _misplaced(rng, offset, bone, wand_placement)
         markers.append(replace(m, position=offset + moved))
     subject_figure = with_segments(figure, segments)
     return Subject(subject_figure, replace(markerset, markers=tuple(markers)), scale, seed)
