@@ -11,6 +11,7 @@ from pathlib import Path
 
 from ..errors import CoreError, FormatError
 from ..files import ASSETS, read_text
+from ..model import fragments
 from ..model.correlation import Correlation as Correlation  # read and written here, re-exported
 from .atomic import write_text
 
@@ -291,11 +292,29 @@ def write_found(path, labels, columns, markerset, reasons=None):
     return corr, ms_path
 
 
+def pieces_apart(corr):
+    """Labels ``LABEL#n`` a correlation maps to another marker than it maps ``LABEL`` to: pieces the
+    user says are a marker of their own (:func:`core.model.fragments.join` keeps them apart).
+
+    Parameters
+    ----------
+    corr : Correlation
+
+    Returns
+    -------
+    set of str
+    """
+    right_of = {left: right for left, right, _ in corr.pairs if right is not None}
+    return {left for left, right in right_of.items()
+            if fragments.piece_of(left) in right_of and right_of[fragments.piece_of(left)] != right}
+
+
 def resolve(corr, labels, markerset):
     """Which capture marker a correlation makes each marker-set marker.
 
     Capture labels the file names but the capture lacks, or marker-set labels it does not know,
-    are warnings.
+    are warnings. A label ``LABEL#n`` the capture lacks where it has ``LABEL`` names a piece of
+    that marker joined under its first label (:func:`core.model.fragments.join`).
 
     Parameters
     ----------
@@ -320,7 +339,10 @@ def resolve(corr, labels, markerset):
     for left, right, _ in corr.pairs:
         if right is None:
             continue
-        if left not in index:
+        piece = fragments.piece_of(left)
+        if left not in index and piece and piece in index:
+            left = piece
+        elif left not in index:
             warnings.append(f"correlation names {left!r}, which the capture lacks")
             continue
         if right not in known:
@@ -328,6 +350,11 @@ def resolve(corr, labels, markerset):
                             f"{markerset.name!r} does not know; left out")
             continue
         marker = known[right]
+        if used.get(marker.label) == left:
+            continue
+        if index[left] in out:
+            raise CoreError(f"{corr.path or 'correlation'}: {left!r} maps to {out[index[left]].label!r} and to "
+                            f"{marker.label!r}; a capture marker takes one marker-set label")
         if marker.label in used:
             raise CoreError(f"{corr.path or 'correlation'}: {left!r} and {used[marker.label]!r} both map to "
                             f"{marker.label!r}; each marker-set label takes one capture marker")

@@ -18,6 +18,8 @@ import numpy as np
 
 from .. import tolerances as tol
 from ..errors import CoreError, FitError
+from ..formats import correlation as corrmod
+from ..model import fragments
 from ..model.solution import BALL, FIXED, HINGE, NO_JOINT_SOLVED, UNSOLVED, JointSolution, Solution, Take
 from . import anatomy, estimates, fusion, plausibility, priors, symmetry
 from . import tracks as tracksmod
@@ -70,7 +72,10 @@ class _Solver:
         self.sigma, self.refine, self.min_samples, self.stable = sigma, refine, min_samples, stable
         self.progress = progress or (lambda message: None)
         self.warnings = []
-        self.captures = [_window(c, frames) for c in captures]
+        apart = corrmod.pieces_apart(correlation) if correlation is not None else ()
+        joined = [fragments.join(_window(c, frames), apart) for c in captures]
+        self.captures = [c for c, _ in joined]
+        self.warnings += [note for _, notes in joined for note in notes]
         self.parameters = _subject_parameters(self.captures)
         match = tracksmod.match_takes(self.captures, markerset, correlation, figure, segments)
         built = tracksmod.build(self.captures, figure, match, stable, join_unnamed=correlation is None)

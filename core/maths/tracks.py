@@ -12,7 +12,7 @@ from .. import tolerances as tol
 from ..errors import CoreError, NoPerson
 from ..formats import correlation as corrmod
 from ..formats import markerset as msmod
-from ..model import points
+from ..model import fragments, points
 from .frames import fill_gaps, pair_deviations, rigidity_residual
 
 
@@ -258,7 +258,8 @@ def from_motion(captures, figure, notes=(), take=None):
 def found_columns(captures, figure, take=0):
     """What the motion finds in one take, with the landmarks the other takes calibrate
     (:func:`from_motion`), as that take's labels and columns for a correlation file: the landmarks'
-    capture labels appended.
+    capture labels appended. A marker the file names in pieces is one label
+    (:func:`core.model.fragments.join`).
 
     Parameters
     ----------
@@ -270,12 +271,15 @@ def found_columns(captures, figure, take=0):
     Returns
     -------
     (Discovery, list of str, dict, tuple of str)
-        What was found, the labels, {label index: Marker} and the calibration's notes.
+        What was found, the labels, {label index: Marker}, and the notes of the pieces joined and
+        of the calibration.
 
     Raises
     ------
     core.errors.NoPerson
     """
+    joined = [fragments.join(cap) for cap in captures]
+    captures = [cap for cap, _ in joined]
     match = from_motion(captures, figure, take=take)
     found, labels, columns = match.discovery, list(captures[take].labels), dict(match.mappings[take])
     landmarks = {lbl for seg in found.landmarks.values() for lbl in seg}
@@ -284,7 +288,7 @@ def found_columns(captures, figure, take=0):
             if c != take and marker.label in landmarks and cap.labels[col] not in labels:
                 columns[len(labels)] = marker
                 labels.append(cap.labels[col])
-    return found, labels, columns, match.notes
+    return found, labels, columns, tuple(note for _, notes in joined for note in notes) + match.notes
 
 
 @dataclass(frozen=True, eq=False)
