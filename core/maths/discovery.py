@@ -16,6 +16,7 @@ from ..formats import axes
 from ..formats import markerset as msmod
 from ..model import points
 from ..model.markerset import Marker, MarkerSet
+from ..model.solution import LOWER_BODY
 from . import anatomy, articulation, mapping, placement, segmentation
 from .nans import nanmedian
 
@@ -59,6 +60,10 @@ class Discovery:
     up : str
         The lab axis taken as up where the capture states none ('+Z' unless that laid the
         person with low confidence and another axis does not).
+    part : str
+        '' (the whole person), or LOWER_BODY: the pelvis and legs alone (:func:`discover`).
+    set_aside : tuple of str
+        LOWER_BODY: the markers of the person's other clusters, left out.
     """
 
     markerset: MarkerSet
@@ -76,6 +81,8 @@ class Discovery:
     landmarks: dict = field(default_factory=dict)
     unlaid: int = 0
     up: str = "+Z"
+    part: str = ""
+    set_aside: tuple = ()
 
     @property
     def confidence(self):
@@ -86,6 +93,7 @@ class Discovery:
         """One line for a report."""
         n = sum(len(v) for v in self.segments.values())
         text = (f"segments found from the motion: {n} markers on {len(self.segments)} segments "
+                f"{'of the ' + self.part + ' ' if self.part else ''}"
                 f"(confidence {self.confidence}; sides from {self.sides})")
         if self.placed_as:
             text += (f"; placed as {', '.join(sorted(set(self.placed_as.values())))}'s on "
@@ -101,6 +109,9 @@ class Discovery:
                                               f"{' ...' if len(o) > 4 else ''})" for o in self.objects)
         if self.left_out:
             text += f"; {len(self.left_out)} marker(s) moving with no segment: {', '.join(self.left_out)}"
+        if self.set_aside:
+            text += (f"; {len(self.set_aside)} marker(s) of the rest of the person set aside: "
+                     f"{', '.join(self.set_aside)}")
         return text
 
     def reasons(self):
@@ -108,6 +119,7 @@ class Discovery:
         out = {label: "an object (no joint to the person)" for o in self.objects for label in o}
         out.update({label: "moves with no segment" for label in self.left_out})
         out.update({label: "seen too rarely to tell" for label in self.unseen})
+        out.update({label: f"set aside: only the {self.part} was laid" for label in self.set_aside})
         return out
 
     def as_dict(self):
@@ -116,7 +128,8 @@ class Discovery:
                 "objects": [list(o) for o in self.objects], "left_out": list(self.left_out),
                 "unseen": list(self.unseen), "confidence": self.confidence, "sides": self.sides,
                 "cost": self.cost, "margin": self.margin, "misplaced": self.misplaced,
-                "judged": self.judged, "unlaid": self.unlaid, "up": self.up,
+                "judged": self.judged, "unlaid": self.unlaid, "up": self.up, "part": self.part,
+                "set_aside": list(self.set_aside),
                 "placed_as": dict(self.placed_as), "landmarks": {k: list(v) for k, v in self.landmarks.items()}}
 
     def lines(self):
@@ -145,6 +158,8 @@ def lines(found):
         out.append(f"moving with no segment (left out): {', '.join(found['left_out'])}")
     if found["unseen"]:
         out.append(f"seen too rarely to tell (left out): {', '.join(found['unseen'])}")
+    if found.get("set_aside"):
+        out.append(f"set aside, only the {found['part']} laid (left out): {', '.join(found['set_aside'])}")
     return out
 
 
@@ -242,7 +257,7 @@ def tokens(labels, taken=()):
     return out
 
 
-def discover(capture, figure, name=None, candidates=None):
+def discover(capture, figure, name=None, candidates=None, part=""):
     """Find a capture's segments, their tree and their place in the figure from the motion.
 
     Parameters
@@ -254,6 +269,10 @@ def discover(capture, figure, name=None, candidates=None):
         The marker set's name (default: the capture file's stem + '_auto').
     candidates : sequence of MarkerSet or None
         Sets whose placement the found markers may take (default: the bundled sets).
+    part : str
+        '' the whole person; LOWER_BODY the clusters the whole layout lays on the pelvis and legs
+        (:func:`lower_body`), laid again without the rest: where arms and head barely move against
+        the trunk (a walk) and their segments cannot be told apart, the legs still can.
 
     Returns
     -------
@@ -263,7 +282,9 @@ def discover(capture, figure, name=None, candidates=None):
     ------
     NoPerson
         No markers; markers that do not move (:class:`core.maths.segmentation.NoMotion`'s
-        reason); no rigid cluster of three markers; fewer than MIN_PERSON_SEGMENTS segments laid.
+        reason); no rigid cluster of three markers; fewer than MIN_PERSON_SEGMENTS segments laid;
+        LOWER_BODY: a pelvis or leg segment the whole layout leaves empty, or a layout of the legs
+        alone that differs from the whole one's.
     """
     source = capture.file_name or "the capture"
     cols = [i for i, k in enumerate(capture.point_kinds) if k == points.MARKER]
@@ -289,14 +310,23 @@ def discover(capture, figure, name=None, candidates=None):
     up = "+Z"
     if found.confidence == "low" and "X_SCREEN" not in point and "Y_SCREEN" not in point:
         found, up = _other_up(P, art, figure, labels, found)
+    sets = [ms for ms in (candidates if candidates is not None else msmod.bundled()) if ms.figure in ("", figure.name)]
+    aside = ()
+    if part == LOWER_BODY:
+        whole, (whole_by, _) = art.trees[0], _placed(s, P, art, found.segments, figure, sets)
+        art, found = _lower_body(P, art, found, figure, labels, source)
+        aside = tuple(labels[m] for c in whole if c not in art.trees[0] for m in art.clusters[c])
+    elif part:
+        raise CoreError(f"part must be '' or {LOWER_BODY!r}, not {part!r}")
     if len(found.segments) < tol.MIN_PERSON_SEGMENTS:
         raise NoPerson(f"{source}: no person found: the motion joins {len(found.segments)} segment(s) of "
                        f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
                        f"{len(clusters)} rigid clusters)")
+    if part == LOWER_BODY:
+        placed_by, placed = _lower_placement(s, P, art, found.segments, figure, sets, whole_by, source)
+    else:
+        placed_by, placed = _placed(s, P, art, found.segments, figure, sets)
     art = replace(art, clusters=_on_the_axis(s, P[art.frames], art, found.segments, figure))
-    placed_by, placed = placement.place(P[art.frames], art, found.segments, figure,
-                                        [ms for ms in (candidates if candidates is not None else msmod.bundled())
-                                         if ms.figure in ("", figure.name)])
     transferred = {m: marker for p in placed for m, marker in p.labels.items()}
     taken = {marker.label for marker in transferred.values()}
     unique = tokens(labels, taken)
@@ -324,5 +354,85 @@ def discover(capture, figure, name=None, candidates=None):
                    priors=placed_by.priors if placed_by is not None else ())
     placed_as = {p.segment: placed_by.name for p in placed}
     return Discovery(ms, columns, segments, objects, left_out, unseen, found.cost, found.margin, found.sides,
-                     placed_as, found.misplaced, found.judged, up=up, unlaid=found.unlaid)
+                     placed_as, found.misplaced, found.judged, up=up, unlaid=found.unlaid, part=part,
+                     set_aside=aside)
+
+
+def _placed(s, P, art, segments, figure, sets):
+    """The placement (:func:`core.maths.placement.place`) of the clusters laid on ``segments``."""
+    art = replace(art, clusters=_on_the_axis(s, P[art.frames], art, segments, figure))
+    return placement.place(P[art.frames], art, segments, figure, sets)
+
+
+def _lower_placement(s, P, art, segments, figure, sets, whole_by, source):
+    """The lower body's placement: the best set's where it places left and right alike (the
+    thighs and shanks both, :func:`core.maths.placement.mirrored`), else the whole person's set's
+    where that does and places as many markers. The legs alone cannot tell a lateral knee marker
+    from a medial one in a set that has both. Raises NoPerson where neither does."""
+    paired = {name for name in segments.values() if figure.segment(name).children}
+    by, placed = _placed(s, P, art, segments, figure, sets)
+    if placement.mirrored(placed, paired):
+        return by, placed
+    if whole_by is not None and whole_by is not by:
+        kept = _placed(s, P, art, segments, figure, [whole_by])
+        if placement.mirrored(kept[1], paired) and \
+                sum(len(p.labels) for p in kept[1]) >= sum(len(p.labels) for p in placed):
+            return kept
+    raise NoPerson(f"{source}: no lower body found: its placement as {by.name}'s lays the left and right markers "
+                   "unlike")
+
+
+def lower_body(figure):
+    """The figure's pelvis and legs: its root segment and the subtrees of the root's children
+    that come in left/right pairs.
+
+    Parameters
+    ----------
+    figure : Figure
+
+    Returns
+    -------
+    set of int
+        Segment indices.
+    """
+    names = {seg.name for seg in figure.segments}
+    out, stack = {figure.root.index}, []
+    for c in figure.root.children:
+        name = figure.segments[c].name
+        if mapping.mirror(name) != name and mapping.mirror(name) in names:
+            stack.append(c)
+    while stack:
+        k = stack.pop()
+        out.add(k)
+        stack.extend(figure.segments[k].children)
+    return out
+
+
+def _lower_body(P, art, found, figure, labels, source):
+    """The person's tree cut to the clusters ``found`` lays on the pelvis and legs (joined to the
+    pelvis's cluster through them), laid again: (Articulation, Mapping), the clusters cut away
+    set aside. Raises NoPerson where a pelvis or leg segment between two joints has no cluster or the
+    legs alone lay otherwise."""
+    lower = lower_body(figure)
+    index = {seg.name: seg.index for seg in figure.segments}
+    on = {c: index[name] for c, name in found.segments.items()}
+    empty = sorted(figure.segments[s].name for s in lower
+                   if figure.segments[s].children and s not in on.values())
+    if empty:
+        raise NoPerson(f"{source}: no lower body found: the motion lays no cluster on {', '.join(empty)}")
+    keep = {next(c for c, s in on.items() if s == figure.root.index)}
+    grown = True
+    while grown:
+        grown = False
+        for link in art.links:
+            for a, b in ((link.parent, link.child), (link.child, link.parent)):
+                if a in keep and b not in keep and on.get(b) in lower:
+                    keep.add(b)
+                    grown = True
+    cut = replace(art, trees=(tuple(c for c in art.trees[0] if c in keep),) + art.trees[1:])
+    again = mapping.onto_figure(P, cut, figure, labels)
+    if again.segments != {c: found.segments[c] for c in keep}:
+        raise NoPerson(f"{source}: no lower body found: without the rest of the person its clusters lay "
+                       "otherwise")
+    return cut, again
 

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import tolerances as tol
+from .mapping import mirror
 
 
 @dataclass(frozen=True, eq=False)
@@ -324,6 +325,39 @@ def place(X, art, segments, figure, candidates):
     if ms is not None:
         placed = placed + by_neighbours(X, art, segments, figure, ms, placed, overall)
     return ms, placed
+
+
+def mirrored(placed, paired=()):
+    """Whether left and right segments are placed alike: each placed with the mirror labels of
+    its other side where both are placed (LKNE and RKNE; not LKNE and the medial RKNI, which two
+    markers and two joints cannot tell from RKNE), none of ``paired`` without its other side.
+
+    Parameters
+    ----------
+    placed : list of Placed
+    paired : collection of str
+        Segments whose other side must be placed with them (those between two joints, whose
+        markers carry their joints' priors).
+
+    Returns
+    -------
+    bool
+
+    Examples
+    --------
+    >>> from core.model.markerset import Marker
+    >>> def on(segment, *labels):
+    ...     return Placed(segment, {k: Marker(lbl, segment, None) for k, lbl in enumerate(labels)}, 0.0)
+    >>> mirrored([on("LeftThigh", "LTHI", "LKNE"), on("RightThigh", "RTHI", "RKNE"), on("Hips", "SACR")])
+    True
+    >>> mirrored([on("LeftThigh", "LTHI", "LKNE"), on("RightThigh", "RTHI", "RKNI")])
+    False
+    >>> mirrored([on("LeftThigh", "LTHI", "LKNE")]), mirrored([on("LeftThigh", "LTHI", "LKNE")], {"LeftThigh"})
+    (True, False)
+    """
+    by_segment = {p.segment: {m.label for m in p.labels.values()} for p in placed}
+    return all({mirror(label) for label in labels} == by_segment[mirror(seg)] if mirror(seg) in by_segment
+               else seg not in paired for seg, labels in by_segment.items() if mirror(seg) != seg)
 
 
 def by_neighbours(X, art, segments, figure, ms, placed, scale):

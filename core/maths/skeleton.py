@@ -20,7 +20,7 @@ from .. import tolerances as tol
 from ..errors import CoreError, FitError
 from ..formats import correlation as corrmod
 from ..model import fragments
-from ..model.solution import BALL, FIXED, HINGE, NO_JOINT_SOLVED, UNSOLVED, JointSolution, Solution, Take
+from ..model.solution import BALL, FIXED, HINGE, LOWER_BODY, NO_JOINT_SOLVED, UNSOLVED, JointSolution, Solution, Take
 from . import anatomy, estimates, fusion, plausibility, priors, symmetry
 from . import tracks as tracksmod
 from .frames import frame_axes, white_noise
@@ -64,7 +64,7 @@ class _Solver:
     (:class:`core.maths.framing.Framing`); the joints' world centres and plausibility last."""
 
     def __init__(self, captures, figure, markerset, correlation, frames, sigma, refine,
-                 min_samples, stable, progress, mode="fused", segments="auto"):
+                 min_samples, stable, progress, mode="fused", segments="auto", part=""):
         if mode not in fusion.MODES:
             raise CoreError(f"fusion must be one of {', '.join(fusion.MODES)}, not {mode!r}")
         self.fusion = mode
@@ -77,7 +77,7 @@ class _Solver:
         self.captures = [c for c, _ in joined]
         self.warnings += [note for _, notes in joined for note in notes]
         self.parameters = _subject_parameters(self.captures)
-        match = tracksmod.match_takes(self.captures, markerset, correlation, figure, segments)
+        match = tracksmod.match_takes(self.captures, markerset, correlation, figure, segments, part)
         built = tracksmod.build(self.captures, figure, match, stable, join_unnamed=correlation is None)
         self.markerset, self.matched, self.discovery = match.markerset, match.summary, match.discovery
         self.tracks, self.named, self.ignored = built.tracks, built.named, built.ignored
@@ -435,8 +435,9 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
         the segments, their tree and their place in the figure found from the motion
         (:mod:`core.maths.discovery`); 'auto' the labels where a bundled set names at least
         LABELLED_SHARE of the markers and its skeleton is plausible, else the motion (a warning
-        says why), and a refusal where neither gives a plausible skeleton or the motion's layout
-        has low confidence.
+        says why); where the motion's whole layout is implausible or of low confidence, its pelvis
+        and legs alone where they lay the same without the rest and solve plausibly (a warning
+        says why, the rest set aside), else a refusal.
 
     Returns
     -------
@@ -463,15 +464,13 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     if segments != "auto" or markerset is not None:
         return solution
     bad = plausibility.reasons(solution)
-    if solution.found is not None and not bad:
-        plausibility.check_certain(solution)
+    if solution.found is not None:
+        return _whole_or_lower(solution, bad, args, progress, Implausible(
+            f"the segments found from the motion give an implausible skeleton ({bad}); {solution.matched}. Map the "
+            "labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was "
+            "found, to edit), or see the flagged result with --segments motion"))
     if not bad:
         return solution
-    if solution.found is not None:
-        raise Implausible(f"the segments found from the motion give an implausible skeleton ({bad}); "
-                          f"{solution.matched}. Map the labels in a correlation file (python -m core correlate "
-                          "CAPTURE.c3d --auto -o corr.txt writes what was found, to edit), or see the flagged "
-                          "result with --segments motion")
     why = f"marker set {solution.markerset!r} gives an implausible skeleton ({bad})"
     (progress or (lambda message: None))(f"{why}; finding the segments from the motion")
     try:
@@ -479,7 +478,31 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     except CoreError as exc:
         raise Implausible(f"{why}, and the motion gives none: {exc}") from None
     worse = plausibility.reasons(motion)
-    if worse:
-        raise Implausible(f"{why}, and so does the motion ({worse})")
-    plausibility.check_certain(motion)
+    motion = _whole_or_lower(motion, worse, args, progress, Implausible(f"{why}, and so does the motion ({worse})"))
     return replace(motion, warnings=(f"{why}: the segments were found from the motion",) + motion.warnings)
+
+
+def _whole_or_lower(solution, bad, args, progress, implausible):
+    """A solve whose segments the motion found: as it is where plausible (``bad`` empty) and
+    confident; else its lower body alone (:data:`core.maths.discovery.LOWER_BODY`), where the legs
+    lay the same without the rest of the person and that solve is plausible and confident, with a
+    warning; else the refusal (``implausible``, or :class:`Uncertain`)."""
+    try:
+        if bad:
+            raise implausible
+        plausibility.check_certain(solution)
+        return solution
+    except (Implausible, Uncertain) as refusal:
+        whole = (f"the segments found from the motion give an implausible skeleton ({bad})" if bad else
+                 f"the segments found from the motion are uncertain (confidence {solution.found['confidence']})")
+        (progress or (lambda message: None))(f"{whole}; laying the {LOWER_BODY} alone")
+        try:
+            lower = _Solver(*args, "motion", LOWER_BODY).solve()
+        except CoreError:
+            raise refusal from None
+        if plausibility.reasons(lower) or lower.found["confidence"] == "low":
+            raise refusal from None
+        note = (f"{whole}: the {LOWER_BODY} alone was laid and solved (its layout the same without the rest, "
+                f"confidence {lower.found['confidence']}); {len(lower.found['set_aside'])} markers of the rest of "
+                "the person set aside")
+        return replace(lower, warnings=(note,) + lower.warnings)

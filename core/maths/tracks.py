@@ -97,7 +97,7 @@ class TakeMatch:
     discovery: object = None
 
 
-def match_takes(captures, markerset=None, correlation=None, figure=None, segments="auto"):
+def match_takes(captures, markerset=None, correlation=None, figure=None, segments="auto", part=""):
     """Match every take's labels once: to ``markerset``, through a correlation file, or (neither
     given) to the bundled set naming most of the first take's labels or, where no set names at
     least LABELLED_SHARE of them, to the segments the motion finds.
@@ -113,6 +113,8 @@ def match_takes(captures, markerset=None, correlation=None, figure=None, segment
     segments : {'auto', 'labels', 'motion'}
         Without a marker set or correlation: 'labels' only a bundled set's labels, 'motion' only
         the motion, 'auto' the labels where a set names enough of them.
+    part : str
+        'motion': the part of the person to lay (:func:`core.maths.discovery.discover`).
 
     Returns
     -------
@@ -142,7 +144,7 @@ def match_takes(captures, markerset=None, correlation=None, figure=None, segment
         m = msmod.match(first.labels, markerset, first.point_kinds, first.point_descriptions)
         return _by_labels(captures, m)
     if segments == "motion":
-        return from_motion(captures, figure)
+        return from_motion(captures, figure, part=part)
     source = first.file_name or "take 1"
     try:
         m = msmod.detect(first.labels, first.point_kinds, source=source, descriptions=first.point_descriptions)
@@ -201,7 +203,7 @@ def _name(capture):
     return capture.file_name or "a take"
 
 
-def from_motion(captures, figure, notes=(), take=None):
+def from_motion(captures, figure, notes=(), take=None, part=""):
     """Match the takes to the segments the motion finds in the longest that moves (:func:`core.maths.
     discovery.discover`; a static trial pooled with a walk tells nothing, however long); the other
     takes by the same labels, and the landmarks they carry calibrated to the segments
@@ -215,6 +217,8 @@ def from_motion(captures, figure, notes=(), take=None):
         Why the motion decides (for the warnings).
     take : int or None
         The take to find the segments in (default: the longest in which the motion finds a person).
+    part : str
+        The part of the person to lay (:func:`core.maths.discovery.discover`).
 
     Returns
     -------
@@ -235,7 +239,7 @@ def from_motion(captures, figure, notes=(), take=None):
     first = None
     for k in order:
         try:
-            found = discovery.discover(captures[k], figure)
+            found = discovery.discover(captures[k], figure, part=part)
             break
         except NoPerson as exc:
             first = first or exc
@@ -250,8 +254,9 @@ def from_motion(captures, figure, notes=(), take=None):
                                 {s.name: s.index for s in figure.segments}, found.placed_as)
     found = replace(found, markerset=cal.markerset, columns=cal.mappings[k], landmarks=cal.landmarks,
                     placed_as={s: n for s, n in found.placed_as.items() if s not in cal.unplaced})
+    aside = set(found.set_aside)           # the person's other markers: none joins the part laid
     ignored = tuple(lbl for lbl, kind in zip(captures[k].labels, captures[k].point_kinds)
-                    if kind == points.MARKER and lbl not in by_label)
+                    if kind == points.MARKER and lbl not in by_label and lbl not in aside)
     return TakeMatch(found.markerset, cal.mappings, ignored, found.summary(), tuple(notes) + cal.notes, found)
 
 

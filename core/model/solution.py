@@ -12,6 +12,8 @@ from ..errors import CoreError
 
 BALL, HINGE, FIXED, UNSOLVED = "ball", "hinge", "fixed", "unsolved"
 NO_JOINT_SOLVED = "no joint could be solved"     # how a solve says it is no result (and its warning starts)
+# The part of a person a found layout may keep alone: its pelvis and legs (core.maths.discovery)
+LOWER_BODY = "lower body"
 _NAN3 = np.full(3, np.nan)
 
 

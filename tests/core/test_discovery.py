@@ -11,7 +11,7 @@ from conftest import shared_or_skip
 from core import tolerances as tol
 from core.errors import CoreError
 from core.formats import c3d, markerset
-from core.maths import articulation, discovery, mapping, placement, segmentation, skeleton
+from core.maths import articulation, discovery, mapping, placement, plausibility, segmentation, skeleton
 from core.maths.rotations import rotvec_to_matrix
 from core.model import points
 from core.synthetic import scoring, subjects, synth
@@ -404,12 +404,14 @@ def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure, 
         "edit), or see the result with --segments motion")
 
 
-def test_a_layout_that_leaves_out_the_persons_largest_cluster_is_refused(figure, marker_set):
+def test_a_walk_whose_upper_body_is_not_told_apart_solves_its_lower_body(figure, marker_set):
     """A numbered walk with 15 mm of thigh soft tissue whose chest and head markers the motion
     merges into one cluster: the layout lays the legs and arms and leaves that cluster out. It has
-    more markers than any cluster laid, so the layout has not found the body: low confidence, and
-    'auto' refuses, saying so."""
-    _, cap, _ = _take(figure, marker_set, seed=5, sta=0.015, frames=5000, motion="gait")
+    more markers than any cluster laid, so the whole layout has not found the body (low confidence;
+    'motion' shows it). Laid alone, the pelvis and legs lay as before with high confidence: 'auto'
+    solves them, every marker on its segment and every joint within 1.2x (+0.5 mm) of the labelled
+    solve's error from the truth, says why, and sets the rest of the person aside."""
+    subject, cap, truth = _take(figure, marker_set, seed=5, sta=0.015, frames=5000, motion="gait")
     anon = _numbered(cap, 5)
     back = dict(zip(anon.labels, cap.labels))
     shown = skeleton.solve(anon, figure, segments="motion")
@@ -418,14 +420,108 @@ def test_a_layout_that_leaves_out_the_persons_largest_cluster_is_refused(figure,
     assert trunk <= {back[label] for label in found["left_out"]}
     assert found["unlaid"] > max(len(labels) for labels in found["segments"].values())
     assert found["confidence"] == "low"
-    with pytest.raises(skeleton.Uncertain) as err:
+    _assert_lower_body(figure, marker_set, subject, cap, truth, anon, "the segments found from the motion are "
+                       "uncertain (confidence low)")
+
+
+def test_a_walk_whose_arms_lay_implausibly_solves_its_lower_body(figure, marker_set):
+    """The same with seed 3: the head's markers join the chest's and an upper arm's its forearm's,
+    and the wrists come out 122 mm apart (implausible). The legs alone lay and place as before;
+    no marker of the rest of the person joins them, though a hand swinging with the other side's
+    thigh keeps its distance to that thigh's markers."""
+    subject, cap, truth = _take(figure, marker_set, seed=3, sta=0.015, frames=5000, motion="gait")
+    anon = _numbered(cap, 3)
+    bad = plausibility.reasons(skeleton.solve(anon, figure, segments="motion"))
+    assert "LeftWrist: implausible" in bad
+    lower = _assert_lower_body(figure, marker_set, subject, cap, truth, anon,
+                               f"the segments found from the motion give an implausible skeleton ({bad})")
+    assert not any(w.startswith("marker ") and "moves rigidly with" in w for w in lower.warnings)
+
+
+def test_a_lower_body_placed_unlike_on_its_two_sides_is_refused(figure, marker_set):
+    """Seed 6: the legs alone fit Shogun's set best, with the right knee's lateral marker read as
+    its medial one (two markers and two joints keep every distance either way) and the left's as
+    lateral; the set that placed the whole person (Plug-in Gait's) leaves the pelvis unplaced. No
+    lower body, said so; 'auto' keeps the whole layout's refusal."""
+    _, cap, _ = _take(figure, marker_set, seed=6, sta=0.015, frames=5000, motion="gait")
+    anon = _numbered(cap, 6)
+    with pytest.raises(discovery.NoPerson) as err:
+        discovery.discover(anon, figure, part="lower body")
+    assert str(err.value) == ("numbered.c3d: no lower body found: its placement as shogun_frontwaist's lays the "
+                              "left and right markers unlike")
+    shown = skeleton.solve(anon, figure, segments="motion")
+    with pytest.raises(skeleton.Implausible) as err:
         skeleton.solve(anon, figure)
     assert str(err.value) == (
-        f"the segments found from the motion are uncertain (confidence low: it leaves out a cluster of "
-        f"{found['unlaid']} markers, more than any it lays; the next layout scores {found['margin']:.2f} worse; "
-        f"sides from {found['sides']}); {shown.matched}. Map the labels in a correlation file (python -m core "
-        "correlate CAPTURE.c3d --auto -o corr.txt writes what was found, to edit), or see the result with "
-        "--segments motion")
+        f"the segments found from the motion give an implausible skeleton ({plausibility.reasons(shown)}); "
+        f"{shown.matched}. Map the labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o "
+        "corr.txt writes what was found, to edit), or see the flagged result with --segments motion")
+
+
+def _assert_lower_body(figure, marker_set, subject, cap, truth, anon, why):
+    """The numbered take's 'auto' solve is its lower body alone, every marker on its segment, the
+    rest set aside, every joint within 1.2x (+0.5 mm) of the labelled solve's error; returned."""
+    back = dict(zip(anon.labels, cap.labels))
+    lower = skeleton.solve(anon, figure)
+    legs = {figure.segments[k].name for k in discovery.lower_body(figure)}
+    assert legs == {"Hips", "LeftThigh", "LeftShin", "LeftFoot", "RightThigh", "RightShin", "RightFoot"}
+    laid = {back[label]: seg for seg, labels in lower.found["segments"].items() for label in labels}
+    assert laid == {m.label: m.segment for m in marker_set.markers if m.segment in legs}
+    assert {back[label] for label in lower.found["set_aside"]} == {m.label for m in marker_set.markers
+                                                                   if m.segment not in legs}
+    assert lower.found["part"] == "lower body" and lower.found["confidence"] == "high"
+    assert lower.warnings[0] == (
+        f"{why}: the lower body alone was laid and solved (its layout the same without the rest, confidence high); "
+        f"{len(lower.found['set_aside'])} markers of the rest of the person set aside")
+    a = scoring.score(skeleton.solve(cap, figure), truth, subject.figure)
+    b = scoring.score(lower, truth, subject.figure)
+    kept = {j.name for j in lower.joints if j.solved and j.kind != "fixed"}
+    assert kept == {"LeftHip", "LeftKnee", "LeftAnkle", "RightHip", "RightKnee", "RightAnkle"}
+    for name in kept:
+        assert b[name].error <= 1.2 * a[name].error + 0.0005, name
+    reasons = discovery.discover(anon, figure, part="lower body").reasons()
+    assert {reasons[label] for label in lower.found["set_aside"]} == {"set aside: only the lower body was laid"}
+    return lower
+
+
+def test_the_lower_body_alone_needs_its_pelvis_and_both_legs(figure, marker_set):
+    """A take without the right leg's markers lays no cluster on the right thigh and shin: no lower
+    body, said so; a part the discovery does not know is refused."""
+    _, cap, _ = _take(figure, marker_set, seed=4)
+    segment = {m.label: m.segment for m in marker_set.markers}
+    right = [k for k, lbl in enumerate(cap.labels) if segment[lbl] in ("RightThigh", "RightShin", "RightFoot")]
+    keep = [k for k in range(cap.n_markers) if k not in right]
+    one_leg = replace(cap, labels=tuple(cap.labels[k] for k in keep), positions=cap.positions[:, keep],
+                      residuals=cap.residuals[:, keep], camera_masks=cap.camera_masks[:, keep], source="one_leg.c3d")
+    with pytest.raises(discovery.NoPerson) as err:
+        discovery.discover(one_leg, figure, part="lower body")
+    assert str(err.value) == "one_leg.c3d: no lower body found: the motion lays no cluster on RightShin, RightThigh"
+    with pytest.raises(CoreError) as err:
+        discovery.discover(one_leg, figure, part="arms")
+    assert str(err.value) == "part must be '' or 'lower body', not 'arms'"
+
+
+def test_legs_that_lay_otherwise_alone_are_no_lower_body(figure, marker_set, monkeypatch):
+    """Where the pelvis and legs laid without the rest of the person go elsewhere than in the whole
+    layout, neither layout is trusted for them: no lower body, said so."""
+    _, cap, _ = _take(figure, marker_set, seed=4)
+    whole = mapping.onto_figure
+    calls = []
+
+    def swapped(positions, art, fig, labels):
+        found = whole(positions, art, fig, labels)
+        calls.append(found)
+        if len(calls) == 1:
+            return found
+        mirror = {name: mapping.mirror(name) for name in found.segments.values()}
+        return replace(found, segments={c: mirror[name] for c, name in found.segments.items()})
+
+    monkeypatch.setattr(mapping, "onto_figure", swapped)
+    with pytest.raises(discovery.NoPerson) as err:
+        discovery.discover(replace(cap, source="walk.c3d"), figure, part="lower body")
+    assert str(err.value) == ("walk.c3d: no lower body found: without the rest of the person its clusters lay "
+                              "otherwise")
+    assert len(calls) == 2
 
 
 def test_technical_clusters_on_every_segment_are_laid_where_their_labels_say(figure):

@@ -160,4 +160,5 @@ def test_a_correlation_that_maps_one_joined_marker_twice_is_refused(marker_set):
     corr = Correlation(1, "cmu41.txt", (("LKNE", "LKNE", ""), ("LKNE#1", "LTHI", "")), "corr.txt")
     with pytest.raises(CoreError) as err:
         correlation.resolve(corr, labels[:1], marker_set)
-    assert str(err.value) == "corr.txt: 'LKNE' maps to 'LKNE' and to 'LTHI'; a capture marker takes one marker-set label"
+    assert str(err.value) == ("corr.txt: 'LKNE' maps to 'LKNE' and to 'LTHI'; a capture marker takes one "
+                              "marker-set label")
