@@ -172,6 +172,13 @@ def last(context):
     return solved
 
 
+def found_part(scene):
+    """The part of the person the scene's last solve laid from the motion ('' the whole person, or
+    none found; :func:`core.maths.discovery.discover`)."""
+    found = json.loads(scene.get("rotation_points_solution", "{}")).get("found") or {}
+    return found.get("part", "")
+
+
 def _store_results(scene, solution):
     items = scene.rotation_points.joints
     items.clear()

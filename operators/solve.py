@@ -60,7 +60,8 @@ def _save_correlation(context, filepath, markerset="", from_motion=False):
     if from_motion:
         from ..core.maths import tracks
         captures = [capture] + [scene_capture(c)[0] for c in colls[1:]]
-        found, labels, columns, _ = tracks.found_columns(captures, workflow.inputs(context)[0])
+        found, labels, columns, _ = tracks.found_columns(captures, workflow.inputs(context)[0],
+                                                         part=workflow.found_part(context.scene))
         corr, _ = correlation.write_found(filepath, labels, columns, found.markerset, found.reasons())
         return corr
     path = workflow.markerset_path(markerset)

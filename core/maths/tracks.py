@@ -260,7 +260,7 @@ def from_motion(captures, figure, notes=(), take=None, part=""):
     return TakeMatch(found.markerset, cal.mappings, ignored, found.summary(), tuple(notes) + cal.notes, found)
 
 
-def found_columns(captures, figure, take=0):
+def found_columns(captures, figure, take=0, part=""):
     """What the motion finds in one take, with the landmarks the other takes calibrate
     (:func:`from_motion`), as that take's labels and columns for a correlation file: the landmarks'
     capture labels appended. A marker the file names in pieces is one label
@@ -272,6 +272,9 @@ def found_columns(captures, figure, take=0):
     figure : Figure
     take : int
         The take the segments are found in.
+    part : str
+        The part of the person to lay (:func:`core.maths.discovery.discover`; a solve's
+        ``found["part"]``, to write what it solved).
 
     Returns
     -------
@@ -285,7 +288,7 @@ def found_columns(captures, figure, take=0):
     """
     joined = [fragments.join(cap) for cap in captures]
     captures = [cap for cap, _ in joined]
-    match = from_motion(captures, figure, take=take)
+    match = from_motion(captures, figure, take=take, part=part)
     found, labels, columns = match.discovery, list(captures[take].labels), dict(match.mappings[take])
     landmarks = {lbl for seg in found.landmarks.values() for lbl in seg}
     for c, (cap, mapping) in enumerate(zip(captures, match.mappings)):

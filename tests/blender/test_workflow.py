@@ -692,6 +692,41 @@ def test_numbered_markers_solve_from_the_motion_and_save_what_was_found(ext, cor
     bpy.ops.rotation_points.bake(target='FIGURE')
 
 
+def test_a_walk_solved_as_its_lower_body_saves_the_lower_body(ext, core_mods, tmp_path):
+    """A numbered walk with 15 mm of thigh soft tissue whose upper body the motion cannot tell
+    apart: Solve gives the pelvis and legs alone and says why, the panel's text says so, and Save
+    Correlation (From Motion) writes what was solved: the legs' markers on their segments, the rest
+    unknown; solving through that file gives the same centres."""
+    from dataclasses import replace
+    fig = core_mods["atm"].read(ASSETS / "human16.atm")
+    ms = core_mods["markerset"].read(ASSETS / "cmu41.txt")
+    subject = core_mods["subjects"].make_subject(fig, ms, seed=5, proportions=0.05, placement=0.01)
+    cap, _ = core_mods["subjects"].subject_capture(subject, frames=5000, seed=5, thigh_sta=0.015, gaps=0.02,
+                                                   motion="gait")
+    order = np.random.default_rng(5).permutation(len(cap.labels))
+    numbered = replace(cap, labels=tuple(f"M{order[i] + 1:02d}" for i in range(len(cap.labels))))
+    core_mods["c3d"].write(tmp_path / "walk.c3d", numbered)
+    import_both(tmp_path / "walk.c3d")
+    bpy.ops.rotation_points.solve()
+    found = _solved(ext).solution.found
+    assert found["part"] == "lower body"
+    assert _solved(ext).solution.warnings[0].startswith(
+        "the segments found from the motion are uncertain (confidence low): the lower body alone was laid and solved")
+    text = bpy.context.scene["rotation_points_found"].split("\n")
+    assert f"set aside, only the lower body laid (left out): {', '.join(found['set_aside'])}" in text
+    first = {j.name: np.array(j.center) for j in bpy.context.scene.rotation_points.joints if j.solved}
+    assert {"LeftKnee", "RightAnkle"} <= first.keys() and "LeftElbow" not in first
+    bpy.ops.rotation_points.save_correlation(filepath=str(tmp_path / "found.txt"), from_motion=True)
+    correlation = importlib.import_module(f"{ext.__name__}.core.formats.correlation")
+    pairs = {left: right for left, right, _ in correlation.read(tmp_path / "found.txt").pairs}
+    assert {left for left, right in pairs.items() if right is not None} == {
+        label for laid in found["segments"].values() for label in laid}
+    bpy.ops.rotation_points.solve(correlation=str(tmp_path / "found.txt"), markerset_dir=str(tmp_path))
+    again = {j.name: np.array(j.center) for j in bpy.context.scene.rotation_points.joints if j.solved}
+    assert again.keys() == first.keys()
+    assert all(np.allclose(again[k], first[k], atol=1e-5) for k in first)
+
+
 def test_a_static_trial_calibrates_the_clusters_found_in_a_walk(ext, core_mods, tmp_path):
     """A walk of technical clusters (labels no set names) and its static trial with landmarks,
     imported as two takes: Solve lists each segment's landmarks in the panel's text, Save

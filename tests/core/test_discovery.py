@@ -11,7 +11,7 @@ from conftest import shared_or_skip
 from core import tolerances as tol
 from core.errors import CoreError
 from core.formats import c3d, markerset
-from core.maths import articulation, discovery, mapping, placement, plausibility, segmentation, skeleton
+from core.maths import articulation, discovery, mapping, placement, plausibility, segmentation, skeleton, tracks
 from core.maths.rotations import rotvec_to_matrix
 from core.model import points
 from core.synthetic import scoring, subjects, synth
@@ -420,8 +420,11 @@ def test_a_walk_whose_upper_body_is_not_told_apart_solves_its_lower_body(figure,
     assert trunk <= {back[label] for label in found["left_out"]}
     assert found["unlaid"] > max(len(labels) for labels in found["segments"].values())
     assert found["confidence"] == "low"
-    _assert_lower_body(figure, marker_set, subject, cap, truth, anon, "the segments found from the motion are "
-                       "uncertain (confidence low)")
+    lower = _assert_lower_body(figure, marker_set, subject, cap, truth, anon, "the segments found from the motion "
+                               "are uncertain (confidence low)")
+    found, labels, columns, _ = tracks.found_columns([anon], figure, part=lower.found["part"])
+    assert {labels[k]: m.segment for k, m in columns.items()} == {
+        label: seg for seg, laid in lower.found["segments"].items() for label in laid}
 
 
 def test_a_walk_whose_arms_lay_implausibly_solves_its_lower_body(figure, marker_set):
