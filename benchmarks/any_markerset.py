@@ -3,8 +3,9 @@
 1. Synthetic subjects unlike the figure (CMU 41 labels, 5000 frames at 120 Hz, 1 mm noise, 2% gaps),
    thigh soft tissue 0 / 8 / 15 mm, wide-range and walking motions: the same take with its labels
    replaced by M01..M41 in random order. Per cell: the markers laid on their true segment, the
-   joints within 1.2x (+0.5 mm) of the labelled solve's error from the truth, the worst joint, and
-   the wall time of the labels-free and the labelled solves.
+   joints within 1.2x (+0.5 mm) of the labelled solve's error from the truth, the worst joint
+   solved, and the wall time of the labels-free and the labelled solves; '(lower body alone)' where
+   the whole layout was refused and the pelvis and legs were solved alone.
 2. The real captures in ../shared: what decided the segments (a bundled set's labels or the motion),
    and whether the skeleton is plausible (every bone 0.6-1.6x the figure's, left and right thighs and
    shanks within 15 mm, nothing flagged), or why it was refused.
@@ -75,11 +76,11 @@ def synthetic(figure, ms, seeds, frames):
                 right = sum(placed.get(lbl) == seg for lbl, seg in truth_segment.items())
                 a, b = scoring.score(labelled, truth, subject.figure), scoring.score(free, truth, subject.figure)
                 kept = [n for n in a if n in b and b[n].error <= KEEP_FACTOR * a[n].error + KEEP_MARGIN]
-                worst = max(a, key=lambda n: (b[n].error if n in b else np.inf) - a[n].error)
-                wb = b[worst].error * 1000 if worst in b else np.nan
+                worst = max((n for n in a if n in b), key=lambda n: b[n].error - a[n].error)
+                part = f"  ({free.found['part']} alone)" if free.found and free.found["part"] else ""
                 print(f"{motion:7s} {sta * 1000:6.0f} {seed:4d} {right:5d}/{len(truth_segment):<5d} "
-                      f"{len(kept):6d}/{len(a):<5d} {worst:>12s} {wb:5.1f}/{a[worst].error * 1000:5.1f} mm "
-                      f"{t2 - t1:7.2f} {t1 - t0:8.2f}")
+                      f"{len(kept):6d}/{len(a):<5d} {worst:>12s} {b[worst].error * 1000:5.1f}/"
+                      f"{a[worst].error * 1000:5.1f} mm {t2 - t1:7.2f} {t1 - t0:8.2f}{part}")
     if times:
         print(f"labels-free solve, {frames} frames x 41 markers: median {np.median(times):.2f} s, "
               f"worst {max(times):.2f} s")
