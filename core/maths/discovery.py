@@ -313,7 +313,7 @@ def discover(capture, figure, name=None, candidates=None, part=""):
     sets = [ms for ms in (candidates if candidates is not None else msmod.bundled()) if ms.figure in ("", figure.name)]
     aside = ()
     if part == LOWER_BODY:
-        whole, (whole_by, _) = art.trees[0], _placed(s, P, art, found.segments, figure, sets)
+        whole = art.trees[0]
         art, found = _lower_body(P, art, found, figure, labels, source)
         aside = tuple(labels[m] for c in whole if c not in art.trees[0] for m in art.clusters[c])
     elif part:
@@ -323,7 +323,7 @@ def discover(capture, figure, name=None, candidates=None, part=""):
                        f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
                        f"{len(clusters)} rigid clusters)")
     if part == LOWER_BODY:
-        placed_by, placed = _lower_placement(s, P, art, found.segments, figure, sets, whole_by, source)
+        placed_by, placed = _lower_placement(s, P, art, found.segments, figure, sets, source)
     else:
         placed_by, placed = _placed(s, P, art, found.segments, figure, sets)
     art = replace(art, clusters=_on_the_axis(s, P[art.frames], art, found.segments, figure))
@@ -364,22 +364,24 @@ def _placed(s, P, art, segments, figure, sets):
     return placement.place(P[art.frames], art, segments, figure, sets)
 
 
-def _lower_placement(s, P, art, segments, figure, sets, whole_by, source):
-    """The lower body's placement: the best set's where it places left and right alike (the
-    thighs and shanks both, :func:`core.maths.placement.mirrored`), else the whole person's set's
-    where that does and places as many markers. The legs alone cannot tell a lateral knee marker
-    from a medial one in a set that has both. Raises NoPerson where neither does."""
+def _lower_placement(s, P, art, segments, figure, sets, source):
+    """The lower body's placement: the best set's where it places left and right alike (the thighs
+    and shanks both, :func:`core.maths.placement.mirrored`), else, of the sets that alone place as
+    many markers alike, the one that misfits least. The legs alone cannot tell a lateral knee
+    marker from a medial one in a set that has both (and placing with every set at once leaves a set
+    the segments another places). Raises NoPerson where none does."""
     paired = {name for name in segments.values() if figure.segment(name).children}
+    count = lambda placed: sum(len(p.labels) for p in placed)       # noqa: E731
     by, placed = _placed(s, P, art, segments, figure, sets)
     if placement.mirrored(placed, paired):
         return by, placed
-    if whole_by is not None and whole_by is not by:
-        kept = _placed(s, P, art, segments, figure, [whole_by])
-        if placement.mirrored(kept[1], paired) and \
-                sum(len(p.labels) for p in kept[1]) >= sum(len(p.labels) for p in placed):
-            return kept
-    raise NoPerson(f"{source}: no lower body found: its placement as {by.name}'s lays the left and right markers "
-                   "unlike")
+    alike = [(count(p), -sum(x.rms for x in p), k, b, p) for k, (b, p) in
+             enumerate(_placed(s, P, art, segments, figure, [ms]) for ms in sets)
+             if b is not None and count(p) >= count(placed) and placement.mirrored(p, paired)]
+    if not alike:
+        raise NoPerson(f"{source}: no lower body found: its placement as {by.name}'s lays the left and right "
+                       "markers unlike, and no set places as many alike")
+    return max(alike)[3:]
 
 
 def lower_body(figure):

@@ -441,24 +441,32 @@ def test_a_walk_whose_arms_lay_implausibly_solves_its_lower_body(figure, marker_
     assert not any(w.startswith("marker ") and "moves rigidly with" in w for w in lower.warnings)
 
 
-def test_a_lower_body_placed_unlike_on_its_two_sides_is_refused(figure, marker_set):
-    """Seed 6: the legs alone fit Shogun's set best, with the right knee's lateral marker read as
-    its medial one (two markers and two joints keep every distance either way) and the left's as
-    lateral; the set that placed the whole person (Plug-in Gait's) leaves the pelvis unplaced. No
-    lower body, said so; 'auto' keeps the whole layout's refusal."""
+def test_a_lower_body_is_placed_alike_on_its_two_sides(figure, marker_set):
+    """Seed 6: placed with every set at once, the legs alone fit Shogun's set best, its right knee's
+    lateral marker read as the medial one (two markers and two joints keep every distance either
+    way) and the left's as lateral. Of the sets that alone place as many markers alike on both
+    sides, the least misfit places them; every marker on its segment."""
     _, cap, _ = _take(figure, marker_set, seed=6, sta=0.015, frames=5000, motion="gait")
     anon = _numbered(cap, 6)
+    back = dict(zip(anon.labels, cap.labels))
+    found = discovery.discover(anon, figure, part="lower body")
+    assert set(found.placed_as.values()) == {"optitrack_conventional"}
+    legs = {figure.segments[k].name for k in discovery.lower_body(figure)}
+    laid = {back[label]: seg for seg, labels in found.segments.items() for label in labels}
+    assert laid == {m.label: m.segment for m in marker_set.markers if m.segment in legs}
+    knees = {m.segment: m.label for m in found.markerset.markers if m.segment.endswith("Thigh")
+             and m.position is not None and "Knee" in m.label}
+    assert knees == {"LeftThigh": "LKneeOut", "RightThigh": "RKneeOut"}
+
+
+def test_a_lower_body_no_set_places_alike_is_refused(figure, marker_set, monkeypatch):
+    """Where no set places the legs' two sides alike, there is no lower body, said so."""
+    _, cap, _ = _take(figure, marker_set, seed=4)
+    monkeypatch.setattr(placement, "mirrored", lambda placed, paired=(): False)
     with pytest.raises(discovery.NoPerson) as err:
-        discovery.discover(anon, figure, part="lower body")
-    assert str(err.value) == ("numbered.c3d: no lower body found: its placement as shogun_frontwaist's lays the "
-                              "left and right markers unlike")
-    shown = skeleton.solve(anon, figure, segments="motion")
-    with pytest.raises(skeleton.Implausible) as err:
-        skeleton.solve(anon, figure)
-    assert str(err.value) == (
-        f"the segments found from the motion give an implausible skeleton ({plausibility.reasons(shown)}); "
-        f"{shown.matched}. Map the labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o "
-        "corr.txt writes what was found, to edit), or see the flagged result with --segments motion")
+        discovery.discover(replace(_numbered(cap, 4), source="walk.c3d"), figure, part="lower body")
+    assert str(err.value) == ("walk.c3d: no lower body found: its placement as cmu41's lays the left and right "
+                              "markers unlike, and no set places as many alike")
 
 
 def _assert_lower_body(figure, marker_set, subject, cap, truth, anon, why):
