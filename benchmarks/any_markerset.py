@@ -74,7 +74,9 @@ def synthetic(figure, ms, seeds, frames):
                 placed = {back[lbl]: seg for seg, lbls in (free.found or {"segments": {}})["segments"].items()
                           for lbl in lbls}
                 right = sum(placed.get(lbl) == seg for lbl, seg in truth_segment.items())
-                a, b = scoring.score(labelled, truth, subject.figure), scoring.score(free, truth, subject.figure)
+                # fixed joints are the figure's, placed by their parent's frame: not the motion's to find
+                a, b = ({n: j for n, j in scoring.score(sol, truth, subject.figure).items() if j.kind != "fixed"}
+                        for sol in (labelled, free))
                 kept = [n for n in a if n in b and b[n].error <= KEEP_FACTOR * a[n].error + KEEP_MARGIN]
                 worst = max((n for n in a if n in b), key=lambda n: b[n].error - a[n].error)
                 part = f"  ({free.found['part']} alone)" if free.found and free.found["part"] else ""

@@ -322,11 +322,11 @@ def discover(capture, figure, name=None, candidates=None, part=""):
         raise NoPerson(f"{source}: no person found: the motion joins {len(found.segments)} segment(s) of "
                        f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
                        f"{len(clusters)} rigid clusters)")
-    if part == LOWER_BODY:
-        placed_by, placed = _lower_placement(s, P, art, found.segments, figure, sets, source)
-    else:
-        placed_by, placed = _placed(s, P, art, found.segments, figure, sets)
     art = replace(art, clusters=_on_the_axis(s, P[art.frames], art, found.segments, figure))
+    if part == LOWER_BODY:
+        placed_by, placed = _lower_placement(P[art.frames], art, found.segments, figure, sets, source)
+    else:
+        placed_by, placed = placement.place(P[art.frames], art, found.segments, figure, sets)
     transferred = {m: marker for p in placed for m, marker in p.labels.items()}
     taken = {marker.label for marker in transferred.values()}
     unique = tokens(labels, taken)
@@ -358,13 +358,7 @@ def discover(capture, figure, name=None, candidates=None, part=""):
                      set_aside=aside)
 
 
-def _placed(s, P, art, segments, figure, sets):
-    """The placement (:func:`core.maths.placement.place`) of the clusters laid on ``segments``."""
-    art = replace(art, clusters=_on_the_axis(s, P[art.frames], art, segments, figure))
-    return placement.place(P[art.frames], art, segments, figure, sets)
-
-
-def _lower_placement(s, P, art, segments, figure, sets, source):
+def _lower_placement(X, art, segments, figure, sets, source):
     """The lower body's placement: the best set's where it places left and right alike (the thighs
     and shanks both, :func:`core.maths.placement.mirrored`), else, of the sets that alone place as
     many markers alike, the one that misfits least. The legs alone cannot tell a lateral knee
@@ -372,11 +366,11 @@ def _lower_placement(s, P, art, segments, figure, sets, source):
     the segments another places). Raises NoPerson where none does."""
     paired = {name for name in segments.values() if figure.segment(name).children}
     count = lambda placed: sum(len(p.labels) for p in placed)       # noqa: E731
-    by, placed = _placed(s, P, art, segments, figure, sets)
+    by, placed = placement.place(X, art, segments, figure, sets)
     if placement.mirrored(placed, paired):
         return by, placed
     alike = [(count(p), -sum(x.rms for x in p), k, b, p) for k, (b, p) in
-             enumerate(_placed(s, P, art, segments, figure, [ms]) for ms in sets)
+             enumerate(placement.place(X, art, segments, figure, [ms]) for ms in sets)
              if b is not None and count(p) >= count(placed) and placement.mirrored(p, paired)]
     if not alike:
         raise NoPerson(f"{source}: no lower body found: its placement as {by.name}'s lays the left and right "
