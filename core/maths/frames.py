@@ -451,10 +451,11 @@ def _symmetric_solve(m, rhs):
     a, b, c, d, e, f = m
     c00, c11, c22 = b * c - f * f, a * c - e * e, a * b - d * d
     c01, c02, c12 = e * f - d * c, d * f - b * e, d * e - a * f
+    x, y, z = rhs
     with np.errstate(all="ignore"):
         k = 1.0 / (a * c00 + d * c01 + e * c02)
-    x, y, z = rhs
-    return (k * (c00 * x + c01 * y + c02 * z), k * (c01 * x + c11 * y + c12 * z), k * (c02 * x + c12 * y + c22 * z))
+        return (k * (c00 * x + c01 * y + c02 * z), k * (c01 * x + c11 * y + c12 * z),
+                k * (c02 * x + c12 * y + c22 * z))
 
 
 def _product(a, b, transpose_first=False):

@@ -145,6 +145,25 @@ def test_best_rotations_agree_with_the_svd_kabsch(monkeypatch):
     np.testing.assert_allclose(S[:, :2], sv[:, :2], rtol=1e-9)
 
 
+def test_best_rotations_of_a_cluster_without_spread_are_quiet():
+    """A cross-covariance of zero (a cluster whose markers coincide in a frame, or none seen) makes
+    the Newton step's matrix singular: that row is solved by the SVD as the others are, and no
+    numpy warning is raised on the way."""
+    import warnings
+    rng = np.random.default_rng(3)
+    truth = rotvec_to_matrix(rng.normal(size=(6, 3)))
+    K = truth @ np.diag([3.0, 2.0, 0.5])
+    K[[1, 4]] = 0.0
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", RuntimeWarning)
+        R, _ = frames.best_rotations(K, truth)
+    U, _, Vt = np.linalg.svd(np.swapaxes(K, 1, 2))
+    V = np.swapaxes(Vt, 1, 2)
+    V[:, :, 2] *= np.sign(np.linalg.det(V) * np.linalg.det(U))[:, None]
+    np.testing.assert_allclose(R, V @ np.swapaxes(U, 1, 2), atol=1e-9)
+    np.testing.assert_allclose(R[[0, 2, 3, 5]], truth[[0, 2, 3, 5]], atol=1e-9)
+
+
 def test_meeting_point_keeps_the_child_markers_at_their_distances():
     """A centre that wobbles in its parent's frame, two child markers at exact distances from the
     true centre: the wobble along the markers' directions goes; across them (where two distances
