@@ -199,14 +199,17 @@ def _correlate(args):
 
 
 def _correlate_found(args, cap):
-    """``correlate --auto``: what the motion finds, as a correlation and the marker set it names;
+    """``correlate --auto``: what the motion finds, as a correlation and the marker set it names
+    (the part of the person a solve would lay: the lower body alone where it solves only that);
     with ``--static``, the landmarks those takes calibrate appended (their capture labels)."""
     from .formats import atm, c3d, correlation
-    from .maths import tracks
+    from .maths import skeleton, tracks
     if args.markerset:
         raise CoreError("correlate: --auto finds the segments from the motion; it takes no --markerset")
     statics = [c3d.read(path) for path in args.static]
-    found, labels, columns, notes = tracks.found_columns([cap, *statics], atm.read(args.figure))
+    figure = atm.read(args.figure)
+    part = skeleton.motion_part([cap, *statics], figure)
+    found, labels, columns, notes = tracks.found_columns([cap, *statics], figure, part=part)
     _, ms_path = correlation.write_found(args.out, labels, columns, found.markerset, found.reasons())
     for line in [*found.lines(), *notes]:
         progress(line)

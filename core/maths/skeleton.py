@@ -29,7 +29,7 @@ from .plausibility import Implausible, Uncertain
 from .smoothing import noise_pass
 
 __all__ = ["BALL", "FIXED", "HINGE", "UNSOLVED", "Implausible", "JointSolution", "Solution", "Take", "Uncertain",
-           "frame_axes", "solve"]
+           "frame_axes", "motion_part", "solve"]
 
 _NAN3 = np.full(3, np.nan)
 
@@ -480,6 +480,34 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     worse = plausibility.reasons(motion)
     motion = _whole_or_lower(motion, worse, args, progress, Implausible(f"{why}, and so does the motion ({worse})"))
     return replace(motion, warnings=(f"{why}: the segments were found from the motion",) + motion.warnings)
+
+
+def motion_part(captures, figure):
+    """The part of the person an 'auto' solve with the default options lays once the motion finds
+    the segments (what ``correlate --auto`` writes).
+
+    Parameters
+    ----------
+    captures : list of Capture
+    figure : Figure
+
+    Returns
+    -------
+    str
+        '' the whole person (also where 'auto' would refuse both it and the lower body alone), or
+        LOWER_BODY where it solves the lower body alone.
+
+    Raises
+    ------
+    CoreError
+        The motion finds no person (``discovery.NoPerson``).
+    """
+    args = (list(captures), figure, None, None, None, None, "auto", 30, True, None, "fused")
+    solution = _Solver(*args, "motion").solve()
+    try:
+        return _whole_or_lower(solution, plausibility.reasons(solution), args, None, Implausible("")).found["part"]
+    except (Implausible, Uncertain):
+        return ""
 
 
 def _whole_or_lower(solution, bad, args, progress, implausible):

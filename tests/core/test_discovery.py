@@ -8,9 +8,10 @@ import numpy as np
 import pytest
 from conftest import shared_or_skip
 
+from core import cli
 from core import tolerances as tol
 from core.errors import CoreError
-from core.formats import c3d, markerset
+from core.formats import c3d, correlation, markerset
 from core.maths import articulation, discovery, mapping, placement, plausibility, segmentation, skeleton, tracks
 from core.maths.rotations import rotvec_to_matrix
 from core.model import points
@@ -404,13 +405,14 @@ def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure, 
         "edit), or see the result with --segments motion")
 
 
-def test_a_walk_whose_upper_body_is_not_told_apart_solves_its_lower_body(figure, marker_set):
+def test_a_walk_whose_upper_body_is_not_told_apart_solves_its_lower_body(figure, marker_set, tmp_path):
     """A numbered walk with 15 mm of thigh soft tissue whose chest and head markers the motion
     merges into one cluster: the layout lays the legs and arms and leaves that cluster out. It has
     more markers than any cluster laid, so the whole layout has not found the body (low confidence;
     'motion' shows it). Laid alone, the pelvis and legs lay as before with high confidence: 'auto'
     solves them, every marker on its segment and every joint within 1.2x (+0.5 mm) of the labelled
-    solve's error from the truth, says why, and sets the rest of the person aside."""
+    solve's error from the truth, says why, and sets the rest of the person aside; `correlate --auto`
+    writes that lower body."""
     subject, cap, truth = _take(figure, marker_set, seed=5, sta=0.015, frames=5000, motion="gait")
     anon = _numbered(cap, 5)
     back = dict(zip(anon.labels, cap.labels))
@@ -422,9 +424,14 @@ def test_a_walk_whose_upper_body_is_not_told_apart_solves_its_lower_body(figure,
     assert found["confidence"] == "low"
     lower = _assert_lower_body(figure, marker_set, subject, cap, truth, anon, "the segments found from the motion "
                                "are uncertain (confidence low)")
+    assert skeleton.motion_part([anon], figure) == "lower body"
     found, labels, columns, _ = tracks.found_columns([anon], figure, part=lower.found["part"])
-    assert {labels[k]: m.segment for k, m in columns.items()} == {
-        label: seg for seg, laid in lower.found["segments"].items() for label in laid}
+    laid = {label: seg for seg, labels_ in lower.found["segments"].items() for label in labels_}
+    assert {labels[k]: m.segment for k, m in columns.items()} == laid
+    c3d.write(tmp_path / "walk.c3d", anon)
+    assert cli.main(["correlate", str(tmp_path / "walk.c3d"), "--auto", "-o", str(tmp_path / "found.txt")]) == 0
+    written = correlation.read(tmp_path / "found.txt")
+    assert {left for left, right, _ in written.pairs if right is not None} == set(laid)
 
 
 def test_a_walk_whose_arms_lay_implausibly_solves_its_lower_body(figure, marker_set):
@@ -594,7 +601,6 @@ def test_cli_correlate_auto_round_trips_through_solve(tmp_path, figure, marker_s
     with the exact message; `--auto` takes no marker set."""
     import json
 
-    from core import cli
     from core.formats import correlation
     _, cap, _ = _take(figure, marker_set, seed=3, frames=2000)
     c3d.write(tmp_path / "numbered.c3d", _numbered(cap, 3))
