@@ -170,6 +170,10 @@ class _Solver:
                                           f"not solved: the frame of {parent.name!r} is never available")
         if not entries:
             self.framing.from_parent(seg)
+            found = self.discovery
+            if found is not None and found.set_aside and seg.name not in found.segments:
+                return JointSolution.unsolved(name, seg.name, parent.name, f"not solved: only the {found.part} was "
+                                              "laid from the motion; the rest of the person's markers are set aside")
             return JointSolution.unsolved(name, seg.name, parent.name,
                                           "no markers on the segment; the joint cannot be solved")
         if len(entries) >= 3:

@@ -495,6 +495,11 @@ def _assert_lower_body(figure, marker_set, subject, cap, truth, anon, why):
     b = scoring.score(lower, truth, subject.figure)
     kept = {j.name for j in lower.joints if j.solved and j.kind != "fixed"}
     assert kept == {"LeftHip", "LeftKnee", "LeftAnkle", "RightHip", "RightKnee", "RightAnkle"}
+    aside = [j for j in lower.joints if not j.solved and j.segment not in legs]
+    assert {j.name for j in aside} == {"Waist", "UpperNeck", "LeftShoulder", "LeftElbow", "LeftWrist",
+                                       "RightShoulder", "RightElbow", "RightWrist"}
+    assert {j.warnings for j in aside} == {("not solved: only the lower body was laid from the motion; the rest of "
+                                            "the person's markers are set aside",)}
     for name in kept:
         assert b[name].error <= 1.2 * a[name].error + 0.0005, name
     reasons = discovery.discover(anon, figure, part="lower body").reasons()
