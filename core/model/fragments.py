@@ -78,10 +78,12 @@ def join(capture, apart=()):
         The capture (the same object where nothing joins), and one note per joined label naming
         its pieces.
     """
+    named = pieces(capture)
+    if not named:
+        return capture, ()
     valid = capture.valid
-    columns = np.arange(capture.n_markers)
     take, drop, notes = {}, [], []
-    for first, others in pieces(capture).items():
+    for first, others in named.items():
         group = sorted([first, *others], key=lambda c: _first_seen(valid[:, c]))
         held = valid[:, first].copy()
         joined = []
@@ -109,7 +111,7 @@ def join(capture, apart=()):
             positions[seen, first] = capture.positions[seen, c]
             residuals[seen, first] = capture.residuals[seen, c]
             masks[seen, first] = capture.camera_masks[seen, c]
-    keep = np.setdiff1d(columns, drop)
+    keep = np.setdiff1d(np.arange(capture.n_markers), drop)
     joined_capture = replace(capture, labels=tuple(capture.labels[k] for k in keep), positions=positions[:, keep],
                              residuals=residuals[:, keep], camera_masks=masks[:, keep],
                              parameters=_point_lists_kept(capture.parameters, keep, capture.n_markers))
