@@ -392,11 +392,8 @@ def lower_body(figure):
         Segment indices.
     """
     names = {seg.name for seg in figure.segments}
-    out, stack = {figure.root.index}, []
-    for c in figure.root.children:
-        name = figure.segments[c].name
-        if mapping.mirror(name) != name and mapping.mirror(name) in names:
-            stack.append(c)
+    out = {figure.root.index}
+    stack = [c for c in figure.root.children if mapping.has_mirror(figure.segments[c].name, names)]
     while stack:
         k = stack.pop()
         out.add(k)

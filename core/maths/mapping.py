@@ -140,6 +140,21 @@ def mirror(name):
     return re.sub(r"^([LR])(?=[A-Z_.])", lambda m: "R" if m.group(1) == "L" else "L", name)
 
 
+def has_mirror(name, names):
+    """Whether a segment ``name`` has a left/right twin among ``names`` (a limb's segment).
+
+    Parameters
+    ----------
+    name : str
+    names : collection of str
+
+    Returns
+    -------
+    bool
+    """
+    return mirror(name) != name and mirror(name) in names
+
+
 def _figure_places(figure):
     """Per segment (height m, distance from the root's vertical m) at rest: the middle of its joint
     and its first child's, or for a leaf LEAF_REACH beyond its joint away from its parent's."""
@@ -278,7 +293,7 @@ class _Layout:
         self.figure, self.adj, self.fplace, self.dplace = figure, adjacency, fplace, dplace
         self.bones = bones or {}
         names = {seg.name for seg in figure.segments}
-        self.limb = [mirror(seg.name) != seg.name and mirror(seg.name) in names for seg in figure.segments]
+        self.limb = [has_mirror(seg.name, names) for seg in figure.segments]
         joints = np.array([seg.joint.center for seg in figure.segments])
         self.lengths = np.linalg.norm(joints[:, None] - joints[None], axis=-1)
         self.turns = [bool(seg.joint.rotations) for seg in figure.segments]

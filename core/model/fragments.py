@@ -82,7 +82,8 @@ def join(capture, apart=()):
     if not named:
         return capture, ()
     valid = capture.valid
-    take, drop, notes = {}, [], []
+    name = capture.file_name or "the capture"
+    take, notes = {}, []
     for first, others in named.items():
         group = sorted([first, *others], key=lambda c: _first_seen(valid[:, c]))
         held = valid[:, first].copy()
@@ -95,8 +96,6 @@ def join(capture, apart=()):
         if not joined:
             continue
         take[first] = joined
-        drop += joined
-        name = capture.file_name or "the capture"
         notes.append(f"{name}: {capture.labels[first]!r} is one marker in {len(joined) + 1} pieces the file "
                      f"names alike, never seen in one frame ({', '.join(capture.labels[c] for c in joined)}): "
                      "joined")
@@ -111,7 +110,7 @@ def join(capture, apart=()):
             positions[seen, first] = capture.positions[seen, c]
             residuals[seen, first] = capture.residuals[seen, c]
             masks[seen, first] = capture.camera_masks[seen, c]
-    keep = np.setdiff1d(np.arange(capture.n_markers), drop)
+    keep = np.setdiff1d(np.arange(capture.n_markers), [c for joined in take.values() for c in joined])
     joined_capture = replace(capture, labels=tuple(capture.labels[k] for k in keep), positions=positions[:, keep],
                              residuals=residuals[:, keep], camera_masks=masks[:, keep],
                              parameters=_point_lists_kept(capture.parameters, keep, capture.n_markers))
