@@ -15,6 +15,8 @@
    only (labels no set names; on rigid plates, so that soft tissue moves each plate as a whole)
    and whose static trial also carries landmarks_lowerbody's landmarks; per cell the worst leg
    joint and the worst knee along its axis, the walk alone and with the static trial.
+5. Upper-body studies: part 1's takes without the pelvis's and legs' markers (a seated subject's
+   chest, head and arms), '(upper body alone)' where the trunk, head and arms were laid alone.
 
     python benchmarks/any_markerset.py [--seeds 2] [--frames 5000]
 """
@@ -33,7 +35,7 @@ sys.path.insert(0, str(ROOT))
 from core.errors import CoreError  # noqa: E402
 from core.files import ASSETS  # noqa: E402
 from core.formats import atm, c3d, markerset  # noqa: E402
-from core.maths import skeleton  # noqa: E402
+from core.maths import discovery, skeleton  # noqa: E402
 from core.synthetic import clusters, scoring, subjects  # noqa: E402
 
 SHARED = ROOT.parent / "shared" / "data" / "c3d"
@@ -48,8 +50,19 @@ def numbered(cap, seed):
     return replace(cap, labels=tuple(f"M{order[i] + 1:02d}" for i in range(len(cap.labels))), source="numbered.c3d")
 
 
-def synthetic(figure, ms, seeds, frames):
-    truth_segment = {m.label: m.segment for m in ms.markers}
+def _without(cap, ms, segments):
+    """The take without the markers ``ms`` puts on ``segments``."""
+    segment = {m.label: m.segment for m in ms.markers}
+    keep = [k for k, label in enumerate(cap.labels) if segment[label] not in segments]
+    return replace(cap, labels=tuple(cap.labels[k] for k in keep), positions=cap.positions[:, keep],
+                   residuals=cap.residuals[:, keep], camera_masks=cap.camera_masks[:, keep])
+
+
+def synthetic(figure, ms, seeds, frames, without=()):
+    """Part 1 (and part 5: ``without`` the pelvis's and legs' markers, an upper-body study)."""
+    truth_segment = {m.label: m.segment for m in ms.markers if m.segment not in without}
+    if without:
+        print(f"\nwithout the markers of {', '.join(sorted(without))}")
     print(f"{'motion':7s} {'sta mm':>6s} {'seed':>4s} {'on segment':>11s} {'joints kept':>12s} {'worst':>24s} "
           f"{'free s':>7s} {'labels s':>8s}")
     times = []
@@ -59,6 +72,7 @@ def synthetic(figure, ms, seeds, frames):
                 subject = subjects.make_subject(figure, ms, seed=seed, proportions=0.05, placement=0.01)
                 cap, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta, gaps=0.02,
                                                       motion=motion)
+                cap = _without(cap, ms, without) if without else cap
                 anon = numbered(cap, seed)
                 t0 = time.perf_counter()
                 labelled = skeleton.solve(cap, figure)
@@ -84,7 +98,7 @@ def synthetic(figure, ms, seeds, frames):
                       f"{len(kept):6d}/{len(a):<5d} {worst:>12s} {b[worst].error * 1000:5.1f}/"
                       f"{a[worst].error * 1000:5.1f} mm {t2 - t1:7.2f} {t1 - t0:8.2f}{part}")
     if times:
-        print(f"labels-free solve, {frames} frames x 41 markers: median {np.median(times):.2f} s, "
+        print(f"labels-free solve, {frames} frames x {len(truth_segment)} markers: median {np.median(times):.2f} s, "
               f"worst {max(times):.2f} s")
 
 
@@ -210,6 +224,8 @@ def main(argv=None):
     real(figure)
     unlabelled(figure)
     calibrated(figure, list(range(1, 1 + 2 * args.seeds)), 3000)
+    synthetic(figure, ms, list(range(3, 3 + args.seeds)), args.frames,
+              without={figure.segments[k].name for k in discovery.lower_body(figure)})
 
 
 if __name__ == "__main__":

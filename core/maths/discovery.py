@@ -16,7 +16,7 @@ from ..formats import axes
 from ..formats import markerset as msmod
 from ..model import points
 from ..model.markerset import Marker, MarkerSet
-from ..model.solution import LOWER_BODY
+from ..model.solution import LOWER_BODY, PARTS, UPPER_BODY
 from . import anatomy, articulation, mapping, placement, segmentation
 from .nans import nanmedian
 
@@ -61,9 +61,10 @@ class Discovery:
         The lab axis taken as up where the capture states none ('+Z' unless that laid the
         person with low confidence and another axis does not).
     part : str
-        '' (the whole person), or LOWER_BODY: the pelvis and legs alone (:func:`discover`).
+        '' (the whole person), LOWER_BODY (the pelvis and legs alone) or UPPER_BODY (the trunk,
+        head and arms alone) (:func:`discover`).
     set_aside : tuple of str
-        LOWER_BODY: the markers of the person's other clusters, left out.
+        A part's: the markers of the person's other clusters, left out.
     """
 
     markerset: MarkerSet
@@ -272,7 +273,10 @@ def discover(capture, figure, name=None, candidates=None, part=""):
     part : str
         '' the whole person; LOWER_BODY the clusters the whole layout lays on the pelvis and legs
         (:func:`lower_body`), laid again without the rest: where arms and head barely move against
-        the trunk (a walk) and their segments cannot be told apart, the legs still can.
+        the trunk (a walk) and their segments cannot be told apart, the legs still can; UPPER_BODY
+        the clusters laid on the trunk, head and arms alone (:func:`upper_body`), the figure's
+        pelvis and legs taking none: an upper-body study (a seated subject, no leg markers), whose
+        head the whole figure could as well lay on a pelvis.
 
     Returns
     -------
@@ -284,7 +288,9 @@ def discover(capture, figure, name=None, candidates=None, part=""):
         No markers; markers that do not move (:class:`core.maths.segmentation.NoMotion`'s
         reason); no rigid cluster of three markers; fewer than MIN_PERSON_SEGMENTS segments laid;
         LOWER_BODY: a pelvis or leg segment the whole layout leaves empty, or a layout of the legs
-        alone that differs from the whole one's.
+        alone that differs from the whole one's; UPPER_BODY: no cluster on the trunk, or a layout
+        that differs without the clusters it leaves out; a part: no bundled set places its left and
+        right alike where the best does not.
     """
     source = capture.file_name or "the capture"
     cols = [i for i, k in enumerate(capture.point_kinds) if k == points.MARKER]
@@ -312,19 +318,19 @@ def discover(capture, figure, name=None, candidates=None, part=""):
         found, up = _other_up(P, art, figure, labels, found)
     sets = [ms for ms in (candidates if candidates is not None else msmod.bundled()) if ms.figure in ("", figure.name)]
     aside = ()
-    if part == LOWER_BODY:
+    if part in PARTS:
         whole = art.trees[0]
-        art, found = _lower_body(P, art, found, figure, labels, source)
+        art, found = (_lower_body if part == LOWER_BODY else _upper_body)(P, art, found, figure, labels, source)
         aside = tuple(labels[m] for c in whole if c not in art.trees[0] for m in art.clusters[c])
     elif part:
-        raise CoreError(f"part must be '' or {LOWER_BODY!r}, not {part!r}")
+        raise CoreError(f"part must be '', {LOWER_BODY!r} or {UPPER_BODY!r}, not {part!r}")
     if len(found.segments) < tol.MIN_PERSON_SEGMENTS:
         raise NoPerson(f"{source}: no person found: the motion joins {len(found.segments)} segment(s) of "
                        f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
                        f"{len(clusters)} rigid clusters)")
     art = replace(art, clusters=_on_the_axis(s, P[art.frames], art, found.segments, figure))
-    if part == LOWER_BODY:
-        placed_by, placed = _lower_placement(P[art.frames], art, found.segments, figure, sets, source)
+    if part:
+        placed_by, placed = _part_placement(P[art.frames], art, found.segments, figure, sets, source, part)
     else:
         placed_by, placed = placement.place(P[art.frames], art, found.segments, figure, sets)
     transferred = {m: marker for p in placed for m, marker in p.labels.items()}
@@ -358,13 +364,14 @@ def discover(capture, figure, name=None, candidates=None, part=""):
                      set_aside=aside)
 
 
-def _lower_placement(X, art, segments, figure, sets, source):
-    """The lower body's placement: the best set's where it places left and right alike (the thighs
-    and shanks both, :func:`core.maths.placement.mirrored`), else, of the sets that alone place as
-    many markers alike, the one that misfits least. The legs alone cannot tell a lateral knee
-    marker from a medial one in a set that has both (and placing with every set at once leaves a set
-    the segments another places). Raises NoPerson where none does."""
-    paired = {name for name in segments.values() if figure.segment(name).children}
+def _part_placement(X, art, segments, figure, sets, source, part):
+    """A part's placement: the best set's where it places left and right alike (each segment
+    between two joints laid on both sides, :func:`core.maths.placement.mirrored`), else, of the
+    sets that alone place as many markers alike, the one that misfits least. The legs alone cannot
+    tell a lateral knee marker from a medial one in a set that has both (and placing with every set
+    at once leaves a set the segments another places). Raises NoPerson where none does."""
+    laid = set(segments.values())
+    paired = {name for name in laid if figure.segment(name).children and mapping.mirror(name) in laid}
     count = lambda placed: sum(len(p.labels) for p in placed)       # noqa: E731
     by, placed = placement.place(X, art, segments, figure, sets)
     if placement.mirrored(placed, paired):
@@ -373,7 +380,7 @@ def _lower_placement(X, art, segments, figure, sets, source):
              enumerate(placement.place(X, art, segments, figure, [ms]) for ms in sets)
              if b is not None and count(p) >= count(placed) and placement.mirrored(p, paired)]
     if not alike:
-        raise NoPerson(f"{source}: no lower body found: its placement as {by.name}'s lays the left and right "
+        raise NoPerson(f"{source}: no {part} found: its placement as {by.name}'s lays the left and right "
                        "markers unlike, and no set places as many alike")
     return max(alike)[3:]
 
@@ -391,9 +398,31 @@ def lower_body(figure):
     set of int
         Segment indices.
     """
+    return {figure.root.index} | _subtrees(figure, paired=True)
+
+
+def upper_body(figure):
+    """The figure's trunk, head and arms: the subtrees of the root's children that have no
+    left/right twin (the chest, for a figure rooted at the pelvis).
+
+    Parameters
+    ----------
+    figure : Figure
+
+    Returns
+    -------
+    set of int
+        Segment indices, closed under children.
+    """
+    return _subtrees(figure, paired=False)
+
+
+def _subtrees(figure, paired):
+    """The segments of the subtrees of the root's children that have (``paired``) or lack a
+    left/right twin."""
     names = {seg.name for seg in figure.segments}
-    out = {figure.root.index}
-    stack = [c for c in figure.root.children if mapping.has_mirror(figure.segments[c].name, names)]
+    out = set()
+    stack = [c for c in figure.root.children if mapping.has_mirror(figure.segments[c].name, names) == paired]
     while stack:
         k = stack.pop()
         out.add(k)
@@ -429,3 +458,42 @@ def _lower_body(P, art, found, figure, labels, source):
                        "otherwise")
     return cut, again
 
+
+
+def _upper_body(P, art, found, figure, labels, source):
+    """The person's tree laid on the trunk, head and arms alone, cut to the clusters that layout
+    lays and those between them, laid again: (Articulation, Mapping), the clusters cut away set
+    aside. ``found`` (the whole layout) is not used: it may lay a head on the pelvis. Raises
+    NoPerson where the figure has no upper body, no cluster lies on its trunk, or the cut tree
+    lays otherwise."""
+    upper = upper_body(figure)
+    if not upper:
+        raise NoPerson(f"{source}: no upper body found: figure {figure.name!r} has no segment above its pelvis")
+    again = mapping.onto_figure(P, art, figure, labels, within=upper)
+    trunks = sorted(figure.segments[k].name for k in figure.root.children
+                    if k in upper and figure.segments[k].joint.rotations)
+    empty = [name for name in trunks if name not in again.segments.values()]
+    if empty:
+        raise NoPerson(f"{source}: no upper body found: the motion lays no cluster on {', '.join(empty)}")
+    keep = _spanning(art, art.trees[0], set(again.segments))
+    cut = replace(art, trees=(tuple(c for c in art.trees[0] if c in keep),) + art.trees[1:])
+    relaid = mapping.onto_figure(P, cut, figure, labels, within=upper)
+    if relaid.segments != again.segments:
+        raise NoPerson(f"{source}: no upper body found: without the clusters it leaves out its clusters lay "
+                       "otherwise")
+    return cut, relaid
+
+
+def _spanning(art, tree, laid):
+    """The clusters of ``tree`` on the paths between the ``laid`` ones (a scapula between a chest
+    and an upper arm): the tree with every branch that holds no laid cluster pruned."""
+    adjacency = mapping.adjacency(art, tree)
+    keep = set(tree)
+    leaves = [c for c in keep if len(adjacency[c]) <= 1 and c not in laid]
+    while leaves:
+        c = leaves.pop()
+        keep.discard(c)
+        for k in adjacency[c]:
+            if k in keep and k not in laid and sum(x in keep for x in adjacency[k]) <= 1:
+                leaves.append(k)
+    return keep

@@ -202,8 +202,20 @@ class _Body:
     travel: np.ndarray
 
 
-def _adjacency(art, tree):
-    """{cluster: [clusters joined to it]} within ``tree``."""
+def adjacency(art, tree):
+    """The joints of a tree of clusters.
+
+    Parameters
+    ----------
+    art : Articulation
+    tree : sequence of int
+        Cluster indices of one of ``art.trees``.
+
+    Returns
+    -------
+    dict
+        {cluster: [clusters joined to it within ``tree``]}.
+    """
     members = set(tree)
     adjacency = {c: [] for c in tree}
     for link in art.links:
@@ -217,12 +229,12 @@ def _centre(art, tree):
     """The cluster of ``tree`` framed by three or more markers with fewest joints to its farthest
     cluster (of those, the one with most markers): a pelvis or chest, where the tree's largest
     cluster may be a limb's."""
-    adjacency = _adjacency(art, tree)
+    joined = adjacency(art, tree)
 
     def eccentricity(c):
         depth, level, seen = 0, [c], {c}
         while level:
-            level = [k for x in level for k in adjacency[x] if k not in seen]
+            level = [k for x in level for k in joined[x] if k not in seen]
             seen.update(level)
             depth += bool(level)
         return depth
@@ -395,12 +407,14 @@ def _bones(art, tree):
     return out
 
 
-def _layouts(figure, art, tree, dplace, bones=None):
-    """Every (score, {cluster: segment index}) worth comparing, best first."""
-    layout = _Layout(figure, _adjacency(art, tree), _figure_places(figure), dplace, bones)
+def _layouts(figure, art, tree, dplace, bones=None, within=None):
+    """Every (score, {cluster: segment index}) worth comparing, best first; rooted at the segments
+    ``within`` (default: every segment)."""
+    layout = _Layout(figure, adjacency(art, tree), _figure_places(figure), dplace, bones)
+    roots = range(len(figure.segments)) if within is None else within
     out = []
-    for seg in figure.segments:
-        above = len(figure.segments) - layout.subtree(seg.index)
+    for seg in (figure.segments[k] for k in sorted(roots)):
+        above = len(roots) - layout.subtree(seg.index)
         for c in tree:
             score, chosen = layout.best(seg.index, c, None)
             out.append((score + tol.MISSING_SEGMENT * above, dict(chosen)))
@@ -623,11 +637,11 @@ def _decide_sides(body, art, named, figure, labels):
     return "+".join(sorted(used)) or "none"
 
 
-def _sized_layouts(figure, art, tree, body):
+def _sized_layouts(figure, art, tree, body, within=None):
     """Every layout worth comparing at the person's likeliest size, best first, as (score,
     {cluster: segment index}, the clusters' places at its scale): each layout at its best scale of
     STATURE_SCALES, plus that scale's cost, the scales tried from the one nearest the figure's own
-    size outwards while the best score improves."""
+    size outwards while the best score improves; rooted ``within`` (:func:`_layouts`)."""
     bones, best, tried = _bones(art, tree), {}, {}
     scales = sorted(tol.STATURE_SCALES)
 
@@ -637,7 +651,7 @@ def _sized_layouts(figure, art, tree, body):
             size = (np.log(scale) / tol.STATURE_SD) ** 2
             scaled = {key: (length / scale, error / scale) for key, (length, error) in bones.items()}
             places = _data_places(body, tree, scale)
-            layouts = _layouts(figure, art, tree, places, scaled)
+            layouts = _layouts(figure, art, tree, places, scaled, within)
             for total, chosen in layouts:
                 key = tuple(sorted(chosen.items()))
                 if total + size < best.get(key, (np.inf,))[0]:
@@ -663,7 +677,14 @@ def _misplaced(figure, chosen, places):
     return sum(_place_cost(fplace[s], places[c]) >= tol.PLACE_CAP for c, s in judged), len(judged)
 
 
-def onto_figure(positions, art, figure, labels):
+def _sideless(figure, chosen):
+    """A layout ({cluster: segment index}) with left and right not told apart: its mirror image is
+    the same layout, whose sides :func:`_decide_sides` decides after."""
+    names = [seg.name for seg in figure.segments]
+    return {c: frozenset((names[s], mirror(names[s]))) for c, s in chosen.items()}
+
+
+def onto_figure(positions, art, figure, labels, within=None):
     """Lay the person's clusters on the figure's segments.
 
     Parameters
@@ -674,6 +695,10 @@ def onto_figure(positions, art, figure, labels):
     figure : Figure
     labels : sequence of str
         The capture's labels (evidence for sides only).
+    within : set of int or None
+        Segment indices, closed under children (whole subtrees of the figure): the part of the
+        figure the clusters may lie on (the trunk, head and arms of an upper-body study); None the
+        whole figure.
 
     Returns
     -------
@@ -682,16 +707,24 @@ def onto_figure(positions, art, figure, labels):
     Raises
     ------
     CoreError
-        No layout lays a segment on any cluster.
+        No layout lays a segment on any cluster; ``within`` holds a segment without its children.
     """
+    if within is not None:
+        within = set(within)
+        open_ = sorted(figure.segments[k].name for k in within
+                       if not set(figure.segments[k].children) <= within)
+        if open_:
+            raise CoreError(f"within must hold whole subtrees of the figure: {', '.join(open_)} without all "
+                            "its children")
     X = np.asarray(positions, np.float64)[art.frames]
     tree = art.trees[0]
     body = _body(X, art, tree)
-    layouts = _sized_layouts(figure, art, tree, body)
+    layouts = _sized_layouts(figure, art, tree, body, within)
     if not layouts or not layouts[0][1]:
         raise CoreError("no segment of the figure fits the clusters found")
     score, chosen, places = layouts[0]
-    second = next((s for s, ch, _ in layouts[1:] if ch != chosen), np.inf)
+    key = _sideless(figure, chosen)
+    second = next((s for s, ch, _ in layouts[1:] if _sideless(figure, ch) != key), np.inf)
     named = dict(chosen)
     sides = _decide_sides(body, art, named, figure, labels)
     left_out = {c: "no segment of the figure fits it" for c in tree if c not in named}

@@ -20,7 +20,7 @@ from .. import tolerances as tol
 from ..errors import CoreError, FitError
 from ..formats import correlation as corrmod
 from ..model import fragments
-from ..model.solution import BALL, FIXED, HINGE, LOWER_BODY, NO_JOINT_SOLVED, UNSOLVED, JointSolution, Solution, Take
+from ..model.solution import BALL, FIXED, HINGE, NO_JOINT_SOLVED, PARTS, UNSOLVED, JointSolution, Solution, Take
 from . import anatomy, estimates, fusion, plausibility, priors, symmetry
 from . import tracks as tracksmod
 from .frames import frame_axes, white_noise
@@ -440,8 +440,9 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
         (:mod:`core.maths.discovery`); 'auto' the labels where a bundled set names at least
         LABELLED_SHARE of the markers and its skeleton is plausible, else the motion (a warning
         says why); where the motion's whole layout is implausible or of low confidence, its pelvis
-        and legs alone where they lay the same without the rest and solve plausibly (a warning
-        says why, the rest set aside), else a refusal.
+        and legs alone where they lay the same without the rest and solve plausibly, else its
+        trunk, head and arms alone where they do (a warning says why, the rest set aside), else a
+        refusal.
 
     Returns
     -------
@@ -469,7 +470,7 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
         return solution
     bad = plausibility.reasons(solution)
     if solution.found is not None:
-        return _whole_or_lower(solution, bad, args, progress, Implausible(
+        return _whole_or_part(solution, bad, args, progress, Implausible(
             f"the segments found from the motion give an implausible skeleton ({bad}); {solution.matched}. Map the "
             "labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was "
             "found, to edit), or see the flagged result with --segments motion"))
@@ -482,7 +483,7 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     except CoreError as exc:
         raise Implausible(f"{why}, and the motion gives none: {exc}") from None
     worse = plausibility.reasons(motion)
-    motion = _whole_or_lower(motion, worse, args, progress, Implausible(f"{why}, and so does the motion ({worse})"))
+    motion = _whole_or_part(motion, worse, args, progress, Implausible(f"{why}, and so does the motion ({worse})"))
     return replace(motion, warnings=(f"{why}: the segments were found from the motion",) + motion.warnings)
 
 
@@ -498,8 +499,8 @@ def motion_part(captures, figure):
     Returns
     -------
     str
-        '' the whole person (also where 'auto' would refuse both it and the lower body alone), or
-        LOWER_BODY where it solves the lower body alone.
+        '' the whole person (also where 'auto' would refuse it and each part alone), or the part
+        of :data:`core.model.solution.PARTS` it solves alone.
 
     Raises
     ------
@@ -509,16 +510,16 @@ def motion_part(captures, figure):
     args = (list(captures), figure, None, None, None, None, "auto", 30, True, None, "fused")
     solution = _Solver(*args, "motion").solve()
     try:
-        return _whole_or_lower(solution, plausibility.reasons(solution), args, None, Implausible("")).found["part"]
+        return _whole_or_part(solution, plausibility.reasons(solution), args, None, Implausible("")).found["part"]
     except (Implausible, Uncertain):
         return ""
 
 
-def _whole_or_lower(solution, bad, args, progress, implausible):
+def _whole_or_part(solution, bad, args, progress, implausible):
     """A solve whose segments the motion found: as it is where plausible (``bad`` empty) and
-    confident; else its lower body alone (:data:`core.maths.discovery.LOWER_BODY`), where the legs
-    lay the same without the rest of the person and that solve is plausible and confident, with a
-    warning; else the refusal (``implausible``, or :class:`Uncertain`)."""
+    confident; else the first part of the person of PARTS (the lower body, then the upper body,
+    :func:`core.maths.discovery.discover`) that lays alone and solves plausibly and confidently,
+    with a warning; else the refusal (``implausible``, or :class:`Uncertain`)."""
     try:
         if bad:
             raise implausible
@@ -527,14 +528,17 @@ def _whole_or_lower(solution, bad, args, progress, implausible):
     except (Implausible, Uncertain) as refusal:
         whole = (f"the segments found from the motion give an implausible skeleton ({bad})" if bad else
                  f"the segments found from the motion are uncertain (confidence {solution.found['confidence']})")
-        (progress or (lambda message: None))(f"{whole}; laying the {LOWER_BODY} alone")
-        try:
-            lower = _Solver(*args, "motion", LOWER_BODY).solve()
-        except CoreError:
-            raise refusal from None
-        if plausibility.reasons(lower) or lower.found["confidence"] == "low":
-            raise refusal from None
-        note = (f"{whole}: the {LOWER_BODY} alone was laid and solved (its layout the same without the rest, "
-                f"confidence {lower.found['confidence']}); {len(lower.found['set_aside'])} markers of the rest of "
-                "the person set aside")
-        return replace(lower, warnings=(note,) + lower.warnings)
+        for part in PARTS:
+            (progress or (lambda message: None))(f"{whole}; laying the {part} alone")
+            try:
+                alone = _Solver(*args, "motion", part).solve()
+            except CoreError:
+                continue
+            if plausibility.reasons(alone) or alone.found["confidence"] == "low":
+                continue
+            aside = len(alone.found["set_aside"])
+            note = (f"{whole}: the {part} alone was laid and solved (its layout the same without the rest, "
+                    f"confidence {alone.found['confidence']})" +
+                    (f"; {aside} markers of the rest of the person set aside" if aside else ""))
+            return replace(alone, warnings=(note,) + alone.warnings)
+        raise refusal from None

@@ -12,8 +12,11 @@ from ..errors import CoreError
 
 BALL, HINGE, FIXED, UNSOLVED = "ball", "hinge", "fixed", "unsolved"
 NO_JOINT_SOLVED = "no joint could be solved"     # how a solve says it is no result (and its warning starts)
-# The part of a person a found layout may keep alone: its pelvis and legs (core.maths.discovery)
+# The parts of a person a found layout may keep alone (core.maths.discovery): its pelvis and legs,
+# or its trunk, head and arms
 LOWER_BODY = "lower body"
+UPPER_BODY = "upper body"
+PARTS = (LOWER_BODY, UPPER_BODY)
 _NAN3 = np.full(3, np.nan)
 
 

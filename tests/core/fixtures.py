@@ -1,8 +1,11 @@
-"""Small captures with known content, built from arrays."""
+"""Small captures with known content, built from arrays, and synthetic subjects' takes."""
+
+from dataclasses import replace
 
 import numpy as np
 
 from core.formats import c3d
+from core.synthetic import subjects
 
 
 def sample_capture(frames=40, markers=5, channels=3, per_frame=4, seed=0, events=True):
@@ -22,3 +25,25 @@ def sample_capture(frames=40, markers=5, channels=3, per_frame=4, seed=0, events
         analog_labels=tuple(f"ch{i}" for i in range(channels)),
         analog_units=tuple("V" for _ in range(channels)), analog_rate=120.0 * per_frame,
         events=ev)
+
+
+def subject_take(figure, marker_set, seed=3, sta=0.0, frames=3000, motion="random"):
+    """(subject, capture, truth) of a synthetic subject unlike the figure (proportions 5% apart,
+    markers 1 cm from the set's places), thigh soft tissue ``sta`` metres RMS, 2% gaps."""
+    subject = subjects.make_subject(figure, marker_set, seed=seed, proportions=0.05, placement=0.01)
+    cap, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta, gaps=0.02, motion=motion)
+    return subject, cap, truth
+
+
+def numbered(cap, seed):
+    """The same take with its labels replaced by M01..Mnn in random order."""
+    order = np.random.default_rng(seed).permutation(len(cap.labels))
+    return replace(cap, labels=tuple(f"M{order[i] + 1:02d}" for i in range(len(cap.labels))), source="numbered.c3d")
+
+
+def without_segments(cap, marker_set, segments, source):
+    """The take without the markers ``marker_set`` puts on ``segments``, named ``source``."""
+    segment = {m.label: m.segment for m in marker_set.markers}
+    keep = [k for k, label in enumerate(cap.labels) if segment[label] not in segments]
+    return replace(cap, labels=tuple(cap.labels[k] for k in keep), positions=cap.positions[:, keep],
+                   residuals=cap.residuals[:, keep], camera_masks=cap.camera_masks[:, keep], source=source)

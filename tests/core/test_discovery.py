@@ -7,27 +7,16 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from conftest import shared_or_skip
+from fixtures import numbered, subject_take
 
 from core import cli
 from core import tolerances as tol
 from core.errors import CoreError
-from core.formats import c3d, correlation, markerset
-from core.maths import articulation, discovery, mapping, placement, plausibility, segmentation, skeleton, tracks
+from core.formats import c3d, markerset
+from core.maths import articulation, discovery, mapping, placement, segmentation, skeleton
 from core.maths.rotations import rotvec_to_matrix
 from core.model import points
-from core.synthetic import scoring, subjects, synth
-
-
-def _take(figure, marker_set, seed=3, sta=0.0, frames=3000, motion="random"):
-    subject = subjects.make_subject(figure, marker_set, seed=seed, proportions=0.05, placement=0.01)
-    cap, truth = subjects.subject_capture(subject, frames=frames, seed=seed, thigh_sta=sta, gaps=0.02, motion=motion)
-    return subject, cap, truth
-
-
-def _numbered(cap, seed):
-    """The same take with its labels replaced by M01..Mnn in random order."""
-    order = np.random.default_rng(seed).permutation(len(cap.labels))
-    return replace(cap, labels=tuple(f"M{order[i] + 1:02d}" for i in range(len(cap.labels))), source="numbered.c3d")
+from core.synthetic import scoring, synth
 
 
 def _with_points(cap, labels, tracks):
@@ -60,16 +49,16 @@ def _assert_found_as_labelled(figure, marker_set, *, seed, joints=True, **take):
     """The take with its labels numbered in random order: every marker found on the segment its
     label names, and (``joints``) every joint within 1.2x (+0.5 mm) of the labelled solve's error
     from the truth."""
-    subject, cap, truth = _take(figure, marker_set, seed=seed, **take)
-    anon = _numbered(cap, seed)
-    numbered = skeleton.solve(anon, figure)
+    subject, cap, truth = subject_take(figure, marker_set, seed=seed, **take)
+    anon = numbered(cap, seed)
+    free = skeleton.solve(anon, figure)
     by_number = dict(zip(anon.labels, cap.labels))
-    found = {by_number[label]: seg for seg, labels in numbered.found["segments"].items() for label in labels}
+    found = {by_number[label]: seg for seg, labels in free.found["segments"].items() for label in labels}
     assert found == {m.label: m.segment for m in marker_set.markers}
     if joints:
         labelled = skeleton.solve(cap, figure)
         assert labelled.found is None
-        a, b = scoring.score(labelled, truth, subject.figure), scoring.score(numbered, truth, subject.figure)
+        a, b = scoring.score(labelled, truth, subject.figure), scoring.score(free, truth, subject.figure)
         assert set(a) == set(b)
         for name in a:
             assert b[name].error <= 1.2 * a[name].error + 0.0005, name
@@ -96,12 +85,12 @@ def test_a_numbered_walk_with_soft_tissue_finds_every_marker_on_its_segment(figu
 
 
 def test_a_box_and_a_wandering_marker_are_reported_and_left_out(figure, marker_set):
-    _, cap, _ = _take(figure, marker_set, seed=4)
+    _, cap, _ = subject_take(figure, marker_set, seed=4)
     rng = np.random.default_rng(1)
     wander = synth.smooth_path(rng, cap.n_frames, cap.rate, 3, 0.4) + [0.0, 2.0, 1.0]
     box = _box(rng, cap.n_frames, cap.rate)
     labels = tuple(f"box{k}" for k in range(8)) + ("stray",)
-    scene = _with_points(_numbered(cap, 4), labels, box + [wander])
+    scene = _with_points(numbered(cap, 4), labels, box + [wander])
     found = discovery.discover(scene, figure)
     assert found.objects == (labels[:8],)
     assert found.left_out == ("stray",)
@@ -117,7 +106,7 @@ def test_a_box_and_a_wandering_marker_are_reported_and_left_out(figure, marker_s
 def test_swaps_and_ghosts_never_merge_two_segments(figure, marker_set):
     """A knee marker swapped with the ankle marker in three bursts, and a ghost that sits on the
     left thigh's marker for a tenth of the take and on the right shin's for another."""
-    _, cap, _ = _take(figure, marker_set, seed=5)
+    _, cap, _ = subject_take(figure, marker_set, seed=5)
     P = cap.positions.copy()
     L = list(cap.labels)
     knee, ankle = L.index("LKNE"), L.index("LANK")
@@ -136,7 +125,7 @@ def test_swaps_and_ghosts_never_merge_two_segments(figure, marker_set):
 
 
 def test_a_capture_without_a_person_says_so(figure, marker_set):
-    _, cap, _ = _take(figure, marker_set, seed=6, frames=600)
+    _, cap, _ = subject_take(figure, marker_set, seed=6, frames=600)
     rng = np.random.default_rng(2)
     empty = replace(cap, positions=cap.positions[:, :0], labels=(), residuals=cap.residuals[:, :0],
                     camera_masks=cap.camera_masks[:, :0])
@@ -163,7 +152,7 @@ def test_a_capture_without_a_person_says_so(figure, marker_set):
 
 
 def test_a_set_naming_under_the_labelled_share_lets_the_motion_decide(figure, marker_set):
-    _, cap, truth = _take(figure, marker_set, seed=3)
+    _, cap, truth = subject_take(figure, marker_set, seed=3)
     labels = list(cap.labels)
     for k in range(20):
         labels[k] = f"X{k:02d}"
@@ -181,7 +170,7 @@ def test_a_set_naming_under_the_labelled_share_lets_the_motion_decide(figure, ma
 
 def test_an_implausible_labelled_skeleton_gives_way_to_the_motion(figure, marker_set):
     """The left and right thigh and shank labels swapped: the labels' thighs cross the pelvis."""
-    subject, cap, truth = _take(figure, marker_set, seed=3)
+    subject, cap, truth = subject_take(figure, marker_set, seed=3)
     swap = {"LTHI": "RTHI", "RTHI": "LTHI", "LKNE": "RKNE", "RKNE": "LKNE", "LSHN": "RSHN", "RSHN": "LSHN",
             "LANK": "RANK", "RANK": "LANK"}
     crossed = replace(cap, labels=tuple(swap.get(label, label) for label in cap.labels))
@@ -337,8 +326,8 @@ def test_markers_on_a_hinge_axis_go_to_the_proximal_segment(figure, marker_set):
     axes, so they keep their distances to the shank and forearm as well as to the thigh and upper
     arm; the motion puts them where labelled sets do, on the proximal segment."""
     cap, _ = synth.figure_capture(figure, marker_set, frames=1500, seed=5)
-    found = discovery.discover(_numbered(cap, 5), figure)
-    back = dict(zip(_numbered(cap, 5).labels, cap.labels))
+    found = discovery.discover(numbered(cap, 5), figure)
+    back = dict(zip(numbered(cap, 5).labels, cap.labels))
     placed = {back[label]: seg for seg, labels in found.segments.items() for label in labels}
     assert placed == {m.label: m.segment for m in marker_set.markers}
     s = segmentation.spreads(cap.positions)
@@ -405,148 +394,6 @@ def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure, 
         "edit), or see the result with --segments motion")
 
 
-def test_a_walk_whose_upper_body_is_not_told_apart_solves_its_lower_body(figure, marker_set, tmp_path):
-    """A numbered walk with 15 mm of thigh soft tissue whose chest and head markers the motion
-    merges into one cluster: the layout lays the legs and arms and leaves that cluster out. It has
-    more markers than any cluster laid, so the whole layout has not found the body (low confidence;
-    'motion' shows it). Laid alone, the pelvis and legs lay as before with high confidence: 'auto'
-    solves them, every marker on its segment and every joint within 1.2x (+0.5 mm) of the labelled
-    solve's error from the truth, says why, and sets the rest of the person aside; `correlate --auto`
-    writes that lower body."""
-    subject, cap, truth = _take(figure, marker_set, seed=5, sta=0.015, frames=5000, motion="gait")
-    anon = _numbered(cap, 5)
-    back = dict(zip(anon.labels, cap.labels))
-    shown = skeleton.solve(anon, figure, segments="motion")
-    found = shown.found
-    trunk = {m.label for m in marker_set.markers if m.segment == "Chest"}
-    assert trunk <= {back[label] for label in found["left_out"]}
-    assert found["unlaid"] > max(len(labels) for labels in found["segments"].values())
-    assert found["confidence"] == "low"
-    lower = _assert_lower_body(figure, marker_set, subject, cap, truth, anon, "the segments found from the motion "
-                               "are uncertain (confidence low)")
-    assert skeleton.motion_part([anon], figure) == "lower body"
-    found, labels, columns, _ = tracks.found_columns([anon], figure, part=lower.found["part"])
-    laid = {label: seg for seg, labels_ in lower.found["segments"].items() for label in labels_}
-    assert {labels[k]: m.segment for k, m in columns.items()} == laid
-    c3d.write(tmp_path / "walk.c3d", anon)
-    assert cli.main(["correlate", str(tmp_path / "walk.c3d"), "--auto", "-o", str(tmp_path / "found.txt")]) == 0
-    written = correlation.read(tmp_path / "found.txt")
-    assert {left for left, right, _ in written.pairs if right is not None} == set(laid)
-
-
-def test_a_walk_whose_arms_lay_implausibly_solves_its_lower_body(figure, marker_set):
-    """The same with seed 3: the head's markers join the chest's and an upper arm's its forearm's,
-    and the wrists come out 122 mm apart (implausible). The legs alone lay and place as before;
-    no marker of the rest of the person joins them, though a hand swinging with the other side's
-    thigh keeps its distance to that thigh's markers."""
-    subject, cap, truth = _take(figure, marker_set, seed=3, sta=0.015, frames=5000, motion="gait")
-    anon = _numbered(cap, 3)
-    bad = plausibility.reasons(skeleton.solve(anon, figure, segments="motion"))
-    assert "LeftWrist: implausible" in bad
-    lower = _assert_lower_body(figure, marker_set, subject, cap, truth, anon,
-                               f"the segments found from the motion give an implausible skeleton ({bad})")
-    assert not any(w.startswith("marker ") and "moves rigidly with" in w for w in lower.warnings)
-
-
-def test_a_lower_body_is_placed_alike_on_its_two_sides(figure, marker_set):
-    """Seed 6: placed with every set at once, the legs alone fit Shogun's set best, its right knee's
-    lateral marker read as the medial one (two markers and two joints keep every distance either
-    way) and the left's as lateral. Of the sets that alone place as many markers alike on both
-    sides, the least misfit places them; every marker on its segment."""
-    _, cap, _ = _take(figure, marker_set, seed=6, sta=0.015, frames=5000, motion="gait")
-    anon = _numbered(cap, 6)
-    back = dict(zip(anon.labels, cap.labels))
-    found = discovery.discover(anon, figure, part="lower body")
-    assert set(found.placed_as.values()) == {"optitrack_conventional"}
-    legs = {figure.segments[k].name for k in discovery.lower_body(figure)}
-    laid = {back[label]: seg for seg, labels in found.segments.items() for label in labels}
-    assert laid == {m.label: m.segment for m in marker_set.markers if m.segment in legs}
-    knees = {m.segment: m.label for m in found.markerset.markers if m.segment.endswith("Thigh")
-             and m.position is not None and "Knee" in m.label}
-    assert knees == {"LeftThigh": "LKneeOut", "RightThigh": "RKneeOut"}
-
-
-def test_a_lower_body_no_set_places_alike_is_refused(figure, marker_set, monkeypatch):
-    """Where no set places the legs' two sides alike, there is no lower body, said so."""
-    _, cap, _ = _take(figure, marker_set, seed=4)
-    monkeypatch.setattr(placement, "mirrored", lambda placed, paired=(): False)
-    with pytest.raises(discovery.NoPerson) as err:
-        discovery.discover(replace(_numbered(cap, 4), source="walk.c3d"), figure, part="lower body")
-    assert str(err.value) == ("walk.c3d: no lower body found: its placement as cmu41's lays the left and right "
-                              "markers unlike, and no set places as many alike")
-
-
-def _assert_lower_body(figure, marker_set, subject, cap, truth, anon, why):
-    """The numbered take's 'auto' solve is its lower body alone, every marker on its segment, the
-    rest set aside, every joint within 1.2x (+0.5 mm) of the labelled solve's error; returned."""
-    back = dict(zip(anon.labels, cap.labels))
-    lower = skeleton.solve(anon, figure)
-    legs = {figure.segments[k].name for k in discovery.lower_body(figure)}
-    assert legs == {"Hips", "LeftThigh", "LeftShin", "LeftFoot", "RightThigh", "RightShin", "RightFoot"}
-    laid = {back[label]: seg for seg, labels in lower.found["segments"].items() for label in labels}
-    assert laid == {m.label: m.segment for m in marker_set.markers if m.segment in legs}
-    assert {back[label] for label in lower.found["set_aside"]} == {m.label for m in marker_set.markers
-                                                                   if m.segment not in legs}
-    assert lower.found["part"] == "lower body" and lower.found["confidence"] == "high"
-    assert lower.warnings[0] == (
-        f"{why}: the lower body alone was laid and solved (its layout the same without the rest, confidence high); "
-        f"{len(lower.found['set_aside'])} markers of the rest of the person set aside")
-    a = scoring.score(skeleton.solve(cap, figure), truth, subject.figure)
-    b = scoring.score(lower, truth, subject.figure)
-    kept = {j.name for j in lower.joints if j.solved and j.kind != "fixed"}
-    assert kept == {"LeftHip", "LeftKnee", "LeftAnkle", "RightHip", "RightKnee", "RightAnkle"}
-    aside = [j for j in lower.joints if not j.solved and j.segment not in legs]
-    assert {j.name for j in aside} == {"Waist", "UpperNeck", "LeftShoulder", "LeftElbow", "LeftWrist",
-                                       "RightShoulder", "RightElbow", "RightWrist"}
-    assert {j.warnings for j in aside} == {("not solved: only the lower body was laid from the motion; the rest of "
-                                            "the person's markers are set aside",)}
-    for name in kept:
-        assert b[name].error <= 1.2 * a[name].error + 0.0005, name
-    reasons = discovery.discover(anon, figure, part="lower body").reasons()
-    assert {reasons[label] for label in lower.found["set_aside"]} == {"set aside: only the lower body was laid"}
-    return lower
-
-
-def test_the_lower_body_alone_needs_its_pelvis_and_both_legs(figure, marker_set):
-    """A take without the right leg's markers lays no cluster on the right thigh and shin: no lower
-    body, said so; a part the discovery does not know is refused."""
-    _, cap, _ = _take(figure, marker_set, seed=4)
-    segment = {m.label: m.segment for m in marker_set.markers}
-    right = [k for k, lbl in enumerate(cap.labels) if segment[lbl] in ("RightThigh", "RightShin", "RightFoot")]
-    keep = [k for k in range(cap.n_markers) if k not in right]
-    one_leg = replace(cap, labels=tuple(cap.labels[k] for k in keep), positions=cap.positions[:, keep],
-                      residuals=cap.residuals[:, keep], camera_masks=cap.camera_masks[:, keep], source="one_leg.c3d")
-    with pytest.raises(discovery.NoPerson) as err:
-        discovery.discover(one_leg, figure, part="lower body")
-    assert str(err.value) == "one_leg.c3d: no lower body found: the motion lays no cluster on RightShin, RightThigh"
-    with pytest.raises(CoreError) as err:
-        discovery.discover(one_leg, figure, part="arms")
-    assert str(err.value) == "part must be '' or 'lower body', not 'arms'"
-
-
-def test_legs_that_lay_otherwise_alone_are_no_lower_body(figure, marker_set, monkeypatch):
-    """Where the pelvis and legs laid without the rest of the person go elsewhere than in the whole
-    layout, neither layout is trusted for them: no lower body, said so."""
-    _, cap, _ = _take(figure, marker_set, seed=4)
-    whole = mapping.onto_figure
-    calls = []
-
-    def swapped(positions, art, fig, labels):
-        found = whole(positions, art, fig, labels)
-        calls.append(found)
-        if len(calls) == 1:
-            return found
-        mirror = {name: mapping.mirror(name) for name in found.segments.values()}
-        return replace(found, segments={c: mirror[name] for c, name in found.segments.items()})
-
-    monkeypatch.setattr(mapping, "onto_figure", swapped)
-    with pytest.raises(discovery.NoPerson) as err:
-        discovery.discover(replace(cap, source="walk.c3d"), figure, part="lower body")
-    assert str(err.value) == ("walk.c3d: no lower body found: without the rest of the person its clusters lay "
-                              "otherwise")
-    assert len(calls) == 2
-
-
 def test_technical_clusters_on_every_segment_are_laid_where_their_labels_say(figure):
     """89 frames of a subject with a three-marker cluster on the pelvis, trunk, both upper arms,
     forearms, thighs, shanks and feet, sitting with the arms forward, so that the standing
@@ -573,8 +420,8 @@ def test_a_person_lying_on_the_floor_is_refused_where_the_lab_axes_say_so(figure
     standing pose and the layout is refused as uncertain, saying how many. Where it says +Y, it is
     found as the upright take is; where it says nothing, +Z lays it with low confidence and the lab's
     +Y is taken as up instead, saying so."""
-    _, cap, _ = _take(figure, marker_set, seed=3, frames=3000)
-    upright = _numbered(cap, 3)
+    _, cap, _ = subject_take(figure, marker_set, seed=3, frames=3000)
+    upright = numbered(cap, 3)
     turn = np.array([[1.0, 0.0, 0.0], [0.0, 0.0, 1.0], [0.0, -1.0, 0.0]])     # lab = turn @ Z-up world
     lying = replace(upright, positions=upright.positions @ turn.T)
 
@@ -607,8 +454,8 @@ def test_cli_correlate_auto_round_trips_through_solve(tmp_path, figure, marker_s
     import json
 
     from core.formats import correlation
-    _, cap, _ = _take(figure, marker_set, seed=3, frames=2000)
-    c3d.write(tmp_path / "numbered.c3d", _numbered(cap, 3))
+    _, cap, _ = subject_take(figure, marker_set, seed=3, frames=2000)
+    c3d.write(tmp_path / "numbered.c3d", numbered(cap, 3))
     take = str(tmp_path / "numbered.c3d")
     assert cli.main(["correlate", take, "--auto", "-o", str(tmp_path / "found.txt")]) == 0
     corr = correlation.read(tmp_path / "found.txt")
@@ -625,7 +472,7 @@ def test_cli_correlate_auto_round_trips_through_solve(tmp_path, figure, marker_s
             np.testing.assert_allclose(a["center_in_parent"], b["center_in_parent"], atol=1e-9)
     capsys.readouterr()
     assert cli.main(["solve", take, "--segments", "labels"]) == 2
-    labels = _numbered(cap, 3).labels
+    labels = numbered(cap, 3).labels
     assert capsys.readouterr().err.splitlines()[-1] == (
         f"error: numbered.c3d: no marker set names its markers (found 41: {', '.join(labels[:40])} and 1 more); "
         f"the bundled sets are {', '.join(markerset.BUNDLED)}. Map the labels in a correlation file: python -m core "
@@ -640,8 +487,8 @@ def test_cli_correlate_auto_round_trips_through_solve(tmp_path, figure, marker_s
 def test_pooled_takes_find_their_segments_in_the_longest(figure, marker_set):
     """A one-second still take pooled before a numbered walk: the segments are found in the walk
     and the still take is matched by the same labels."""
-    _, cap, _ = _take(figure, marker_set, seed=3, frames=2000)
-    walk = _numbered(cap, 3)
+    _, cap, _ = subject_take(figure, marker_set, seed=3, frames=2000)
+    walk = numbered(cap, 3)
     still = replace(walk, positions=np.repeat(walk.positions[:1], 120, axis=0), residuals=walk.residuals[:120],
                     camera_masks=walk.camera_masks[:120], source="still.c3d")
     pooled = skeleton.solve([still, walk], figure)
@@ -699,8 +546,8 @@ def test_arms_that_barely_flex_while_walking_take_the_legs_left(figure, marker_s
     """In a walk the knees flex 60 degrees one way and both legs agree on their sides; the elbows
     barely flex and the two arms' hinge evidence contradicts itself. The arms then take the body's
     left from the legs: every marker found on a side is on its own."""
-    _, cap, _ = _take(figure, marker_set, seed=4, frames=3000, motion="gait")
-    anon = _numbered(cap, 4)
+    _, cap, _ = subject_take(figure, marker_set, seed=4, frames=3000, motion="gait")
+    anon = numbered(cap, 4)
     found = discovery.discover(anon, figure)
     back = dict(zip(anon.labels, cap.labels))
     truth = {m.label: m.segment for m in marker_set.markers}
@@ -714,8 +561,8 @@ def test_arms_that_barely_flex_while_walking_take_the_legs_left(figure, marker_s
 def test_a_trunk_is_placed_when_its_shoulders_are_poorly_found(figure, marker_set):
     """In a walk the shoulders barely swing and the motion puts their centres poorly; the chest's
     seven markers are placed from its other joints, and each takes its own label."""
-    _, cap, _ = _take(figure, marker_set, seed=4, frames=3000, motion="gait")
-    anon = _numbered(cap, 4)
+    _, cap, _ = subject_take(figure, marker_set, seed=4, frames=3000, motion="gait")
+    anon = numbered(cap, 4)
     found = discovery.discover(anon, figure)
     assert found.placed_as.get("Chest") == "cmu41"
     back = dict(zip(anon.labels, cap.labels))
@@ -744,7 +591,7 @@ def test_clusters_too_far_apart_for_a_joint_are_not_fitted(figure, marker_set, m
     """The tree skips the fits of clusters whose markers stay over twice JOINT_REACH apart (a
     joint centre fixed to one keeps its distance to it) and finds the same tree as fitting them
     all."""
-    _, cap, _ = _take(figure, marker_set, seed=3, frames=1500)
+    _, cap, _ = subject_take(figure, marker_set, seed=3, frames=1500)
     X = cap.positions
     clusters = segmentation.rigid_clusters(X)
     fits = []
