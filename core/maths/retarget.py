@@ -100,16 +100,14 @@ def root_head(figure, solution, take=0):
     """
     root = figure.root
     t = solution.takes[take]
-    o, A = t.origins[:, root.index], t.axes[:, root.index]
-    B = solution.rest_axes[root.index]
-    rest_origin = solution.rest_origins[root.index] if solution.rest_origins is not None else np.full(3, np.nan)
-    if not (np.isfinite(B).all() and np.isfinite(rest_origin).all() and root.joint is not None):
-        return o
+    fallback = _own_frame_head(root, solution, t)
+    if fallback is None:
+        return t.origins[:, root.index]
+    A, B = t.axes[:, root.index], solution.rest_axes[root.index]
     index = {j.segment: k for k, j in enumerate(solution.joints)}
     children = [figure.segments[c] for c in root.children]
     solved = [(c, index[c.name]) for c in children if c.name in index and solution.joints[index[c.name]].solved
               and c.joint is not None]
-    fallback = o + np.einsum("fij,j->fi", A, B.T @ (root.joint.center - rest_origin))
     if len(solved) >= 2:
         rest = np.array([c.joint.center for c, _ in solved])
         now = np.stack([t.centres[:, k] for _, k in solved], axis=1)                 # (F, n, 3)
@@ -127,8 +125,22 @@ def root_head(figure, solution, take=0):
     return fallback
 
 
+def _own_frame_head(seg, solution, t):
+    """(F, 3) world metres: the segment's joint where the figure's rest puts it in the segment's
+    frame, carried by that frame over take ``t``; None where the rest frame or the joint is
+    unknown."""
+    B = solution.rest_axes[seg.index]
+    rest_origin = solution.rest_origins[seg.index] if solution.rest_origins is not None else np.full(3, np.nan)
+    if not (np.isfinite(B).all() and np.isfinite(rest_origin).all() and seg.joint is not None):
+        return None
+    offset = B.T @ (seg.joint.center - rest_origin)
+    return t.origins[:, seg.index] + np.einsum("fij,j->fi", t.axes[:, seg.index], offset)
+
+
 def heads(figure, solution, take=0):
-    """Every segment's bone head over a take: its solved joint centre (the root: :func:`root_head`).
+    """Every segment's bone head over a take: its solved joint centre (the root: :func:`root_head`);
+    where the parent has no head in any frame but the segment has a frame of its own (an upper-body
+    study's chest, its pelvis unmarked), the figure's joint carried by that frame.
 
     Parameters
     ----------
@@ -146,6 +158,13 @@ def heads(figure, solution, take=0):
     out[:, figure.root.index] = root_head(figure, solution, take)
     for k, j in enumerate(solution.joints):
         out[:, figure.segment(j.segment).index] = t.centres[:, k]
+    for seg in figure.preorder():
+        if seg.parent is None or np.isfinite(out[:, seg.parent]).all(axis=1).any():
+            continue
+        own = _own_frame_head(seg, solution, t)
+        if own is not None:
+            lost = ~np.isfinite(out[:, seg.index]).all(axis=1)
+            out[lost, seg.index] = own[lost]
     return out
 
 
@@ -537,11 +556,30 @@ def targets(figure, solution, rest, H, Q, take=0):
         out[:, s, :3, :3] = np.einsum("fij,kj,kl->fil", frame, rest_frame, G)
         out[:, s, :3, 3] = head
         out[:, s, 3] = [0.0, 0.0, 0.0, 1.0]
+    _root_from_child(figure, rest, out)
     # a bone whose turn is unknown keeps a solved head (its rotation NaN); without a head, nothing
     headless = ~np.isfinite(out[:, :, :3, 3]).all(axis=2)
     out[headless] = np.nan
     out[..., :3, :3][~np.isfinite(out[..., :3, :3]).all(axis=(2, 3))] = np.nan
     return out
+
+
+def _root_from_child(figure, rest, out):
+    """Where the root bone has no pose in any frame (an upper-body study's pelvis, unmarked) but a
+    child has one, the root is posed as it stands at rest to the first such child: that child then
+    keys no turn of its own, and the root carries the body. ``out`` (F, S, 4, 4), changed in
+    place."""
+    root = figure.root.index
+    if np.isfinite(out[:, root]).all(axis=(1, 2)).any():
+        return
+    for c in figure.root.children:
+        lost = ~np.isfinite(out[:, root]).all(axis=(1, 2)) & np.isfinite(out[:, c]).all(axis=(1, 2))
+        if not lost.any():
+            continue
+        R = out[lost, c, :3, :3] @ rest.matrices[c].T
+        out[lost, root, :3, :3] = R @ rest.matrices[root]
+        out[lost, root, :3, 3] = out[lost, c, :3, 3] + R @ (rest.heads[root] - rest.heads[c])
+        out[lost, root, 3] = [0.0, 0.0, 0.0, 1.0]
 
 
 def _frame(y, r):

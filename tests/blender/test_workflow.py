@@ -727,6 +727,61 @@ def test_a_walk_solved_as_its_lower_body_saves_the_lower_body(ext, core_mods, tm
     assert all(np.allclose(again[k], first[k], atol=1e-5) for k in first)
 
 
+def test_an_upper_body_study_solved_from_the_motion_saves_and_bakes_it(ext, core_mods, tmp_path):
+    """A numbered take of the chest, head and arms alone (no pelvis or leg markers): Solve lays
+    the upper body alone and says why, the panel's text says so, Save Correlation (From Motion)
+    writes every marker on its segment, solving through that file gives the same centres, and
+    Bake Figure keys the upper body's bones."""
+    from dataclasses import replace
+    fig = core_mods["atm"].read(ASSETS / "human16.atm")
+    ms = core_mods["markerset"].read(ASSETS / "cmu41.txt")
+    subject = core_mods["subjects"].make_subject(fig, ms, seed=4, proportions=0.05, placement=0.01)
+    cap, _ = core_mods["subjects"].subject_capture(subject, frames=5000, seed=4, gaps=0.02, motion="random")
+    segment = {m.label: m.segment for m in ms.markers}
+    legs = {"Hips", "LeftThigh", "LeftShin", "LeftFoot", "RightThigh", "RightShin", "RightFoot"}
+    keep = [k for k, label in enumerate(cap.labels) if segment[label] not in legs]
+    order = np.random.default_rng(4).permutation(len(keep))
+    upper = replace(cap, labels=tuple(f"M{order[i] + 1:02d}" for i in range(len(keep))),
+                    positions=cap.positions[:, keep], residuals=cap.residuals[:, keep],
+                    camera_masks=cap.camera_masks[:, keep])
+    core_mods["c3d"].write(tmp_path / "upper.c3d", upper)
+    import_both(tmp_path / "upper.c3d")
+    bpy.ops.rotation_points.solve()
+    found = _solved(ext).solution.found
+    assert found["part"] == "upper body" and found["set_aside"] == []
+    assert _solved(ext).solution.warnings[0].startswith(
+        "the segments found from the motion are uncertain (confidence low): the upper body alone was laid and solved")
+    text = bpy.context.scene["rotation_points_found"].split("\n")
+    assert " of the upper body " in text[0]
+    by_number = dict(zip(upper.labels, (cap.labels[k] for k in keep)))
+    assert {by_number[lbl]: seg for seg, lbls in found["segments"].items() for lbl in lbls} == {
+        cap.labels[k]: segment[cap.labels[k]] for k in keep}
+    first = {j.name: np.array(j.center) for j in bpy.context.scene.rotation_points.joints if j.solved}
+    assert {"UpperNeck", "LeftElbow", "RightWrist"} <= first.keys() and "LeftKnee" not in first
+    bpy.ops.rotation_points.save_correlation(filepath=str(tmp_path / "found.txt"), from_motion=True)
+    correlation = importlib.import_module(f"{ext.__name__}.core.formats.correlation")
+    pairs = {left: right for left, right, _ in correlation.read(tmp_path / "found.txt").pairs}
+    assert {left for left, right in pairs.items() if right is not None} == set(upper.labels)
+    bpy.ops.rotation_points.solve(correlation=str(tmp_path / "found.txt"), markerset_dir=str(tmp_path))
+    again = {j.name: np.array(j.center) for j in bpy.context.scene.rotation_points.joints if j.solved}
+    assert again.keys() == first.keys()
+    assert all(np.allclose(again[k], first[k], atol=1e-5) for k in first)
+    bpy.ops.rotation_points.bake(target='FIGURE')
+    arm = bpy.data.objects["human16"]
+    keyed = {fc.data_path.split('"')[1] for fc in ext.blender.anim.fcurve_list(arm)
+             if fc.data_path.startswith("pose.bones")}
+    assert {"Hips", "Chest", "Head", "LeftUpperArm", "LeftForearm", "RightHand"} <= keyed
+    # the unmarked pelvis carries the chest, which turns nowhere of its own; every solved centre is
+    # a bone's head (the chest's: the figure's waist in the chest's own frame)
+    for f in (1, 1700, 4999):
+        bpy.context.scene.frame_set(f)
+        turn = arm.pose.bones["Chest"].matrix_basis.to_quaternion()
+        assert abs(abs(turn.w) - 1.0) < 1e-6, (f, turn)
+    seen = np.isfinite(upper.positions).all(axis=(1, 2))
+    head, angle = _evaluated(ext, arm, _solved(ext), every=97, counts=lambda f, name: seen[f])
+    assert head < 0.001 and angle < 2.0
+
+
 def test_a_static_trial_calibrates_the_clusters_found_in_a_walk(ext, core_mods, tmp_path):
     """A walk of technical clusters (labels no set names) and its static trial with landmarks,
     imported as two takes: Solve lists each segment's landmarks in the panel's text, Save

@@ -218,3 +218,41 @@ def test_a_bone_with_a_solved_head_but_no_turn_keeps_the_head_and_bridges_the_tu
     assert out[1]["valid"].tolist() == [True, True, False, False, True, True]
     assert np.allclose(out[1]["location"][:, 1], wobble, atol=1e-7)
     assert np.allclose(np.degrees(out[1]["rotation"][:, 0]), 12.0 * np.arange(frames), atol=1e-4)
+
+
+def test_an_upper_body_study_is_carried_by_its_chest(figure):
+    """A take of the chest, head and arms alone (no pelvis or leg markers): the chest's head is the
+    figure's waist carried by the chest's own marker frame (on the true waist, the take being the
+    figure's own), and the unmarked pelvis is posed as it stands at rest to the chest, which then
+    turns nowhere of its own."""
+    from dataclasses import replace
+
+    from core.formats import markerset
+    from core.maths import skeleton
+    from core.synthetic import synth
+
+    ms = markerset.read(ASSETS / "cmu41.txt")
+    cap, truth = synth.figure_capture(figure, ms, frames=1200, seed=3)
+    legs = {"Hips", "LeftThigh", "LeftShin", "LeftFoot", "RightThigh", "RightShin", "RightFoot"}
+    segment = {m.label: m.segment for m in ms.markers}
+    keep = [k for k, label in enumerate(cap.labels) if segment[label] not in legs]
+    upper = replace(cap, labels=tuple(cap.labels[k] for k in keep), positions=cap.positions[:, keep],
+                    residuals=cap.residuals[:, keep], camera_masks=cap.camera_masks[:, keep])
+    solution = skeleton.solve(upper, figure, ms, segments="labels")
+    hips, chest = figure.segment("Hips").index, figure.segment("Chest").index
+    assert not solution.joint("Waist").solved
+    H = retarget.heads(figure, solution)
+    assert np.isnan(H[:, hips]).all()
+    waist = np.linalg.norm(H[:, chest] - truth["centres"][:, chest], axis=1)
+    assert np.nanmax(waist) < 0.005 and np.isfinite(waist).mean() > 0.95
+    rest = _rest(figure)
+    rest = retarget.Rest(rest.heads, rest.tails, rotvec_to_matrix(np.random.default_rng(4).normal(size=(16, 3))))
+    Q = retarget.calibration_rotations(figure, solution, rest, H)
+    out = retarget.targets(figure, solution, rest, H, Q)
+    posed = np.isfinite(out[:, chest]).all(axis=(1, 2))
+    assert posed.mean() > 0.95 and np.isfinite(out[posed, hips]).all()
+    local = np.einsum("fji,fjk->fik", out[posed, hips, :3, :3], out[posed, chest, :3, :3])
+    assert np.abs(local - rest.matrices[hips].T @ rest.matrices[chest]).max() < 1e-9
+    carried = out[posed, hips, :3, 3] + np.einsum("fij,j->fi", out[posed, hips, :3, :3],
+                                                   rest.matrices[hips].T @ (rest.heads[chest] - rest.heads[hips]))
+    assert np.abs(carried - out[posed, chest, :3, 3]).max() < 1e-9
