@@ -65,6 +65,9 @@ class Discovery:
         head and arms alone) (:func:`discover`).
     set_aside : tuple of str
         A part's: the markers of the person's other clusters, left out.
+    unlike : str
+        The set whose placement, the best, reads the left and right markers unlike where no set
+        places as many alike ('' where they are alike): the layout is then of low confidence.
     """
 
     markerset: MarkerSet
@@ -84,10 +87,14 @@ class Discovery:
     up: str = "+Z"
     part: str = ""
     set_aside: tuple = ()
+    unlike: str = ""
 
     @property
     def confidence(self):
-        """'high', 'medium' or 'low' (:func:`core.maths.mapping.confidence`)."""
+        """'high', 'medium' or 'low' (:func:`core.maths.mapping.confidence`; 'low' where the
+        placement reads the two sides unlike)."""
+        if self.unlike:
+            return "low"
         return mapping.confidence(self.margin, self.sides, self.misplaced, self.judged, self.unlaid)
 
     def summary(self):
@@ -130,7 +137,7 @@ class Discovery:
                 "unseen": list(self.unseen), "confidence": self.confidence, "sides": self.sides,
                 "cost": self.cost, "margin": self.margin, "misplaced": self.misplaced,
                 "judged": self.judged, "unlaid": self.unlaid, "up": self.up, "part": self.part,
-                "set_aside": list(self.set_aside),
+                "set_aside": list(self.set_aside), "unlike": self.unlike,
                 "placed_as": dict(self.placed_as), "landmarks": {k: list(v) for k, v in self.landmarks.items()}}
 
     def lines(self):
@@ -329,10 +336,10 @@ def discover(capture, figure, name=None, candidates=None, part=""):
                        f"figure {figure.name!r}, a person needs {tol.MIN_PERSON_SEGMENTS} (markers in "
                        f"{len(clusters)} rigid clusters)")
     art = replace(art, clusters=_on_the_axis(s, P[art.frames], art, found.segments, figure))
-    if part:
-        placed_by, placed = _part_placement(P[art.frames], art, found.segments, figure, sets, source, part)
-    else:
-        placed_by, placed = placement.place(P[art.frames], art, found.segments, figure, sets)
+    placed_by, placed, unlike = _alike_placement(P[art.frames], art, found.segments, figure, sets)
+    if part and unlike:
+        raise NoPerson(f"{source}: no {part} found: its placement as {unlike}'s lays the left and right "
+                       "markers unlike, and no set places as many alike")
     transferred = {m: marker for p in placed for m, marker in p.labels.items()}
     taken = {marker.label for marker in transferred.values()}
     unique = tokens(labels, taken)
@@ -361,28 +368,28 @@ def discover(capture, figure, name=None, candidates=None, part=""):
     placed_as = {p.segment: placed_by.name for p in placed}
     return Discovery(ms, columns, segments, objects, left_out, unseen, found.cost, found.margin, found.sides,
                      placed_as, found.misplaced, found.judged, up=up, unlaid=found.unlaid, part=part,
-                     set_aside=aside)
+                     set_aside=aside, unlike=unlike)
 
 
-def _part_placement(X, art, segments, figure, sets, source, part):
-    """A part's placement: the best set's where it places left and right alike (each segment
-    between two joints laid on both sides, :func:`core.maths.placement.mirrored`), else, of the
-    sets that alone place as many markers alike, the one that misfits least. The legs alone cannot
+def _alike_placement(X, art, segments, figure, sets):
+    """The placement, (MarkerSet or None, [Placed], unlike): the best set's where it places left and
+    right alike (each segment between two joints laid on both sides, :func:`core.maths.placement.
+    mirrored`), else, of the sets that alone place as many markers alike, the one that misfits
+    least; else the best set's, ``unlike`` its name ('' otherwise). Two markers and two joints cannot
     tell a lateral knee marker from a medial one in a set that has both (and placing with every set
-    at once leaves a set the segments another places). Raises NoPerson where none does."""
+    at once leaves a set the segments another places)."""
     laid = set(segments.values())
     paired = {name for name in laid if figure.segment(name).children and mapping.mirror(name) in laid}
     count = lambda placed: sum(len(p.labels) for p in placed)       # noqa: E731
     by, placed = placement.place(X, art, segments, figure, sets)
     if placement.mirrored(placed, paired):
-        return by, placed
+        return by, placed, ""
     alike = [(count(p), -sum(x.rms for x in p), k, b, p) for k, (b, p) in
              enumerate(placement.place(X, art, segments, figure, [ms]) for ms in sets)
              if b is not None and count(p) >= count(placed) and placement.mirrored(p, paired)]
     if not alike:
-        raise NoPerson(f"{source}: no {part} found: its placement as {by.name}'s lays the left and right "
-                       "markers unlike, and no set places as many alike")
-    return max(alike)[3:]
+        return by, placed, by.name
+    return (*max(alike)[3:], "")
 
 
 def lower_body(figure):

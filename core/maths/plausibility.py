@@ -137,6 +137,9 @@ def check_certain(solution):
                "in the figure's standing pose; " if mostly_misplaced(found["misplaced"], found["judged"]) else "")
         if found["unlaid"]:
             why += f"it leaves out a cluster of {found['unlaid']} markers, more than any it lays; "
+        if found.get("unlike"):
+            why += (f"its placement as {found['unlike']}'s lays the left and right markers unlike, and no set "
+                    "places as many alike; ")
         raise Uncertain(f"the segments found from the motion are uncertain (confidence low: {why}the next layout "
                         f"scores {found['margin']:.2f} worse; sides from {found['sides']}); {solution.matched}. "
                         "Map the labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt "

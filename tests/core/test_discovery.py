@@ -387,6 +387,9 @@ def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure, 
         skeleton.solve(cap, figure)
     reason = (f"{found['misplaced']} of {found['judged']} segments between two joints lie far from their place in "
               "the figure's standing pose; " if far else "")
+    if found["unlike"]:
+        reason += (f"its placement as {found['unlike']}'s lays the left and right markers unlike, and no set places "
+                   "as many alike; ")
     assert str(err.value) == (
         f"the segments found from the motion are uncertain (confidence low: {reason}the next layout scores "
         f"{found['margin']:.2f} worse; sides from {found['sides']}); {shown.matched}. Map the labels in a "
@@ -666,3 +669,26 @@ def test_a_limb_whose_markers_sit_past_the_usual_reach_still_joins_the_person(mo
     monkeypatch.setattr(tol, "JOINT_REACH_LAST", tol.JOINT_REACH)
     alone = articulation.articulate(X, clusters)
     assert alone.links == () and alone.trees == ((0,), (2,), (1,))
+
+
+def test_a_layout_placed_unlike_on_its_two_sides_is_uncertain(figure, marker_set, monkeypatch):
+    """Where the best set's placement reads the left and right markers unlike (one knee's lateral
+    marker read as the other's medial) and no set places as many markers alike, the layout is of low
+    confidence, however clear its margin, and says so; each part alone is no part either, so 'auto'
+    refuses with the whole layout's reason."""
+    _, cap, _ = subject_take(figure, marker_set, seed=4)
+    anon = replace(numbered(cap, 4), source="walk.c3d")
+    assert discovery.discover(anon, figure).unlike == ""
+    monkeypatch.setattr(placement, "mirrored", lambda placed, paired=(): False)
+    found = discovery.discover(anon, figure)
+    assert found.unlike == "cmu41" and found.margin >= tol.CONFIDENT_MARGIN and found.confidence == "low"
+    shown = skeleton.solve(anon, figure, segments="motion")
+    assert shown.found["unlike"] == "cmu41"
+    with pytest.raises(skeleton.Uncertain) as err:
+        skeleton.solve(anon, figure)
+    assert str(err.value) == (
+        "the segments found from the motion are uncertain (confidence low: its placement as cmu41's lays the left "
+        f"and right markers unlike, and no set places as many alike; the next layout scores "
+        f"{shown.found['margin']:.2f} worse; sides from {shown.found['sides']}); {shown.matched}. Map the labels in "
+        "a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was found, to "
+        "edit), or see the result with --segments motion")
