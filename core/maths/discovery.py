@@ -6,6 +6,7 @@ Positions are world metres, +Z up, (F, M, 3), NaN where missing.
 """
 
 import re
+import weakref
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -265,6 +266,66 @@ def tokens(labels, taken=()):
     return out
 
 
+@dataclass(frozen=True, eq=False)
+class _Whole:
+    """A capture's markers, rigid clusters, tree and whole-figure layout: what every part of the
+    person is laid from (the passes before :func:`discover` lays a part).
+
+    P (F, M, 3) the markers, +Z up, metres; labels and cols their labels and point columns; spreads
+    (:class:`core.maths.segmentation.Spreads`); clusters, unseen, art (Articulation), found
+    (Mapping) and up as :class:`Discovery` names them."""
+
+    P: np.ndarray
+    labels: list
+    cols: list
+    spreads: object
+    clusters: tuple
+    unseen: tuple
+    art: object
+    found: object
+    up: str
+
+
+# capture -> (figure, _Whole) of the last whole layout found in it: a solve that lays a part alone
+# after the whole (skeleton's 'auto') lays it from the same tree. Captures and figures are frozen
+# and compared by identity; an entry goes with its capture.
+_WHOLES = weakref.WeakKeyDictionary()
+
+
+def _whole(capture, figure, source):
+    """The capture's :class:`_Whole` (once per capture and figure). Raises NoPerson as
+    :func:`discover` says."""
+    cached = _WHOLES.get(capture)
+    if cached is not None and cached[0] is figure:
+        return cached[1]
+    cols = [i for i, k in enumerate(capture.point_kinds) if k == points.MARKER]
+    if not cols:
+        raise NoPerson(f"{source}: no markers to find segments in ({len(capture.labels)} points, none a marker)")
+    lab, _ = axes.capture_matrix(capture.parameters)       # the floor and the standing pose need +Z up
+    P = capture.positions[:, cols] @ lab.T
+    labels = [capture.labels[i] for i in cols]
+    s = segmentation.spreads(P)
+    try:
+        segmentation.check_motion(P, s)
+    except segmentation.NoMotion as exc:
+        raise NoPerson(f"{source}: no person found: {exc}") from None
+    clusters = segmentation.rigid_clusters(P, s)
+    clustered = {m for c in clusters for m in c}
+    unseen = tuple(labels[m] for m in range(len(cols)) if m not in clustered)
+    try:
+        art = articulation.articulate(P, clusters)
+    except CoreError as exc:
+        raise NoPerson(f"{source}: no person found: {exc}") from None
+    found = mapping.onto_figure(P, art, figure, labels)
+    point = capture.parameters.get("POINT", {})
+    up = "+Z"
+    if found.confidence == "low" and "X_SCREEN" not in point and "Y_SCREEN" not in point:
+        found, up = _other_up(P, art, figure, labels, found)
+    whole = _Whole(P, labels, cols, s, clusters, unseen, art, found, up)
+    _WHOLES[capture] = (figure, whole)
+    return whole
+
+
 def discover(capture, figure, name=None, candidates=None, part=""):
     """Find a capture's segments, their tree and their place in the figure from the motion.
 
@@ -300,29 +361,10 @@ def discover(capture, figure, name=None, candidates=None, part=""):
         right alike where the best does not.
     """
     source = capture.file_name or "the capture"
-    cols = [i for i, k in enumerate(capture.point_kinds) if k == points.MARKER]
-    if not cols:
-        raise NoPerson(f"{source}: no markers to find segments in ({len(capture.labels)} points, none a marker)")
-    lab, _ = axes.capture_matrix(capture.parameters)       # the floor and the standing pose need +Z up
-    P = capture.positions[:, cols] @ lab.T
-    labels = [capture.labels[i] for i in cols]
-    s = segmentation.spreads(P)
-    try:
-        segmentation.check_motion(P, s)
-    except segmentation.NoMotion as exc:
-        raise NoPerson(f"{source}: no person found: {exc}") from None
-    clusters = segmentation.rigid_clusters(P, s)
-    clustered = {m for c in clusters for m in c}
-    unseen = tuple(labels[m] for m in range(len(cols)) if m not in clustered)
-    try:
-        art = articulation.articulate(P, clusters)
-    except CoreError as exc:
-        raise NoPerson(f"{source}: no person found: {exc}") from None
-    found = mapping.onto_figure(P, art, figure, labels)
-    point = capture.parameters.get("POINT", {})
-    up = "+Z"
-    if found.confidence == "low" and "X_SCREEN" not in point and "Y_SCREEN" not in point:
-        found, up = _other_up(P, art, figure, labels, found)
+    whole = _whole(capture, figure, source)
+    P, labels, cols, s, clusters, unseen, art, found, up = (
+        whole.P, whole.labels, whole.cols, whole.spreads, whole.clusters, whole.unseen, whole.art, whole.found,
+        whole.up)
     sets = [ms for ms in (candidates if candidates is not None else msmod.bundled()) if ms.figure in ("", figure.name)]
     aside = ()
     if part in PARTS:

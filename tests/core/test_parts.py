@@ -278,3 +278,23 @@ def test_a_layout_lies_within_whole_subtrees_of_the_figure(figure, marker_set):
     with pytest.raises(CoreError) as err:
         mapping.onto_figure(cap.positions, None, figure, cap.labels, within={figure.segment("Chest").index})
     assert str(err.value) == ("within must hold whole subtrees of the figure: Chest without all its children")
+
+
+def test_a_part_is_laid_from_the_whole_layout_found_once(figure, marker_set, monkeypatch):
+    """The whole layout is found once per capture and figure: the parts laid after it (as 'auto'
+    does) lay from the same clusters and tree, and give what a fresh discovery gives; another
+    figure finds its own."""
+    from core.maths import segmentation
+
+    _, cap, _ = subject_take(figure, marker_set, seed=4)
+    anon = numbered(cap, 4)
+    calls = []
+    spreads = segmentation.spreads
+    monkeypatch.setattr(segmentation, "spreads", lambda P, frames=None: calls.append(1) or spreads(P, frames))
+    whole = discovery.discover(anon, figure)
+    upper = discovery.discover(anon, figure, part="upper body")
+    assert len(calls) == 1
+    fresh = discovery.discover(replace(anon), figure, part="upper body")
+    assert len(calls) == 2 and fresh.segments == upper.segments and fresh.set_aside == upper.set_aside
+    assert discovery.discover(anon, with_segments(figure, figure.segments)).segments == whole.segments
+    assert len(calls) == 3
