@@ -70,7 +70,7 @@ class _Solver:
         self.fusion = mode
         self.figure = figure
         self.sigma, self.refine, self.min_samples, self.stable = sigma, refine, min_samples, stable
-        self.progress = progress or (lambda message: None)
+        self.progress = progress or _quiet
         self.warnings = []
         apart = corrmod.pieces_apart(correlation) if correlation is not None else ()
         joined = [fragments.join(_window(c, frames), apart) for c in captures]
@@ -358,6 +358,10 @@ class _Solver:
                              prior_covariance=found.covariance)
 
 
+def _quiet(message):
+    """Progress nobody asked for."""
+
+
 def _window(capture, frames):
     """The take's frames ``frames`` (a Python slice's (start, stop), negative from the end).
 
@@ -477,7 +481,7 @@ def solve(captures, figure, markerset=None, correlation=None, *, frames=None, si
     if not bad:
         return solution
     why = f"marker set {solution.markerset!r} gives an implausible skeleton ({bad})"
-    (progress or (lambda message: None))(f"{why}; finding the segments from the motion")
+    (progress or _quiet)(f"{why}; finding the segments from the motion")
     try:
         motion = _Solver(*args, "motion").solve()
     except CoreError as exc:
@@ -529,7 +533,7 @@ def _whole_or_part(solution, bad, args, progress, implausible):
         whole = (f"the segments found from the motion give an implausible skeleton ({bad})" if bad else
                  f"the segments found from the motion are uncertain (confidence {solution.found['confidence']})")
         for part in PARTS:
-            (progress or (lambda message: None))(f"{whole}; laying the {part} alone")
+            (progress or _quiet)(f"{whole}; laying the {part} alone")
             try:
                 alone = _Solver(*args, "motion", part).solve()
             except CoreError:
