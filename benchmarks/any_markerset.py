@@ -225,7 +225,7 @@ def main(argv=None):
     unlabelled(figure)
     calibrated(figure, list(range(1, 1 + 2 * args.seeds)), 3000)
     synthetic(figure, ms, list(range(3, 3 + args.seeds)), args.frames,
-              without={figure.segments[k].name for k in discovery.lower_body(figure)})
+              without={figure.segments[k].name for k in discovery.part_segments(figure, "lower body")})
 
 
 if __name__ == "__main__":

@@ -340,9 +340,9 @@ def discover(capture, figure, name=None, candidates=None, part=""):
         Sets whose placement the found markers may take (default: the bundled sets).
     part : str
         '' the whole person; LOWER_BODY the clusters the whole layout lays on the pelvis and legs
-        (:func:`lower_body`), laid again without the rest: where arms and head barely move against
+        (:func:`part_segments`), laid again without the rest: where arms and head barely move against
         the trunk (a walk) and their segments cannot be told apart, the legs still can; UPPER_BODY
-        the clusters laid on the trunk, head and arms alone (:func:`upper_body`), the figure's
+        the clusters laid on the trunk, head and arms alone (:func:`part_segments`), the figure's
         pelvis and legs taking none: an upper-body study (a seated subject, no leg markers), whose
         head the whole figure could as well lay on a pelvis.
 
@@ -434,35 +434,31 @@ def _alike_placement(X, art, segments, figure, sets):
     return (*max(alike)[3:], "")
 
 
-def lower_body(figure):
-    """The figure's pelvis and legs: its root segment and the subtrees of the root's children
-    that come in left/right pairs.
+def part_segments(figure, part):
+    """The figure's segments of a part of the person: LOWER_BODY its root segment and the subtrees
+    of the root's children that come in left/right pairs (the pelvis and legs); UPPER_BODY the
+    subtrees of the root's children that have no twin (the chest, head and arms, for a figure
+    rooted at the pelvis).
 
     Parameters
     ----------
     figure : Figure
+    part : {LOWER_BODY, UPPER_BODY}
 
     Returns
     -------
     set of int
-        Segment indices.
+        Segment indices (UPPER_BODY: closed under children).
+
+    Raises
+    ------
+    CoreError
+        Another part.
     """
-    return {figure.root.index} | _subtrees(figure, paired=True)
-
-
-def upper_body(figure):
-    """The figure's trunk, head and arms: the subtrees of the root's children that have no
-    left/right twin (the chest, for a figure rooted at the pelvis).
-
-    Parameters
-    ----------
-    figure : Figure
-
-    Returns
-    -------
-    set of int
-        Segment indices, closed under children.
-    """
+    if part not in PARTS:
+        raise CoreError(f"part must be {LOWER_BODY!r} or {UPPER_BODY!r}, not {part!r}")
+    if part == LOWER_BODY:
+        return {figure.root.index} | _subtrees(figure, paired=True)
     return _subtrees(figure, paired=False)
 
 
@@ -484,7 +480,7 @@ def _lower_body(P, art, found, figure, labels, source):
     pelvis's cluster through them), laid again: (Articulation, Mapping), the clusters cut away
     set aside. Raises NoPerson where a pelvis or leg segment between two joints has no cluster or the
     legs alone lay otherwise."""
-    lower = lower_body(figure)
+    lower = part_segments(figure, LOWER_BODY)
     index = {seg.name: seg.index for seg in figure.segments}
     on = {c: index[name] for c, name in found.segments.items()}
     empty = sorted(figure.segments[s].name for s in lower
@@ -515,7 +511,7 @@ def _upper_body(P, art, found, figure, labels, source):
     aside. ``found`` (the whole layout) is not used: it may lay a head on the pelvis. Raises
     NoPerson where the figure has no upper body, no cluster lies on its trunk, or the cut tree
     lays otherwise."""
-    upper = upper_body(figure)
+    upper = part_segments(figure, UPPER_BODY)
     if not upper:
         raise NoPerson(f"{source}: no upper body found: figure {figure.name!r} has no segment above its pelvis")
     again = mapping.onto_figure(P, art, figure, labels, within=upper)

@@ -72,7 +72,7 @@ def test_a_lower_body_is_placed_alike_on_its_two_sides(figure, marker_set):
     back = dict(zip(anon.labels, cap.labels))
     found = discovery.discover(anon, figure, part="lower body")
     assert set(found.placed_as.values()) == {"optitrack_conventional"}
-    legs = {figure.segments[k].name for k in discovery.lower_body(figure)}
+    legs = {figure.segments[k].name for k in discovery.part_segments(figure, "lower body")}
     laid = {back[label]: seg for seg, labels in found.segments.items() for label in labels}
     assert laid == {m.label: m.segment for m in marker_set.markers if m.segment in legs}
     knees = {m.segment: m.label for m in found.markerset.markers if m.segment.endswith("Thigh")
@@ -95,7 +95,7 @@ def _assert_lower_body(figure, marker_set, subject, cap, truth, anon, why):
     rest set aside, every joint within 1.2x (+0.5 mm) of the labelled solve's error; returned."""
     back = dict(zip(anon.labels, cap.labels))
     lower = skeleton.solve(anon, figure)
-    legs = {figure.segments[k].name for k in discovery.lower_body(figure)}
+    legs = {figure.segments[k].name for k in discovery.part_segments(figure, "lower body")}
     assert legs == {"Hips", "LeftThigh", "LeftShin", "LeftFoot", "RightThigh", "RightShin", "RightFoot"}
     laid = {back[label]: seg for seg, labels in lower.found["segments"].items() for label in labels}
     assert laid == {m.label: m.segment for m in marker_set.markers if m.segment in legs}
@@ -132,6 +132,9 @@ def test_the_lower_body_alone_needs_its_pelvis_and_both_legs(figure, marker_set)
     with pytest.raises(CoreError) as err:
         discovery.discover(one_leg, figure, part="arms")
     assert str(err.value) == "part must be '', 'lower body' or 'upper body', not 'arms'"
+    with pytest.raises(CoreError) as err:
+        discovery.part_segments(figure, "arms")
+    assert str(err.value) == "part must be 'lower body' or 'upper body', not 'arms'"
 
 
 def test_legs_that_lay_otherwise_alone_are_no_lower_body(figure, marker_set, monkeypatch):
@@ -175,7 +178,7 @@ def test_an_upper_body_study_solves_its_trunk_head_and_arms(figure, marker_set, 
     subject, upper, truth, anon = _upper(figure, marker_set, seed, motion)
     whole = skeleton.solve(anon, figure, segments="motion")
     assert whole.found["confidence"] == "low" and not plausibility.reasons(whole)
-    assert {figure.segments[k].name for k in discovery.upper_body(figure)} == ARMS
+    assert {figure.segments[k].name for k in discovery.part_segments(figure, "upper body")} == ARMS
     solved = skeleton.solve(anon, figure)
     back = dict(zip(anon.labels, upper.labels))
     laid = {back[label]: seg for seg, labels in solved.found["segments"].items() for label in labels}
@@ -233,7 +236,7 @@ def test_the_upper_body_alone_needs_a_trunk(figure, marker_set, monkeypatch):
 
 
 def _legs_only(figure):
-    keep = sorted(discovery.lower_body(figure))
+    keep = sorted(discovery.part_segments(figure, "lower body"))
     new = {old: k for k, old in enumerate(keep)}
     return with_segments(figure, [replace(figure.segments[old], index=new[old],
                                           parent=new.get(figure.segments[old].parent),
@@ -262,7 +265,7 @@ def test_an_upper_body_that_lays_otherwise_cut_or_unlike_on_its_sides_is_refused
         discovery.discover(replace(anon, source="upper.c3d"), figure, part="upper body")
     assert str(err.value) == ("upper.c3d: no upper body found: without the clusters it leaves out its clusters lay "
                               "otherwise")
-    assert calls == [discovery.upper_body(figure)] * 2
+    assert calls == [discovery.part_segments(figure, "upper body")] * 2
     monkeypatch.setattr(mapping, "onto_figure", whole)
     monkeypatch.setattr(placement, "mirrored", lambda placed, paired=(): False)
     with pytest.raises(discovery.NoPerson) as err:
