@@ -368,9 +368,9 @@ def discover(capture, figure, name=None, candidates=None, part=""):
     sets = [ms for ms in (candidates if candidates is not None else msmod.bundled()) if ms.figure in ("", figure.name)]
     aside = ()
     if part in PARTS:
-        whole = art.trees[0]
+        person = art.trees[0]
         art, found = (_lower_body if part == LOWER_BODY else _upper_body)(P, art, found, figure, labels, source)
-        aside = tuple(labels[m] for c in whole if c not in art.trees[0] for m in art.clusters[c])
+        aside = tuple(labels[m] for c in person if c not in art.trees[0] for m in art.clusters[c])
     elif part:
         raise CoreError(f"part must be '', {LOWER_BODY!r} or {UPPER_BODY!r}, not {part!r}")
     if len(found.segments) < tol.MIN_PERSON_SEGMENTS:
@@ -502,7 +502,6 @@ def _lower_body(P, art, found, figure, labels, source):
         raise NoPerson(f"{source}: no lower body found: without the rest of the person its clusters lay "
                        "otherwise")
     return cut, again
-
 
 
 def _upper_body(P, art, found, figure, labels, source):
