@@ -107,6 +107,8 @@ class Discovery:
         if self.placed_as:
             text += (f"; placed as {', '.join(sorted(set(self.placed_as.values())))}'s on "
                      f"{len(self.placed_as)} segments")
+        if self.unlike:
+            text += " (left and right read unlike, and no set places as many alike)"
         if self.up != "+Z":
             text += (f"; the lab's {self.up} taken as up (the capture states no POINT:X_SCREEN/Y_SCREEN, and with "
                      "+Z up the layout was uncertain)")

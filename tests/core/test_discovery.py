@@ -682,6 +682,8 @@ def test_a_layout_placed_unlike_on_its_two_sides_is_uncertain(figure, marker_set
     monkeypatch.setattr(placement, "mirrored", lambda placed, paired=(): False)
     found = discovery.discover(anon, figure)
     assert found.unlike == "cmu41" and found.margin >= tol.CONFIDENT_MARGIN and found.confidence == "low"
+    assert (f"; placed as cmu41's on {len(found.placed_as)} segments (left and right read unlike, and no set "
+            "places as many alike)") in found.summary()
     shown = skeleton.solve(anon, figure, segments="motion")
     assert shown.found["unlike"] == "cmu41"
     with pytest.raises(skeleton.Uncertain) as err:
