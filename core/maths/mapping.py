@@ -93,8 +93,10 @@ def mostly_misplaced(misplaced, judged):
 def confidence(margin, sides, misplaced, judged, unlaid=0):
     """'high', 'medium' or 'low': 'low' where over MISPLACED_SHARE of the ``judged`` clusters on
     segments between two joints lie far from their place (``misplaced`` of them: then the topology
-    alone laid them) or the layout leaves out a cluster larger than any it lays (``unlaid``
-    markers), else from the ``margin`` to the next layout and what decided the ``sides``.
+    alone laid them), the layout leaves out a cluster larger than any it lays (``unlaid``
+    markers), or nothing told a limb's left from its right, or the layout lays no limb (``sides``
+    'none', alone or joined: a chain of three clusters is then as much an arm as a trunk), else
+    from the ``margin`` to the next layout and what decided the ``sides``.
 
     Parameters
     ----------
@@ -107,9 +109,9 @@ def confidence(margin, sides, misplaced, judged, unlaid=0):
     -------
     str
     """
-    if mostly_misplaced(misplaced, judged) or unlaid:
+    if mostly_misplaced(misplaced, judged) or unlaid or "none" in sides.split("+"):
         return "low"
-    if margin >= tol.CONFIDENT_MARGIN and sides not in ("none", "labels"):
+    if margin >= tol.CONFIDENT_MARGIN and sides != "labels":
         return "high"
     return "medium" if margin >= tol.CONFIDENT_MARGIN / 4 else "low"
 

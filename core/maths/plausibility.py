@@ -137,6 +137,8 @@ def check_certain(solution):
                "in the figure's standing pose; " if mostly_misplaced(found["misplaced"], found["judged"]) else "")
         if found["unlaid"]:
             why += f"it leaves out a cluster of {found['unlaid']} markers, more than any it lays; "
+        if "none" in found["sides"].split("+"):
+            why += "nothing tells its left from its right, or it lays no limb; "
         if found.get("unlike"):
             why += (f"its placement as {found['unlike']}'s lays the left and right markers unlike, and no set "
                     "places as many alike; ")

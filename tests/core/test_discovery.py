@@ -387,6 +387,8 @@ def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure, 
         skeleton.solve(cap, figure)
     reason = (f"{found['misplaced']} of {found['judged']} segments between two joints lie far from their place in "
               "the figure's standing pose; " if far else "")
+    if "none" in found["sides"].split("+"):
+        reason += "nothing tells its left from its right, or it lays no limb; "
     if found["unlike"]:
         reason += (f"its placement as {found['unlike']}'s lays the left and right markers unlike, and no set places "
                    "as many alike; ")
@@ -694,3 +696,27 @@ def test_a_layout_placed_unlike_on_its_two_sides_is_uncertain(figure, marker_set
         f"{shown.found['margin']:.2f} worse; sides from {shown.found['sides']}); {shown.matched}. Map the labels in "
         "a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was found, to "
         "edit), or see the result with --segments motion")
+
+
+def test_a_chain_whose_sides_nothing_decides_is_uncertain(figure, marker_set):
+    """One arm alone (upper arm, forearm, hand: no trunk, no other limb): its chain of three
+    clusters lays as well on the pelvis, chest and head, where no limb tells left from right. Such a
+    layout is of low confidence, and 'auto' refuses it, saying why, rather than returning the elbow
+    as the neck."""
+    from fixtures import without_segments
+
+    _, cap, _ = subject_take(figure, marker_set, seed=4, frames=5000)
+    arm = without_segments(cap, marker_set, {s.name for s in figure.segments} - {"LeftUpperArm", "LeftForearm",
+                                                                                  "LeftHand"}, "arm.c3d")
+    anon = replace(numbered(arm, 4), source="arm.c3d")
+    shown = skeleton.solve(anon, figure, segments="motion")
+    found = shown.found
+    assert found["sides"] == "none" and found["margin"] >= tol.CONFIDENT_MARGIN / 4 and found["confidence"] == "low"
+    with pytest.raises(skeleton.Uncertain) as err:
+        skeleton.solve(anon, figure)
+    assert str(err.value) == (
+        "the segments found from the motion are uncertain (confidence low: nothing tells its left from its right, "
+        f"or it lays no limb; the next layout scores {found['margin']:.2f} worse; sides from none); "
+        f"{shown.matched}. Map the labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o "
+        "corr.txt writes what was found, to edit), or see the result with --segments motion")
+    assert mapping.confidence(5.0, "hinges+none", 0, 2) == "low" and mapping.confidence(5.0, "hinges", 0, 2) == "high"
