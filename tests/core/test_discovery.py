@@ -7,7 +7,7 @@ from dataclasses import replace
 import numpy as np
 import pytest
 from conftest import shared_or_skip
-from fixtures import numbered, subject_take
+from fixtures import numbered, subject_take, without_segments
 
 from core import cli
 from core import tolerances as tol
@@ -36,6 +36,15 @@ def _box(rng, frames, rate, centre=(2.5, 0.0, 0.8), size=0.3):
     R = rotvec_to_matrix(turn)
     corners = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)]) * size / 2
     return [np.asarray(centre) + drift + np.einsum("fij,j->fi", R, k) for k in corners]
+
+
+def _uncertain(shown, reason):
+    """The exact refusal of a layout of low confidence (``shown``: its 'motion' solve) for ``reason``."""
+    found = shown.found
+    return (f"the segments found from the motion are uncertain (confidence low: {reason}the next layout scores "
+            f"{found['margin']:.2f} worse; sides from {found['sides']}); {shown.matched}. Map the labels in a "
+            "correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was found, to "
+            "edit), or see the result with --segments motion")
 
 
 @pytest.mark.parametrize("sta", [0.0, 0.008])
@@ -392,11 +401,7 @@ def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure, 
     if found["unlike"]:
         reason += (f"its placement as {found['unlike']}'s lays the left and right markers unlike, and no set places "
                    "as many alike; ")
-    assert str(err.value) == (
-        f"the segments found from the motion are uncertain (confidence low: {reason}the next layout scores "
-        f"{found['margin']:.2f} worse; sides from {found['sides']}); {shown.matched}. Map the labels in a "
-        "correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was found, to "
-        "edit), or see the result with --segments motion")
+    assert str(err.value) == _uncertain(shown, reason)
 
 
 def test_technical_clusters_on_every_segment_are_laid_where_their_labels_say(figure):
@@ -690,12 +695,8 @@ def test_a_layout_placed_unlike_on_its_two_sides_is_uncertain(figure, marker_set
     assert shown.found["unlike"] == "cmu41"
     with pytest.raises(skeleton.Uncertain) as err:
         skeleton.solve(anon, figure)
-    assert str(err.value) == (
-        "the segments found from the motion are uncertain (confidence low: its placement as cmu41's lays the left "
-        f"and right markers unlike, and no set places as many alike; the next layout scores "
-        f"{shown.found['margin']:.2f} worse; sides from {shown.found['sides']}); {shown.matched}. Map the labels in "
-        "a correlation file (python -m core correlate CAPTURE.c3d --auto -o corr.txt writes what was found, to "
-        "edit), or see the result with --segments motion")
+    assert str(err.value) == _uncertain(shown, "its placement as cmu41's lays the left and right markers unlike, "
+                                               "and no set places as many alike; ")
 
 
 def test_a_chain_whose_sides_nothing_decides_is_uncertain(figure, marker_set):
@@ -703,8 +704,6 @@ def test_a_chain_whose_sides_nothing_decides_is_uncertain(figure, marker_set):
     clusters lays as well on the pelvis, chest and head, where no limb tells left from right. Such a
     layout is of low confidence, and 'auto' refuses it, saying why, rather than returning the elbow
     as the neck."""
-    from fixtures import without_segments
-
     _, cap, _ = subject_take(figure, marker_set, seed=4, frames=5000)
     arm = without_segments(cap, marker_set, {s.name for s in figure.segments} - {"LeftUpperArm", "LeftForearm",
                                                                                   "LeftHand"}, "arm.c3d")
@@ -714,9 +713,5 @@ def test_a_chain_whose_sides_nothing_decides_is_uncertain(figure, marker_set):
     assert found["sides"] == "none" and found["margin"] >= tol.CONFIDENT_MARGIN / 4 and found["confidence"] == "low"
     with pytest.raises(skeleton.Uncertain) as err:
         skeleton.solve(anon, figure)
-    assert str(err.value) == (
-        "the segments found from the motion are uncertain (confidence low: nothing tells its left from its right, "
-        f"or it lays no limb; the next layout scores {found['margin']:.2f} worse; sides from none); "
-        f"{shown.matched}. Map the labels in a correlation file (python -m core correlate CAPTURE.c3d --auto -o "
-        "corr.txt writes what was found, to edit), or see the result with --segments motion")
+    assert str(err.value) == _uncertain(shown, "nothing tells its left from its right, or it lays no limb; ")
     assert mapping.confidence(5.0, "hinges+none", 0, 2) == "low" and mapping.confidence(5.0, "hinges", 0, 2) == "high"
