@@ -318,7 +318,10 @@ def _whole(capture, figure, source):
         art = articulation.articulate(P, clusters)
     except CoreError as exc:
         raise NoPerson(f"{source}: no person found: {exc}") from None
-    found = mapping.onto_figure(P, art, figure, labels)
+    try:
+        found = mapping.onto_figure(P, art, figure, labels)
+    except CoreError as exc:
+        raise NoPerson(f"{source}: no person found: {exc}") from None
     point = capture.parameters.get("POINT", {})
     up = "+Z"
     if found.confidence == "low" and "X_SCREEN" not in point and "Y_SCREEN" not in point:
@@ -359,8 +362,9 @@ def discover(capture, figure, name=None, candidates=None, part=""):
         reason); no rigid cluster of three markers; fewer than MIN_PERSON_SEGMENTS segments laid;
         LOWER_BODY: a pelvis or leg segment the whole layout leaves empty, or a layout of the legs
         alone that differs from the whole one's; UPPER_BODY: no cluster on the trunk, or a layout
-        that differs without the clusters it leaves out; a part: no bundled set places its left and
-        right alike where the best does not.
+        that differs without the clusters it leaves out; a part: no cluster of its own of three
+        markers to frame its trunk, or no bundled set places its left and right alike where the best
+        does not.
     """
     source = capture.file_name or "the capture"
     whole = _whole(capture, figure, source)
@@ -371,7 +375,12 @@ def discover(capture, figure, name=None, candidates=None, part=""):
     aside = ()
     if part in PARTS:
         person = art.trees[0]
-        art, found = (_lower_body if part == LOWER_BODY else _upper_body)(P, art, found, figure, labels, source)
+        try:
+            art, found = (_lower_body if part == LOWER_BODY else _upper_body)(P, art, found, figure, labels, source)
+        except NoPerson:
+            raise
+        except CoreError as exc:
+            raise NoPerson(f"{source}: no {part} found: {exc}") from None
         aside = tuple(labels[m] for c in person if c not in art.trees[0] for m in art.clusters[c])
     elif part:
         raise CoreError(f"part must be '', {LOWER_BODY!r} or {UPPER_BODY!r}, not {part!r}")

@@ -248,6 +248,8 @@ def _centre(art, tree):
 def _body(X, art, tree):
     clusters = art.clusters
     root = _centre(art, tree)
+    if len(clusters[root]) < 3:
+        raise CoreError("no cluster of three or more markers frames the trunk")
     tracks = X[:, list(clusters[root])].transpose(1, 0, 2)
     origins, axes, _ = cluster_frames(tracks, best_triple(tracks))
     local = lambda p: np.einsum("fji,f...j->f...i", axes, p - origins.reshape(-1, *([1] * (p.ndim - 2)), 3))  # noqa: E731
@@ -709,7 +711,8 @@ def onto_figure(positions, art, figure, labels, within=None):
     Raises
     ------
     CoreError
-        No layout lays a segment on any cluster; ``within`` holds a segment without its children.
+        No cluster of the tree has three markers to frame the trunk; no layout lays a segment on
+        any cluster; ``within`` holds a segment without its children.
     """
     if within is not None:
         within = set(within)

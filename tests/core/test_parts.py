@@ -301,3 +301,24 @@ def test_a_part_is_laid_from_the_whole_layout_found_once(figure, marker_set, mon
     assert len(calls) == 2 and fresh.segments == upper.segments and fresh.set_aside == upper.set_aside
     assert discovery.discover(anon, with_segments(figure, figure.segments)).segments == whole.segments
     assert len(calls) == 3
+
+
+def test_a_part_without_a_cluster_to_frame_its_trunk_is_none(figure, marker_set):
+    """A take whose chest, head and forearms keep two markers each: the whole person is framed by
+    the pelvis, but the upper body alone has no cluster of three markers for its trunk's frame;
+    so said, and the whole take still solves."""
+    _, cap, _ = subject_take(figure, marker_set, seed=4)
+    thin = {"T10", "CLAV", "RBAC", "LSHO", "RSHO", "LBHD", "RBHD", "LFRM", "RFRM"}
+    keep = [k for k, label in enumerate(cap.labels) if label not in thin]
+    cap = replace(cap, labels=tuple(cap.labels[k] for k in keep), positions=cap.positions[:, keep],
+                  residuals=cap.residuals[:, keep], camera_masks=cap.camera_masks[:, keep], source="thin.c3d")
+    with pytest.raises(discovery.NoPerson) as err:
+        discovery.discover(cap, figure, part="upper body")
+    assert str(err.value) == "thin.c3d: no upper body found: no cluster of three or more markers frames the trunk"
+    assert discovery.discover(cap, figure).segments
+    whole = discovery._whole(cap, figure, "thin.c3d")
+    art = whole.art
+    pairs = replace(art, trees=(tuple(c for c in art.trees[0] if len(art.clusters[c]) < 3),) + art.trees[1:])
+    with pytest.raises(CoreError) as err:
+        mapping.onto_figure(whole.P, pairs, figure, whole.labels)
+    assert str(err.value) == "no cluster of three or more markers frames the trunk"
