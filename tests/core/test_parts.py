@@ -4,6 +4,7 @@ study; against synthetic subjects with known segments and centres."""
 
 from dataclasses import replace
 
+import numpy as np
 import pytest
 from fixtures import numbered, subject_take, without_segments
 
@@ -322,3 +323,23 @@ def test_a_part_without_a_cluster_to_frame_its_trunk_is_none(figure, marker_set)
     with pytest.raises(CoreError) as err:
         mapping.onto_figure(whole.P, pairs, figure, whole.labels)
     assert str(err.value) == "no cluster of three or more markers frames the trunk"
+
+
+def test_any_subset_of_a_takes_markers_ends_in_a_result_or_a_clear_refusal(figure, marker_set):
+    """Twenty random subsets of a take's markers, labelled and numbered: each solves or is refused
+    with a CoreError naming why, never another exception (the whole layout and each part alone are
+    tried on trees that may frame nothing)."""
+    _, cap, _ = subject_take(figure, marker_set, seed=4, frames=1500)
+    rng = np.random.default_rng(11)
+    outcomes = []
+    for t in range(20):
+        keep = sorted(rng.choice(cap.n_markers, size=int(rng.integers(4, cap.n_markers)), replace=False))
+        sub = replace(cap, labels=tuple(cap.labels[k] for k in keep), positions=cap.positions[:, keep],
+                      residuals=cap.residuals[:, keep], camera_masks=cap.camera_masks[:, keep], source="subset.c3d")
+        try:
+            skeleton.solve(numbered(sub, t) if t % 2 else sub, figure)
+            outcomes.append("solved")
+        except CoreError as exc:
+            assert str(exc), keep
+            outcomes.append("refused")
+    assert "solved" in outcomes and "refused" in outcomes
