@@ -326,8 +326,12 @@ class _Solver:
         return estimate.axis if anatomy.near_flexion_axis(estimate.axis, joint, self.framing.rest_axes[P]) else None
 
     def _mechanical_axis(self, P, entries, center, axis):
-        """The point of the hinge axis nearest the line from the parent's proximal joint (its
-        frame origin) to the child's farthest marker."""
+        """The point of the hinge axis nearest the line from the parent's frame origin (its
+        proximal joint where the frame hangs on it; the origin of its own markers' frame where it
+        has three or more) to the child's farthest marker. From the proximal joint for every parent,
+        technical-cluster walks' knees came 30-50 mm nearer the truth clean, but nine real
+        cluster captures (Eb015, Sample08) turned implausible: their walks' hips, fitted from the
+        motion alone, are poor."""
         origins, axes = self.framing.pooled(P)
         far = [v for v in (anatomy.in_frame(e.pooled("raw"), origins, axes) for e in entries)
                if np.isfinite(v).all()]
