@@ -329,7 +329,7 @@ class _Solver:
         """The point of the hinge axis nearest the line from the parent's frame origin (its
         proximal joint where the frame hangs on it; the origin of its own markers' frame where it
         has three or more) to the child's farthest marker. From the proximal joint for every parent,
-        technical-cluster walks' knees came 30-50 mm nearer the truth clean, but nine real
+        technical-cluster walks' knees came 40-48 mm nearer the truth clean, but nine real
         cluster captures (Eb015, Sample08) turned implausible: their walks' hips, fitted from the
         motion alone, are poor."""
         origins, axes = self.framing.pooled(P)
