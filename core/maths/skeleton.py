@@ -330,8 +330,8 @@ class _Solver:
         proximal joint where the frame hangs on it; the origin of its own markers' frame where it
         has three or more) to the child's farthest marker. From the proximal joint for every parent,
         technical-cluster walks' knees came 40-48 mm nearer the truth clean, but nine real
-        cluster captures (Eb015, Sample08) turned implausible: their walks' hips, fitted from the
-        motion alone, are poor."""
+        cluster captures (Eb015, Sample08) were refused as implausible (not measured why; with soft
+        tissue the synthetic walks' hips, from the motion alone, lie 180-270 mm off)."""
         origins, axes = self.framing.pooled(P)
         far = [v for v in (anatomy.in_frame(e.pooled("raw"), origins, axes) for e in entries)
                if np.isfinite(v).all()]
