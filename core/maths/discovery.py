@@ -309,19 +309,13 @@ def _whole(capture, figure, source):
     s = segmentation.spreads(P)
     try:
         segmentation.check_motion(P, s)
-    except segmentation.NoMotion as exc:
+        clusters = segmentation.rigid_clusters(P, s)
+        art = articulation.articulate(P, clusters)
+        found = mapping.onto_figure(P, art, figure, labels)
+    except CoreError as exc:            # no motion, no rigid cluster of three, no trunk to frame
         raise NoPerson(f"{source}: no person found: {exc}") from None
-    clusters = segmentation.rigid_clusters(P, s)
     clustered = {m for c in clusters for m in c}
     unseen = tuple(labels[m] for m in range(len(cols)) if m not in clustered)
-    try:
-        art = articulation.articulate(P, clusters)
-    except CoreError as exc:
-        raise NoPerson(f"{source}: no person found: {exc}") from None
-    try:
-        found = mapping.onto_figure(P, art, figure, labels)
-    except CoreError as exc:
-        raise NoPerson(f"{source}: no person found: {exc}") from None
     point = capture.parameters.get("POINT", {})
     up = "+Z"
     if found.confidence == "low" and "X_SCREEN" not in point and "Y_SCREEN" not in point:
