@@ -422,6 +422,11 @@ PLACEMENT_FRAMES = 200
 # least of the quadruples' volume wins, counted also where fewer than PLACEMENT_QUADRUPLES are
 # large. A millimetre is a tenth of what the markers' placement (10 mm) lets distances tell.
 PLACEMENT_TIE = 0.001
+# A hinge's centre is taken level with the markers nearest its axis (core.maths.placement.level),
+# each weighted by 1 / (its distance from the axis line)^2, that distance taken as at least this
+# (metres): an epicondyle marker's size and palpation (a centimetre), under a tenth of the other
+# markers' 10-25 cm.
+HINGE_LEVEL_FLOOR = 0.01
 # A segment no set places with its joint centres (a walk's shoulder and elbow centres lie anywhere
 # along their axes) takes the set's labels by its markers' median distances to the markers placed
 # on the segments it joins, and among its own, against the set's at rest: within

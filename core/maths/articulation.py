@@ -38,12 +38,16 @@ class Link:
         The joint centre in the world over the sampled frames, metres.
     cost : float
         The fit's geometric RMS residual and its centre's standard error in quadrature, metres.
+    axis : (f, 3) ndarray or None
+        The fit's least-moved axis in the world over the same frames, unit (a hinge's axis; a ball's
+        least-determined direction). None where not known.
     """
 
     parent: int
     child: int
     centre: np.ndarray
     cost: float
+    axis: object = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -157,7 +161,7 @@ def _gaps(X, clusters):
 
 
 def _cost(F, parent, child, reach=None):
-    """(rank, world centre (f, 3), cost metres) of joining ``child`` to ``parent``. The cost is the
+    """(rank, world centre (f, 3), cost metres, world axis (f, 3)) of joining ``child`` to ``parent``. The cost is the
     fit's geometric RMS residual and its centre's standard error in quadrature; a lone marker
     ranks by its residual alone (a hand's one marker sweeping a narrow arc about the wrist leaves
     the centre undetermined along the arc's radius, yet keeps to the forearm). Rank inf where the
@@ -167,13 +171,13 @@ def _cost(F, parent, child, reach=None):
     parent, keeps its distance to the parent's nearest marker)."""
     reach = tol.JOINT_REACH if reach is None else reach
     if not F.gap[parent, child] <= 2 * reach:
-        return np.inf, None, np.inf
+        return _NO_JOINT
     columns = list(F.clusters[child])
     tracks = F.local(parent, columns)
     try:
         fit = fit_joint(tracks, refine="never")
     except CoreError:
-        return np.inf, None, np.inf
+        return _NO_JOINT
     origins, axes = F.frames[parent]
     centre = origins + np.einsum("fij,j->fi", axes, fit.center)
     near = 0.0
@@ -183,14 +187,18 @@ def _cost(F, parent, child, reach=None):
         near = max(near, float(np.median(d)) if d.size else np.inf)
     cost = float(np.hypot(fit.rms, fit.std_error))
     if not (np.isfinite(cost) and fit.rms <= tol.JOINT_COST and near <= reach + 2 * fit.std_error):
-        return np.inf, None, np.inf
-    return (float(fit.rms) if len(columns) == 1 else cost), centre, cost
+        return _NO_JOINT
+    return (float(fit.rms) if len(columns) == 1 else cost), centre, cost, np.einsum("fij,j->fi", axes, fit.axis)
+
+
+_NO_JOINT = (np.inf, None, np.inf, None)
 
 
 def _farther(F, tree, left):
-    """(rank, parent, child, world centre, cost) of the best joint of a cluster in ``left`` to one
-    of the ``tree``'s clusters with three or more markers, its centre within JOINT_REACH_LAST."""
-    best = (np.inf, None, None, None, np.inf)
+    """(rank, parent, child, world centre, cost, world axis) of the best joint of a cluster in
+    ``left`` to one of the ``tree``'s clusters with three or more markers, its centre within
+    JOINT_REACH_LAST."""
+    best = (np.inf, None, None, None, np.inf, None)
     for p in [q for q in tree if len(F.clusters[q]) >= 3]:
         for c in left:
             found = _cost(F, p, c, tol.JOINT_REACH_LAST)
@@ -234,22 +242,22 @@ def articulate(positions, clusters, frames=None):
         left.discard(root)
         tree = [root]
         while True:
-            best = (np.inf, None, None, None, np.inf)
+            best = (np.inf, None, None, None, np.inf, None)
             for p in tree:
                 for c in left:
                     if (p, c) not in costs:
-                        costs[p, c] = _cost(F, p, c) if p in F.frames else (np.inf, None, np.inf)
+                        costs[p, c] = _cost(F, p, c) if p in F.frames else _NO_JOINT
                         if c in F.frames and not costs[p, c][0] <= tol.JOINT_COST / 2:
                             costs[p, c] = min(costs[p, c], _cost(F, c, p), key=lambda x: x[0])
                     if costs[p, c][0] < best[0]:
                         best = (costs[p, c][0], p, c, *costs[p, c][1:])
             if not np.isfinite(best[0]) and not trees:          # the first tree: the person's, most often
                 best = _farther(F, tree, left)
-            rank, p, c, centre, cost = best
+            rank, p, c, centre, cost, axis = best
             if not np.isfinite(rank):
                 break
             F.join(c, centre)
-            links.append(Link(p, c, centre, cost))
+            links.append(Link(p, c, centre, cost, axis))
             tree.append(c)
             left.discard(c)
         trees.append(tuple(tree))

@@ -234,7 +234,9 @@ def _other_up(P, art, figure, labels, found):
     best, up = None, "+Z"
     for axis, right in (("+Y", "+X"), ("-Y", "+X"), ("+X", "+Y"), ("-X", "+Y"), ("-Z", "+X")):
         turn = axes.screen_matrix(right, axis)
-        turned = replace(art, links=tuple(replace(link, centre=link.centre @ turn.T) for link in art.links))
+        turned = replace(art, links=tuple(replace(link, centre=link.centre @ turn.T,
+                                                  axis=None if link.axis is None else link.axis @ turn.T)
+                                          for link in art.links))
         other = mapping.onto_figure(P @ turn.T, turned, figure, labels)
         if other.confidence != "low" and (best is None or other.cost < best.cost):
             best, up = other, axis

@@ -24,6 +24,7 @@ import numpy as np
 
 from .. import tolerances as tol
 from .mapping import mirror
+from .nans import nanmedian
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,11 +84,14 @@ class FoundGeometry:
         World metres.
     anchors : (f, a, 3) ndarray
         The segment's joint centres, world metres.
+    levelled : (f, a, 3) ndarray or None
+        The same taken :func:`level` along a hinge's axis, for the volumes (default ``anchors``).
     """
 
-    def __init__(self, markers, anchors):
+    def __init__(self, markers, anchors, levelled=None):
         self.k = markers.shape[1]
         self.points = np.concatenate([markers, anchors], axis=1)
+        self.handed = self.points if levelled is None else np.concatenate([markers, levelled], axis=1)
 
     @functools.cached_property
     def distances(self):
@@ -104,7 +108,7 @@ class FoundGeometry:
     @functools.cached_property
     def volumes(self):
         """(Q,) median signed volumes, m^3."""
-        return _median_volumes(self.points, self.quadruples)
+        return _median_volumes(self.handed, self.quadruples)
 
 
 def _assignable(k, n):
@@ -121,7 +125,7 @@ def _permutations(n, k):
     return out
 
 
-def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geometry=None):
+def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geometry=None, levelled=None):
     """The best assignment of a segment's found markers to a set's markers on it.
 
     Parameters
@@ -139,6 +143,9 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geom
         fits it best within PLACEMENT_SCALE times of it.
     geometry : FoundGeometry or None
         ``markers`` and ``anchors``' distances and volumes, where several sets are tried on them.
+    levelled : (a, 3) ndarray or None
+        ``figure_anchors`` taken :func:`level` along a hinge's axis, for the volumes (default
+        ``figure_anchors``); ``geometry``'s found volumes are then of the levelled anchors too.
 
     Returns
     -------
@@ -155,6 +162,7 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geom
     D = geometry.distances
     fpoints = np.concatenate([np.asarray(set_markers, float), np.asarray(figure_anchors, float)])
     fD = np.linalg.norm(fpoints[:, None] - fpoints[None], axis=-1)
+    fhand = fpoints if levelled is None else np.concatenate([np.asarray(set_markers, float), levelled])
     perms = _permutations(n, k)
     pairs = np.array([(i, j) for i in range(k) for j in [*range(i + 1, k), *range(k, k + a)]
                       if np.isfinite(D[i, j])], dtype=int).reshape(-1, 2)
@@ -174,7 +182,7 @@ def place_segment(markers, anchors, set_markers, figure_anchors, scale=1.0, geom
         rms = float(np.sqrt(cost[row] / terms))
         if rms > tol.PLACEMENT_RMS or (fitting and rms > fitting[0][0] + tol.PLACEMENT_TIE):
             break
-        flipped, big = _flips(vols, _volumes(fpoints * best_scale[row], index[row][quadruples]))
+        flipped, big = _flips(vols, _volumes(fhand * best_scale[row], index[row][quadruples]))
         if big < tol.PLACEMENT_QUADRUPLES or flipped <= tol.PLACEMENT_FLIPS:
             fitting.append((rms, flipped, row))
     if not fitting:
@@ -222,11 +230,11 @@ def _ancestors(figure, seg):
 
 def _anchors(art, cluster, segments, figure):
     """The joint centres at a found segment's ends: ((f, a, 3) found, (a, 3) figure at rest, (a,)
-    their links' costs, metres). A
-    tree's link joins two clusters whichever way the figure's tree runs: its figure joint is the
-    one of the segment further from the figure's root."""
+    their links' costs, metres, and per joint its :class:`_Hinge` or None). A tree's link joins
+    two clusters whichever way the figure's tree runs: its figure joint is the one of the segment
+    further from the figure's root."""
     seg = figure.segment(segments[cluster])
-    found, rest, costs = [], [], []
+    found, rest, costs, hinges = [], [], [], []
     links = [art.link(cluster)] + [art.link(child) for child in art.children(cluster)]
     for link in links:
         if link is None:
@@ -239,9 +247,76 @@ def _anchors(art, cluster, segments, figure):
         found.append(link.centre)
         rest.append(deeper.joint.center)
         costs.append(link.cost)
+        one = deeper.joint.rotations if deeper.joint is not None else ()
+        hinges.append(_Hinge(link.axis, art.clusters[cluster] + art.clusters[other], (seg.name, oseg.name),
+                             one[0].axis / np.linalg.norm(one[0].axis))
+                      if len(one) == 1 and link.axis is not None else None)
     if not found:
-        return np.zeros((len(art.frames), 0, 3)), np.zeros((0, 3)), np.zeros(0)
-    return np.stack(found, axis=1), np.array(rest), np.array(costs)
+        return np.zeros((len(art.frames), 0, 3)), np.zeros((0, 3)), np.zeros(0), ()
+    return np.stack(found, axis=1), np.array(rest), np.array(costs), tuple(hinges)
+
+
+@dataclass(frozen=True, eq=False)
+class _Hinge:
+    """A joint of one freedom at a found segment's end: the link's fitted axis (f, 3) world unit,
+    the marker columns of the two clusters it joins, their figure segments and the figure's axis
+    (3,) at rest."""
+
+    axis: np.ndarray
+    columns: tuple
+    segments: tuple
+    figure_axis: np.ndarray
+
+
+def level(points, origin, axis):
+    """A hinge's centre taken level with the points nearest its axis: moved along the axis to the
+    mean of the points' places along it, each weighted by 1 / (its distance from the axis line)^2
+    (an epicondyle marker on the axis outweighs markers down the limb). Along its axis a hinge's
+    fitted centre is where the motion cannot say: it lies level with the child's markers, and an
+    axis tilted by soft tissue carries it far from the joint (8 to 15 degrees' tilt at a
+    forearm's 25 cm lever, 35-145 mm; `benchmarks/any_markerset.py`'s numbered takes), while the
+    axis line still passes near it. The figure's joint, taken level with the set's markers in the
+    same way, is then comparable.
+
+    Parameters
+    ----------
+    points : (f, m, 3) ndarray
+        Metres, NaN where missing.
+    origin : (f, 3) ndarray
+        A point of the axis line per frame, metres.
+    axis : (f, 3) ndarray
+        Its unit direction per frame.
+
+    Returns
+    -------
+    (f, 3) ndarray
+        ``origin`` where no point is seen.
+
+    Examples
+    --------
+    >>> points = np.array([[[0.04, 0.0, 0.0], [-0.2, 0.1, 0.3]]])
+    >>> level(points, np.zeros((1, 3)), np.array([[1.0, 0.0, 0.0]])).round(3).tolist()
+    [[0.04, 0.0, 0.0]]
+    """
+    d = points - origin[:, None]
+    along = np.einsum("fmi,fi->fm", d, axis)
+    off = np.linalg.norm(d - along[..., None] * axis[:, None], axis=-1)
+    along, off = nanmedian(along, axis=0), nanmedian(off, axis=0)
+    ok = np.isfinite(along) & np.isfinite(off)
+    if not ok.any():
+        return origin
+    w = 1.0 / np.maximum(off[ok], tol.HINGE_LEVEL_FLOOR) ** 2
+    return origin + float(w @ along[ok] / w.sum()) * axis
+
+
+def _levelled(X, found, hinges, pick):
+    """(f, a, 3) the found joint centres, each of one freedom taken :func:`level` with the markers
+    of the two clusters it joins (X (f, M, 3) over the picked frames)."""
+    out = found.copy()
+    for i, hinge in enumerate(hinges):
+        if hinge is not None:
+            out[:, i] = level(X[:, list(hinge.columns)], found[:, i], hinge.axis[pick])
+    return out
 
 
 def _scale(found, rest):
@@ -255,17 +330,20 @@ def _scale(found, rest):
     return float(np.median(d)) / figure_d if d.size and figure_d > 0 else None
 
 
-def _without_worst_joints(markers, ends, set_markers, scale):
+def _without_worst_joints(markers, ends, set_markers, scale, levelled=None):
     """The placement leaving out the segment's worst-fitted joint centres, the worst first, down to
     one (the motion's centres, which a walk may put poorly: a shoulder that barely swings), at
     ``scale``, the subject's (a segment's own, from its two joints, is as poor as the worst of
     them: a hand's one marker puts the wrist anywhere along its narrow arc); None where none
-    fits."""
+    fits. ``levelled``: (found (f, a, 3), figure (a, 3)) anchors for the volumes, or None."""
     anchors, figure_anchors, costs = ends
     order = list(np.argsort(-costs, kind="stable"))
     for k in range(1, len(order)):
         keep = sorted(order[k:])
-        found = place_segment(markers, anchors[:, keep], set_markers, figure_anchors[keep], scale)
+        hand = None if levelled is None else levelled[0][:, keep]
+        found = place_segment(markers, anchors[:, keep], set_markers, figure_anchors[keep], scale,
+                              FoundGeometry(markers, anchors[:, keep], hand),
+                              None if levelled is None else levelled[1][keep])
         if found is not None:
             return found
     return None
@@ -294,11 +372,13 @@ def place(X, art, segments, figure, candidates):
     pick = np.unique(np.linspace(0, len(X) - 1, min(len(X), tol.PLACEMENT_FRAMES)).astype(int))
     X = X[pick]
     ends = {c: _anchors(art, c, segments, figure) for c in segments}
-    ends = {c: (found[pick], rest, costs) for c, (found, rest, costs) in ends.items()}
+    hinges = {c: ends[c][3] for c in segments}
+    ends = {c: (found[pick], rest, costs) for c, (found, rest, costs, _) in ends.items()}
+    levelled = {c: _levelled(X, ends[c][0], hinges[c], pick) for c in segments}
     scales = {c: _scale(*ends[c][:2]) if len(ends[c][1]) == 2 else None for c in segments}
     known = [v for v in scales.values() if v is not None]
     overall = float(np.median(known)) if known else 1.0
-    geometry = {c: FoundGeometry(X[:, list(art.clusters[c])], ends[c][0]) for c in segments}
+    geometry = {c: FoundGeometry(X[:, list(art.clusters[c])], ends[c][0], levelled[c]) for c in segments}
     on = {(k, name): [m for m in ms.on_segment(name) if m.position is not None]
           for k, ms in enumerate(candidates) for name in segments.values()}
 
@@ -306,9 +386,14 @@ def place(X, art, segments, figure, candidates):
         name = segments[c]
         markers = X[:, list(art.clusters[c])]
         rest = _at_rest(figure, on[k, name])
+        joints = ends[c][1].copy()
+        for i, hinge in enumerate(hinges[c]):
+            if hinge is not None:
+                near = _at_rest(figure, [m for n in hinge.segments for m in on.get((k, n), ())])
+                joints[i] = level(near[None], joints[i][None], hinge.figure_axis[None])[0]
         if every:
-            return place_segment(markers, ends[c][0], rest, ends[c][1], scales[c] or overall, geometry[c])
-        return _without_worst_joints(markers, ends[c], rest, overall)
+            return place_segment(markers, ends[c][0], rest, ends[c][1], scales[c] or overall, geometry[c], joints)
+        return _without_worst_joints(markers, ends[c], rest, overall, (levelled[c], joints))
 
     tries = [(k, c) for k in range(len(candidates)) for c in segments if on[k, segments[c]]]
     found = {(k, c): attempt(k, c) for k, c in tries}

@@ -715,3 +715,35 @@ def test_a_chain_whose_sides_nothing_decides_is_uncertain(figure, marker_set):
         skeleton.solve(anon, figure)
     assert str(err.value) == _uncertain(shown, "nothing tells its left from its right, or it lays no limb; ")
     assert mapping.confidence(5.0, "hinges+none", 0, 2) == "low" and mapping.confidence(5.0, "hinges", 0, 2) == "high"
+
+
+def test_a_hinge_centre_is_taken_level_with_the_marker_on_its_axis():
+    """Along its axis a hinge's fitted centre lies wherever the axis's tilt carried it; taken level
+    with the markers nearest the axis (an epicondyle marker outweighing those down the limb), it
+    comes back beside them wherever on the axis line it started, and between two markers that
+    straddle the joint on the axis."""
+    rng = np.random.default_rng(2)
+    axis = np.array([0.8, 0.6, 0.0])
+    across = np.array([-0.6, 0.8, 0.0])
+    joint = np.array([0.1, 0.2, 0.9])
+    lateral = joint + 0.045 * axis
+    limb = [joint + 0.25 * across - 0.02 * axis, joint - 0.2 * np.array([0.0, 0.0, 1.0]) + 0.03 * axis]
+    points = np.array([lateral, *limb])[None] + rng.normal(scale=0.001, size=(40, 3, 3))
+    for start in (-0.145, 0.0, 0.09):
+        got = placement.level(points, np.tile(joint + start * axis, (40, 1)), np.tile(axis, (40, 1)))
+        assert np.abs(got - lateral).max() < 0.004, start
+    medial = joint - 0.045 * axis
+    both = np.array([lateral, medial, *limb])[None] + np.zeros((1, 4, 3))
+    got = placement.level(both, (joint + 0.1 * axis)[None], axis[None])
+    assert np.abs(got[0] - joint).max() < 0.002
+    unseen = np.full((3, 2, 3), np.nan)
+    origin = np.tile(joint, (3, 1))
+    assert np.array_equal(placement.level(unseen, origin, np.tile(axis, (3, 1))), origin)
+
+
+def test_a_forearms_wrist_markers_are_told_apart_when_its_elbow_axis_tilts(figure, marker_set):
+    """Seed 6's wide-range take with 8 mm of soft tissue: the tree's elbow lies 145 mm along its
+    tilted axis, on the far side of the forearm's markers, which read the two wrist markers
+    swapped and moved the wrist's prior 8 mm. Taken level with the elbow marker, every marker is
+    placed as its label says and every joint is within 1.2x (+0.5 mm) of the labelled solve."""
+    _assert_found_as_labelled(figure, marker_set, seed=6, sta=0.008)
