@@ -273,10 +273,11 @@ def level(points, origin, axis):
     mean of the points' places along it, each weighted by 1 / (its distance from the axis line)^2
     (an epicondyle marker on the axis outweighs markers down the limb). Along its axis a hinge's
     fitted centre is where the motion cannot say: it lies level with the child's markers, and an
-    axis tilted by soft tissue carries it far from the joint (8 to 15 degrees' tilt at a
-    forearm's 25 cm lever, 35-145 mm; `benchmarks/any_markerset.py`'s numbered takes), while the
-    axis line still passes near it. The figure's joint, taken level with the set's markers in the
-    same way, is then comparable.
+    axis tilted by soft tissue carries it far from the joint (the numbered takes of
+    `benchmarks/any_markerset.py`, seeds 3-6: knees and elbows 13-43 mm along their axes from the
+    joint clean, up to 152 mm with 8-15 mm of soft tissue), while the axis line still passes near
+    it. The figure's joint, taken level with the set's markers in the same way, is then
+    comparable.
 
     Parameters
     ----------
