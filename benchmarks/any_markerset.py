@@ -17,6 +17,8 @@
    joint and the worst knee along its axis, the walk alone and with the static trial.
 5. Upper-body studies: part 1's takes without the pelvis's and legs' markers (a seated subject's
    chest, head and arms), '(upper body alone)' where the trunk, head and arms were laid alone.
+6. One-arm studies: part 5's takes without one arm's markers too (the chest, head and the other
+   arm), each side in turn.
 
     python benchmarks/any_markerset.py [--seeds 2] [--frames 5000]
 """
@@ -92,11 +94,13 @@ def synthetic(figure, ms, seeds, frames, without=()):
                 a, b = ({n: j for n, j in scoring.score(sol, truth, subject.figure).items() if j.kind != "fixed"}
                         for sol in (labelled, free))
                 kept = [n for n in a if n in b and b[n].error <= KEEP_FACTOR * a[n].error + KEEP_MARGIN]
-                worst = max((n for n in a if n in b), key=lambda n: b[n].error - a[n].error)
+                common = [n for n in a if n in b]
+                worst = max(common, key=lambda n: b[n].error - a[n].error) if common else None
+                errors = (f"{b[worst].error * 1000:5.1f}/{a[worst].error * 1000:5.1f} mm" if common
+                          else "   no joint in common")
                 part = f"  ({free.found['part']} alone)" if free.found and free.found["part"] else ""
                 print(f"{motion:7s} {sta * 1000:6.0f} {seed:4d} {right:5d}/{len(truth_segment):<5d} "
-                      f"{len(kept):6d}/{len(a):<5d} {worst:>12s} {b[worst].error * 1000:5.1f}/"
-                      f"{a[worst].error * 1000:5.1f} mm {t2 - t1:7.2f} {t1 - t0:8.2f}{part}")
+                      f"{len(kept):6d}/{len(a):<5d} {worst or '-':>12s} {errors} {t2 - t1:7.2f} {t1 - t0:8.2f}{part}")
     if times:
         print(f"labels-free solve, {frames} frames x {len(truth_segment)} markers: median {np.median(times):.2f} s, "
               f"worst {max(times):.2f} s")
@@ -224,8 +228,11 @@ def main(argv=None):
     real(figure)
     unlabelled(figure)
     calibrated(figure, list(range(1, 1 + 2 * args.seeds)), 3000)
-    synthetic(figure, ms, list(range(3, 3 + args.seeds)), args.frames,
-              without={figure.segments[k].name for k in discovery.part_segments(figure, "lower body")})
+    lower = {figure.segments[k].name for k in discovery.part_segments(figure, "lower body")}
+    synthetic(figure, ms, list(range(3, 3 + args.seeds)), args.frames, without=lower)
+    for side in ("Left", "Right"):
+        synthetic(figure, ms, list(range(3, 3 + args.seeds)), args.frames,
+                  without=lower | {side + segment for segment in ("UpperArm", "Forearm", "Hand")})
 
 
 if __name__ == "__main__":

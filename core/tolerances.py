@@ -325,7 +325,11 @@ JOINT_REACH_LAST = 0.45
 # where its joint is fixed and its children still find theirs (a neck without markers), and
 # MISSING_SEGMENT where its whole branch is missing (a lower-body set's arms) or its joint turns
 # and its children find theirs (a marker set with forearm but no upper-arm markers is as rare as
-# one without the hand's); each of the person's clusters no segment
+# one without the hand's), each segment below a missing branch's first adding MISSING_BELOW (a
+# study leaves a limb unmarked whole, so one arm missing costs less than a lone cluster laid on
+# that arm's upper arm with its forearm and hand missing: chest, head and one arm, numbered, were
+# laid with the head as the other upper arm, a margin of 0.07-0.9; `benchmarks/any_markerset.py`
+# part 6); each of the person's clusters no segment
 # takes costs EXTRA_CLUSTER, and BETWEEN_CLUSTER where it sits between two segments (a scapula
 # between chest and upper arm): more than two capped places, so that a limb's chain is never
 # shifted by one to spare a poor fit. The trunk travelling over WALK_TRAVEL metres gives the forward
@@ -357,6 +361,7 @@ PLACE_CAP = 1.5
 LEAF_REACH = 0.10
 EMPTY_SEGMENT = 0.5
 MISSING_SEGMENT = 1.0
+MISSING_BELOW = 0.5
 EXTRA_CLUSTER = 2.0
 BETWEEN_CLUSTER = 4.0
 WALK_TRAVEL = 1.0

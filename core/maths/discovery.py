@@ -359,8 +359,9 @@ def discover(capture, figure, name=None, candidates=None, part=""):
         LOWER_BODY: a pelvis or leg segment the whole layout leaves empty, or a layout of the legs
         alone that differs from the whole one's; UPPER_BODY: no cluster on the trunk, or a layout
         that differs without the clusters it leaves out; a part: no cluster of its own of three
-        markers to frame its trunk, or no bundled set places its left and right alike where the best
-        does not.
+        markers to frame its trunk, no bundled set places its left and right alike where the best
+        does not, or none places a segment it lays between two joints (where the motion alone
+        would decide those joints: a walk's arms).
     """
     source = capture.file_name or "the capture"
     whole = _whole(capture, figure, source)
@@ -389,6 +390,11 @@ def discover(capture, figure, name=None, candidates=None, part=""):
     if part and unlike:
         raise NoPerson(f"{source}: no {part} found: its placement as {unlike}'s lays the left and right "
                        "markers unlike, and no set places as many alike")
+    bare = [seg.name for seg in figure.segments if part and seg.children and seg.name in found.segments.values()
+            and seg.name not in {p.segment for p in placed}]
+    if bare:
+        raise NoPerson(f"{source}: no {part} found: no set places the markers of its {', '.join(bare)}, "
+                       "which its joints' anatomy hangs on")
     transferred = {m: marker for p in placed for m, marker in p.labels.items()}
     taken = {marker.label for marker in transferred.values()}
     unique = tokens(labels, taken)

@@ -363,7 +363,7 @@ class _Layout:
         if not slots:
             return sum(tol.EXTRA_CLUSTER * self.data_size(d, c) for d in data), ()
         s, others = slots[0], slots[1:]
-        options = [(tol.MISSING_SEGMENT * self.subtree(s), (), data, others)]
+        options = [(tol.MISSING_SEGMENT + tol.MISSING_BELOW * (self.subtree(s) - 1), (), data, others)]
         kids = tuple(self.figure.segments[s].children)
         if kids:
             empty = tol.MISSING_SEGMENT if self.turns[s] else tol.EMPTY_SEGMENT

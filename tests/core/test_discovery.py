@@ -383,15 +383,15 @@ def test_a_walks_knee_and_ankle_markers_go_where_its_labels_put_them(figure):
 
 @pytest.mark.parametrize("name", ["ezc3dtf_read_NOTworking2.c3d", "ktk_others_many_analogs.c3d"])
 def test_a_layout_found_with_low_confidence_is_refused_unless_asked_for(figure, name):
-    """A shoulder study whose clusters give no clear layout (the next scores almost as well), and a
-    skeleton's virtual points (a Y-up lab, as its POINT:Y_SCREEN says), whose joints fit no clear
-    layout either. 'auto' refuses, saying why and what decided the sides; 'motion' returns the
-    layout."""
+    """A shoulder study whose clusters give no clear layout (its placement reads the two sides
+    unlike), and a skeleton's virtual points (a Y-up lab, as its POINT:Y_SCREEN says), whose joints
+    fit no clear layout either. 'auto' refuses, saying why and what decided the sides; 'motion'
+    returns the layout."""
     cap = c3d.read(shared_or_skip("c3d", name))
     shown = skeleton.solve(cap, figure, segments="motion")
     found = shown.found
     far = found["misplaced"] > tol.MISPLACED_SHARE * found["judged"]
-    assert found["confidence"] == "low" and found["margin"] < tol.CONFIDENT_MARGIN / 4
+    assert found["confidence"] == "low"
     with pytest.raises(skeleton.Uncertain) as err:
         skeleton.solve(cap, figure)
     reason = (f"{found['misplaced']} of {found['judged']} segments between two joints lie far from their place in "

@@ -172,13 +172,14 @@ def _upper(figure, marker_set, seed, motion, sta=0.0):
 def test_an_upper_body_study_solves_its_trunk_head_and_arms(figure, marker_set, seed, motion):
     """A numbered take of the chest, head and arms alone (no pelvis or leg markers, as in a seated
     upper-body study): the whole figure lays the head's cluster on the pelvis nearly as well as on
-    the head (low confidence). Laid on the trunk, head and arms alone, where the arms' mirror image
-    is the same layout, every marker lies on its segment with confidence: 'auto' solves it, says
-    why, sets nothing aside, and keeps every joint within 1.2x (+0.5 mm) of the labelled solve's
-    error from the truth; the pelvis's and legs' joints are unsolved for want of markers."""
+    the head (low confidence, or an implausible skeleton). Laid on the trunk, head and arms alone,
+    where the arms' mirror image is the same layout, every marker lies on its segment with
+    confidence: 'auto' solves it, says why, sets nothing aside, and keeps every joint within 1.2x
+    (+0.5 mm) of the labelled solve's error from the truth; the pelvis's and legs' joints are
+    unsolved for want of markers."""
     subject, upper, truth, anon = _upper(figure, marker_set, seed, motion)
     whole = skeleton.solve(anon, figure, segments="motion")
-    assert whole.found["confidence"] == "low" and not plausibility.reasons(whole)
+    assert whole.found["confidence"] == "low"
     assert {figure.segments[k].name for k in discovery.part_segments(figure, "upper body")} == ARMS
     solved = skeleton.solve(anon, figure)
     back = dict(zip(anon.labels, upper.labels))
@@ -186,8 +187,10 @@ def test_an_upper_body_study_solves_its_trunk_head_and_arms(figure, marker_set, 
     assert laid == {m.label: m.segment for m in marker_set.markers if m.segment in ARMS}
     assert solved.found["part"] == "upper body" and solved.found["set_aside"] == []
     assert solved.found["confidence"] in ("high", "medium")
+    bad = plausibility.reasons(whole)
+    why = (f"give an implausible skeleton ({bad})" if bad else "are uncertain (confidence low)")
     assert solved.warnings[0] == (
-        "the segments found from the motion are uncertain (confidence low): the upper body alone was laid and "
+        f"the segments found from the motion {why}: the upper body alone was laid and "
         f"solved (its layout the same without the rest, confidence {solved.found['confidence']})")
     a = scoring.score(skeleton.solve(upper, figure), truth, subject.figure)
     b = scoring.score(solved, truth, subject.figure)
@@ -200,6 +203,47 @@ def test_an_upper_body_study_solves_its_trunk_head_and_arms(figure, marker_set, 
     assert set(unsolved) == {"Waist", "LeftHip", "LeftKnee", "LeftAnkle", "RightHip", "RightKnee", "RightAnkle"}
     assert unsolved["Waist"] == ("not solved: the frame of 'Hips' is never available",)
     assert skeleton.motion_part([anon], figure) == "upper body"
+
+
+LEFT_ARM = {"LeftUpperArm", "LeftForearm", "LeftHand"}
+
+
+@pytest.mark.parametrize("seed, sta", [(3, 0.0), (5, 0.008)])
+def test_a_one_arm_study_solves_its_trunk_head_and_arm(figure, marker_set, seed, sta):
+    """A numbered wide-range take of the chest, head and right arm alone (a one-arm study): the
+    head's cluster was laid as the missing arm's upper arm nearly as well as on the head (its
+    forearm and hand missing costing as much as the whole arm). An arm left unmarked is left whole:
+    'auto' lays the trunk, head and arm, every marker on its segment, and keeps every joint within
+    1.2x (+0.5 mm) of the labelled solve's error from the truth."""
+    subject, cap, truth = subject_take(figure, marker_set, seed=seed, sta=sta, frames=5000, motion="random")
+    study = without_segments(cap, marker_set, LEGS | LEFT_ARM, "arm.c3d")
+    anon = numbered(study, seed)
+    solved = skeleton.solve(anon, figure)
+    back = dict(zip(anon.labels, study.labels))
+    laid = {back[label]: seg for seg, labels in solved.found["segments"].items() for label in labels}
+    assert laid == {m.label: m.segment for m in marker_set.markers if m.segment in ARMS - LEFT_ARM}
+    assert solved.found["part"] == "upper body" and solved.found["confidence"] in ("high", "medium")
+    a = scoring.score(skeleton.solve(study, figure), truth, subject.figure)
+    b = scoring.score(solved, truth, subject.figure)
+    kept = {j.name for j in solved.joints if j.solved and j.kind != "fixed"}
+    assert kept == {"UpperNeck", "RightShoulder", "RightElbow", "RightWrist"}
+    for name in kept:
+        assert b[name].error <= 1.2 * a[name].error + 0.0005, name
+
+
+def test_a_part_whose_limbs_no_set_places_is_refused(figure, marker_set):
+    """The same study walking with 8 mm of soft tissue: its arm barely moves, so no set places the
+    upper arm's and forearm's markers and their joints would be the motion's alone (the wrist was
+    returned 124 mm from the labelled solve's 17). The upper body is refused, saying which segments
+    no set places, and so is the take."""
+    _, cap, _ = subject_take(figure, marker_set, seed=3, sta=0.008, frames=5000, motion="gait")
+    study = numbered(without_segments(cap, marker_set, LEGS | LEFT_ARM, "arm.c3d"), 3)
+    with pytest.raises(discovery.NoPerson) as err:
+        discovery.discover(study, figure, part="upper body")
+    assert str(err.value) == ("numbered.c3d: no upper body found: no set places the markers of its RightUpperArm, "
+                              "RightForearm, which its joints' anatomy hangs on")
+    with pytest.raises(CoreError):
+        skeleton.solve(study, figure)
 
 
 def test_the_upper_body_of_a_whole_person_sets_the_pelvis_and_legs_aside(figure, marker_set):
