@@ -247,7 +247,7 @@ def _anchors(art, cluster, segments, figure):
         found.append(link.centre)
         rest.append(deeper.joint.center)
         costs.append(link.cost)
-        one = deeper.joint.rotations if deeper.joint is not None else ()
+        one = deeper.joint.rotations
         hinges.append(_Hinge(link.axis, art.clusters[cluster] + art.clusters[other], (seg.name, oseg.name),
                              one[0].axis / np.linalg.norm(one[0].axis))
                       if len(one) == 1 and link.axis is not None else None)
