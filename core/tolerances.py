@@ -329,7 +329,9 @@ JOINT_REACH_LAST = 0.45
 # study leaves a limb unmarked whole, so one arm missing costs less than a lone cluster laid on
 # that arm's upper arm with its forearm and hand missing: chest, head and one arm, numbered, were
 # laid with the head as the other upper arm, a margin of 0.07-0.9; `benchmarks/any_markerset.py`
-# part 6); each of the person's clusters no segment
+# part 6 solves 12 of 24 cells without the left arm at 0.5, against 5 at 1.0; at 0.75 the three
+# wide-range takes of seed 5 stay refused, at 0.25 part 5 lays a walk's upper body wrong, none of its
+# 23 markers on its segment); each of the person's clusters no segment
 # takes costs EXTRA_CLUSTER, and BETWEEN_CLUSTER where it sits between two segments (a scapula
 # between chest and upper arm): more than two capped places, so that a limb's chain is never
 # shifted by one to spare a poor fit. The trunk travelling over WALK_TRAVEL metres gives the forward
