@@ -161,10 +161,11 @@ def _gaps(X, clusters):
 
 
 def _cost(F, parent, child, reach=None):
-    """(rank, world centre (f, 3), cost metres, world axis (f, 3)) of joining ``child`` to ``parent``. The cost is the
-    fit's geometric RMS residual and its centre's standard error in quadrature; a lone marker
-    ranks by its residual alone (a hand's one marker sweeping a narrow arc about the wrist leaves
-    the centre undetermined along the arc's radius, yet keeps to the forearm). Rank inf where the
+    """(rank, world centre (f, 3), cost metres, world axis (f, 3)) of joining ``child`` to
+    ``parent``. The cost is the fit's geometric RMS residual and its centre's standard error in
+    quadrature; a lone marker ranks by its residual alone (a hand's one marker sweeping a narrow
+    arc about the wrist leaves the centre undetermined along the arc's radius, yet keeps to the
+    forearm). Rank inf where the
     fit fails, its residual exceeds JOINT_COST, or the centre lies beyond ``reach`` (metres,
     default JOINT_REACH; and twice its standard error) of either cluster's nearest marker (so
     clusters whose markers stay over twice that apart are not fitted: the centre, fixed to the
