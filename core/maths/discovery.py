@@ -436,11 +436,12 @@ def _alike_placement(X, art, segments, figure, sets):
     laid = set(segments.values())
     paired = {name for name in laid if figure.segment(name).children and mapping.mirror(name) in laid}
     count = lambda placed: sum(len(p.labels) for p in placed)       # noqa: E731
-    by, placed = placement.place(X, art, segments, figure, sets)
+    cache = {}
+    by, placed = placement.place(X, art, segments, figure, sets, cache)
     if placement.mirrored(placed, paired):
         return by, placed, ""
     alike = [(count(p), -sum(x.rms for x in p), k, b, p) for k, (b, p) in
-             enumerate(placement.place(X, art, segments, figure, [ms]) for ms in sets)
+             enumerate(placement.place(X, art, segments, figure, [ms], cache) for ms in sets)
              if b is not None and count(p) >= count(placed) and placement.mirrored(p, paired)]
     if not alike:
         return by, placed, by.name

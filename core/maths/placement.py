@@ -350,7 +350,7 @@ def _without_worst_joints(markers, ends, set_markers, scale, levelled=None):
     return None
 
 
-def place(X, art, segments, figure, candidates):
+def place(X, art, segments, figure, candidates, cache=None):
     """Give found markers a bundled set's labels and positions where its placement fits.
 
     Parameters
@@ -363,6 +363,10 @@ def place(X, art, segments, figure, candidates):
     figure : Figure
     candidates : sequence of MarkerSet
         Sets with positions on this figure's segments.
+    cache : dict or None
+        Keeps what does not depend on the sets (the found geometry) and each set's fit per
+        segment across calls with the same ``X``, ``art``, ``segments`` and ``figure`` (the sets
+        tried together, then each alone).
 
     Returns
     -------
@@ -370,47 +374,70 @@ def place(X, art, segments, figure, candidates):
         The set whose placement fits most markers and each segment it fits; (None, []) where
         none fits a segment.
     """
-    pick = np.unique(np.linspace(0, len(X) - 1, min(len(X), tol.PLACEMENT_FRAMES)).astype(int))
-    X = X[pick]
-    ends = {c: _anchors(art, c, segments, figure) for c in segments}
-    hinges = {c: ends[c][3] for c in segments}
-    ends = {c: (found[pick], rest, costs) for c, (found, rest, costs, _) in ends.items()}
-    levelled = {c: _levelled(X, ends[c][0], hinges[c], pick) for c in segments}
-    scales = {c: _scale(*ends[c][:2]) if len(ends[c][1]) == 2 else None for c in segments}
-    known = [v for v in scales.values() if v is not None]
-    overall = float(np.median(known)) if known else 1.0
-    geometry = {c: FoundGeometry(X[:, list(art.clusters[c])], ends[c][0], levelled[c]) for c in segments}
-    on = {(k, name): [m for m in ms.on_segment(name) if m.position is not None]
-          for k, ms in enumerate(candidates) for name in segments.values()}
+    cache = {} if cache is None else cache
+    if "found" not in cache:
+        cache["found"] = _FoundSegments(X, art, segments, figure)
+    found_segments = cache["found"]
+    X = found_segments.X
+    on = {(id(ms), name): [m for m in ms.on_segment(name) if m.position is not None]
+          for ms in candidates for name in segments.values()}
 
-    def attempt(k, c, every=True):
-        name = segments[c]
-        markers = X[:, list(art.clusters[c])]
-        rest = _at_rest(figure, on[k, name])
-        joints = ends[c][1].copy()
-        for i, hinge in enumerate(hinges[c]):
-            if hinge is not None:
-                near = _at_rest(figure, [m for n in hinge.segments for m in on.get((k, n), ())])
-                joints[i] = level(near[None], joints[i][None], hinge.figure_axis[None])[0]
-        if every:
-            return place_segment(markers, ends[c][0], rest, ends[c][1], scales[c] or overall, geometry[c], joints)
-        return _without_worst_joints(markers, ends[c], rest, overall, (levelled[c], joints))
+    def attempt(ms, c, every=True):
+        key = ("fit", id(ms), c, every)
+        if key not in cache:
+            cache[key] = found_segments.attempt(c, lambda name: on.get((id(ms), name), ()), every)
+        return cache[key]
 
-    tries = [(k, c) for k in range(len(candidates)) for c in segments if on[k, segments[c]]]
-    found = {(k, c): attempt(k, c) for k, c in tries}
+    tries = [(ms, c) for ms in candidates for c in segments if on[id(ms), segments[c]]]
+    found = {(id(ms), c): attempt(ms, c) for ms, c in tries}
     placed_by_some = {c for (_, c), f in found.items() if f is not None}
-    found.update({(k, c): attempt(k, c, every=False) for k, c in tries if c not in placed_by_some})
+    found.update({(id(ms), c): attempt(ms, c, every=False) for ms, c in tries if c not in placed_by_some})
     best, best_key = (None, []), (0, 0.0)
-    for k, ms in enumerate(candidates):
-        placed = [Placed(segments[c], {art.clusters[c][i]: on[k, segments[c]][j] for i, j in enumerate(f[0])}, f[1])
-                  for c in segments if (f := found.get((k, c))) is not None]
+    for ms in candidates:
+        placed = [Placed(segments[c], {art.clusters[c][i]: on[id(ms), segments[c]][j] for i, j in enumerate(f[0])},
+                         f[1]) for c in segments if (f := found.get((id(ms), c))) is not None]
         key = (sum(len(p.labels) for p in placed), -sum(p.rms for p in placed))
         if key > best_key:
             best, best_key = (ms, placed), key
     ms, placed = best
     if ms is not None:
-        placed = placed + by_neighbours(X, art, segments, figure, ms, placed, overall)
+        placed = placed + by_neighbours(X, art, segments, figure, ms, placed, found_segments.overall)
     return ms, placed
+
+
+class _FoundSegments:
+    """What placement measures of a layout's found segments whatever set is tried on them: the
+    markers over PLACEMENT_FRAMES of the tree's frames, each segment's joint centres (levelled for
+    its hinges), scale and geometry."""
+
+    def __init__(self, X, art, segments, figure):
+        pick = np.unique(np.linspace(0, len(X) - 1, min(len(X), tol.PLACEMENT_FRAMES)).astype(int))
+        self.X, self.art, self.segments, self.figure = X[pick], art, segments, figure
+        ends = {c: _anchors(art, c, segments, figure) for c in segments}
+        self.hinges = {c: ends[c][3] for c in segments}
+        self.ends = {c: (found[pick], rest, costs) for c, (found, rest, costs, _) in ends.items()}
+        self.levelled = {c: _levelled(self.X, self.ends[c][0], self.hinges[c], pick) for c in segments}
+        self.scales = {c: _scale(*self.ends[c][:2]) if len(self.ends[c][1]) == 2 else None for c in segments}
+        known = [v for v in self.scales.values() if v is not None]
+        self.overall = float(np.median(known)) if known else 1.0
+        self.geometry = {c: FoundGeometry(self.X[:, list(art.clusters[c])], self.ends[c][0], self.levelled[c])
+                         for c in segments}
+
+    def attempt(self, c, on, every=True):
+        """Cluster c's placement with the set whose markers on a segment ``on(name)`` gives
+        (:func:`place_segment`, or where ``every`` is False :func:`_without_worst_joints`)."""
+        figure, ends = self.figure, self.ends[c]
+        markers = self.X[:, list(self.art.clusters[c])]
+        rest = _at_rest(figure, on(self.segments[c]))
+        joints = ends[1].copy()
+        for i, hinge in enumerate(self.hinges[c]):
+            if hinge is not None:
+                near = _at_rest(figure, [m for n in hinge.segments for m in on(n)])
+                joints[i] = level(near[None], joints[i][None], hinge.figure_axis[None])[0]
+        if every:
+            return place_segment(markers, ends[0], rest, ends[1], self.scales[c] or self.overall, self.geometry[c],
+                                 joints)
+        return _without_worst_joints(markers, ends, rest, self.overall, (self.levelled[c], joints))
 
 
 def mirrored(placed, paired=()):
