@@ -390,9 +390,9 @@ def discover(capture, figure, name=None, candidates=None, part=""):
     if part and unlike:
         raise NoPerson(f"{source}: no {part} found: its placement as {unlike}'s lays the left and right "
                        "markers unlike, and no set places as many alike")
-    bare = [seg.name for seg in figure.segments if part and seg.children and seg.name in found.segments.values()
-            and seg.name not in {p.segment for p in placed}]
-    if bare:
+    laid, placed_on = set(found.segments.values()), {p.segment for p in placed}
+    bare = [seg.name for seg in figure.segments if seg.children and seg.name in laid - placed_on]
+    if part and bare:
         raise NoPerson(f"{source}: no {part} found: no set places the markers of its {', '.join(bare)}, "
                        "which its joints' anatomy hangs on")
     transferred = {m: marker for p in placed for m, marker in p.labels.items()}
